@@ -1,0 +1,262 @@
+#include "scene/scene.h"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <cstring>
+#include <numeric>
+#include <unordered_map>
+
+#include "core/error.h"
+
+namespace candela {
+
+size_t Scene::triangle_count() const {
+  size_t n = 0;
+  for (const Mesh& m : meshes) n += m.triangle_count();
+  return n;
+}
+
+Bounds3f Scene::bounds() const {
+  Bounds3f b;
+  for (const Mesh& m : meshes)
+    for (const Vec3f& p : m.positions) b.extend(p);
+  for (const Light& l : lights) {
+    if (auto* p = std::get_if<PointLight>(&l)) b.extend(p->position);
+    if (auto* s = std::get_if<SpotLight>(&l)) b.extend(s->position);
+  }
+  return b;
+}
+
+CameraDesc Scene::framing_camera() const {
+  Bounds3f b = bounds();
+  CameraDesc c;
+  c.name = "default";
+  c.vfov_degrees = 45.0f;
+  if (b.empty()) return c;
+  Vec3f center = b.center();
+  Vec3f d = b.diagonal();
+  float radius = 0.5f * length(d);
+  // Far enough back along +z that the bounding sphere fits the vertical field of view.
+  float distance = radius / std::sin(0.5f * c.vfov_degrees * kPi / 180.0f);
+  c.eye = center + Vec3f(0, 0, std::max(distance, 1e-3f));
+  c.target = center;
+  c.up = {0, 1, 0};
+  return c;
+}
+
+size_t Scene::find_camera(const std::string& name) const {
+  std::string names;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    if (cameras[i].name == name) return i;
+    names += (i ? ", " : "") + cameras[i].name;
+  }
+  throw_user_error("{}: no camera named '{}' (cameras: {})", source, name, names.empty() ? "none" : names);
+}
+
+LightCounts count_lights(const Scene& scene) {
+  LightCounts c;
+  for (const Light& l : scene.lights) {
+    if (std::holds_alternative<PointLight>(l)) ++c.point;
+    else if (std::holds_alternative<SpotLight>(l)) ++c.spot;
+    else ++c.area;
+  }
+  return c;
+}
+
+float light_power(const Scene& /*scene*/, const Light& light) {
+  return std::visit(
+      [](const auto& l) -> float {
+        using T = std::decay_t<decltype(l)>;
+        if constexpr (std::is_same_v<T, PointLight>) {
+          return 4 * kPi * luminance(l.intensity);
+        } else if constexpr (std::is_same_v<T, SpotLight>) {
+          // Integral of the smooth-step cone over the sphere (pbrt-v4 SpotLight::Phi).
+          return luminance(l.intensity) * 2 * kPi * ((1 - l.cos_inner) + (l.cos_inner - l.cos_outer) / 2);
+        } else {
+          return kPi * l.area * luminance(l.radiance);
+        }
+      },
+      light);
+}
+
+namespace {
+
+// Union-find over the triangles of one mesh, joined where they share a vertex position.
+struct UnionFind {
+  std::vector<uint32_t> parent;
+  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  uint32_t find(uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void join(uint32_t a, uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+struct PositionHash {
+  size_t operator()(const Vec3f& p) const {
+    uint32_t b[3];
+    std::memcpy(b, &p, sizeof(b));
+    return (size_t(b[0]) * 73856093u) ^ (size_t(b[1]) * 19349663u) ^ (size_t(b[2]) * 83492791u);
+  }
+};
+
+}  // namespace
+
+void build_area_lights(Scene& scene, bool one_light_per_mesh) {
+  for (uint32_t mi = 0; mi < scene.meshes.size(); ++mi) {
+    Mesh& mesh = scene.meshes[mi];
+    const Material& mat = scene.materials.at(mesh.material);
+    if (!mat.is_emissive() || mesh.triangle_count() == 0) continue;
+    const size_t nt = mesh.triangle_count();
+
+    // Components: triangles sharing a vertex position belong to one light.
+    std::vector<uint32_t> component(nt, 0);
+    if (!one_light_per_mesh) {
+      UnionFind uf(nt);
+      std::unordered_map<Vec3f, uint32_t, PositionHash> first_triangle_at;
+      for (uint32_t t = 0; t < nt; ++t)
+        for (int k = 0; k < 3; ++k) {
+          auto [it, inserted] = first_triangle_at.try_emplace(triangle_vertex(mesh, t, k), t);
+          if (!inserted) uf.join(t, it->second);
+        }
+      for (uint32_t t = 0; t < nt; ++t) component[t] = uf.find(t);
+    }
+
+    // One AreaLight per component, in order of each component's first triangle.
+    mesh.triangle_light.assign(nt, 0);
+    std::unordered_map<uint32_t, std::vector<uint32_t>> members;
+    std::vector<uint32_t> order;
+    for (uint32_t t = 0; t < nt; ++t) {
+      auto& v = members[component[t]];
+      if (v.empty()) order.push_back(component[t]);
+      v.push_back(t);
+    }
+    for (uint32_t c : order) {
+      const auto& tris = members[c];
+      AreaLight light;
+      light.mesh = mi;
+      light.first = uint32_t(scene.area_triangles.size());
+      light.count = uint32_t(tris.size());
+      light.radiance = mat.emission;
+      double area = 0;
+      for (uint32_t t : tris) area += triangle_area(mesh, t);
+      light.area = float(area);
+      double acc = 0;
+      uint32_t light_index = uint32_t(scene.lights.size());
+      for (uint32_t t : tris) {
+        acc += triangle_area(mesh, t);
+        scene.area_triangles.push_back(t);
+        scene.area_cdf.push_back(area > 0 ? float(acc / area) : 1.0f);
+        mesh.triangle_light[t] = light_index;
+      }
+      scene.area_cdf.back() = 1.0f;
+      scene.lights.emplace_back(light);
+    }
+  }
+}
+
+namespace {
+
+bool finite3(const Vec3f& v) { return is_finite(v); }
+
+// Removes zero-area triangles (real game levels have a few); returns how many were removed.
+size_t drop_degenerate_triangles(Mesh& m) {
+  size_t kept = 0, nt = m.triangle_count();
+  for (size_t t = 0; t < nt; ++t) {
+    if (!(triangle_area(m, t) > 0)) continue;
+    for (int k = 0; k < 3; ++k) m.indices[3 * kept + k] = m.indices[3 * t + k];
+    ++kept;
+  }
+  m.indices.resize(3 * kept);
+  return nt - kept;
+}
+
+}  // namespace
+
+void finalize_scene(Scene& scene, bool one_light_per_mesh) {
+  const std::string& src = scene.source;
+  if (scene.materials.empty()) scene.materials.push_back(Material{});
+  size_t total_triangles = 0, dropped = 0, degenerate_meshes = 0;
+  for (size_t mi = 0; mi < scene.meshes.size(); ++mi) {
+    Mesh& m = scene.meshes[mi];
+    const std::string label = m.name.empty() ? fmt::format("mesh {}", mi) : fmt::format("mesh '{}'", m.name);
+    if (m.indices.size() % 3 != 0) throw_user_error("{}: {}: index count {} is not a multiple of 3", src, label, m.indices.size());
+    for (size_t i = 0; i < m.positions.size(); ++i)
+      if (!finite3(m.positions[i])) throw_user_error("{}: {}: vertex {} has a non-finite position", src, label, i);
+    for (size_t i = 0; i < m.normals.size(); ++i)
+      if (!finite3(m.normals[i])) throw_user_error("{}: {}: vertex {} has a non-finite normal", src, label, i);
+    for (size_t i = 0; i < m.uvs.size(); ++i)
+      if (!std::isfinite(m.uvs[i].x) || !std::isfinite(m.uvs[i].y))
+        throw_user_error("{}: {}: vertex {} has a non-finite texture coordinate", src, label, i);
+    if (!m.normals.empty() && m.normals.size() != m.positions.size())
+      throw_user_error("{}: {}: {} normals for {} vertices", src, label, m.normals.size(), m.positions.size());
+    if (!m.uvs.empty() && m.uvs.size() != m.positions.size())
+      throw_user_error("{}: {}: {} texture coordinates for {} vertices", src, label, m.uvs.size(), m.positions.size());
+    for (size_t i = 0; i < m.indices.size(); ++i)
+      if (m.indices[i] >= m.positions.size())
+        throw_user_error("{}: {}: triangle {} refers to vertex {} of {}", src, label, i / 3, m.indices[i], m.positions.size());
+    if (m.material >= scene.materials.size())
+      throw_user_error("{}: {}: material {} does not exist", src, label, m.material);
+    size_t before = m.triangle_count();
+    size_t d = drop_degenerate_triangles(m);
+    if (before > 0 && d == before) ++degenerate_meshes;
+    dropped += d;
+    total_triangles += m.triangle_count();
+    // Embree reads vertices with 16-byte loads: keep one spare element behind the last one.
+    m.positions.reserve(m.positions.size() + 1);
+  }
+  if (total_triangles == 0 && dropped > 0)
+    throw_user_error("{}: all {} triangles are degenerate (zero area)", src, dropped);
+  if (degenerate_meshes > 0 && total_triangles == 0)
+    throw_user_error("{}: every mesh consists of degenerate triangles", src);
+  if (dropped > 0)
+    std::fprintf(stderr, "candela: warning: %s: skipped %zu degenerate (zero-area) triangles\n", src.c_str(), dropped);
+  if (total_triangles == 0) throw_user_error("{}: the scene has no triangles", src);
+
+  for (size_t i = 0; i < scene.materials.size(); ++i) {
+    const Material& mat = scene.materials[i];
+    if (!finite3(mat.base_color) || !finite3(mat.emission) || !std::isfinite(mat.roughness))
+      throw_user_error("{}: material '{}' has a non-finite value", src, mat.name);
+    if (mat.emission.x < 0 || mat.emission.y < 0 || mat.emission.z < 0)
+      throw_user_error("{}: material '{}' has negative emission", src, mat.name);
+    if (mat.base_color_texture >= int(scene.textures.size()))
+      throw_user_error("{}: material '{}' refers to a missing texture", src, mat.name);
+  }
+
+  // Emissive meshes become area lights only now, after degenerate triangles are gone.
+  build_area_lights(scene, one_light_per_mesh);
+  size_t emitting = 0;
+  for (const Light& l : scene.lights) {
+    bool ok = std::visit(
+        [](const auto& x) {
+          using T = std::decay_t<decltype(x)>;
+          if constexpr (std::is_same_v<T, AreaLight>) return x.area > 0 && is_finite(x.radiance);
+          else if constexpr (std::is_same_v<T, SpotLight>)
+            return is_finite(x.position) && is_finite(x.intensity) && is_finite(x.direction) &&
+                   std::isfinite(x.cos_outer) && std::isfinite(x.cos_inner);
+          else return is_finite(x.position) && is_finite(x.intensity);
+        },
+        l);
+    if (!ok) throw_user_error("{}: light {} has a non-finite or empty definition", src, &l - scene.lights.data());
+    if (light_power(scene, l) > 0) ++emitting;
+  }
+  if (scene.lights.empty()) throw_user_error("{}: the scene has no lights (no emissive material, point or spot light)", src);
+  if (emitting == 0) throw_user_error("{}: all {} lights have zero power", src, scene.lights.size());
+
+  for (const CameraDesc& c : scene.cameras) {
+    if (!finite3(c.eye) || !finite3(c.target) || !finite3(c.up))
+      throw_user_error("{}: camera '{}' has a non-finite position or direction", src, c.name);
+    if (length_squared(c.target - c.eye) == 0 || length_squared(cross(c.target - c.eye, c.up)) == 0)
+      throw_user_error("{}: camera '{}' has no valid viewing direction (eye, target and up are degenerate)", src, c.name);
+    if (!(c.vfov_degrees > 0 && c.vfov_degrees < 180))
+      throw_user_error("{}: camera '{}' has field of view {} degrees (must be in (0, 180))", src, c.name, c.vfov_degrees);
+  }
+  if (scene.cameras.empty()) scene.cameras.push_back(scene.framing_camera());
+}
+
+}  // namespace candela

@@ -1,0 +1,150 @@
+// The scene as plain data: meshes in world space, materials, textures, lights, cameras and render
+// settings. Loaders (OBJ, glTF, Candela JSON, built-in scenes) fill it; the accel layer and the renderer
+// read it. Nothing here knows about Embree.
+//
+// Units (../shared/scenes/README.md): metres; point and spot intensity in W/sr per RGB unit; emission is
+// radiance, one-sided (emitted on the side the triangle's front face, counter-clockwise winding, faces).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "core/math.h"
+
+namespace candela {
+
+struct Texture {
+  std::string name;
+  int width = 0, height = 0;
+  std::vector<Vec3f> texels;  // linear RGB, row 0 at the top of the image (v = 1 in glTF's flip)
+};
+
+enum class MaterialType : uint8_t {
+  Diffuse,  // Lambertian, two-sided
+  Glossy,   // GGX microfacet reflection with Schlick Fresnel, two-sided
+  Mirror,   // perfect specular reflection, two-sided
+};
+
+struct Material {
+  std::string name;
+  MaterialType type = MaterialType::Diffuse;
+  Vec3f base_color{0.6f};          // diffuse albedo; for Glossy and Mirror the reflectance at normal incidence
+  int32_t base_color_texture = -1;  // index into Scene::textures; multiplies base_color
+  float roughness = 0.5f;           // Glossy: perceptual roughness, GGX alpha = roughness^2
+  Vec3f emission{0.0f};             // emitted radiance of the front face
+  bool is_emissive() const { return !is_black(emission); }
+};
+
+// One triangle mesh with one material, in world space.
+struct Mesh {
+  std::string name;
+  std::vector<Vec3f> positions;  // capacity is kept one larger than size (Embree reads 16 bytes per vertex)
+  std::vector<Vec3f> normals;    // per vertex, optional (empty: geometric normals)
+  std::vector<Vec2f> uvs;        // per vertex, optional
+  std::vector<uint32_t> indices;  // three per triangle
+  uint32_t material = 0;
+  // For emissive meshes: the area light each triangle belongs to (index into Scene::lights). Empty
+  // otherwise.
+  std::vector<uint32_t> triangle_light;
+
+  size_t triangle_count() const { return indices.size() / 3; }
+};
+
+struct PointLight {
+  Vec3f position;
+  Vec3f intensity;  // W/sr per RGB unit
+};
+
+// Spot light along `direction` with smooth-step falloff in cos(theta) from cos_inner (full) to cos_outer
+// (zero), as pbrt-v4's SpotLight and Cycles' spot blend do for glTF's cones.
+struct SpotLight {
+  Vec3f position;
+  Vec3f direction;  // unit
+  Vec3f intensity;  // W/sr per RGB unit on the axis
+  float cos_inner = 1.0f;
+  float cos_outer = 0.0f;
+};
+
+// A connected emissive surface: triangles `first .. first + count` of Scene::area_triangles, all in one
+// mesh and one material. Sampled uniformly by area.
+struct AreaLight {
+  uint32_t mesh = 0;
+  uint32_t first = 0;
+  uint32_t count = 0;
+  float area = 0;
+  Vec3f radiance;
+};
+
+using Light = std::variant<PointLight, SpotLight, AreaLight>;
+
+struct CameraDesc {
+  std::string name;
+  Vec3f eye{0, 0, 0};
+  Vec3f target{0, 0, -1};
+  Vec3f up{0, 1, 0};
+  float vfov_degrees = 45.0f;  // vertical field of view
+};
+
+// Render settings a scene file may carry; command-line options override them.
+struct RenderSettings {
+  std::optional<int> width, height, spp, max_depth;
+  std::optional<std::string> integrator, light_sampler;
+};
+
+struct Scene {
+  std::string source;  // file it came from (or "builtin:<name>"), for messages
+  std::vector<Mesh> meshes;
+  std::vector<Material> materials;
+  std::vector<Texture> textures;
+  std::vector<Light> lights;
+  // Triangles of all area lights, as (mesh-local) triangle indices, with the area CDF of each light
+  // stored alongside: area_cdf[first + k] is the cumulative area share up to and including triangle k.
+  std::vector<uint32_t> area_triangles;
+  std::vector<float> area_cdf;
+  std::vector<CameraDesc> cameras;
+  RenderSettings settings;
+
+  size_t triangle_count() const;
+  Bounds3f bounds() const;
+  // A camera framing the scene's bounds from the +z side (used when the scene has none).
+  CameraDesc framing_camera() const;
+  // Index of the camera named `name`; throws UserError listing the names when it does not exist.
+  size_t find_camera(const std::string& name) const;
+};
+
+// Counts of lights by kind, for `info` and the render summary.
+struct LightCounts {
+  size_t point = 0, spot = 0, area = 0;
+  size_t total() const { return point + spot + area; }
+};
+LightCounts count_lights(const Scene& scene);
+
+// Emitted power of a light (luminance of RGB power, in W per RGB unit): the weight of the power sampler.
+float light_power(const Scene& scene, const Light& light);
+
+// Position of vertex `k` (0..2) of triangle `tri` of mesh `m`.
+inline Vec3f triangle_vertex(const Mesh& m, size_t tri, int k) { return m.positions[m.indices[3 * tri + k]]; }
+inline float triangle_area(const Mesh& m, size_t tri) {
+  Vec3f p0 = triangle_vertex(m, tri, 0), p1 = triangle_vertex(m, tri, 1), p2 = triangle_vertex(m, tri, 2);
+  return 0.5f * length(cross(p1 - p0, p2 - p0));
+}
+
+// ---- Building scenes (used by every loader) ----
+
+// Turns every emissive mesh into area lights, one per connected component of triangles sharing
+// vertices (positions compared exactly) unless `one_light_per_mesh` (glTF: each primitive is one light).
+// Fills Mesh::triangle_light, Scene::area_triangles and area_cdf. Called by finalize_scene.
+void build_area_lights(Scene& scene, bool one_light_per_mesh);
+
+// Every loader ends with this. Checks what the renderer relies on and throws UserError naming
+// scene.source for: no geometry, NaN or Inf vertex data, indices out of range, a scene whose triangles
+// are all degenerate, no lights, bad camera or material values. Removes isolated zero-area triangles
+// (real levels have a few) with one warning line, builds the area lights, pads vertex buffers for
+// Embree, and adds a framing camera when there is none.
+void finalize_scene(Scene& scene, bool one_light_per_mesh);
+
+}  // namespace candela

@@ -1,0 +1,32 @@
+# One GoogleTest executable per module folder (tests/<module>/*.cpp), linked against that module only,
+# so each suite builds as soon as its module does. CTest runs them all.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+get_filename_component(CANDELA_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
+
+function(candela_test_suite dir lib)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  set(exe candela_tests_${dir})
+  add_executable(${exe} ${srcs} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp)
+  target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(${exe} PRIVATE ${CANDELA_WARNINGS} -Wno-old-style-cast)
+  target_link_libraries(${exe} PRIVATE ${lib} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${exe} PRIVATE
+    CANDELA_SHARED_DIR="${CANDELA_SHARED_DIR}"
+    CANDELA_BINARY="${CMAKE_BINARY_DIR}/candela"
+    CANDELA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+endfunction()
+
+candela_test_suite(core candela_core)
+candela_test_suite(scene candela_scene)
+candela_test_suite(film candela_film)
+candela_test_suite(materials candela_materials)
+candela_test_suite(lights candela_lights)
+candela_test_suite(accel candela_accel)
+candela_test_suite(integrators candela_render)
+candela_test_suite(render candela_render)
+candela_test_suite(cli candela_render)
