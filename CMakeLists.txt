@@ -56,7 +56,7 @@ candela_module(lights DEPS candela_scene)
 candela_module(materials DEPS candela_scene)
 candela_module(film DEPS candela_core OpenEXR::OpenEXR PkgConfig::STB)
 candela_module(integrators DEPS candela_accel candela_lights candela_materials candela_film TBB::tbb)
-candela_module(render DEPS candela_integrators TBB::tbb)
+candela_module(render DEPS candela_integrators TBB::tbb nlohmann_json::nlohmann_json)
 
 file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/apps/candela/*.cpp)
 if(app_srcs)

@@ -48,7 +48,7 @@ AliasTable::AliasTable(std::span<const float> weights) {
   double sum = 0;
   for (float w : weights) {
     if (!(w >= 0) || !std::isfinite(w)) return;
-    sum += w;
+    sum += double(w);
   }
   if (!(sum > 0)) return;
   const size_t n = weights.size();
@@ -56,8 +56,8 @@ AliasTable::AliasTable(std::span<const float> weights) {
   std::vector<double> scaled(n);
   std::vector<uint32_t> small, large;
   for (size_t i = 0; i < n; ++i) {
-    bins_[i].p = float(weights[i] / sum);
-    scaled[i] = weights[i] / sum * double(n);
+    bins_[i].p = float(double(weights[i]) / sum);
+    scaled[i] = double(weights[i]) / sum * double(n);
     (scaled[i] < 1.0 ? small : large).push_back(uint32_t(i));
   }
   // Vose's algorithm: pair each under-full bin with an over-full one.
@@ -95,7 +95,7 @@ Distribution1D::Distribution1D(std::span<const float> weights) {
   double acc = 0;
   std::vector<double> c(n + 1, 0.0);
   for (size_t i = 0; i < n; ++i) {
-    acc += std::max(0.0f, weights[i]);
+    acc += double(std::max(0.0f, weights[i]));
     c[i + 1] = acc;
   }
   total = float(acc);

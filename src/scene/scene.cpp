@@ -144,12 +144,12 @@ void build_area_lights(Scene& scene, bool one_light_per_mesh) {
       light.count = uint32_t(tris.size());
       light.radiance = mat.emission;
       double area = 0;
-      for (uint32_t t : tris) area += triangle_area(mesh, t);
+      for (uint32_t t : tris) area += double(triangle_area(mesh, t));
       light.area = float(area);
       double acc = 0;
       uint32_t light_index = uint32_t(scene.lights.size());
       for (uint32_t t : tris) {
-        acc += triangle_area(mesh, t);
+        acc += double(triangle_area(mesh, t));
         scene.area_triangles.push_back(t);
         scene.area_cdf.push_back(area > 0 ? float(acc / area) : 1.0f);
         mesh.triangle_light[t] = light_index;

@@ -1,0 +1,74 @@
+// The ray-tracing layer: the only code in Candela that includes Embree.
+//
+// It returns ids, barycentrics and distance only (yocto's bvh_intersection); turning a hit into a
+// surface point is the scene's business (scene/interaction.h). One Embree device per process with an
+// error callback; the scene's vertex and index arrays are shared with Embree, not copied.
+// Queries: single incoherent rays for paths, occlusion for shadow rays, and packets of 8 or 16 coherent
+// rays for camera rays.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "core/math.h"
+#include "scene/scene.h"
+
+namespace candela {
+
+inline constexpr uint32_t kInvalidId = 0xffffffffu;
+
+struct Ray {
+  Vec3f o;
+  Vec3f d;  // need not be unit length; t is measured in units of |d|
+  float tmin = 0.0f;
+  float tmax = kInfinity;
+};
+
+struct Hit {
+  uint32_t mesh = kInvalidId;  // index into Scene::meshes, kInvalidId for a miss
+  uint32_t triangle = 0;       // triangle index within the mesh
+  float u = 0, v = 0;          // barycentrics of vertices 1 and 2
+  float t = kInfinity;
+  bool valid() const { return mesh != kInvalidId; }
+};
+
+// Packet of N rays (N = 8 or 16); lanes with active[i] == false are ignored and keep a miss.
+template <int N>
+struct RayPacket {
+  Ray rays[N];
+  bool active[N] = {};
+};
+
+// Offsets a ray origin off the surface at p with geometric normal n (pointing to the side the ray
+// leaves from), scaled to p's magnitude in float ulps (Wächter & Binder 2019, Ray Tracing Gems ch. 6).
+Vec3f offset_ray_origin(const Vec3f& p, const Vec3f& n);
+
+class Accel {
+ public:
+  // Builds the BVH over every mesh of the scene. The scene must outlive the Accel and must not change.
+  explicit Accel(const Scene& scene);
+  ~Accel();
+  Accel(const Accel&) = delete;
+  Accel& operator=(const Accel&) = delete;
+
+  // Closest hit along an incoherent ray in [tmin, tmax]; a miss leaves hit.valid() false.
+  Hit intersect(const Ray& ray) const;
+  // True when anything blocks the open segment (tmin, tmax).
+  bool occluded(const Ray& ray) const;
+
+  // Closest hits of a packet of coherent rays (camera rays). N is 8 or 16.
+  template <int N>
+  void intersect(const RayPacket<N>& packet, Hit hits[N]) const;
+
+  // Widest packet this Embree build traverses natively on this CPU (16, 8 or 4).
+  static int native_packet_width();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+extern template void Accel::intersect<8>(const RayPacket<8>&, Hit[8]) const;
+extern template void Accel::intersect<16>(const RayPacket<16>&, Hit[16]) const;
+
+}  // namespace candela

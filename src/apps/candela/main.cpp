@@ -1,0 +1,231 @@
+// candela: the command-line front end (render, compare, info).
+//
+// Exit codes: 0 success, 2 bad input (one line on stderr naming the file or option and the problem),
+// 130 render interrupted by Ctrl-C (what was rendered so far is written first).
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+
+#include "core/error.h"
+#include "film/compare.h"
+#include "film/image.h"
+#include "integrators/integrator.h"
+#include "lights/lightsamplers.h"
+#include "render/renderer.h"
+#include "scene/loaders.h"
+
+namespace candela {
+namespace {
+
+std::atomic<bool> g_cancel{false};
+
+extern "C" void on_sigint(int) {
+  g_cancel.store(true);
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
+}
+
+std::string lower_extension(const std::filesystem::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return e;
+}
+
+// Fails before rendering when an output could not be written afterwards.
+void check_output_path(const std::string& path, std::initializer_list<const char*> extensions) {
+  std::filesystem::path p(path);
+  std::string ext = lower_extension(p);
+  if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end())
+    throw_user_error("{}: unknown output format '{}' (use {})", path, ext, fmt::join(extensions, ", "));
+  std::filesystem::path dir = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
+  if (!std::filesystem::is_directory(dir)) throw_user_error("{}: directory '{}' does not exist", path, dir.string());
+  if (::access(dir.c_str(), W_OK) != 0) throw_user_error("{}: directory '{}' is not writable", path, dir.string());
+}
+
+std::pair<int, int> parse_resolution(const std::string& s) {
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w <= 0 || h <= 0)
+    throw_user_error("--resolution: '{}' is not WIDTHxHEIGHT (for example 640x480)", s);
+  return {w, h};
+}
+
+std::string human_count(double v) {
+  if (v >= 1e9) return fmt::format("{:.2f}G", v / 1e9);
+  if (v >= 1e6) return fmt::format("{:.2f}M", v / 1e6);
+  if (v >= 1e3) return fmt::format("{:.1f}k", v / 1e3);
+  return fmt::format("{:.0f}", v);
+}
+
+struct RenderArgs {
+  std::string scene = "builtin:default";
+  std::vector<std::string> outputs;
+  std::string resolution;
+  std::string stats;
+  float exposure = 0;
+  RenderOptions options;
+  int spp = -1;
+};
+
+int run_render(RenderArgs& a) {
+  RenderOptions& o = a.options;
+  if (a.outputs.empty()) a.outputs = {"candela.exr", "candela.png"};
+  for (const auto& out : a.outputs) check_output_path(out, {".exr", ".pfm", ".png"});
+  if (!a.stats.empty()) check_output_path(a.stats, {".json"});
+  if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_resolution(a.resolution);
+
+  Scene scene = load_scene(a.scene);
+  // Scene settings apply where the command line is silent.
+  if (a.resolution.empty()) {
+    o.width = scene.settings.width.value_or(o.width);
+    o.height = scene.settings.height.value_or(o.height);
+  }
+  if (a.spp >= 0) o.spp = a.spp;
+  else if (o.time_seconds > 0) o.spp = 0;
+  else o.spp = scene.settings.spp.value_or(o.spp);
+  validate_options(o);
+  if (!o.camera.empty()) scene.find_camera(o.camera);  // fail before building anything
+  o.progress = o.progress && ::isatty(STDERR_FILENO);
+
+  std::signal(SIGINT, on_sigint);
+  o.cancel = &g_cancel;
+  RenderResult r = render(scene, o);
+  std::signal(SIGINT, SIG_DFL);
+
+  Image img = r.film.image();
+  for (const auto& out : a.outputs) {
+    ImageWriteOptions wo;
+    wo.exposure = a.exposure;
+    size_t bad = write_image(out, img, wo);
+    if (bad) std::fprintf(stderr, "candela: warning: %s: %zu non-finite pixels written as black\n", out.c_str(), bad);
+  }
+  if (!a.stats.empty()) write_stats_json(a.stats, scene, o, r);
+
+  LightCounts lc = count_lights(scene);
+  const RayCounters& c = r.counters;
+  double rays_per_s = r.render_seconds > 0 ? double(c.total_rays()) / r.render_seconds : 0.0;
+  std::printf("%s%s: %dx%d, camera '%s', %s + %s light sampler, max depth %d\n", r.interrupted ? "interrupted: " : "",
+              scene.source.c_str(), o.width, o.height, r.camera.c_str(), r.integrator.c_str(), r.light_sampler.c_str(),
+              o.max_depth);
+  std::printf("  %zu triangles, %zu lights (%zu area, %zu point, %zu spot); BVH built in %.2f s\n", scene.triangle_count(),
+              lc.total(), lc.area, lc.point, lc.spot, r.accel_seconds);
+  std::printf("  %u spp (%s samples) in %.2f s: %s rays/s (%s camera, %s bounce, %s shadow)", r.spp_completed,
+              human_count(double(c.samples)).c_str(), r.render_seconds, human_count(rays_per_s).c_str(),
+              human_count(double(c.camera_rays)).c_str(), human_count(double(c.bounce_rays)).c_str(),
+              human_count(double(c.shadow_rays)).c_str());
+  if (c.nonfinite) std::printf("; %llu non-finite samples dropped", static_cast<unsigned long long>(c.nonfinite));
+  std::printf("\n  wrote %s\n", fmt::format("{}", fmt::join(a.outputs, ", ")).c_str());
+  return r.interrupted ? 130 : 0;
+}
+
+int run_compare(const std::string& a_path, const std::string& b_path, const std::string& error_png, float max_error) {
+  if (!error_png.empty()) check_output_path(error_png, {".png", ".exr", ".pfm"});
+  Image a = read_image(a_path), b = read_image(b_path);
+  if (a.width != b.width || a.height != b.height)
+    throw_user_error("{}: size {}x{} differs from {} ({}x{})", a_path, a.width, a.height, b_path, b.width, b.height);
+  ImageComparison c = compare_images(a, b);
+  std::printf("rmse %.6g\nrelmse %.6g\nmean %.6g %.6g\nmax_abs_error %.6g\n", c.rmse, c.relmse, c.mean_a, c.mean_b,
+              c.max_abs_error);
+  if (!error_png.empty()) write_image(error_png, error_false_colour(a, b, max_error));
+  return 0;
+}
+
+int run_info(const std::string& path) {
+  Scene scene = load_scene(path);
+  LightCounts lc = count_lights(scene);
+  Bounds3f b = scene.bounds();
+  size_t emissive_tris = scene.area_triangles.size();
+  std::printf("scene %s\n", scene.source.c_str());
+  std::printf("triangles %zu (%zu meshes, %zu emissive)\n", scene.triangle_count(), scene.meshes.size(), emissive_tris);
+  std::printf("materials %zu, textures %zu\n", scene.materials.size(), scene.textures.size());
+  std::printf("lights %zu: %zu area, %zu point, %zu spot\n", lc.total(), lc.area, lc.point, lc.spot);
+  fmt::print("bounds ({:.4g}, {:.4g}, {:.4g}) - ({:.4g}, {:.4g}, {:.4g})\n", b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z);
+  std::fflush(stdout);
+  std::printf("cameras %zu:", scene.cameras.size());
+  for (const auto& c : scene.cameras) std::printf(" %s", c.name.c_str());
+  std::printf("\n");
+  return 0;
+}
+
+int run(int argc, char** argv) {
+  CLI::App app{"Candela: global illumination for complex, highly occluded scenes with many lights"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "candela 0.1");
+
+  RenderArgs ra;
+  RenderOptions& o = ra.options;
+  auto* render = app.add_subcommand("render", "Render a scene to EXR/PFM/PNG images");
+  render->add_option("scene", ra.scene, "Scene file (.obj, .gltf, .glb, .json) or builtin:NAME (default, furnace)")
+      ->capture_default_str();
+  render->add_option("-o,--output", ra.outputs, "Output image(s): .exr, .pfm or .png; repeatable [candela.exr candela.png]");
+  render->add_option("--spp", ra.spp, "Samples per pixel [scene setting, else 16; 0 with --time: no limit]");
+  render->add_option("--time", o.time_seconds, "Wall-time limit in seconds for the passes (stops at --spp too)");
+  render->add_option("--integrator", o.integrator, "Integrator: " + fmt::format("{}", fmt::join(integrator_names(), ", ")))
+      ->capture_default_str();
+  render->add_option("--light-sampler", o.light_sampler,
+                     "Light selection: " + fmt::format("{}", fmt::join(light_sampler_names(), ", ")))
+      ->capture_default_str();
+  render->add_option("--resolution", ra.resolution, "Image size WIDTHxHEIGHT [scene setting, else 640x480]");
+  render->add_option("--camera", o.camera, "Camera name [the scene's first camera]");
+  render->add_option("--seed", o.seed, "Random seed")->capture_default_str();
+  render->add_option("--threads", o.threads, "Worker threads (0: all cores)")->capture_default_str();
+  render->add_option("--max-depth", o.max_depth, "Maximum path depth, as pbrt-v4's maxdepth (1: direct light only)")
+      ->capture_default_str();
+  render->add_option("--tile-size", o.tile_size, "Tile size in pixels (multiple of 4)")->capture_default_str();
+  render->add_option("--packet", o.packet_width, "Camera-ray packet width: 8 or 16 (0: widest native)")->capture_default_str();
+  render->add_option("--exposure", ra.exposure, "PNG exposure in stops")->capture_default_str();
+  render->add_option("--stats", ra.stats, "Write render statistics to this .json file");
+  bool no_progress = false;
+  render->add_flag("--no-progress", no_progress, "Do not draw the progress bar");
+
+  std::string cmp_a, cmp_b, error_png;
+  float max_error = 0;
+  auto* compare = app.add_subcommand("compare", "Compare two images: RMSE, relMSE, means");
+  compare->add_option("image", cmp_a, "Test image (.exr, .pfm, .png)")->required();
+  compare->add_option("reference", cmp_b, "Reference image")->required();
+  compare->add_option("--error-image", error_png, "Write a false-colour per-pixel error image (.png)");
+  compare->add_option("--max-error", max_error, "Error shown as the top colour (0: 99th percentile)");
+
+  std::string info_scene;
+  auto* info = app.add_subcommand("info", "Print a scene's triangles, lights by kind, cameras and bounds");
+  info->add_option("scene", info_scene, "Scene file or builtin:NAME")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "candela: %s (see candela --help)\n", e.what());
+    return 2;
+  }
+
+  try {
+    if (*render) {
+      o.progress = !no_progress;
+      return run_render(ra);
+    }
+    if (*compare) return run_compare(cmp_a, cmp_b, error_png, max_error);
+    if (*info) return run_info(info_scene);
+  } catch (const UserError& e) {
+    std::fprintf(stderr, "candela: %s\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "candela: out of memory\n");
+    return 2;
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace candela
+
+int main(int argc, char** argv) { return candela::run(argc, argv); }

@@ -1,0 +1,76 @@
+// The integrator interface and what every integrator shares: the render context, the ray counters,
+// and camera rays traced in packets.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "accel/accel.h"
+#include "camera/camera.h"
+#include "film/film.h"
+#include "lights/lightsamplers.h"
+#include "scene/scene.h"
+
+namespace candela {
+
+// Counts of work done, merged across tiles (sums of integers: independent of thread count and order).
+struct RayCounters {
+  uint64_t camera_rays = 0;
+  uint64_t bounce_rays = 0;  // extension rays after the first hit
+  uint64_t shadow_rays = 0;
+  uint64_t samples = 0;      // pixel samples taken
+  uint64_t nonfinite = 0;    // pixel samples dropped because they were NaN or infinite
+  std::vector<uint64_t> light_selected;  // per light: how often next-event estimation chose it
+
+  explicit RayCounters(size_t light_count = 0) : light_selected(light_count, 0) {}
+  uint64_t total_rays() const { return camera_rays + bounce_rays + shadow_rays; }
+  void merge(const RayCounters& o);
+};
+
+struct IntegratorSettings {
+  int max_depth = 5;     // as pbrt-v4's maxdepth: 0 = emitters seen directly, 1 = direct light only
+  uint64_t seed = 0;
+  int packet_width = 16;  // camera-ray packet size: 8 or 16
+};
+
+// Everything an integrator reads while rendering; shared by all threads, never written.
+struct RenderContext {
+  const Scene& scene;
+  const Accel& accel;
+  const Camera& camera;
+  const LightSampler& light_sampler;
+  IntegratorSettings settings;
+};
+
+// Coarse object: one per render, virtual dispatch (per-sample types are closed sets elsewhere).
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  // Adds samples [sample_begin, sample_end) of every pixel of `tile` to `film`. Different tiles may be
+  // rendered concurrently; each pixel's samples are added in index order, so the result does not depend
+  // on threads or tile size. Every random number comes from Sampler(seed, pixel, sample index).
+  virtual void render_tile(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
+                           RayCounters& counters) const = 0;
+};
+
+std::vector<std::string> integrator_names();
+// Throws UserError for an unknown name.
+std::unique_ptr<Integrator> create_integrator(const std::string& name, const RenderContext& ctx);
+
+// Camera rays for one sample index over a tile, traced in packets of 4x4 (16) or 4x2 (8) pixels aligned
+// to the image grid, so the packets, and so the hits, do not depend on the tile size (which must be a
+// multiple of 4). Calls fn(x, y, ray, hit) for each pixel of the tile in packet order. Sampler dimension
+// 0 of each (pixel, sample) is the position inside the pixel.
+struct CameraSample {
+  int x, y;
+  Ray ray;
+  Hit hit;
+};
+template <typename Fn>
+void for_each_camera_ray(const RenderContext& ctx, const TileRect& tile, uint32_t sample_index, Fn&& fn);
+
+}  // namespace candela
+
+#include "integrators/camera_packets.inl"

@@ -1,0 +1,134 @@
+#include "integrators/path/path.h"
+
+#include "core/sampling.h"
+#include "lights/lights.h"
+#include "materials/bsdf.h"
+#include "scene/interaction.h"
+
+namespace candela {
+
+namespace {
+
+// Sampler dimensions: 0 is the pixel position; each bounce then uses a fixed block of four, so that
+// a dimension always means the same thing whatever happened before.
+constexpr uint32_t kDimsPerBounce = 4;
+constexpr uint32_t bounce_dimension(int depth) { return 1 + kDimsPerBounce * uint32_t(depth); }
+
+// Shadow ray from a surface point to a point on a light (or to a point light), offset at both ends.
+Ray shadow_ray(const SurfacePoint& sp, const LightLiSample& ls) {
+  Vec3f n = face_forward(sp.ng, ls.wi);
+  Vec3f o = offset_ray_origin(sp.p, n);
+  Vec3f target = ls.delta ? ls.p_light : offset_ray_origin(ls.p_light, face_forward(ls.n_light, -ls.wi));
+  Ray r;
+  r.o = o;
+  r.d = target - o;
+  r.tmin = 0.0f;
+  r.tmax = 1.0f - 1e-4f;
+  return r;
+}
+
+}  // namespace
+
+Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters) const {
+  const Scene& scene = ctx_.scene;
+  const int max_depth = ctx_.settings.max_depth;
+  Vec3f L(0.0f), beta(1.0f);
+  bool specular_bounce = false;
+  float prev_bsdf_pdf = 0;
+  LightSampleContext prev_ctx;
+  Ray ray = camera_ray;
+  Hit hit = first_hit;
+
+  for (int depth = 0;; ++depth) {
+    if (!hit.valid()) break;  // no environment light: the background is black
+    SurfacePoint sp = surface_point(scene, hit.mesh, hit.triangle, hit.u, hit.v);
+    Vec3f wo = normalize(-ray.d);
+
+    // Emission of an area light hit by the camera or a BSDF-sampled ray
+    if (sp.is_emitter()) {
+      Vec3f Le = area_emission(scene, sp.light, sp.ng, wo);
+      if (!is_black(Le)) {
+        if (depth == 0 || specular_bounce) {
+          L += beta * Le;
+        } else {
+          float light_pdf = ctx_.light_sampler.pmf(prev_ctx, sp.light) * pdf_li(scene, sp.light, prev_ctx, sp.p, sp.ng);
+          L += beta * Le * power_heuristic(prev_bsdf_pdf, light_pdf);
+        }
+      }
+    }
+
+    // Depth limit, as pbrt-v4: maxdepth 1 gives emission plus direct light
+    if (depth == max_depth) break;
+
+    BSDF bsdf(scene, sp);
+    sampler.set_dimension(bounce_dimension(depth));
+    const float u_light = sampler.get1d();
+    const Vec2f u_light_point = sampler.get2d();
+    const Vec2f u_bsdf = sampler.get2d();
+    const float u_rr = sampler.get1d();
+    LightSampleContext lctx{sp.p, sp.ng};
+
+    // Next-event estimation: one light from the light sampler, MIS-weighted against BSDF sampling
+    if (!bsdf.is_specular()) {
+      if (auto sampled = ctx_.light_sampler.sample(u_light, lctx)) {
+        if (sampled->light < counters.light_selected.size()) ++counters.light_selected[sampled->light];
+        if (auto ls = sample_li(scene, sampled->light, lctx, u_light_point)) {
+          Vec3f f = bsdf.f(wo, ls->wi) * absdot(ls->wi, sp.ns);
+          if (!is_black(f) && !is_black(ls->L)) {
+            ++counters.shadow_rays;
+            if (!ctx_.accel.occluded(shadow_ray(sp, *ls))) {
+              float light_pdf = sampled->pmf * ls->pdf;
+              float w = ls->delta ? 1.0f : power_heuristic(light_pdf, bsdf.pdf(wo, ls->wi));
+              L += beta * f * ls->L * (w / light_pdf);
+            }
+          }
+        }
+      }
+    }
+
+    // BSDF sampling for the next direction
+    auto bs = bsdf.sample(wo, u_bsdf);
+    if (!bs) break;
+    beta *= bs->f * (absdot(bs->wi, sp.ns) / bs->pdf);
+    specular_bounce = bs->specular;
+    prev_bsdf_pdf = bs->pdf;
+    prev_ctx = lctx;
+
+    // Russian roulette (pbrt-v4: after two bounces, when the throughput has dropped below one)
+    float rr = max_component(beta);
+    if (depth >= 1 && rr < 1) {
+      float q = std::max(0.0f, 1 - rr);
+      if (u_rr < q) break;
+      beta /= 1 - q;
+    }
+    if (is_black(beta)) break;
+
+    ray.o = offset_ray_origin(sp.p, face_forward(sp.ng, bs->wi));
+    ray.d = bs->wi;
+    ray.tmin = 0;
+    ray.tmax = kInfinity;
+    ++counters.bounce_rays;
+    hit = ctx_.accel.intersect(ray);
+  }
+  return L;
+}
+
+void PathIntegrator::render_tile(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
+                                 RayCounters& counters) const {
+  for (uint32_t s = sample_begin; s < sample_end; ++s) {
+    for_each_camera_ray(ctx_, tile, s, [&](const CameraSample& cs) {
+      ++counters.camera_rays;
+      ++counters.samples;
+      Sampler sampler(ctx_.settings.seed, uint32_t(cs.x), uint32_t(cs.y), s, 1);
+      Vec3f L = li(cs.ray, cs.hit, sampler, counters);
+      if (is_finite(L)) {
+        film.add_sample(cs.x, cs.y, L);
+      } else {
+        ++counters.nonfinite;
+        film.add_dropped_sample(cs.x, cs.y);
+      }
+    });
+  }
+}
+
+}  // namespace candela

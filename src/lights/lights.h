@@ -1,0 +1,46 @@
+// Sampling the lights of a scene from a shading point (next-event estimation), and the emitted
+// radiance of area lights hit by BSDF-sampled rays. Lights are the closed set in scene.h (point, spot,
+// area); dispatch is by std::visit, no virtual calls.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "core/math.h"
+#include "scene/scene.h"
+
+namespace candela {
+
+// Where light arrives: the shading point, and its geometric normal (zero when there is no surface).
+struct LightSampleContext {
+  Vec3f p;
+  Vec3f n;
+};
+
+struct LightLiSample {
+  Vec3f L;        // radiance arriving at ctx.p from the light (before visibility)
+  Vec3f wi;       // unit direction from ctx.p towards the light
+  float pdf = 0;  // solid-angle density of wi at ctx.p given this light; 1 for delta lights
+  Vec3f p_light;  // point on the light
+  Vec3f n_light;  // its unit front-face normal (zero for point and spot lights)
+  bool delta = false;
+};
+
+// Samples a point on light `light` as seen from ctx. u is uniform in [0,1)^2 (area lights choose the
+// triangle by area with u.x and reuse its remainder). Empty when the light sends nothing towards ctx.p
+// (back side of a one-sided emitter, outside a spot cone, zero distance).
+std::optional<LightLiSample> sample_li(const Scene& scene, uint32_t light, const LightSampleContext& ctx, Vec2f u);
+
+// Solid-angle density with which sample_li(light, ctx) produces the point p_light with normal n_light
+// (area lights only; 0 for delta lights, which BSDF sampling cannot hit).
+float pdf_li(const Scene& scene, uint32_t light, const LightSampleContext& ctx, const Vec3f& p_light,
+             const Vec3f& n_light);
+
+// Radiance an area light emits at a point with front normal n towards direction w (unit, away from the
+// surface): its radiance on the front side, zero behind.
+inline Vec3f area_emission(const Scene& scene, uint32_t light, const Vec3f& n, const Vec3f& w) {
+  const auto& a = std::get<AreaLight>(scene.lights[light]);
+  return dot(n, w) > 0 ? a.radiance : Vec3f(0.0f);
+}
+
+}  // namespace candela

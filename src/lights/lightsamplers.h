@@ -1,0 +1,80 @@
+// Light selection: which light a shading point sends its next-event ray to.
+//
+// One interface with sample / pmf twins (pbrt-v4's LightSampler): sample(u, ctx) returns a light and the
+// probability it was chosen with, and pmf(ctx, light) returns that same probability for any light.
+// Failure is an empty optional, never a silent zero. Strategies form a closed set held in a
+// std::variant; adding one means adding an alternative and a name in create_light_sampler.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "core/sampling.h"
+#include "lights/lights.h"
+#include "scene/scene.h"
+
+namespace candela {
+
+struct SampledLight {
+  uint32_t light;
+  float pmf;  // probability of choosing `light` (discrete)
+};
+
+// Every light with equal probability.
+class UniformLightSampler {
+ public:
+  explicit UniformLightSampler(size_t light_count) : n_(uint32_t(light_count)) {}
+  std::optional<SampledLight> sample(float u, const LightSampleContext&) const {
+    if (n_ == 0) return std::nullopt;
+    uint32_t i = std::min(uint32_t(u * float(n_)), n_ - 1);
+    return SampledLight{i, 1.0f / float(n_)};
+  }
+  float pmf(const LightSampleContext&, uint32_t light) const { return light < n_ ? 1.0f / float(n_) : 0.0f; }
+
+ private:
+  uint32_t n_;
+};
+
+// Lights in proportion to emitted power, through an alias table (O(1) per sample).
+class PowerLightSampler {
+ public:
+  explicit PowerLightSampler(const Scene& scene);
+  std::optional<SampledLight> sample(float u, const LightSampleContext&) const {
+    auto s = table_.sample(u);
+    if (!s) return std::nullopt;
+    return SampledLight{s->index, s->pmf};
+  }
+  float pmf(const LightSampleContext&, uint32_t light) const { return table_.pmf(light); }
+
+ private:
+  AliasTable table_;
+};
+
+class LightSampler {
+ public:
+  using Impl = std::variant<UniformLightSampler, PowerLightSampler>;
+  LightSampler(std::string name, Impl impl) : name_(std::move(name)), impl_(std::move(impl)) {}
+
+  // u uniform in [0, 1); ctx is the shading point (strategies that ignore it are cheaper, not wrong).
+  std::optional<SampledLight> sample(float u, const LightSampleContext& ctx) const {
+    return std::visit([&](const auto& s) { return s.sample(u, ctx); }, impl_);
+  }
+  float pmf(const LightSampleContext& ctx, uint32_t light) const {
+    return std::visit([&](const auto& s) { return s.pmf(ctx, light); }, impl_);
+  }
+  const std::string& name() const { return name_; }
+
+ private:
+  std::string name_;
+  Impl impl_;
+};
+
+// The names create_light_sampler accepts, for --help and error messages.
+std::vector<std::string> light_sampler_names();
+// Builds the named strategy for the scene; throws UserError for an unknown name.
+LightSampler create_light_sampler(const std::string& name, const Scene& scene);
+
+}  // namespace candela

@@ -1,0 +1,203 @@
+#include "render/renderer.h"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <unistd.h>
+#include <xmmintrin.h>
+#include <pmmintrin.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "accel/accel.h"
+#include "camera/camera.h"
+#include "core/error.h"
+#include "lights/lightsamplers.h"
+
+namespace candela {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Progress bar with ETA, drawn on stderr by whichever thread finishes a tile (at most every 100 ms).
+class Progress {
+ public:
+  Progress(bool enabled, double time_limit, uint64_t total_work)
+      : enabled_(enabled), time_limit_(time_limit), total_(total_work), start_(Clock::now()) {}
+  void advance(uint64_t work) {
+    uint64_t done = done_.fetch_add(work) + work;
+    if (!enabled_) return;
+    std::unique_lock lock(mutex_, std::try_to_lock);
+    if (!lock.owns_lock()) return;
+    double t = seconds_since(start_);
+    if (t - last_ < 0.1 && done < total_) return;
+    last_ = t;
+    double frac = total_ > 0 ? double(done) / double(total_) : 0.0;
+    if (time_limit_ > 0) frac = std::max(frac, std::min(1.0, t / time_limit_));
+    double eta = frac > 0 ? t * (1 - frac) / frac : 0.0;
+    int filled = int(frac * 30);
+    std::fprintf(stderr, "\r[%-30.*s] %5.1f%%  %6.1fs elapsed  ETA %6.1fs ", filled,
+                 "==============================", 100 * frac, t, eta);
+    std::fflush(stderr);
+  }
+  void finish() {
+    if (enabled_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool enabled_;
+  double time_limit_;
+  uint64_t total_;
+  Clock::time_point start_;
+  std::atomic<uint64_t> done_{0};
+  std::mutex mutex_;
+  double last_ = -1;
+};
+
+void enable_flush_to_zero() {
+  _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+  _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+}
+
+}  // namespace
+
+void validate_options(const RenderOptions& o) {
+  if (o.width <= 0 || o.height <= 0 || o.width > 16384 || o.height > 16384)
+    throw_user_error("--resolution: {}x{} is not a valid image size (1..16384 per side)", o.width, o.height);
+  if (o.spp < 0) throw_user_error("--spp: {} is negative", o.spp);
+  if (!(o.time_seconds >= 0) || !std::isfinite(o.time_seconds)) throw_user_error("--time: {} is not a valid duration", o.time_seconds);
+  if (o.spp == 0 && o.time_seconds == 0) throw_user_error("--spp 0 needs a --time limit");
+  if (o.tile_size < 4 || o.tile_size % 4 != 0 || o.tile_size > 1024)
+    throw_user_error("--tile-size: {} must be a multiple of 4 between 4 and 1024", o.tile_size);
+  if (o.threads < 0) throw_user_error("--threads: {} is negative", o.threads);
+  if (o.max_depth < 0) throw_user_error("--max-depth: {} is negative", o.max_depth);
+  if (o.packet_width != 0 && o.packet_width != 8 && o.packet_width != 16)
+    throw_user_error("--packet: {} must be 8 or 16", o.packet_width);
+}
+
+RenderResult render(const Scene& scene, const RenderOptions& options) {
+  validate_options(options);
+  RenderResult result;
+  const CameraDesc& cam_desc = options.camera.empty() ? scene.cameras.at(0) : scene.cameras[scene.find_camera(options.camera)];
+  result.camera = cam_desc.name;
+  LightSampler light_sampler = create_light_sampler(options.light_sampler, scene);
+  result.light_sampler = light_sampler.name();
+  result.integrator = options.integrator;
+
+  std::optional<tbb::global_control> limit;
+  if (options.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
+
+  auto t_build = Clock::now();
+  Accel accel(scene);
+  result.accel_seconds = seconds_since(t_build);
+
+  Camera camera(cam_desc, options.width, options.height);
+  IntegratorSettings settings;
+  settings.max_depth = options.max_depth;
+  settings.seed = options.seed;
+  settings.packet_width = options.packet_width != 0 ? options.packet_width : (Accel::native_packet_width() >= 16 ? 16 : 8);
+  RenderContext ctx{scene, accel, camera, light_sampler, settings};
+  std::unique_ptr<Integrator> integrator = create_integrator(options.integrator, ctx);
+
+  result.film = Film(options.width, options.height);
+  const std::vector<TileRect> tiles = make_tiles(options.width, options.height, options.tile_size);
+  tbb::enumerable_thread_specific<RayCounters> counters([&] { return RayCounters(scene.lights.size()); });
+
+  const uint64_t pixels = uint64_t(options.width) * uint64_t(options.height);
+  Progress progress(options.progress, options.time_seconds, options.spp > 0 ? pixels * uint64_t(options.spp) : 0);
+  auto t0 = Clock::now();
+  auto out_of_time = [&] { return options.time_seconds > 0 && seconds_since(t0) >= options.time_seconds; };
+  auto cancelled = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
+
+  // Progressive passes of 1, 1, 2, 4, ... samples (at most 16), so a time limit or Ctrl-C stops soon
+  // and an interrupted render still has every pixel sampled about equally.
+  uint32_t done = 0, pass_size = 1;
+  std::atomic<bool> stop{false};
+  while ((options.spp == 0 || done < uint32_t(options.spp)) && !stop) {
+    uint32_t n = pass_size;
+    if (options.spp > 0) n = std::min(n, uint32_t(options.spp) - done);
+    std::atomic<size_t> tiles_done{0};
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, tiles.size(), 1),
+        [&](const tbb::blocked_range<size_t>& range) {
+          enable_flush_to_zero();
+          for (size_t t = range.begin(); t != range.end(); ++t) {
+            if (stop.load(std::memory_order_relaxed)) return;
+            if (cancelled() || out_of_time()) {
+              stop = true;
+              return;
+            }
+            integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
+            tiles_done.fetch_add(1);
+            progress.advance(uint64_t(tiles[t].width()) * uint64_t(tiles[t].height()) * n);
+          }
+        },
+        tbb::simple_partitioner());
+    ++result.passes;
+    if (tiles_done == tiles.size()) done += n;
+    if (pass_size < 16 && result.passes >= 2) pass_size *= 2;
+  }
+  progress.finish();
+  result.render_seconds = seconds_since(t0);
+  result.spp_completed = done;
+  result.interrupted = cancelled();
+  result.counters = RayCounters(scene.lights.size());
+  counters.combine_each([&](const RayCounters& c) { result.counters.merge(c); });
+  return result;
+}
+
+void write_stats_json(const std::string& path, const Scene& scene, const RenderOptions& options,
+                      const RenderResult& r) {
+  nlohmann::json j;
+  const RayCounters& c = r.counters;
+  j["scene"] = scene.source;
+  j["camera"] = r.camera;
+  j["integrator"] = r.integrator;
+  j["light_sampler"] = r.light_sampler;
+  j["resolution"] = {options.width, options.height};
+  j["seed"] = options.seed;
+  j["max_depth"] = options.max_depth;
+  j["spp"] = r.spp_completed;
+  j["samples"] = c.samples;
+  j["passes"] = r.passes;
+  j["interrupted"] = r.interrupted;
+  j["wall_seconds"] = {{"accel_build", r.accel_seconds}, {"render", r.render_seconds}};
+  j["rays"] = {{"camera", c.camera_rays}, {"bounce", c.bounce_rays}, {"shadow", c.shadow_rays}, {"total", c.total_rays()}};
+  j["rays_per_second"] = r.render_seconds > 0 ? double(c.total_rays()) / r.render_seconds : 0.0;
+  j["nonfinite_samples_dropped"] = c.nonfinite;
+  LightCounts lc = count_lights(scene);
+  j["lights"] = {{"total", lc.total()}, {"point", lc.point}, {"spot", lc.spot}, {"area", lc.area}};
+  j["light_selected"] = c.light_selected;
+
+  // Atomic write: temp file in the same directory, then rename.
+  std::filesystem::path target(path);
+  std::filesystem::path tmp = target;
+  tmp += ".tmp-" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp);
+    if (!out) throw_user_error("{}: cannot write the stats file", path);
+    out << j.dump(1) << "\n";
+    if (!out) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw_user_error("{}: cannot write the stats file", path);
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, target, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw_user_error("{}: cannot write the stats file", path);
+  }
+}
+
+}  // namespace candela

@@ -1,0 +1,55 @@
+// The render driver: tiles, progressive passes, time limits, cancellation, progress, and the stats.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "film/film.h"
+#include "integrators/integrator.h"
+#include "scene/scene.h"
+
+namespace candela {
+
+struct RenderOptions {
+  int width = 640, height = 480;
+  int spp = 16;               // samples per pixel to take (0: no limit, --time decides)
+  double time_seconds = 0;    // wall-time limit for the passes (0: none); whichever limit comes first
+  int tile_size = 32;         // pixels; a multiple of 4 (camera packets are 4x4 blocks of the image)
+  int threads = 0;            // 0: all hardware threads
+  uint64_t seed = 0;
+  int max_depth = 5;          // pbrt-v4's maxdepth
+  std::string integrator = "path";
+  std::string light_sampler = "power";
+  std::string camera;         // camera name; empty: the scene's first camera
+  int packet_width = 0;       // 8 or 16; 0: the widest Embree runs natively (16 falls back to 8)
+  bool progress = false;      // draw a progress bar with ETA on stderr
+  const std::atomic<bool>* cancel = nullptr;  // set asynchronously (Ctrl-C): finish running tiles, stop
+};
+
+struct RenderResult {
+  Film film{0, 0};
+  RayCounters counters;
+  uint32_t passes = 0;
+  uint32_t spp_completed = 0;    // samples every pixel has (pixels of an interrupted pass may have more)
+  double accel_seconds = 0;      // BVH build
+  double render_seconds = 0;     // the passes
+  bool interrupted = false;      // stopped by cancel
+  std::string camera;
+  std::string light_sampler, integrator;
+};
+
+// Checks the options and throws UserError naming the bad one.
+void validate_options(const RenderOptions& options);
+
+// Renders `scene` with `options`. Deterministic: the same seed gives a bit-identical film for any
+// thread count and tile size (for a fixed sample count).
+RenderResult render(const Scene& scene, const RenderOptions& options);
+
+// Stats file (--stats): samples, wall time, rays by kind, rays/s, per-light selection counts, dropped
+// non-finite samples. Written atomically.
+void write_stats_json(const std::string& path, const Scene& scene, const RenderOptions& options,
+                      const RenderResult& result);
+
+}  // namespace candela

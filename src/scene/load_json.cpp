@@ -1,0 +1,323 @@
+// Candela's JSON scene description (docs/SCENE_FORMAT.md): cameras, included OBJ/glTF files with a
+// transform each, point/spot/quad lights and render settings, checked strictly (unknown keys and wrong
+// types are errors that name the JSON path, e.g. "scene.json: cameras[0].eye: expected 3 numbers").
+#include <cmath>
+#include <initializer_list>
+#include <set>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "scene/import.h"
+#include "scene/loaders.h"
+
+namespace candela {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr double kDegrees = 3.14159265358979323846 / 180.0;
+
+// Typed access to the JSON tree; every failure names the file and the JSON path.
+class JsonScene {
+ public:
+  JsonScene(const fs::path& path, Scene& scene) : path_(path), file_(path.string()), scene_(scene) {}
+
+  void load() {
+    // Parse
+    const std::string text = import::read_text_file(path_);
+    json root;
+    try {
+      root = json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+    } catch (const json::exception& e) {
+      throw_user_error("{}: {}", file_, import::one_line(e.what()));
+    }
+    if (!root.is_object()) throw_user_error("{}: the top level must be a JSON object", file_);
+    for (const auto& [key, value] : root.items())
+      if (key != "cameras" && key != "include" && key != "lights" && key != "render")
+        throw_user_error("{}: unknown top-level key '{}' (expected cameras, include, lights, render)", file_, key);
+
+    // Everything that lives in this file is checked before any included file is read.
+    if (root.contains("render")) read_render(root["render"], "render");
+    if (root.contains("cameras")) read_cameras(array(root["cameras"], "cameras"), "cameras");
+    std::vector<Light> lights;
+    std::vector<Quad> quads;
+    if (root.contains("lights")) read_lights(array(root["lights"], "lights"), "lights", lights, quads);
+    std::vector<Include> includes;
+    if (root.contains("include")) includes = read_includes(array(root["include"], "include"), "include");
+
+    // Included files, in order
+    for (size_t i = 0; i < includes.size(); ++i) {
+      const Include& inc = includes[i];
+      try {
+        if (inc.gltf) import::append_gltf(scene_, inc.path, inc.to_world);
+        else import::append_obj(scene_, inc.path, inc.to_world);
+      } catch (const UserError& e) {
+        throw_user_error("{}: include[{}]: {}", file_, i, e.what());
+      }
+    }
+
+    // Lights of this file
+    for (const Light& l : lights) scene_.lights.push_back(l);
+    for (size_t i = 0; i < quads.size(); ++i) add_quad(quads[i], i);
+  }
+
+ private:
+  struct Include {
+    fs::path path;
+    bool gltf = false;
+    Transform to_world;
+  };
+  struct Quad {
+    Vec3f corner, edge1, edge2, radiance;
+  };
+
+  fs::path path_;
+  std::string file_;
+  Scene& scene_;
+
+  [[noreturn]] void fail(const std::string& where, const std::string& what) const {
+    throw_user_error("{}: {}: {}", file_, where, what);
+  }
+
+  // ---- Typed values ----
+  static std::string describe(const json& j) {
+    switch (j.type()) {
+      case json::value_t::null: return "null";
+      case json::value_t::boolean: return "a boolean";
+      case json::value_t::string: return "a string";
+      case json::value_t::array: return fmt::format("an array of {}", j.size());
+      case json::value_t::object: return "an object";
+      default: return "a number";
+    }
+  }
+
+  const json& object(const json& j, const std::string& where, std::initializer_list<std::string_view> keys) const {
+    if (!j.is_object()) fail(where, "expected an object, found " + describe(j));
+    for (const auto& [key, value] : j.items()) {
+      bool known = false;
+      for (std::string_view k : keys) known = known || key == k;
+      if (!known) {
+        std::string list;
+        for (std::string_view k : keys) list += (list.empty() ? "" : ", ") + std::string(k);
+        fail(where + "." + key, "unknown key (expected " + list + ")");
+      }
+    }
+    return j;
+  }
+
+  const json& array(const json& j, const std::string& where) const {
+    if (!j.is_array()) fail(where, "expected an array, found " + describe(j));
+    return j;
+  }
+
+  float number(const json& j, const std::string& where) const {
+    if (!j.is_number()) fail(where, "expected a number, found " + describe(j));
+    double v = j.get<double>();
+    if (!std::isfinite(v) || std::abs(v) > 3.0e38) fail(where, "expected a finite number");
+    return float(v);
+  }
+
+  Vec3f vec3(const json& j, const std::string& where) const {
+    if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
+      fail(where, "expected 3 numbers, found " + describe(j));
+    return {number(j[0], where), number(j[1], where), number(j[2], where)};
+  }
+
+  // A colour: one number (grey) or three; no component may be negative.
+  Vec3f color(const json& j, const std::string& where) const {
+    Vec3f c;
+    if (j.is_number()) c = Vec3f(number(j, where));
+    else if (j.is_array() && j.size() == 3) c = vec3(j, where);
+    else fail(where, "expected a number or 3 numbers, found " + describe(j));
+    if (c.x < 0 || c.y < 0 || c.z < 0) fail(where, "must not be negative");
+    return c;
+  }
+
+  std::string string(const json& j, const std::string& where) const {
+    if (!j.is_string()) fail(where, "expected a string, found " + describe(j));
+    std::string s = j.get<std::string>();
+    if (s.empty()) fail(where, "must not be empty");
+    return s;
+  }
+
+  int integer(const json& j, const std::string& where, int min) const {
+    if (!j.is_number()) fail(where, "expected an integer, found " + describe(j));
+    double v = j.get<double>();
+    if (v != std::floor(v) || v < min || v > 1e9)
+      fail(where, fmt::format("expected an integer of at least {}", min));
+    return int(v);
+  }
+
+  static std::string at(const std::string& where, size_t i) { return fmt::format("{}[{}]", where, i); }
+  static std::string dot(const std::string& where, const char* key) { return where + "." + key; }
+
+  // ---- Sections ----
+  void read_render(const json& j, const std::string& where) {
+    object(j, where, {"width", "height", "spp", "max_depth", "integrator", "light_sampler"});
+    RenderSettings& s = scene_.settings;
+    if (j.contains("width")) s.width = integer(j["width"], dot(where, "width"), 1);
+    if (j.contains("height")) s.height = integer(j["height"], dot(where, "height"), 1);
+    if (j.contains("spp")) s.spp = integer(j["spp"], dot(where, "spp"), 1);
+    if (j.contains("max_depth")) s.max_depth = integer(j["max_depth"], dot(where, "max_depth"), 0);
+    if (j.contains("integrator")) s.integrator = string(j["integrator"], dot(where, "integrator"));
+    if (j.contains("light_sampler")) s.light_sampler = string(j["light_sampler"], dot(where, "light_sampler"));
+  }
+
+  void read_cameras(const json& list, const std::string& where) {
+    std::set<std::string> names;
+    for (size_t i = 0; i < list.size(); ++i) {
+      const std::string w = at(where, i);
+      const json& j = object(list[i], w, {"name", "eye", "target", "up", "fov"});
+      CameraDesc c;
+      c.name = j.contains("name") ? string(j["name"], dot(w, "name")) : fmt::format("camera{}", i);
+      if (!names.insert(c.name).second) fail(dot(w, "name"), fmt::format("a camera named '{}' exists already", c.name));
+      if (!j.contains("eye")) fail(w, "missing \"eye\"");
+      if (!j.contains("target")) fail(w, "missing \"target\"");
+      c.eye = vec3(j["eye"], dot(w, "eye"));
+      c.target = vec3(j["target"], dot(w, "target"));
+      if (j.contains("up")) c.up = vec3(j["up"], dot(w, "up"));
+      if (j.contains("fov")) c.vfov_degrees = number(j["fov"], dot(w, "fov"));
+      if (!(c.vfov_degrees > 0 && c.vfov_degrees < 180)) fail(dot(w, "fov"), "must be in (0, 180) degrees");
+      if (length_squared(c.target - c.eye) == 0) fail(w, "eye and target are the same point");
+      if (length_squared(cross(c.target - c.eye, c.up)) == 0) fail(dot(w, "up"), "is parallel to the viewing direction");
+      scene_.cameras.push_back(c);
+    }
+  }
+
+  void read_lights(const json& list, const std::string& where, std::vector<Light>& lights, std::vector<Quad>& quads) const {
+    for (size_t i = 0; i < list.size(); ++i) {
+      const std::string w = at(where, i);
+      if (!list[i].is_object()) fail(w, "expected an object, found " + describe(list[i]));
+      if (!list[i].contains("type")) fail(w, "missing \"type\" (point, spot or quad)");
+      const std::string type = string(list[i]["type"], dot(w, "type"));
+      auto require = [&](const json& j, const char* key) -> const json& {
+        if (!j.contains(key)) fail(w, fmt::format("missing \"{}\"", key));
+        return j[key];
+      };
+      if (type == "point") {
+        const json& j = object(list[i], w, {"type", "position", "intensity"});
+        lights.emplace_back(PointLight{vec3(require(j, "position"), dot(w, "position")),
+                                       color(require(j, "intensity"), dot(w, "intensity"))});
+      } else if (type == "spot") {
+        const json& j = object(list[i], w, {"type", "position", "direction", "target", "intensity", "cone_degrees", "inner_degrees"});
+        SpotLight s;
+        s.position = vec3(require(j, "position"), dot(w, "position"));
+        if (j.contains("direction") == j.contains("target")) fail(w, "give exactly one of \"direction\" and \"target\"");
+        Vec3f d = j.contains("direction") ? vec3(j["direction"], dot(w, "direction"))
+                                          : vec3(j["target"], dot(w, "target")) - s.position;
+        if (length_squared(d) == 0) fail(w, "the spot direction is zero");
+        s.direction = normalize(d);
+        s.intensity = color(require(j, "intensity"), dot(w, "intensity"));
+        float outer = number(require(j, "cone_degrees"), dot(w, "cone_degrees"));
+        if (!(outer > 0 && outer <= 90)) fail(dot(w, "cone_degrees"), "must be in (0, 90] degrees");
+        float inner = j.contains("inner_degrees") ? number(j["inner_degrees"], dot(w, "inner_degrees")) : 0.0f;
+        if (!(inner >= 0 && inner <= outer)) fail(dot(w, "inner_degrees"), "must be in [0, cone_degrees]");
+        s.cos_outer = float(std::cos(double(outer) * kDegrees));
+        s.cos_inner = float(std::cos(double(inner) * kDegrees));
+        lights.emplace_back(s);
+      } else if (type == "quad") {
+        const json& j = object(list[i], w, {"type", "corner", "edge1", "edge2", "radiance"});
+        Quad q;
+        q.corner = vec3(require(j, "corner"), dot(w, "corner"));
+        q.edge1 = vec3(require(j, "edge1"), dot(w, "edge1"));
+        q.edge2 = vec3(require(j, "edge2"), dot(w, "edge2"));
+        q.radiance = color(require(j, "radiance"), dot(w, "radiance"));
+        if (length_squared(cross(q.edge1, q.edge2)) == 0) fail(w, "edge1 and edge2 span no area");
+        quads.push_back(q);
+      } else {
+        fail(dot(w, "type"), fmt::format("unknown light type '{}' (expected point, spot or quad)", type));
+      }
+    }
+  }
+
+  Transform read_transform(const json& j, const std::string& where) const {
+    object(j, where, {"translate", "rotate", "scale"});
+    Transform t;
+    if (j.contains("translate")) t = Transform::translate(vec3(j["translate"], dot(where, "translate")));
+    if (j.contains("rotate")) {
+      const std::string w = dot(where, "rotate");
+      const json& r = object(j["rotate"], w, {"axis", "degrees"});
+      if (!r.contains("axis") || !r.contains("degrees")) fail(w, "needs \"axis\" and \"degrees\"");
+      Vec3f axis = vec3(r["axis"], dot(w, "axis"));
+      if (length_squared(axis) == 0) fail(dot(w, "axis"), "must not be zero");
+      t = t * Transform::rotate_axis(axis, number(r["degrees"], dot(w, "degrees")));
+    }
+    if (j.contains("scale")) {
+      const std::string w = dot(where, "scale");
+      const json& s = j["scale"];
+      Vec3f v;
+      if (s.is_number()) v = Vec3f(number(s, w));
+      else if (s.is_array() && s.size() == 3) v = vec3(s, w);
+      else fail(w, "expected a number or 3 numbers, found " + describe(s));
+      if (v.x == 0 || v.y == 0 || v.z == 0) fail(w, "must not be zero");
+      t = t * Transform::scale(v);
+    }
+    return t;
+  }
+
+  Transform read_matrix(const json& j, const std::string& where) const {
+    if (!j.is_array() || j.size() != 16) fail(where, "expected 16 numbers (row-major 4x4), found " + describe(j));
+    float m[16];
+    for (size_t k = 0; k < 16; ++k) m[k] = number(j[k], where);
+    if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1) fail(where, "the last row must be 0 0 0 1 (affine)");
+    Transform t;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) t.m[r][c] = m[4 * r + c];
+    return t;
+  }
+
+  std::vector<Include> read_includes(const json& list, const std::string& where) const {
+    std::vector<Include> out;
+    for (size_t i = 0; i < list.size(); ++i) {
+      const std::string w = at(where, i);
+      const json& j = object(list[i], w, {"file", "transform", "matrix"});
+      if (!j.contains("file")) fail(w, "missing \"file\"");
+      Include inc;
+      fs::path p(string(j["file"], dot(w, "file")));
+      inc.path = p.is_absolute() ? p : path_.parent_path() / p;
+      const std::string ext = import::lower_extension(inc.path);
+      if (ext == ".gltf" || ext == ".glb") inc.gltf = true;
+      else if (ext != ".obj") fail(dot(w, "file"), fmt::format("'{}': can include .obj, .gltf and .glb files only", p.string()));
+      if (j.contains("transform") && j.contains("matrix")) fail(w, "give \"transform\" or \"matrix\", not both");
+      if (j.contains("transform")) inc.to_world = read_transform(j["transform"], dot(w, "transform"));
+      if (j.contains("matrix")) inc.to_world = read_matrix(j["matrix"], dot(w, "matrix"));
+      out.push_back(std::move(inc));
+    }
+    return out;
+  }
+
+  // A one-sided emitter of two triangles; the front normal is cross(edge1, edge2).
+  void add_quad(const Quad& q, size_t i) {
+    Material m;
+    m.name = fmt::format("quad light {}", i);
+    m.base_color = Vec3f(0.0f);  // a pure emitter: reflects nothing
+    m.emission = q.radiance;
+    scene_.materials.push_back(m);
+    Mesh mesh;
+    mesh.name = fmt::format("quad light {}", i);
+    mesh.positions = {q.corner, q.corner + q.edge1, q.corner + q.edge1 + q.edge2, q.corner + q.edge2};
+    mesh.indices = {0, 1, 2, 0, 2, 3};
+    mesh.material = uint32_t(scene_.materials.size() - 1);
+    scene_.meshes.push_back(std::move(mesh));
+  }
+};
+
+}  // namespace
+
+Scene load_json_scene(const fs::path& path) {
+  Scene scene;
+  scene.source = path.string();
+  JsonScene(path, scene).load();
+  // One light per connected emissive surface for every mesh, including the primitives of included glTF
+  // files (load_gltf makes each primitive one light; see docs/SCENE_FORMAT.md).
+  finalize_scene(scene, /*one_light_per_mesh=*/false);
+  return scene;
+}
+
+}  // namespace candela
