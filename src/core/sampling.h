@@ -41,25 +41,44 @@ constexpr uint32_t reverse_bits32(uint32_t v) {
   return (v >> 16) | (v << 16);
 }
 
-// Nested uniform (Owen) scramble of a 32-bit fixed-point value: each bit is flipped by a hash of the
-// bits above it (Burley 2020, built on Laine & Karras 2011).
-constexpr uint32_t owen_scramble(uint32_t x, uint32_t seed) {
-  x = reverse_bits32(x);
+// Laine & Karras 2011 hash-based permutation, as improved by Burley 2020: each output bit depends only on
+// the input bits at or below it.
+constexpr uint32_t laine_karras_permutation(uint32_t x, uint32_t seed) {
   x += seed;
   x ^= x * 0x6c50b47cu;
   x ^= x * 0xb82f1e52u;
   x ^= x * 0xc7afe638u;
   x ^= x * 0x8d22f6e6u;
-  return reverse_bits32(x);
+  return x;
 }
 
-// First two dimensions of the Sobol sequence as 32-bit fixed point.
+// Nested uniform (Owen) scramble of a 32-bit fixed-point value: each bit is flipped by a hash of the
+// bits above it (Burley 2020).
+constexpr uint32_t owen_scramble(uint32_t x, uint32_t seed) {
+  return reverse_bits32(laine_karras_permutation(reverse_bits32(x), seed));
+}
+
+// First two dimensions of the Sobol sequence as 32-bit fixed point. Dimension 0 is the van der Corput
+// sequence (bit reversal); dimension 1 is XOR-linear in the index bits and is evaluated byte by byte
+// from a table of its generator matrix.
 constexpr uint32_t sobol_dim0(uint32_t i) { return reverse_bits32(i); }
-constexpr uint32_t sobol_dim1(uint32_t i) {
+constexpr uint32_t sobol_dim1_reference(uint32_t i) {
   uint32_t r = 0;
   for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
     if (i & 1) r ^= v;
   return r;
+}
+struct SobolDim1Table {
+  uint32_t t[4][256] = {};
+  constexpr SobolDim1Table() {
+    for (int b = 0; b < 4; ++b)
+      for (uint32_t v = 0; v < 256; ++v) t[b][v] = sobol_dim1_reference(v << (8 * b));
+  }
+};
+inline constexpr SobolDim1Table kSobolDim1{};
+constexpr uint32_t sobol_dim1(uint32_t i) {
+  return kSobolDim1.t[0][i & 0xff] ^ kSobolDim1.t[1][(i >> 8) & 0xff] ^ kSobolDim1.t[2][(i >> 16) & 0xff] ^
+         kSobolDim1.t[3][i >> 24];
 }
 inline float fixed_to_float(uint32_t x) { return std::min(float(x) * 0x1p-32f, kOneMinusEpsilon); }
 
@@ -70,17 +89,28 @@ class Sampler {
   Sampler(uint64_t seed, uint32_t px, uint32_t py, uint32_t sample_index, uint32_t first_dimension = 0)
       : pixel_hash_(hash_values(seed, px, py)), index_(sample_index), dimension_(first_dimension) {}
 
-  float get1d() { return get2d().x; }
+  // The first coordinate of the dimension slot get2d() would use (same value, half the work).
+  float get1d() {
+    uint64_t h = hash_combine(pixel_hash_, dimension_++);
+    uint32_t i = shuffled_index(uint32_t(h));
+    return fixed_to_float(reverse_bits32(laine_karras_permutation(i, uint32_t(h >> 32))));
+  }
   Vec2f get2d() {
     uint64_t h = hash_combine(pixel_hash_, dimension_++);
-    uint32_t i = owen_scramble(index_, uint32_t(h));
-    return {fixed_to_float(owen_scramble(sobol_dim0(i), uint32_t(h >> 32))),
+    uint32_t i = shuffled_index(uint32_t(h));
+    // owen_scramble(sobol_dim0(i)) without the two bit reversals that cancel.
+    return {fixed_to_float(reverse_bits32(laine_karras_permutation(i, uint32_t(h >> 32)))),
             fixed_to_float(owen_scramble(sobol_dim1(i), uint32_t(mix64(h))))};
   }
   uint32_t dimension() const { return dimension_; }
   void set_dimension(uint32_t d) { dimension_ = d; }
 
  private:
+  // Owen-scrambling the index shuffles the sequence while keeping each aligned power-of-two block of
+  // indices a block (Burley 2020, sec. 4). Keeping the low 24 bits keeps that for up to 2^24 samples per
+  // pixel.
+  uint32_t shuffled_index(uint32_t seed) const { return owen_scramble(index_, seed) & 0xffffffu; }
+
   uint64_t pixel_hash_;
   uint32_t index_;
   uint32_t dimension_;

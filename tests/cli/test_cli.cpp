@@ -169,7 +169,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"compare_missing", nullptr, nullptr, "compare a.exr b.exr", "a.exr"},
         BadInput{"compare_garbage", "g.exr", "garbage", "compare g.exr g.exr", "g.exr"},
         BadInput{"no_subcommand", nullptr, nullptr, "", "subcommand"}),
-    [](const auto& info) { return std::string(info.param.name); });
+    [](const auto& param_info) { return std::string(param_info.param.name); });
 
 // Ctrl-C during a time-limited render: the images are written with what was rendered, exit code 130.
 TEST(Cli, InterruptWritesWhatWasRendered) {

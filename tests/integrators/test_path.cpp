@@ -77,8 +77,8 @@ INSTANTIATE_TEST_SUITE_P(Samplers, FurnaceTest,
                                            FurnaceCase{"uniform", 5}, FurnaceCase{"uniform", 1000},
                                            FurnaceCase{"power", 0}, FurnaceCase{"power", 1}, FurnaceCase{"power", 2},
                                            FurnaceCase{"power", 5}, FurnaceCase{"power", 1000}),
-                         [](const auto& info) {
-                           return std::string(info.param.sampler) + "_depth" + std::to_string(info.param.max_depth);
+                         [](const auto& param_info) {
+                           return std::string(param_info.param.sampler) + "_depth" + std::to_string(param_info.param.max_depth);
                          });
 
 // The built-in building has area, point and spot lights behind walls: the image mean may not depend

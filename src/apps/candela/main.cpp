@@ -11,6 +11,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "core/error.h"
 #include "film/compare.h"
@@ -69,7 +70,7 @@ struct RenderArgs {
   std::string stats;
   float exposure = 0;
   RenderOptions options;
-  int spp = -1;
+  std::optional<int> spp;
 };
 
 int run_render(RenderArgs& a) {
@@ -85,7 +86,7 @@ int run_render(RenderArgs& a) {
     o.width = scene.settings.width.value_or(o.width);
     o.height = scene.settings.height.value_or(o.height);
   }
-  if (a.spp >= 0) o.spp = a.spp;
+  if (a.spp) o.spp = *a.spp;
   else if (o.time_seconds > 0) o.spp = 0;
   else o.spp = scene.settings.spp.value_or(o.spp);
   validate_options(o);
