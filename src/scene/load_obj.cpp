@@ -211,8 +211,6 @@ void append_obj(Scene& scene, const fs::path& path, const Transform& to_world) {
     for (const fs::path& m : mtl_reader.missing) names += (names.empty() ? "" : ", ") + m.string();
     throw_user_error("{}: material library not found: {}", file, names.empty() ? "(unnamed)" : names);
   }
-  if (!err.empty()) print_warnings(file, err);
-  if (!warn_text.empty()) print_warnings(file, warn_text);
 
   const size_t num_positions = attrib.vertices.size() / 3;
   const size_t num_normals = attrib.normals.size() / 3;
@@ -338,6 +336,10 @@ void append_obj(Scene& scene, const fs::path& path, const Transform& to_world) {
       scene.meshes.push_back(std::move(b.mesh));
     }
   }
+
+  // The reader's remarks, once the file has proved usable (out-of-range indices threw above).
+  if (!err.empty()) print_warnings(file, err);
+  if (!warn_text.empty()) print_warnings(file, warn_text);
 }
 
 }  // namespace import
