@@ -65,6 +65,26 @@ class LightSampler {
   float pmf(const LightSampleContext& ctx, uint32_t light) const {
     return std::visit([&](const auto& s) { return s.pmf(ctx, light); }, impl_);
   }
+
+  // Context-free twins, for choosing where light paths start (BDPT, VPLs): strategies whose choice
+  // depends on the shading point provide sample_emitter / pmf_emitter; the others use their
+  // sample / pmf with an empty context.
+  std::optional<SampledLight> sample_emitter(float u) const {
+    return std::visit(
+        [&](const auto& s) {
+          if constexpr (requires { s.sample_emitter(u); }) return s.sample_emitter(u);
+          else return s.sample(u, LightSampleContext{});
+        },
+        impl_);
+  }
+  float pmf_emitter(uint32_t light) const {
+    return std::visit(
+        [&](const auto& s) {
+          if constexpr (requires { s.pmf_emitter(light); }) return s.pmf_emitter(light);
+          else return s.pmf(LightSampleContext{}, light);
+        },
+        impl_);
+  }
   const std::string& name() const { return name_; }
 
  private:

@@ -115,7 +115,9 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   const uint64_t pixels = uint64_t(options.width) * uint64_t(options.height);
   Progress progress(options.progress, options.time_seconds, options.spp > 0 ? pixels * uint64_t(options.spp) : 0);
   auto t0 = Clock::now();
-  auto out_of_time = [&] { return options.time_seconds > 0 && seconds_since(t0) >= options.time_seconds; };
+  double callback_seconds = 0;  // time spent in on_pass, excluded from the time limit and the stats
+  auto elapsed = [&] { return seconds_since(t0) - callback_seconds; };
+  auto out_of_time = [&] { return options.time_seconds > 0 && elapsed() >= options.time_seconds; };
   auto cancelled = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
 
   // Progressive passes of 1, 1, 2, 4, ... samples (at most 16), so a time limit or Ctrl-C stops soon
@@ -145,9 +147,14 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     ++result.passes;
     if (tiles_done == tiles.size()) done += n;
     if (pass_size < 16 && result.passes >= 2) pass_size *= 2;
+    if (options.on_pass) {
+      auto t_cb = Clock::now();
+      options.on_pass(result.film, done, elapsed());
+      callback_seconds += seconds_since(t_cb);
+    }
   }
   progress.finish();
-  result.render_seconds = seconds_since(t0);
+  result.render_seconds = elapsed();
   result.spp_completed = done;
   result.interrupted = cancelled();
   result.counters = RayCounters(scene.lights.size());

@@ -26,6 +26,10 @@ struct RenderOptions {
   int packet_width = 0;       // 8 or 16; 0: the widest Embree runs natively (16 falls back to 8)
   bool progress = false;      // draw a progress bar with ETA on stderr
   const std::atomic<bool>* cancel = nullptr;  // set asynchronously (Ctrl-C): finish running tiles, stop
+  // Called after every pass (on the calling thread) with the film so far, the samples every pixel has
+  // and the seconds since the passes began; the time spent inside the callback is not counted. For
+  // error-over-time curves and checkpoints.
+  std::function<void(const Film& film, uint32_t spp, double seconds)> on_pass;
 };
 
 struct RenderResult {

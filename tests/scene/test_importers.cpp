@@ -906,7 +906,7 @@ TEST(Obj, Errors) {
   expect_user_error([&] { load_obj(dir / "flat.obj"); }, {"flat.obj", "degenerate"});
 
   write_file(dir / "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
-  expect_user_error([&] { load_obj(dir / "range.obj"); }, {"range.obj"});
+  expect_user_error([&] { load_obj(dir / "range.obj"); }, {"range.obj", "vertex 9"});
 
   write_file(dir / "notex.mtl", "newmtl a\nKd 1 1 1\nKe 1 1 1\nmap_Kd missing.png\n");
   write_file(dir / "notex.obj", "mtllib notex.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n");

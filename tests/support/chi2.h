@@ -132,8 +132,10 @@ inline Chi2Result chi2_test(std::span<const double> observed, std::span<const do
   }
   std::ostringstream why;
   auto cell_name = [&](size_t i) {
-    if (i >= size_t(rows) * size_t(cols)) return std::string("[no sample]");
-    return "(" + std::to_string(i / size_t(cols)) + ", " + std::to_string(i % size_t(cols)) + ")";
+    char buf[64];
+    if (i >= size_t(rows) * size_t(cols)) std::snprintf(buf, sizeof buf, "[no sample]");
+    else std::snprintf(buf, sizeof buf, "(%zu, %zu)", i / size_t(cols), i % size_t(cols));
+    return std::string(buf);
   };
   std::vector<size_t> order(obs.size());
   std::iota(order.begin(), order.end(), size_t(0));
