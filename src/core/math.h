@@ -129,8 +129,8 @@ struct Transform {
     return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
            m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
   }
-  // Transforms a normal by the inverse transpose of the linear part (cofactor matrix; the scale is
-  // irrelevant because callers normalise).
+  // Transforms a normal by the cofactor matrix of the linear part, det * inverse transpose: callers
+  // normalise, and must negate the result when det3() < 0 to keep the normal on the same side.
   Vec3f normal(const Vec3f& n) const {
     float c[3][3];
     for (int i = 0; i < 3; ++i)

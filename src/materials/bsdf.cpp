@@ -6,7 +6,8 @@ namespace candela {
 
 Vec3f lookup_texture(const Texture& tex, Vec2f uv) {
   if (tex.width <= 0 || tex.height <= 0) return Vec3f(1.0f);
-  float x = uv.x * float(tex.width) - 0.5f, y = uv.y * float(tex.height) - 0.5f;
+  // v = 1 is the top row (row 0).
+  float x = uv.x * float(tex.width) - 0.5f, y = (1 - uv.y) * float(tex.height) - 0.5f;
   float fx = std::floor(x), fy = std::floor(y);
   float tx = x - fx, ty = y - fy;
   auto wrap = [](long i, int n) { long m = i % n; return int(m < 0 ? m + n : m); };

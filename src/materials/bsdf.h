@@ -57,7 +57,8 @@ float ggx_g1(const Vec3f& w, float alpha);
 // Visible-normal sampling (Heitz 2018), wo in the upper hemisphere; density D_wo(wm) = G1 D |wo.wm| / wo.z.
 Vec3f ggx_sample_visible_normal(const Vec3f& wo, float alpha, Vec2f u);
 
-// Texture lookup with bilinear filtering and wrap-around (repeat) addressing; uv as in glTF (v down).
+// Texture lookup with bilinear filtering and wrap-around (repeat) addressing; uv in the OBJ convention
+// (v = 0 at the bottom of the image, v = 1 at its top row).
 Vec3f lookup_texture(const Texture& tex, Vec2f uv);
 
 }  // namespace candela

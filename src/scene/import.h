@@ -14,7 +14,7 @@
 #include "core/math.h"
 #include "scene/scene.h"
 
-namespace candela::import {
+namespace candela::importers {
 
 // Appends the OBJ file's contents (meshes in world space after `to_world`) to `scene`. Material and
 // texture indices are offset past the ones already in `scene`. Throws UserError naming the file.
@@ -52,4 +52,4 @@ void warn(const std::string& what);
 //    emitting side) stays on the same side of the surface (glTF 2.0 spec, 3.7.4 "Transformations").
 void transform_mesh(Mesh& mesh, const Transform& xf, const std::string& file);
 
-}  // namespace candela::import
+}  // namespace candela::importers

@@ -141,24 +141,22 @@ class GltfImporter {
 
   // ---- Reading the file ----
   void load_model() {
-    require_regular_file_or_throw();
+    importers::require_regular_file(path_);
     tinygltf::TinyGLTF loader;
     std::string err, warn_text;
-    const bool binary = import::lower_extension(path_) == ".glb";
+    const bool binary = importers::lower_extension(path_) == ".glb";
     bool ok = binary ? loader.LoadBinaryFromFile(&model_, &err, &warn_text, file_)
                      : loader.LoadASCIIFromFile(&model_, &err, &warn_text, file_);
     if (!ok) {
-      std::string message = err.empty() ? "cannot be parsed as glTF" : import::one_line(err);
-      if (!warn_text.empty()) message += " (warnings: " + import::one_line(warn_text) + ")";
+      std::string message = err.empty() ? "cannot be parsed as glTF" : importers::one_line(err);
+      if (!warn_text.empty()) message += " (warnings: " + importers::one_line(warn_text) + ")";
       throw_user_error("{}: {}", file_, message);
     }
-    if (!err.empty()) import::warn(fmt::format("{}: {}", file_, import::one_line(err)));
-    if (!warn_text.empty()) import::warn(fmt::format("{}: {}", file_, import::one_line(warn_text)));
+    if (!err.empty()) importers::warn(fmt::format("{}: {}", file_, importers::one_line(err)));
+    if (!warn_text.empty()) importers::warn(fmt::format("{}: {}", file_, importers::one_line(warn_text)));
     material_index_.assign(model_.materials.size(), -1);
     texture_index_.assign(model_.images.size(), -1);
   }
-
-  void require_regular_file_or_throw() const { import::require_regular_file(path_); }
 
   // A file may only be read by a loader that implements every extension it requires (glTF 2.0, 3.12).
   void check_required_extensions() const {
@@ -224,7 +222,7 @@ class GltfImporter {
     // Base colour textures are sRGB-encoded (glTF 2.0, 3.9.2); rows are stored top row first.
     auto channel = [&](size_t texel, int c) -> float {
       const size_t at = (texel * size_t(comps) + size_t(c)) * size_t(bytes);
-      if (bytes == 1) return import::srgb8_to_linear(img.image[at]);
+      if (bytes == 1) return importers::srgb8_to_linear(img.image[at]);
       uint16_t u;
       std::memcpy(&u, &img.image[at], 2);
       double x = u / 65535.0;
@@ -363,6 +361,7 @@ class GltfImporter {
         continue;
       }
       Mesh mesh;
+      mesh.one_light = true;  // each emissive glTF primitive is one light, connected or not
       mesh.name = gmesh.primitives.size() > 1 ? fmt::format("{}/{}", label, pi) : label;
       const std::string what = fmt::format("mesh '{}'", mesh.name);
 
@@ -410,7 +409,7 @@ class GltfImporter {
       }
 
       mesh.material = material(prim.material);
-      import::transform_mesh(mesh, world, file_);
+      importers::transform_mesh(mesh, world, file_);
       scene_.meshes.push_back(std::move(mesh));
     }
   }
@@ -472,35 +471,35 @@ class GltfImporter {
 
   void print_summary_warnings() const {
     if (skipped_primitives_)
-      import::warn(fmt::format("{}: skipped {} primitives that are not triangle lists (mode 4)", file_, skipped_primitives_));
+      importers::warn(fmt::format("{}: skipped {} primitives that are not triangle lists (mode 4)", file_, skipped_primitives_));
     if (skipped_directional_)
-      import::warn(fmt::format("{}: skipped {} directional lights (not supported)", file_, skipped_directional_));
+      importers::warn(fmt::format("{}: skipped {} directional lights (not supported)", file_, skipped_directional_));
     if (skipped_orthographic_)
-      import::warn(fmt::format("{}: skipped {} orthographic cameras (not supported)", file_, skipped_orthographic_));
+      importers::warn(fmt::format("{}: skipped {} orthographic cameras (not supported)", file_, skipped_orthographic_));
     if (ignored_range_)
-      import::warn(fmt::format("{}: ignored the range of {} lights (falloff is inverse-square)", file_, ignored_range_));
+      importers::warn(fmt::format("{}: ignored the range of {} lights (falloff is inverse-square)", file_, ignored_range_));
     if (!ignored_features_.empty()) {
       std::string list;
       for (const std::string& f : ignored_features_) list += (list.empty() ? "" : ", ") + f;
-      import::warn(fmt::format("{}: ignored {}", file_, list));
+      importers::warn(fmt::format("{}: ignored {}", file_, list));
     }
   }
 };
 
 }  // namespace
 
-namespace import {
+namespace importers {
 
 void append_gltf(Scene& scene, const fs::path& path, const Transform& to_world) {
   GltfImporter(scene, path).run(to_world);
 }
 
-}  // namespace import
+}  // namespace importers
 
 Scene load_gltf(const fs::path& path) {
   Scene scene;
   scene.source = path.string();
-  import::append_gltf(scene, path, Transform{});
+  importers::append_gltf(scene, path, Transform{});
   finalize_scene(scene, /*one_light_per_mesh=*/true);
   return scene;
 }

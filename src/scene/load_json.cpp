@@ -30,12 +30,12 @@ class JsonScene {
 
   void load() {
     // Parse
-    const std::string text = import::read_text_file(path_);
+    const std::string text = importers::read_text_file(path_);
     json root;
     try {
       root = json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
     } catch (const json::exception& e) {
-      throw_user_error("{}: {}", file_, import::one_line(e.what()));
+      throw_user_error("{}: {}", file_, importers::one_line(e.what()));
     }
     if (!root.is_object()) throw_user_error("{}: the top level must be a JSON object", file_);
     for (const auto& [key, value] : root.items())
@@ -55,8 +55,8 @@ class JsonScene {
     for (size_t i = 0; i < includes.size(); ++i) {
       const Include& inc = includes[i];
       try {
-        if (inc.gltf) import::append_gltf(scene_, inc.path, inc.to_world);
-        else import::append_obj(scene_, inc.path, inc.to_world);
+        if (inc.gltf) importers::append_gltf(scene_, inc.path, inc.to_world);
+        else importers::append_obj(scene_, inc.path, inc.to_world);
       } catch (const UserError& e) {
         throw_user_error("{}: include[{}]: {}", file_, i, e.what());
       }
@@ -281,7 +281,7 @@ class JsonScene {
       Include inc;
       fs::path p(string(j["file"], dot(w, "file")));
       inc.path = p.is_absolute() ? p : path_.parent_path() / p;
-      const std::string ext = import::lower_extension(inc.path);
+      const std::string ext = importers::lower_extension(inc.path);
       if (ext == ".gltf" || ext == ".glb") inc.gltf = true;
       else if (ext != ".obj") fail(dot(w, "file"), fmt::format("'{}': can include .obj, .gltf and .glb files only", p.string()));
       if (j.contains("transform") && j.contains("matrix")) fail(w, "give \"transform\" or \"matrix\", not both");

@@ -142,8 +142,8 @@ Texture load_texture_file(const fs::path& path, const std::string& referrer) {
     if (!data) throw_user_error("{}: texture '{}': {}", referrer, p, stbi_failure_reason());
     tex.texels.resize(size_t(w) * size_t(h));
     for (size_t i = 0; i < tex.texels.size(); ++i)
-      tex.texels[i] = {import::srgb8_to_linear(data[3 * i]), import::srgb8_to_linear(data[3 * i + 1]),
-                       import::srgb8_to_linear(data[3 * i + 2])};
+      tex.texels[i] = {importers::srgb8_to_linear(data[3 * i]), importers::srgb8_to_linear(data[3 * i + 1]),
+                       importers::srgb8_to_linear(data[3 * i + 2])};
     stbi_image_free(data);
   }
   tex.width = w;
@@ -178,18 +178,18 @@ void print_warnings(const std::string& file, const std::string& text) {
   while (std::getline(in, line)) {
     if (line.empty() || line == "\r") continue;
     if (shown < 3) {
-      import::warn(fmt::format("{}: {}", file, import::one_line(line)));
+      importers::warn(fmt::format("{}: {}", file, importers::one_line(line)));
       ++shown;
     } else {
       ++more;
     }
   }
-  if (more > 0) import::warn(fmt::format("{}: {} more warnings from the OBJ reader", file, more));
+  if (more > 0) importers::warn(fmt::format("{}: {} more warnings from the OBJ reader", file, more));
 }
 
 }  // namespace
 
-namespace import {
+namespace importers {
 
 void append_obj(Scene& scene, const fs::path& path, const Transform& to_world) {
   const std::string file = path.string();
@@ -342,12 +342,12 @@ void append_obj(Scene& scene, const fs::path& path, const Transform& to_world) {
   if (!warn_text.empty()) print_warnings(file, warn_text);
 }
 
-}  // namespace import
+}  // namespace importers
 
 Scene load_obj(const fs::path& path) {
   Scene scene;
   scene.source = path.string();
-  import::append_obj(scene, path, Transform{});
+  importers::append_obj(scene, path, Transform{});
   finalize_scene(scene, /*one_light_per_mesh=*/false);
   return scene;
 }

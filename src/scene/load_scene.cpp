@@ -14,7 +14,7 @@
 
 namespace candela {
 
-namespace import {
+namespace importers {
 
 std::string lower_extension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
@@ -86,15 +86,15 @@ void transform_mesh(Mesh& mesh, const Transform& xf, const std::string& file) {
     for (size_t i = 0; i + 2 < mesh.indices.size(); i += 3) std::swap(mesh.indices[i + 1], mesh.indices[i + 2]);
 }
 
-}  // namespace import
+}  // namespace importers
 
 Scene load_scene(const std::string& path) {
   static constexpr std::string_view kBuiltin = "builtin:";
   if (path.compare(0, kBuiltin.size(), kBuiltin) == 0) return builtin_scene(path.substr(kBuiltin.size()));
 
   const std::filesystem::path p(path);
-  import::require_regular_file(p);
-  const std::string ext = import::lower_extension(p);
+  importers::require_regular_file(p);
+  const std::string ext = importers::lower_extension(p);
   if (ext == ".obj") return load_obj(p);
   if (ext == ".gltf" || ext == ".glb") return load_gltf(p);
   if (ext == ".json") return load_json_scene(p);

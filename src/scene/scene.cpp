@@ -116,7 +116,7 @@ void build_area_lights(Scene& scene, bool one_light_per_mesh) {
 
     // Components: triangles sharing a vertex position belong to one light.
     std::vector<uint32_t> component(nt, 0);
-    if (!one_light_per_mesh) {
+    if (!one_light_per_mesh && !mesh.one_light) {
       UnionFind uf(nt);
       std::unordered_map<Vec3f, uint32_t, PositionHash> first_triangle_at;
       for (uint32_t t = 0; t < nt; ++t)

@@ -20,7 +20,7 @@ namespace candela {
 struct Texture {
   std::string name;
   int width = 0, height = 0;
-  std::vector<Vec3f> texels;  // linear RGB, row 0 at the top of the image (v = 1 in glTF's flip)
+  std::vector<Vec3f> texels;  // linear RGB, row 0 at the top of the image (texture coordinate v = 1)
 };
 
 enum class MaterialType : uint8_t {
@@ -44,9 +44,12 @@ struct Mesh {
   std::string name;
   std::vector<Vec3f> positions;  // capacity is kept one larger than size (Embree reads 16 bytes per vertex)
   std::vector<Vec3f> normals;    // per vertex, optional (empty: geometric normals)
-  std::vector<Vec2f> uvs;        // per vertex, optional
+  std::vector<Vec2f> uvs;        // per vertex, optional; OBJ convention: (0, 0) is the image's bottom left
   std::vector<uint32_t> indices;  // three per triangle
   uint32_t material = 0;
+  // Emissive meshes: true makes the whole mesh one area light (glTF primitives); false splits it into
+  // one light per connected component (OBJ objects).
+  bool one_light = false;
   // For emissive meshes: the area light each triangle belongs to (index into Scene::lights). Empty
   // otherwise.
   std::vector<uint32_t> triangle_light;
@@ -136,7 +139,8 @@ inline float triangle_area(const Mesh& m, size_t tri) {
 // ---- Building scenes (used by every loader) ----
 
 // Turns every emissive mesh into area lights, one per connected component of triangles sharing
-// vertices (positions compared exactly) unless `one_light_per_mesh` (glTF: each primitive is one light).
+// vertices (positions compared exactly) unless `one_light_per_mesh` or the mesh's `one_light` is set
+// (glTF: each primitive is one light).
 // Fills Mesh::triangle_light, Scene::area_triangles and area_cdf. Called by finalize_scene.
 void build_area_lights(Scene& scene, bool one_light_per_mesh);
 

@@ -991,13 +991,12 @@ TEST(Json, IncludesLightsCamerasSettings) {
   const Mesh& qm = s.meshes[quad->mesh];
   for (size_t t = 0; t < qm.triangle_count(); ++t) EXPECT_VEC3_NEAR(geometric_normal(qm, t), Vec3f(0, -1, 0), 1e-6f);
 
-  // Counts. Area lights: 2 OBJ lamps + 1 quad + the glTF emitters. A JSON scene is finalized with one
-  // light per connected component for every mesh, so each of the two glTF emitter primitives (two
-  // disconnected triangles each) gives 2 lights here, not 1 as load_gltf does (docs/SCENE_FORMAT.md).
+  // Counts. Area lights: 2 OBJ lamps + 1 quad + the 2 glTF emitter primitives: each primitive stays
+  // one light (Mesh::one_light) although its two triangles are disconnected, as in load_gltf.
   const LightCounts c = count_lights(s);
   EXPECT_EQ(c.point, 2u);
   EXPECT_EQ(c.spot, 2u);
-  EXPECT_EQ(c.area, 2u + 1u + 4u);
+  EXPECT_EQ(c.area, 2u + 1u + 2u);
 }
 
 TEST(Json, Errors) {
