@@ -3,6 +3,7 @@
 #include "film/image.h"
 
 #include "core/error.h"
+#include "core/files.h"
 
 #include <OpenEXR/Iex.h>
 #include <OpenEXR/ImfChannelList.h>
@@ -86,39 +87,6 @@ struct FileDescriptor {
   }
   int release() { return std::exchange(fd, -1); }
 };
-
-// Writes bytes to a temporary file next to path, fsyncs it and renames it over path. On failure the
-// temporary is removed and the error thrown.
-void write_file_atomic(const fs::path& path, const Bytes& bytes) {
-  static std::atomic<unsigned> counter{0};
-  const fs::path tmp =
-      path.parent_path() / fmt::format(".{}.tmp-{}-{}", path.filename().string(), ::getpid(), counter++);
-  FileDescriptor file{::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666)};
-  if (file.fd < 0) fail_errno(errno);
-  auto fail_and_remove = [&](int err) {
-    if (file.fd >= 0) ::close(file.release());
-    ::unlink(tmp.c_str());
-    fail_errno(err);
-  };
-
-  // Write everything, retrying short writes and interrupts
-  const char* p = bytes.data();
-  std::size_t left = bytes.size();
-  while (left > 0) {
-    ssize_t n = ::write(file.fd, p, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      fail_and_remove(errno);
-    }
-    p += n;
-    left -= std::size_t(n);
-  }
-
-  // Make the data durable before the rename makes it visible
-  if (::fsync(file.fd) != 0) fail_and_remove(errno);
-  if (::close(file.release()) != 0) fail_and_remove(errno);
-  if (::rename(tmp.c_str(), path.c_str()) != 0) fail_and_remove(errno);
-}
 
 // The whole content of a regular file.
 Bytes read_file(const fs::path& path) {
@@ -371,14 +339,15 @@ std::size_t write_image(const fs::path& path, const Image& img, const ImageWrite
       ++replaced;
     }
 
+  Bytes bytes;
   try {
-    Bytes bytes = ext == ".exr" ? encode_exr(img, px, path.filename().string())
+    bytes = ext == ".exr" ? encode_exr(img, px, path.filename().string())
                   : ext == ".pfm" ? encode_pfm(img, px)
                                   : encode_png(img, px, opt.exposure);
-    write_file_atomic(path, bytes);
   } catch (const std::exception& e) {
     throw_user_error("{}: cannot write: {}", path.string(), one_line(e.what()));
   }
+  write_file_atomic(path, std::string_view(bytes.data(), bytes.size()));  // throws its own UserError
   return replaced;
 }
 

@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include "core/error.h"
+#include "integrators/bdpt/bdpt.h"
 #include "integrators/path/path.h"
 
 namespace candela {
@@ -18,10 +19,11 @@ void RayCounters::merge(const RayCounters& o) {
   for (size_t i = 0; i < o.light_selected.size(); ++i) light_selected[i] += o.light_selected[i];
 }
 
-std::vector<std::string> integrator_names() { return {"path"}; }
+std::vector<std::string> integrator_names() { return {"path", "bdpt"}; }
 
 std::unique_ptr<Integrator> create_integrator(const std::string& name, const RenderContext& ctx) {
   if (name == "path") return std::make_unique<PathIntegrator>(ctx);
+  if (name == "bdpt") return std::make_unique<BDPTIntegrator>(ctx);
   throw_user_error("unknown integrator '{}' (choose one of: {})", name, fmt::join(integrator_names(), ", "));
 }
 

@@ -13,11 +13,25 @@ PowerLightSampler::PowerLightSampler(const Scene& scene) {
   table_ = AliasTable(w);
 }
 
-std::vector<std::string> light_sampler_names() { return {"uniform", "power"}; }
+std::vector<std::string> light_sampler_names() { return {"uniform", "power", "importance"}; }
 
-LightSampler create_light_sampler(const std::string& name, const Scene& scene) {
+bool light_sampler_needs_estimate(const std::string& name) { return name == "importance" || name == "importance-bvh"; }
+
+LightSampler create_light_sampler(const std::string& name, const Scene& scene, const LightSamplerInputs& inputs,
+                                  ImportanceWeights* weights_used) {
   if (name == "uniform") return LightSampler(name, UniformLightSampler(scene.lights.size()));
   if (name == "power") return LightSampler(name, PowerLightSampler(scene));
+  if (light_sampler_needs_estimate(name)) {
+    if (!inputs.estimate) throw_user_error("light sampler '{}' needs a view-importance estimate", name);
+    std::vector<float> power(scene.lights.size());
+    for (size_t i = 0; i < power.size(); ++i) power[i] = light_power(scene, scene.lights[i]);
+    if (name == "importance") {
+      ImportanceWeights w = importance_weights(*inputs.estimate, power, inputs.importance);
+      LightSampler s(name, TableLightSampler(w.weights));
+      if (weights_used) *weights_used = std::move(w);
+      return s;
+    }
+  }
   throw_user_error("unknown light sampler '{}' (choose one of: {})", name, fmt::join(light_sampler_names(), ", "));
 }
 

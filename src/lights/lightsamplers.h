@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/sampling.h"
+#include "lights/importance.h"
 #include "lights/lights.h"
 #include "scene/scene.h"
 
@@ -53,9 +54,25 @@ class PowerLightSampler {
   AliasTable table_;
 };
 
+// Lights in proportion to arbitrary fixed weights (the view-importance PDF of Wald et al. 2003, and the
+// estimation pass's own distribution), through an alias table.
+class TableLightSampler {
+ public:
+  explicit TableLightSampler(std::span<const float> weights) : table_(weights) {}
+  std::optional<SampledLight> sample(float u, const LightSampleContext&) const {
+    auto s = table_.sample(u);
+    if (!s) return std::nullopt;
+    return SampledLight{s->index, s->pmf};
+  }
+  float pmf(const LightSampleContext&, uint32_t light) const { return table_.pmf(light); }
+
+ private:
+  AliasTable table_;
+};
+
 class LightSampler {
  public:
-  using Impl = std::variant<UniformLightSampler, PowerLightSampler>;
+  using Impl = std::variant<UniformLightSampler, PowerLightSampler, TableLightSampler>;
   LightSampler(std::string name, Impl impl) : name_(std::move(name)), impl_(std::move(impl)) {}
 
   // u uniform in [0, 1); ctx is the shading point (strategies that ignore it are cheaper, not wrong).
@@ -92,9 +109,20 @@ class LightSampler {
   Impl impl_;
 };
 
+// What strategies built from a view-importance estimate need (see lights/importance.h).
+struct LightSamplerInputs {
+  const LightImportance* estimate = nullptr;
+  ImportanceOptions importance;
+};
+
 // The names create_light_sampler accepts, for --help and error messages.
 std::vector<std::string> light_sampler_names();
-// Builds the named strategy for the scene; throws UserError for an unknown name.
-LightSampler create_light_sampler(const std::string& name, const Scene& scene);
+// True for the strategies that need a view-importance estimate (importance, importance-bvh).
+bool light_sampler_needs_estimate(const std::string& name);
+// Builds the named strategy for the scene; throws UserError for an unknown name, or when the strategy
+// needs an estimate and inputs has none. `weights_used`, when given, receives what the importance
+// strategies kept (active lights, share cut).
+LightSampler create_light_sampler(const std::string& name, const Scene& scene, const LightSamplerInputs& inputs = {},
+                                  ImportanceWeights* weights_used = nullptr);
 
 }  // namespace candela

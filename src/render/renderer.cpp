@@ -3,14 +3,12 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
-#include <unistd.h>
 #include <xmmintrin.h>
 #include <pmmintrin.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -18,7 +16,10 @@
 #include "accel/accel.h"
 #include "camera/camera.h"
 #include "core/error.h"
+#include "core/files.h"
+#include "integrators/estimate/estimate.h"
 #include "lights/lightsamplers.h"
+#include "core/sampling.h"
 
 namespace candela {
 
@@ -89,8 +90,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   RenderResult result;
   const CameraDesc& cam_desc = options.camera.empty() ? scene.cameras.at(0) : scene.cameras[scene.find_camera(options.camera)];
   result.camera = cam_desc.name;
-  LightSampler light_sampler = create_light_sampler(options.light_sampler, scene);
-  result.light_sampler = light_sampler.name();
+  if (!light_sampler_needs_estimate(options.light_sampler)) create_light_sampler(options.light_sampler, scene);  // name check
   result.integrator = options.integrator;
 
   std::optional<tbb::global_control> limit;
@@ -105,6 +105,36 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   settings.max_depth = options.max_depth;
   settings.seed = options.seed;
   settings.packet_width = options.packet_width != 0 ? options.packet_width : (Accel::native_packet_width() >= 16 ? 16 : 8);
+
+  // Light selection. The view-importance strategies first run the estimation pass (Wald et al. 2003,
+  // sec. 4 step 1), which counts towards the render time.
+  auto t0 = Clock::now();
+  LightSamplerInputs inputs;
+  inputs.importance = options.importance;
+  LightImportance estimate;
+  result.estimate_counters = RayCounters(0);
+  if (light_sampler_needs_estimate(options.light_sampler)) {
+    if (!options.importance_in.empty()) {
+      estimate = LightImportance::load(options.importance_in, scene.lights.size());
+    } else {
+      LightSampler estimation = estimation_light_sampler(scene);
+      IntegratorSettings est_settings = settings;
+      est_settings.seed = hash_values(options.seed, 0xe5717a7eull);  // independent of the render's samples
+      RenderContext est_ctx{scene, accel, camera, estimation, est_settings};
+      EstimateSettings es;
+      es.paths_per_pixel = options.importance.paths_per_pixel;
+      es.tile_size = options.tile_size;
+      estimate = estimate_light_importance(est_ctx, es, result.estimate_counters);
+    }
+    result.estimate_seconds = seconds_since(t0);
+    if (!options.importance_out.empty()) estimate.save(options.importance_out);
+    inputs.estimate = &estimate;
+  }
+  ImportanceWeights kept;
+  LightSampler light_sampler = create_light_sampler(options.light_sampler, scene, inputs, &kept);
+  result.light_sampler = light_sampler.name();
+  result.active_lights = inputs.estimate ? kept.active : scene.lights.size();
+  result.cut_share = kept.cut_share;
   RenderContext ctx{scene, accel, camera, light_sampler, settings};
   std::unique_ptr<Integrator> integrator = create_integrator(options.integrator, ctx);
 
@@ -114,7 +144,6 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
 
   const uint64_t pixels = uint64_t(options.width) * uint64_t(options.height);
   Progress progress(options.progress, options.time_seconds, options.spp > 0 ? pixels * uint64_t(options.spp) : 0);
-  auto t0 = Clock::now();
   double callback_seconds = 0;  // time spent in on_pass, excluded from the time limit and the stats
   auto elapsed = [&] { return seconds_since(t0) - callback_seconds; };
   auto out_of_time = [&] { return options.time_seconds > 0 && elapsed() >= options.time_seconds; };
@@ -177,7 +206,14 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
   j["samples"] = c.samples;
   j["passes"] = r.passes;
   j["interrupted"] = r.interrupted;
-  j["wall_seconds"] = {{"accel_build", r.accel_seconds}, {"render", r.render_seconds}};
+  j["wall_seconds"] = {{"accel_build", r.accel_seconds}, {"render", r.render_seconds}, {"estimate", r.estimate_seconds}};
+  const RayCounters& e = r.estimate_counters;
+  j["estimate"] = {{"seconds", r.estimate_seconds},
+                   {"share_of_render_time", r.render_seconds > 0 ? r.estimate_seconds / r.render_seconds : 0.0},
+                   {"paths", e.samples},
+                   {"rays", {{"camera", e.camera_rays}, {"bounce", e.bounce_rays}, {"shadow", e.shadow_rays}}},
+                   {"active_lights", r.active_lights},
+                   {"cut_share", r.cut_share}};
   j["rays"] = {{"camera", c.camera_rays}, {"bounce", c.bounce_rays}, {"shadow", c.shadow_rays}, {"total", c.total_rays()}};
   j["rays_per_second"] = r.render_seconds > 0 ? double(c.total_rays()) / r.render_seconds : 0.0;
   j["nonfinite_samples_dropped"] = c.nonfinite;
@@ -185,26 +221,7 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
   j["lights"] = {{"total", lc.total()}, {"point", lc.point}, {"spot", lc.spot}, {"area", lc.area}};
   j["light_selected"] = c.light_selected;
 
-  // Atomic write: temp file in the same directory, then rename.
-  std::filesystem::path target(path);
-  std::filesystem::path tmp = target;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp);
-    if (!out) throw_user_error("{}: cannot write the stats file", path);
-    out << j.dump(1) << "\n";
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw_user_error("{}: cannot write the stats file", path);
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, target, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw_user_error("{}: cannot write the stats file", path);
-  }
+  write_file_atomic(path, j.dump(1) + "\n");
 }
 
 }  // namespace candela

@@ -8,6 +8,7 @@
 
 #include "film/film.h"
 #include "integrators/integrator.h"
+#include "lights/importance.h"
 #include "scene/scene.h"
 
 namespace candela {
@@ -24,6 +25,10 @@ struct RenderOptions {
   std::string light_sampler = "power";
   std::string camera;         // camera name; empty: the scene's first camera
   int packet_width = 0;       // 8 or 16; 0: the widest Embree runs natively (16 falls back to 8)
+  // View-importance light selection (importance, importance-bvh): PDF mode and estimation rate.
+  ImportanceOptions importance;
+  std::string importance_in;   // load the estimate from this file instead of running the estimation pass
+  std::string importance_out;  // save the estimate to this file
   bool progress = false;      // draw a progress bar with ETA on stderr
   const std::atomic<bool>* cancel = nullptr;  // set asynchronously (Ctrl-C): finish running tiles, stop
   // Called after every pass (on the calling thread) with the film so far, the samples every pixel has
@@ -38,7 +43,11 @@ struct RenderResult {
   uint32_t passes = 0;
   uint32_t spp_completed = 0;    // samples every pixel has (pixels of an interrupted pass may have more)
   double accel_seconds = 0;      // BVH build
-  double render_seconds = 0;     // the passes
+  double render_seconds = 0;     // light-sampler preparation (the estimation pass) plus the passes
+  double estimate_seconds = 0;   // the view-importance estimation pass alone (0 when not used)
+  RayCounters estimate_counters; // rays of the estimation pass (not in `counters`)
+  size_t active_lights = 0;      // lights the light sampler can choose
+  double cut_share = 0;          // threshold mode: estimated share of the image carried by lights cut
   bool interrupted = false;      // stopped by cancel
   std::string camera;
   std::string light_sampler, integrator;

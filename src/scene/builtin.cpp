@@ -1,5 +1,5 @@
 // Built-in scenes: "default" (a small office floor: a corridor with rooms behind walls, so most lights
-// are occluded from any one view) and "furnace" (a closed emissive diffuse box with a known answer).
+// are occluded from any one view, and a sealed storage room whose two lights nobody outside can see) and "furnace" (a closed emissive diffuse box with a known answer).
 #include <fmt/format.h>
 
 #include "core/error.h"
@@ -131,6 +131,18 @@ Scene default_building() {
     }
   for (int i = 0; i < rooms; ++i)
     s.lights.emplace_back(PointLight{{float(i) * room_w + 2.2f, h - 0.4f, 1.0f}, Vec3f(1.5f, 1.5f, 1.6f)});
+
+  // A sealed storage room behind the west end wall, x in [-3.2, -0.2], with its lights on: no camera
+  // position outside it can receive any of its light.
+  Mesh& storage = add_mesh(s, "storage", wall);
+  add_box(storage, {-3.4f, -t, -0.2f}, {-t, 0, 2.2f});        // floor
+  add_box(storage, {-3.4f, h, -0.2f}, {-t, h + t, 2.2f});     // ceiling
+  add_box(storage, {-3.4f, 0, -0.2f}, {-3.2f, h, 2.2f});      // west wall
+  add_box(storage, {-3.2f, 0, -0.2f}, {-t, h, 0.0f});         // south wall
+  add_box(storage, {-3.2f, 0, 2.0f}, {-t, h, 2.2f});          // north wall
+  uint32_t storage_panel = add_material(s, "storage_panel", MaterialType::Diffuse, Vec3f(0.8f), 0.5f, Vec3f(12.0f));
+  add_quad(add_mesh(s, "panel_storage", storage_panel), {-2.4f, h - 0.01f, 0.7f}, {1.2f, 0, 0}, {0, 0, 0.6f});
+  s.lights.emplace_back(PointLight{{-1.7f, 2.0f, 1.0f}, Vec3f(4.0f)});
 
   s.cameras.push_back({"corridor", {0.6f, 1.6f, 1.0f}, {10.0f, 1.3f, 1.0f}, {0, 1, 0}, 60.0f});
   s.cameras.push_back({"office", {room_w + t + 3.4f, 1.6f, 2.8f}, {room_w + t + 1.4f, 1.0f, 5.4f}, {0, 1, 0}, 65.0f});

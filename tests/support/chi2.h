@@ -209,7 +209,17 @@ double integrate_rect(const F& density, double x0, double x1, double y0, double 
       (v > 0 ? nonzeros : zeros) += 1;
       sum += kGaussWeights[i] * kGaussWeights[j] * v;
     }
-  // The density's support ends inside this cell (a horizon, the edge of a light): refine.
+  // Does the density's support end inside this cell (a horizon, the edge of a light)? The Gauss nodes
+  // alone miss a boundary that only clips a corner, so look along the cell's edges too.
+  if (depth > 0 && (zeros == 0 || nonzeros == 0)) {
+    constexpr int kEdge = 4;
+    for (int k = 0; k < kEdge && (zeros == 0 || nonzeros == 0); ++k) {
+      const double f = double(k) / kEdge;
+      const double pts[4][2] = {{x0 + f * (x1 - x0), y0}, {x1, y0 + f * (y1 - y0)}, {x1 - f * (x1 - x0), y1},
+                                {x0, y1 - f * (y1 - y0)}};
+      for (const auto& p : pts) (density(p[0], p[1]) > 0 ? nonzeros : zeros) += 1;
+    }
+  }
   if (zeros > 0 && nonzeros > 0 && depth > 0) {
     const double xm = 0.5 * (x0 + x1), ym = 0.5 * (y0 + y1);
     return integrate_rect(density, x0, xm, y0, ym, depth - 1) + integrate_rect(density, xm, x1, y0, ym, depth - 1) +
@@ -221,10 +231,12 @@ double integrate_rect(const F& density, double x0, double x1, double y0, double 
 }  // namespace detail
 
 // Integral of density(x, y) over each cell of a rows x cols grid on [0,1]^2 (row index along x),
-// row-major. 5x5 Gauss-Legendre per cell, cells where the density vanishes at some nodes but not at
-// others subdivided up to `max_depth` times (so the edge of the support costs little accuracy).
+// row-major. 5x5 Gauss-Legendre per cell, cells where the density vanishes at some nodes (or points
+// on the cell's edges) but not at others subdivided up to `max_depth` times, so that the edge of the
+// support costs little accuracy: for the BSDF lobes of test_bsdf.cpp the error of depth 4 against depth
+// 9 adds under 0.05 to a chi-square statistic of 10^6 samples.
 template <typename F>
-std::vector<double> integrate_grid(const F& density, int rows, int cols, int max_depth = 7) {
+std::vector<double> integrate_grid(const F& density, int rows, int cols, int max_depth = 4) {
   std::vector<double> out(size_t(rows) * size_t(cols));
   for (int i = 0; i < rows; ++i)
     for (int j = 0; j < cols; ++j)

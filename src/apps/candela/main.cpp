@@ -1,4 +1,4 @@
-// candela: the command-line front end (render, compare, info).
+// candela: the command-line front end (render, compare, info, converge, master).
 //
 // Exit codes: 0 success, 2 bad input (one line on stderr naming the file or option and the problem),
 // 130 render interrupted by Ctrl-C (what was rendered so far is written first).
@@ -11,8 +11,10 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <optional>
 
+#include "apps/candela/converge.h"
 #include "core/error.h"
 #include "film/compare.h"
 #include "film/image.h"
@@ -153,6 +155,29 @@ int run_info(const std::string& path) {
   return 0;
 }
 
+// View-importance options (Wald et al. 2003 sec. 4), shared by every command that renders.
+void add_importance_options(CLI::App& cmd, RenderOptions& o) {
+  static const std::map<std::string, ImportanceMode> modes{{"unbiased", ImportanceMode::Unbiased},
+                                                           {"threshold", ImportanceMode::Threshold}};
+  cmd.add_option("--importance-mode", o.importance.mode,
+                 "importance samplers: 'unbiased' (floor mixture with power) or 'threshold' (lights below the "
+                 "threshold share get zero, as in the paper)")
+      ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case))
+      ->capture_default_str();
+  cmd.add_option("--importance-floor", o.importance.floor, "unbiased mode: weight of the power distribution")
+      ->check(CLI::Range(0.0f, 1.0f))
+      ->capture_default_str();
+  cmd.add_option("--importance-threshold", o.importance.threshold, "threshold mode: minimum share of the image")
+      ->check(CLI::Range(0.0f, 1.0f))
+      ->capture_default_str();
+  cmd.add_option("--estimate-ppp", o.importance.paths_per_pixel,
+                 "estimation paths per pixel (below 1: that fraction of the pixels)")
+      ->check(CLI::Range(1e-4, 1024.0))
+      ->capture_default_str();
+  cmd.add_option("--importance-out", o.importance_out, "Save the view-importance estimate (.json)");
+  cmd.add_option("--importance-in", o.importance_in, "Use this saved estimate instead of estimating");
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"Candela: global illumination for complex, highly occluded scenes with many lights"};
   app.require_subcommand(1);
@@ -181,6 +206,7 @@ int run(int argc, char** argv) {
   render->add_option("--packet", o.packet_width, "Camera-ray packet width: 8 or 16 (0: widest native)")->capture_default_str();
   render->add_option("--exposure", ra.exposure, "PNG exposure in stops")->capture_default_str();
   render->add_option("--stats", ra.stats, "Write render statistics to this .json file");
+  add_importance_options(*render, o);
   bool no_progress = false;
   render->add_flag("--no-progress", no_progress, "Do not draw the progress bar");
 
@@ -195,6 +221,11 @@ int run(int argc, char** argv) {
   std::string info_scene;
   auto* info = app.add_subcommand("info", "Print a scene's triangles, lights by kind, cameras and bounds");
   info->add_option("scene", info_scene, "Scene file or builtin:NAME")->required();
+
+  ConvergeArgs converge_args;
+  CLI::App* converge = add_converge_command(app, converge_args);
+  MasterArgs master_args;
+  CLI::App* master = add_master_command(app, master_args);
 
   try {
     app.parse(argc, argv);
@@ -216,6 +247,8 @@ int run(int argc, char** argv) {
     }
     if (*compare) return run_compare(cmp_a, cmp_b, error_png, max_error);
     if (*info) return run_info(info_scene);
+    if (*converge) return run_converge(converge_args);
+    if (*master) return run_master(master_args);
   } catch (const UserError& e) {
     std::fprintf(stderr, "candela: %s\n", e.what());
     return 2;

@@ -29,7 +29,8 @@ Ray shadow_ray(const SurfacePoint& sp, const LightLiSample& ls) {
 
 }  // namespace
 
-Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters) const {
+Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
+                         LightImportance* credit) const {
   const Scene& scene = ctx_.scene;
   const int max_depth = ctx_.settings.max_depth;
   Vec3f L(0.0f), beta(1.0f);
@@ -48,12 +49,13 @@ Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& s
     if (sp.is_emitter()) {
       Vec3f Le = area_emission(scene, sp.light, sp.ng, wo);
       if (!is_black(Le)) {
-        if (depth == 0 || specular_bounce) {
-          L += beta * Le;
-        } else {
+        Vec3f contribution = beta * Le;
+        if (depth > 0 && !specular_bounce) {
           float light_pdf = ctx_.light_sampler.pmf(prev_ctx, sp.light) * pdf_li(scene, sp.light, prev_ctx, sp.p, sp.ng);
-          L += beta * Le * power_heuristic(prev_bsdf_pdf, light_pdf);
+          contribution *= power_heuristic(prev_bsdf_pdf, light_pdf);
         }
+        L += contribution;
+        if (credit) credit->add_hit(sp.light, double(luminance(contribution)));
       }
     }
 
@@ -76,10 +78,16 @@ Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& s
           Vec3f f = bsdf.f(wo, ls->wi) * absdot(ls->wi, sp.ns);
           if (!is_black(f) && !is_black(ls->L)) {
             ++counters.shadow_rays;
-            if (!ctx_.accel.occluded(shadow_ray(sp, *ls))) {
+            const bool visible = !ctx_.accel.occluded(shadow_ray(sp, *ls));
+            if (visible || credit) {
               float light_pdf = sampled->pmf * ls->pdf;
               float w = ls->delta ? 1.0f : power_heuristic(light_pdf, bsdf.pdf(wo, ls->wi));
-              L += beta * f * ls->L * (w / light_pdf);
+              Vec3f contribution = beta * f * ls->L * (w / light_pdf);
+              if (visible) L += contribution;
+              if (credit) {
+                double lum = double(luminance(contribution));
+                credit->add_nee(sampled->light, visible ? lum : 0.0, lum);
+              }
             }
           }
         }

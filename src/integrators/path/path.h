@@ -3,6 +3,7 @@
 #pragma once
 
 #include "integrators/integrator.h"
+#include "lights/importance.h"
 
 namespace candela {
 
@@ -13,8 +14,11 @@ class PathIntegrator final : public Integrator {
                    RayCounters& counters) const override;
 
   // Radiance along a camera ray whose first hit is already known. `sampler` is positioned after the
-  // camera dimensions. Exposed for tests.
-  Vec3f li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters) const;
+  // camera dimensions. When `credit` is given, every light's share of the result is credited to it
+  // (luminance; next-event samples also with their unoccluded value): the view-importance estimation
+  // pass of Wald et al. 2003 is this path tracer with a credit sink.
+  Vec3f li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
+           LightImportance* credit = nullptr) const;
 
  private:
   RenderContext ctx_;

@@ -1,0 +1,67 @@
+#include "integrators/estimate/estimate.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+
+#include "core/sampling.h"
+#include "integrators/path/path.h"
+
+namespace candela {
+
+LightSampler estimation_light_sampler(const Scene& scene) {
+  const size_t n = scene.lights.size();
+  std::vector<float> power(n);
+  double total = 0;
+  for (size_t i = 0; i < n; ++i) total += double(power[i] = light_power(scene, scene.lights[i]));
+  std::vector<float> w(n);
+  for (size_t i = 0; i < n; ++i)
+    w[i] = float(0.5 * (total > 0 ? double(power[i]) / total : 0.0) + 0.5 / double(n));
+  return LightSampler("estimation", TableLightSampler(w));
+}
+
+void estimate_tile(const RenderContext& ctx, const TileRect& tile, double paths_per_pixel, LightImportance& est,
+                   RayCounters& counters) {
+  const PathIntegrator path(ctx);
+  const uint32_t n = paths_per_pixel >= 1 ? uint32_t(std::lround(paths_per_pixel)) : 1;
+  const bool subset = paths_per_pixel < 1;
+  for (uint32_t s = 0; s < n; ++s) {
+    for_each_camera_ray(ctx, tile, s, [&](const CameraSample& cs) {
+      ++counters.camera_rays;
+      // A fixed subset of pixels at rates below one path per pixel.
+      if (subset && double(hash_values(ctx.settings.seed, cs.x, cs.y, 0x5e7) >> 11) * 0x1p-53 >= paths_per_pixel) return;
+      ++counters.samples;
+      ++est.paths;
+      Sampler sampler(ctx.settings.seed, uint32_t(cs.x), uint32_t(cs.y), s, 1);
+      path.li(cs.ray, cs.hit, sampler, counters, &est);
+    });
+  }
+}
+
+LightImportance estimate_light_importance(const RenderContext& ctx, const EstimateSettings& settings,
+                                          RayCounters& counters) {
+  const Camera& cam = ctx.camera;
+  const std::vector<TileRect> tiles = make_tiles(cam.width(), cam.height(), settings.tile_size);
+  const size_t lights = ctx.scene.lights.size();
+  LightImportance total(lights);
+  // Chunks of tiles run in parallel; each chunk's per-tile estimates are then added in tile order.
+  // Memory stays at a few dense estimates even for tens of thousands of lights.
+  const size_t chunk = 8;
+  std::vector<LightImportance> parts(chunk, LightImportance(lights));
+  std::vector<RayCounters> part_counters(chunk, RayCounters(0));
+  for (size_t first = 0; first < tiles.size(); first += chunk) {
+    const size_t count = std::min(chunk, tiles.size() - first);
+    tbb::parallel_for(size_t(0), count, [&](size_t k) {
+      parts[k] = LightImportance(lights);
+      part_counters[k] = RayCounters(0);
+      estimate_tile(ctx, tiles[first + k], settings.paths_per_pixel, parts[k], part_counters[k]);
+    });
+    for (size_t k = 0; k < count; ++k) {
+      total.merge(parts[k]);
+      counters.merge(part_counters[k]);
+    }
+  }
+  return total;
+}
+
+}  // namespace candela

@@ -1,0 +1,31 @@
+// The view-importance estimation pass (Wald, Benthin & Slusallek 2003, sec. 4, step 1): a crude eye
+// path tracer at a low sampling rate credits each light with its unbiased contribution to the whole
+// image, path throughput included (so indirect light counts), through next-event samples and through
+// emitters hit by BSDF-sampled rays.
+#pragma once
+
+#include "integrators/integrator.h"
+#include "lights/importance.h"
+
+namespace candela {
+
+struct EstimateSettings {
+  double paths_per_pixel = 1.0;  // >= 1: that many paths per pixel (rounded); < 1: a hashed subset of pixels
+  int tile_size = 32;
+};
+
+// The distribution the estimation pass selects lights with: half power, half uniform, so every light
+// has a non-zero probability and none is missed for being dim.
+LightSampler estimation_light_sampler(const Scene& scene);
+
+// Estimation paths of one tile, added to `est`. ctx.light_sampler is the estimation distribution;
+// ctx.settings.seed is the estimate's own seed (independent of the render's).
+void estimate_tile(const RenderContext& ctx, const TileRect& tile, double paths_per_pixel, LightImportance& est,
+                   RayCounters& counters);
+
+// The whole image: tiles in parallel, their estimates added in tile order, so the result is the same
+// for any thread count and equals adding per-tile estimates in tile order.
+LightImportance estimate_light_importance(const RenderContext& ctx, const EstimateSettings& settings,
+                                          RayCounters& counters);
+
+}  // namespace candela

@@ -1,0 +1,53 @@
+// Sampling rays leaving the lights (emission sampling), for light subpaths (bidirectional path tracing,
+// light tracing, VPLs), and the densities of those rays.
+//
+// Each sample_le has a pdf_le twin taking the same light and the sampled point and direction. Densities
+// are split as pbrt-v4's Light::SampleLe / PDF_Le split them (Veach 1997, sec. 10.2): pdf_pos is a density
+// of the point per unit area on the light, and pdf_dir a density of the direction per unit solid angle at
+// that point. Lights with a delta position (point, spot) report pdf_pos = 1: the coefficient of the delta,
+// so that ratios of positional densities of the same light stay meaningful in MIS weights.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "core/math.h"
+#include "scene/scene.h"
+
+namespace candela {
+
+struct LightLeSample {
+  Vec3f o;        // ray origin: the point on the light (world space; not offset)
+  Vec3f d;        // unit direction of the emitted ray
+  Vec3f Le;       // emitted radiance (area) or intensity (point, spot; W/sr per RGB unit) along d
+  float pdf_pos = 0;  // area density of o on the light; 1 for lights with a delta position
+  float pdf_dir = 0;  // solid-angle density of d at o
+  Vec3f n_light;  // unit front-face normal at o (zero for point and spot lights)
+  bool delta_position = false;  // point and spot lights: o is the only point the light emits from
+};
+
+// Samples a ray leaving light `light`. u1 (uniform in [0,1)^2) chooses the point: for area lights the
+// triangle by area with u1.x, whose remainder and u1.y then place the point uniformly on it (as
+// sample_li does); point and spot lights ignore it. u2 chooses the direction: uniform on the sphere
+// (point), uniform in the cone of half-angle acos(cos_outer) around the axis (spot, as pbrt-v4), and
+// cosine-weighted on the front side (area). Empty when the light has no valid cone or area, or when
+// the sampled ray carries no emission (the rim of a spot cone).
+std::optional<LightLeSample> sample_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2);
+
+struct LightLePdf {
+  float pdf_pos = 0;  // as LightLeSample::pdf_pos
+  float pdf_dir = 0;  // as LightLeSample::pdf_dir; 0 where sample_le cannot produce the direction
+};
+
+// Densities with which sample_le(light) produces a ray from point p_light (on the light; for point and
+// spot lights it is ignored and must be the light's position) with front normal n_light (ignored for
+// point and spot) in unit direction w. pdf_pos does not depend on w; pdf_dir is 0 behind an area light
+// and outside a spot cone.
+LightLePdf pdf_le(const Scene& scene, uint32_t light, const Vec3f& p_light, const Vec3f& n_light, const Vec3f& w);
+
+// Radiance or intensity emitted by a light along unit direction w from a point with front normal
+// n_light (area: its radiance on the front side, zero behind; spot: intensity times the smooth-step
+// falloff; point: intensity).
+Vec3f light_le(const Scene& scene, uint32_t light, const Vec3f& n_light, const Vec3f& w);
+
+}  // namespace candela

@@ -1,0 +1,500 @@
+// Tests of the bidirectional path tracer and what it is built from: emission sampling, the camera's
+// importance, the splat film; the analytic furnace (with the splats), agreement with the path tracer on
+// the many-light office, finite strategy contributions, and bit-identical images for 1 and 2 threads.
+//
+// Statistics. Splats put one light subpath's contributions on other pixels, so pixels of the final image
+// are not independent. The tests of image means therefore credit every contribution to the pixel whose
+// sample made it ("origin" images: camera part plus that sample's splats, wherever they land); origin
+// pixels are independent (their samples are scrambled independently), and the image mean is the same
+// number (checked). Per-region tests, which must look at where splats land, use independent batches
+// (different seeds) and a t-test over the batches.
+#include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <xmmintrin.h>
+#include <pmmintrin.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+
+#include "accel/accel.h"
+#include "camera/importance.h"
+#include "core/sampling.h"
+#include "film/splat.h"
+#include "integrators/bdpt/bdpt.h"
+#include "integrators/integrator.h"
+#include "lights/emission.h"
+#include "lights/lightsamplers.h"
+#include "scene/loaders.h"
+
+namespace candela {
+namespace {
+
+// ---- Set-up as render() does it ----
+
+struct Rig {
+  const Scene& scene;
+  Accel accel;
+  Camera camera;
+  LightSampler light_sampler;
+  RenderContext ctx;
+
+  Rig(const Scene& s, const std::string& camera_name, int w, int h, const std::string& sampler, int max_depth,
+      uint64_t seed)
+      : scene(s),
+        accel(s),
+        camera(s.cameras[camera_name.empty() ? 0 : s.find_camera(camera_name)], w, h),
+        light_sampler(create_light_sampler(sampler, s)),
+        ctx{s, accel, camera, light_sampler, settings(max_depth, seed)} {}
+
+  static IntegratorSettings settings(int max_depth, uint64_t seed) {
+    IntegratorSettings st;
+    st.max_depth = max_depth;
+    st.seed = seed;
+    st.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
+    return st;
+  }
+};
+
+void flush_to_zero() {
+  _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+  _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+}
+
+// Renders samples [0, spp) of every tile with `threads` threads, in passes of 1, 1, 2, 4... samples as
+// the driver does. Returns the film; BDPT's splats stay in the integrator.
+Film render_tiles(const Rig& rig, const Integrator& integrator, uint32_t spp, int threads, int tile_size,
+                  RayCounters* counters_out = nullptr) {
+  Film film(rig.camera.width(), rig.camera.height());
+  const std::vector<TileRect> tiles = make_tiles(rig.camera.width(), rig.camera.height(), tile_size);
+  std::mutex mutex;
+  RayCounters total(rig.scene.lights.size());
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    uint32_t done = 0, pass = 1;
+    for (int passes = 0; done < spp; ++passes) {
+      const uint32_t n = std::min(pass, spp - done);
+      tbb::parallel_for(size_t(0), tiles.size(), [&](size_t t) {
+        flush_to_zero();
+        RayCounters c(rig.scene.lights.size());
+        integrator.render_tile(tiles[t], done, done + n, film, c);
+        std::lock_guard lock(mutex);
+        total.merge(c);
+      });
+      done += n;
+      if (passes >= 1 && pass < 16) pass *= 2;
+    }
+  });
+  if (counters_out) *counters_out = total;
+  return film;
+}
+
+Image add_images(const Image& a, const Image& b) {
+  Image r = a;
+  for (size_t i = 0; i < r.pixels.size(); ++i) r.pixels[i] += b.pixels[i];
+  return r;
+}
+
+// What a BDPT run gives the statistical tests.
+struct BdptRun {
+  Image combined;  // film mean + splats / spp: the final image
+  Image splats;    // the splat image alone
+  Image origin;    // each pixel's own samples with their splats credited to it (independent pixels)
+  RayCounters counters{0};
+  std::map<std::pair<int, int>, uint64_t> strategy_hits;  // (s, t) -> samples with a non-zero contribution
+  uint64_t bad_strategies = 0;  // non-finite contributions or weights outside [0, 1]
+};
+
+// Traces every pixel sample through BDPTIntegrator::sample (tiles in parallel), keeping the origin
+// attribution and the per-strategy records; the film and splat film are filled as render_tile would.
+BdptRun run_bdpt(const Rig& rig, const BDPTIntegrator& bdpt, uint32_t spp, int threads = 2) {
+  const int w = rig.camera.width(), h = rig.camera.height();
+  Film film(w, h);
+  SplatFilm splat_film(w, h);
+  BdptRun run;
+  run.origin = Image(w, h);
+  run.counters = RayCounters(rig.scene.lights.size());
+  std::mutex mutex;
+  const std::vector<TileRect> tiles = make_tiles(w, h, 16);
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), tiles.size(), [&](size_t ti) {
+      flush_to_zero();
+      BDPTIntegrator::Workspace ws;
+      BDPTSampleResult res;
+      RayCounters c(rig.scene.lights.size());
+      std::map<std::pair<int, int>, uint64_t> hits;
+      uint64_t bad = 0;
+      std::vector<double> origin(size_t(w) * size_t(h) * 3, 0.0);
+      for (uint32_t s = 0; s < spp; ++s) {
+        for_each_camera_ray(rig.ctx, tiles[ti], s, [&](const CameraSample& cs) {
+          bdpt.sample(cs, s, ws, res, c, true);
+          for (const BDPTStrategyRecord& r : res.strategies) {
+            ++hits[{r.s, r.t}];
+            if (!is_finite(r.L) || !(r.weight >= 0 && r.weight <= 1)) ++bad;
+          }
+          if (!res.finite || !is_finite(res.L)) {
+            film.add_dropped_sample(cs.x, cs.y);
+            ++c.nonfinite;
+            return;
+          }
+          film.add_sample(cs.x, cs.y, res.L);
+          Vec3f own = res.L;
+          for (const BDPTSplat& sp : res.splats) {
+            splat_film.add(sp.raster.x, sp.raster.y, sp.L);
+            own += sp.L;
+          }
+          size_t i = 3 * (size_t(cs.y) * size_t(w) + size_t(cs.x));
+          for (int k = 0; k < 3; ++k) origin[i + size_t(k)] += double(own[k]);
+        });
+      }
+      std::lock_guard lock(mutex);
+      run.counters.merge(c);
+      for (auto& [k, v] : hits) run.strategy_hits[k] += v;
+      run.bad_strategies += bad;
+      const TileRect& t = tiles[ti];
+      for (int y = t.y0; y < t.y1; ++y)
+        for (int x = t.x0; x < t.x1; ++x) {
+          size_t i = 3 * (size_t(y) * size_t(w) + size_t(x));
+          run.origin.at(x, y) = Vec3f(float(origin[i] / spp), float(origin[i + 1] / spp), float(origin[i + 2] / spp));
+        }
+    });
+  });
+  run.splats = splat_film.image(1.0 / double(spp));
+  run.combined = add_images(film.image(), run.splats);
+  return run;
+}
+
+struct Stats {
+  double mean = 0, stderr_mean = 0;
+};
+
+// Mean over pixels of the RGB average, with the standard error from the spread between pixels.
+Stats pixel_stats(const std::vector<double>& v) {
+  const double n = double(v.size());
+  double s = 0, s2 = 0;
+  for (double x : v) {
+    s += x;
+    s2 += x * x;
+  }
+  Stats r;
+  r.mean = s / n;
+  r.stderr_mean = std::sqrt(std::max(0.0, (s2 - n * r.mean * r.mean) / (n - 1)) / n);
+  return r;
+}
+std::vector<double> averages(const Image& img) {
+  std::vector<double> v;
+  for (const Vec3f& p : img.pixels) v.push_back(double(average(p)));
+  return v;
+}
+double image_mean(const Image& img) { return pixel_stats(averages(img)).mean; }
+
+// ---- Emission sampling ----
+
+// E[1 / pdf_dir] over sampled directions is the solid angle of the directions the light can emit into,
+// and E[1 / pdf_pos] the light's area; pdf_le must return the densities sample_le reported.
+// |mean - expected| < 4.5 standard errors (false-positive rate about 7e-6 per check).
+TEST(BDPTEmission, DensitiesIntegrateToSupportAndMatchPdfLe) {
+  const Scene scene = builtin_scene("default");
+  ASSERT_FALSE(scene.lights.empty());
+  size_t kinds[3] = {0, 0, 0};
+  for (uint32_t li = 0; li < scene.lights.size(); ++li) {
+    const Light& light = scene.lights[li];
+    kinds[light.index()]++;
+    double expected_dir = 0, expected_area = 1;
+    if (std::holds_alternative<PointLight>(light)) expected_dir = 4 * kPi;
+    else if (const auto* sl = std::get_if<SpotLight>(&light)) expected_dir = 2 * kPi * (1 - double(sl->cos_outer));
+    else {
+      expected_dir = kPi * 2;
+      expected_area = std::get<AreaLight>(light).area;
+    }
+    const int n = 20000;
+    double s_dir = 0, s2_dir = 0, s_pos = 0, s2_pos = 0;
+    int failures = 0;
+    for (int i = 0; i < n; ++i) {
+      Sampler sampler(99, li, 0, uint32_t(i));
+      Vec2f u1 = sampler.get2d(), u2 = sampler.get2d();
+      auto les = sample_le(scene, li, u1, u2);
+      if (!les) {
+        ++failures;  // counts as 1 / pdf = 0 (the rim of a spot cone has zero emission)
+        continue;
+      }
+      ASSERT_NEAR(length(les->d), 1.0f, 1e-4f);
+      LightLePdf pdf = pdf_le(scene, li, les->o, les->n_light, les->d);
+      ASSERT_NEAR(pdf.pdf_dir, les->pdf_dir, 1e-4f * les->pdf_dir) << "light " << li;
+      ASSERT_NEAR(pdf.pdf_pos, les->pdf_pos, 1e-5f * les->pdf_pos) << "light " << li;
+      ASSERT_GT(luminance(light_le(scene, li, les->n_light, les->d)), 0.0f);
+      if (std::holds_alternative<AreaLight>(light)) ASSERT_GT(dot(les->d, les->n_light), 0.0f);
+      double a = 1.0 / double(les->pdf_dir), b = 1.0 / double(les->pdf_pos);
+      s_dir += a;
+      s2_dir += a * a;
+      s_pos += b;
+      s2_pos += b * b;
+    }
+    EXPECT_LE(failures, n / 1000) << "light " << li;
+    auto check = [&](double s, double s2, double expected, const char* what) {
+      double mean = s / n, se = std::sqrt(std::max(0.0, s2 / n - mean * mean) / n);
+      // Directions a spot light cannot emit along (outside its cone) have pdf 0, the rim has zero Le.
+      EXPECT_NEAR(mean, expected, 4.5 * se + 1e-4 * expected) << what << " of light " << li;
+    };
+    check(s_dir, s2_dir, expected_dir, "solid angle");
+    check(s_pos, s2_pos, expected_area, "area");
+  }
+  EXPECT_GT(kinds[0], 0u);
+  EXPECT_GT(kinds[1], 0u);
+  EXPECT_GT(kinds[2], 0u);
+}
+
+// ---- Camera importance ----
+
+TEST(BDPTCamera, RasterRoundTripAndConnection) {
+  const Scene scene = builtin_scene("default");
+  Camera camera(scene.cameras[0], 64, 48);
+  CameraImportance imp(camera);
+  for (float y : {0.25f, 7.5f, 23.9f, 47.75f})
+    for (float x : {0.1f, 13.3f, 32.0f, 63.9f}) {
+      Ray r = camera.generate_ray(x, y);
+      auto raster = imp.raster(r.d);
+      ASSERT_TRUE(raster.has_value());
+      EXPECT_NEAR(raster->x, x, 2e-3f);
+      EXPECT_NEAR(raster->y, y, 2e-3f);
+      auto cs = sample_camera_wi(imp, r.o + r.d * 3.0f);
+      ASSERT_TRUE(cs.has_value());
+      EXPECT_NEAR(cs->raster.x, x, 2e-3f);
+      EXPECT_NEAR(cs->dist, 3.0f, 1e-4f);
+      float cos_eye = dot(r.d, imp.forward);
+      EXPECT_NEAR(cs->pdf, 9.0f / cos_eye, 1e-3f);
+      EXPECT_NEAR(cs->We, imp.We(r.d), 1e-5f * cs->We);
+    }
+  EXPECT_FALSE(imp.raster(-imp.forward).has_value());
+  EXPECT_FALSE(sample_camera_wi(imp, imp.eye - imp.forward).has_value());
+}
+
+// Over uniform directions on the sphere, 4 pi E[We cos] = 1 (importance normalised over the image) and
+// 4 pi E[pdf_dir] = 1 (a density of the camera ray's direction). 4.5 standard errors.
+TEST(BDPTCamera, ImportanceAndDirectionDensityAreNormalised) {
+  const Scene scene = builtin_scene("default");
+  for (const CameraDesc& desc : scene.cameras) {
+    Camera camera(desc, 64, 48);
+    CameraImportance imp(camera);
+    const int n = 400000;
+    double sw = 0, sw2 = 0, sp = 0, sp2 = 0;
+    for (int i = 0; i < n; ++i) {
+      Sampler sampler(5, 0, 0, uint32_t(i));
+      Vec3f w = sample_uniform_sphere(sampler.get2d());
+      double a = 4 * kPi * double(imp.We(w)) * std::max(0.0, double(dot(w, imp.forward)));
+      double b = 4 * kPi * double(imp.pdf_dir(w));
+      sw += a;
+      sw2 += a * a;
+      sp += b;
+      sp2 += b * b;
+    }
+    double mw = sw / n, mp = sp / n;
+    double sew = std::sqrt((sw2 / n - mw * mw) / n), sep = std::sqrt((sp2 / n - mp * mp) / n);
+    EXPECT_NEAR(mw, 1.0, 4.5 * sew) << desc.name;
+    EXPECT_NEAR(mp, 1.0, 4.5 * sep) << desc.name;
+  }
+}
+
+// ---- Splat film ----
+
+TEST(BDPTSplatFilm, SumsDoNotDependOnOrderOrThreads) {
+  const int w = 8, h = 4;
+  std::vector<std::pair<Vec2f, Vec3f>> splats;
+  for (uint32_t i = 0; i < 20000; ++i) {
+    Sampler s(3, 0, 0, i);
+    Vec2f p = s.get2d();
+    Vec2f v = s.get2d();
+    splats.push_back({{p.x * w, p.y * h}, Vec3f(v.x * 1e3f, v.y * 1e-6f, v.x * v.y)});
+  }
+  SplatFilm forward(w, h), parallel(w, h);
+  for (const auto& [p, v] : splats) forward.add(p.x, p.y, v);
+  tbb::task_arena arena(2);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), splats.size(), [&](size_t i) {
+      const auto& [p, v] = splats[splats.size() - 1 - i];
+      parallel.add(p.x, p.y, v);
+    });
+  });
+  Image a = forward.image(0.5), b = parallel.image(0.5);
+  for (size_t i = 0; i < a.pixels.size(); ++i) ASSERT_EQ(a.pixels[i], b.pixels[i]) << i;
+  // The sums are the float sums to fixed-point resolution.
+  double ref = 0;
+  for (const auto& [p, v] : splats)
+    if (int(p.x) == 3 && int(p.y) == 2) ref += double(v.x);
+  EXPECT_NEAR(double(forward.sum(3, 2).x), ref, 1e-6 * ref);
+  // Rejected: outside, negative, NaN; saturation instead of wrapping.
+  EXPECT_FALSE(forward.add(-0.5f, 1, Vec3f(1)));
+  EXPECT_FALSE(forward.add(float(w), 1, Vec3f(1)));
+  EXPECT_FALSE(forward.add(1, 1, Vec3f(-1, 0, 0)));
+  EXPECT_FALSE(forward.add(1, 1, Vec3f(std::nanf(""), 0, 0)));
+  SplatFilm big(1, 1);
+  for (int i = 0; i < 4; ++i) big.add(0.5f, 0.5f, Vec3f(3e9f));
+  EXPECT_NEAR(double(big.sum(0, 0).x), 8.589934592e9, 1e3);
+}
+
+// ---- The furnace, with the splats ----
+
+// Closed box of albedo 0.5 emitting radiance 1: with pbrt-v4's depth counting max_depth d gives
+// L = sum_{k=0}^{d} 0.5^k. Test on the origin image: |mean - L| < 4.5 standard errors (two-sided
+// false-positive rate about 7e-6 per case, 7 cases). The final image (film + splat image) must have
+// the same mean, and the splats (t = 1) must carry a real share of it.
+struct FurnaceCase {
+  const char* sampler;
+  int max_depth;
+  MISHeuristic heuristic;
+};
+
+class BDPTFurnace : public ::testing::TestWithParam<FurnaceCase> {};
+
+TEST_P(BDPTFurnace, MeanMatchesAnalyticRadiance) {
+  static const Scene scene = builtin_scene("furnace");
+  const FurnaceCase c = GetParam();
+  Rig rig(scene, "", 48, 48, c.sampler, c.max_depth, 7);
+  BDPTIntegrator bdpt(rig.ctx, BDPTSettings{c.heuristic});
+  BdptRun run = run_bdpt(rig, bdpt, 16);
+  double expected = 0;
+  for (int k = 0; k <= c.max_depth; ++k) expected += std::pow(0.5, k);
+  Stats st = pixel_stats(averages(run.origin));
+  EXPECT_EQ(run.counters.nonfinite, 0u);
+  EXPECT_EQ(run.bad_strategies, 0u);
+  EXPECT_NEAR(st.mean, expected, 4.5 * st.stderr_mean) << "stderr " << st.stderr_mean;
+  EXPECT_LT(st.stderr_mean, 0.02);
+  EXPECT_NEAR(image_mean(run.combined), st.mean, 1e-5 * expected);
+  EXPECT_GT(image_mean(run.splats), 0.02 * expected) << "t = 1 strategies contribute";
+  // Every depth 0..max_depth and every kind of strategy occurs.
+  for (int depth = 0; depth <= c.max_depth; ++depth)
+    for (int s = 0; s <= depth + 1; ++s) {
+      int t = depth + 2 - s;
+      if (s == 1 && t == 1) continue;
+      EXPECT_GT(run.strategy_hits[{s, t}], 0u) << "s " << s << " t " << t;
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Samplers, BDPTFurnace,
+                         ::testing::Values(FurnaceCase{"uniform", 1, MISHeuristic::Power},
+                                           FurnaceCase{"uniform", 2, MISHeuristic::Power},
+                                           FurnaceCase{"uniform", 5, MISHeuristic::Power},
+                                           FurnaceCase{"power", 1, MISHeuristic::Power},
+                                           FurnaceCase{"power", 2, MISHeuristic::Power},
+                                           FurnaceCase{"power", 5, MISHeuristic::Power},
+                                           FurnaceCase{"power", 5, MISHeuristic::Balance}),
+                         [](const auto& info) {
+                           return std::string(info.param.sampler) + "_depth" + std::to_string(info.param.max_depth) +
+                                  (info.param.heuristic == MISHeuristic::Power ? "_power" : "_balance");
+                         });
+
+// max_depth 0: only emission seen directly, which is 1 exactly in every pixel and needs no MIS.
+TEST(BDPTFurnaceDepth0, EmissionOnly) {
+  static const Scene scene = builtin_scene("furnace");
+  Rig rig(scene, "", 16, 16, "power", 0, 3);
+  BDPTIntegrator bdpt(rig.ctx);
+  Film film = render_tiles(rig, bdpt, 2, 1, 16);
+  Image img = add_images(film.image(), bdpt.splat_image(2));
+  for (const Vec3f& p : img.pixels) ASSERT_EQ(p, Vec3f(1.0f));
+}
+
+// ---- Agreement with the path tracer on the many-light office ----
+
+// The builtin office seen through a doorway (area, point and spot lights; diffuse, glossy and mirror
+// surfaces). Both integrators are unbiased for the same max_depth, so:
+// (1) image means: paired per-pixel differences origin(BDPT) - PT, two-sided z-test at 4.5 sigma
+//     (false-positive rate about 7e-6);
+// (2) per-region means of the final images (film + splats) over a 4 x 3 grid of regions, from K = 16
+//     independent batches each: t-test of the paired batch differences, |t| < 6.5 with 15 degrees of
+//     freedom (two-sided rate 1.0e-5 per region, 1.2e-4 for the 12).
+// Every strategy's contribution must be finite with a weight in [0, 1].
+TEST(BDPTOffice, AgreesWithPathTracer) {
+  static const Scene scene = builtin_scene("default");
+  const int w = 64, h = 48, K = 16, rx = 4, ry = 3;
+  const uint32_t spp = 8;
+  std::vector<double> diff(size_t(w) * size_t(h), 0.0);
+  std::vector<double> bdpt_mean(size_t(w) * size_t(h), 0.0), pt_mean(size_t(w) * size_t(h), 0.0);
+  std::vector<std::vector<double>> region_diff(size_t(rx * ry));
+  std::map<std::pair<int, int>, uint64_t> hits;
+  uint64_t bad = 0, nonfinite = 0;
+  for (int k = 0; k < K; ++k) {
+    Rig rig_b(scene, "doorway", w, h, "power", 5, 1000 + uint64_t(k));
+    BDPTIntegrator bdpt(rig_b.ctx);
+    BdptRun run = run_bdpt(rig_b, bdpt, spp);
+    Rig rig_p(scene, "doorway", w, h, "power", 5, 2000 + uint64_t(k));
+    auto path = create_integrator("path", rig_p.ctx);
+    Image pt = render_tiles(rig_p, *path, spp, 2, 16).image();
+    for (auto& [key, v] : run.strategy_hits) hits[key] += v;
+    bad += run.bad_strategies;
+    nonfinite += run.counters.nonfinite;
+    for (size_t i = 0; i < diff.size(); ++i) {
+      bdpt_mean[i] += double(average(run.origin.pixels[i])) / K;
+      pt_mean[i] += double(average(pt.pixels[i])) / K;
+    }
+    for (int r = 0; r < rx * ry; ++r) {
+      int x0 = (r % rx) * w / rx, x1 = (r % rx + 1) * w / rx, y0 = (r / rx) * h / ry, y1 = (r / rx + 1) * h / ry;
+      double sb = 0, sp = 0;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          sb += double(average(run.combined.at(x, y)));
+          sp += double(average(pt.at(x, y)));
+        }
+      region_diff[size_t(r)].push_back((sb - sp) / double((x1 - x0) * (y1 - y0)));
+    }
+  }
+  for (size_t i = 0; i < diff.size(); ++i) diff[i] = bdpt_mean[i] - pt_mean[i];
+  Stats d = pixel_stats(diff), b = pixel_stats(bdpt_mean), p = pixel_stats(pt_mean);
+  EXPECT_GT(p.mean, 0.01) << "the view should be lit";
+  EXPECT_NEAR(d.mean, 0.0, 4.5 * d.stderr_mean) << "BDPT mean " << b.mean << " path mean " << p.mean;
+  for (int r = 0; r < rx * ry; ++r) {
+    Stats rs = pixel_stats(region_diff[size_t(r)]);
+    double t = rs.stderr_mean > 0 ? rs.mean / rs.stderr_mean : 0.0;
+    EXPECT_LT(std::abs(t), 6.5) << "region " << r << " mean difference " << rs.mean << " +- " << rs.stderr_mean;
+  }
+  EXPECT_EQ(bad, 0u);
+  EXPECT_EQ(nonfinite, 0u);
+  // The scene exercises every kind of strategy.
+  uint64_t s0 = 0, s1 = 0, t1 = 0, inner = 0;
+  for (auto& [key, v] : hits) {
+    auto [s, t] = key;
+    if (s == 0) s0 += v;
+    else if (s == 1) s1 += v;
+    else if (t == 1) t1 += v;
+    else inner += v;
+  }
+  EXPECT_GT(s0, 0u);
+  EXPECT_GT(s1, 0u);
+  EXPECT_GT(t1, 0u);
+  EXPECT_GT(inner, 0u);
+}
+
+// ---- Determinism ----
+
+// Same seed: bit-identical film and splat images for 1 and 2 threads and different tile sizes; a
+// different seed changes them.
+TEST(BDPTDeterminism, ThreadsAndTilesGiveIdenticalImagesWithSplats) {
+  static const Scene scene = builtin_scene("default");
+  auto render_once = [&](int threads, int tile, uint64_t seed) {
+    Rig rig(scene, "doorway", 44, 36, "power", 5, seed);
+    BDPTIntegrator bdpt(rig.ctx);
+    Film film = render_tiles(rig, bdpt, 3, threads, tile);
+    return std::pair{film.image(), bdpt.splat_image(3)};
+  };
+  auto [film1, splat1] = render_once(1, 16, 21);
+  double splat_sum = 0;
+  for (const Vec3f& v : splat1.pixels) splat_sum += double(average(v));
+  EXPECT_GT(splat_sum, 0.0);
+  for (auto [threads, tile] : {std::pair{2, 16}, std::pair{2, 8}, std::pair{1, 32}}) {
+    auto [film2, splat2] = render_once(threads, tile, 21);
+    size_t differing = 0;
+    for (size_t i = 0; i < film1.pixels.size(); ++i)
+      if (!(film1.pixels[i] == film2.pixels[i]) || !(splat1.pixels[i] == splat2.pixels[i])) ++differing;
+    EXPECT_EQ(differing, 0u) << threads << " threads, tile " << tile;
+  }
+  auto [film3, splat3] = render_once(2, 16, 22);
+  size_t differing = 0;
+  for (size_t i = 0; i < film1.pixels.size(); ++i)
+    if (!(film1.pixels[i] == film3.pixels[i])) ++differing;
+  EXPECT_GT(differing, film1.pixels.size() / 2);
+}
+
+}  // namespace
+}  // namespace candela
