@@ -1,0 +1,270 @@
+// The view-importance estimate (Wald, Benthin & Slusallek 2003, sec. 4): its accuracy at one path per
+// pixel against a many-path ground truth (the paper's Figure 3 claim), exact merging of per-tile
+// estimates, the two PDF modes (unbiased converges to the uniform-sampling image; threshold turns off
+// lights in a sealed room and loses no more energy than the threshold allows), and the saved file.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "core/error.h"
+#include "integrators/estimate/estimate.h"
+#include "render/renderer.h"
+#include "scene/loaders.h"
+#include "support/test_support.h"
+
+namespace candela {
+namespace {
+
+struct EstimateRig {
+  const Scene& scene;
+  Accel accel;
+  Camera camera;
+  LightSampler sampler;
+  IntegratorSettings settings;
+  EstimateRig(const Scene& s, const std::string& camera_name, int w, int h, uint64_t seed)
+      : scene(s), accel(s), camera(s.cameras[s.find_camera(camera_name)], w, h), sampler(estimation_light_sampler(s)) {
+    settings.seed = seed;
+    settings.max_depth = 5;
+    settings.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
+  }
+  RenderContext ctx() const { return RenderContext{scene, accel, camera, sampler, settings}; }
+  LightImportance estimate(double ppp) const {
+    RayCounters c(0);
+    EstimateSettings es;
+    es.paths_per_pixel = ppp;
+    return estimate_light_importance(ctx(), es, c);
+  }
+};
+
+// Lights of the built-in building inside its sealed storage room (x < -0.2).
+std::vector<uint32_t> storage_lights(const Scene& s) {
+  std::vector<uint32_t> ids;
+  for (uint32_t i = 0; i < s.lights.size(); ++i) {
+    Vec3f p;
+    if (auto* pl = std::get_if<PointLight>(&s.lights[i])) p = pl->position;
+    else if (auto* sl = std::get_if<SpotLight>(&s.lights[i])) p = sl->position;
+    else {
+      const auto& a = std::get<AreaLight>(s.lights[i]);
+      p = triangle_vertex(s.meshes[a.mesh], s.area_triangles[a.first], 0);
+    }
+    if (p.x < -0.2f) ids.push_back(i);
+  }
+  return ids;
+}
+
+// Figure 3 of the paper: at one path per pixel (640x480, as in the paper) the shares of the lights that
+// matter are right to a few percent. Ground truth: 48 paths per pixel at 320x240 with another seed (a
+// share of the whole image does not depend on the resolution). Every light carrying at least 1% must be
+// within 10% (relative) of the truth, those carrying 10% or more within 5%; the estimate's own standard
+// error must be below those bounds, so the test fails if the estimator is noisier than claimed; and a
+// 4.5-sigma z-test (two-sided false-positive rate about 7e-6 per light) catches bias.
+TEST(Importance, SharesAtOnePathPerPixelMatchGroundTruth) {
+  static const Scene scene = builtin_scene("default");
+  for (const char* cam : {"doorway", "corridor"}) {
+    EstimateRig rig(scene, cam, 640, 480, 21);
+    LightImportance est = rig.estimate(1.0);
+    EstimateRig truth_rig(scene, cam, 320, 240, 99);
+    LightImportance truth = truth_rig.estimate(48.0);
+    EXPECT_EQ(est.paths, 640u * 480u);
+    const double t_est = est.total(), t_truth = truth.total();
+    ASSERT_GT(t_est, 0);
+    size_t checked = 0;
+    for (uint32_t l = 0; l < scene.lights.size(); ++l) {
+      const double s_true = truth.sum[l] / t_truth;
+      if (s_true < 0.01) continue;
+      ++checked;
+      const double s_est = est.sum[l] / t_est;
+      // Standard error of the light's mean credit per path, as a share.
+      const double n = double(est.paths);
+      const double mean = est.sum[l] / n;
+      const double var = std::max(0.0, est.sum_sq[l] / n - mean * mean);
+      const double se_share = std::sqrt(var / n) * n / t_est;
+      const double bound = s_true >= 0.1 ? 0.05 : 0.10;
+      EXPECT_NEAR(s_est, s_true, bound * s_true) << cam << " light " << l << " share " << s_est << " truth " << s_true;
+      EXPECT_LT(se_share, 0.5 * bound * s_true) << cam << " light " << l;
+      EXPECT_NEAR(s_est, s_true, 4.5 * se_share + 1e-4) << cam << " light " << l;
+    }
+    EXPECT_GE(checked, 2u) << cam;
+    // Nothing in the sealed room can be credited from outside it.
+    for (uint32_t l : storage_lights(scene)) EXPECT_EQ(est.sum[l], 0.0) << "storage light " << l;
+  }
+}
+
+// Per-tile estimates added in tile order are the whole-image estimate, bit for bit, and the whole-image
+// estimate does not depend on the thread count.
+TEST(Importance, PerTileEstimatesMergeToTheWholeImageEstimate) {
+  static const Scene scene = builtin_scene("default");
+  EstimateRig rig(scene, "doorway", 72, 44, 3);
+  LightImportance whole = rig.estimate(1.0);
+  LightImportance merged(scene.lights.size());
+  RayCounters c(0);
+  for (const TileRect& t : make_tiles(72, 44, 32)) {
+    LightImportance part(scene.lights.size());
+    estimate_tile(rig.ctx(), t, 1.0, part, c);
+    merged.merge(part);
+  }
+  EXPECT_EQ(merged.paths, whole.paths);
+  for (size_t l = 0; l < whole.light_count(); ++l) {
+    EXPECT_EQ(merged.sum[l], whole.sum[l]) << l;
+    EXPECT_EQ(merged.sum_sq[l], whole.sum_sq[l]) << l;
+    EXPECT_EQ(merged.samples[l], whole.samples[l]) << l;
+    EXPECT_EQ(merged.nee_unoccluded[l], whole.nee_unoccluded[l]) << l;
+  }
+  LightImportance one_thread;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one_thread = rig.estimate(1.0);
+  }
+  for (size_t l = 0; l < whole.light_count(); ++l) EXPECT_EQ(one_thread.sum[l], whole.sum[l]) << l;
+  EXPECT_GT(whole.total(), 0.0);
+}
+
+TEST(Importance, FractionalRateUsesThatShareOfPixels) {
+  static const Scene scene = builtin_scene("default");
+  EstimateRig rig(scene, "corridor", 100, 80, 4);
+  LightImportance quarter = rig.estimate(0.25);
+  // Binomial: 8000 pixels at p = 0.25, sd 38.7; 5 sigma.
+  EXPECT_NEAR(double(quarter.paths), 2000.0, 5 * 38.7);
+  EXPECT_GT(quarter.total(), 0.0);
+  LightImportance four = rig.estimate(4.0);
+  EXPECT_EQ(four.paths, 4u * 8000u);
+}
+
+// Threshold mode: the sealed room's lights get probability zero; unbiased mode keeps a floor for them.
+TEST(Importance, ThresholdModeTurnsOffTheSealedRoom) {
+  static const Scene scene = builtin_scene("default");
+  EstimateRig rig(scene, "doorway", 160, 120, 5);
+  LightImportance est = rig.estimate(1.0);
+  LightSamplerInputs in;
+  in.estimate = &est;
+  in.importance.mode = ImportanceMode::Threshold;
+  in.importance.threshold = 1e-3f;
+  ImportanceWeights kept;
+  LightSampler thr = create_light_sampler("importance", scene, in, &kept);
+  in.importance.mode = ImportanceMode::Unbiased;
+  LightSampler unb = create_light_sampler("importance", scene, in);
+  const std::vector<uint32_t> sealed = storage_lights(scene);
+  ASSERT_EQ(sealed.size(), 2u);
+  LightSampleContext ctx{{1, 1, 1}, {0, 1, 0}};
+  for (uint32_t l : sealed) {
+    EXPECT_EQ(thr.pmf(ctx, l), 0.0f);
+    EXPECT_GT(unb.pmf(ctx, l), 0.0f);
+  }
+  EXPECT_LT(kept.active, scene.lights.size());
+  EXPECT_GE(kept.active, 2u);
+  // Sampling never returns a light of probability zero (10^5 draws).
+  for (int i = 0; i < 100000; ++i) {
+    auto s = thr.sample((float(i) + 0.5f) / 100000.0f, ctx);
+    ASSERT_TRUE(s.has_value());
+    EXPECT_GT(thr.pmf(ctx, s->light), 0.0f);
+    EXPECT_FLOAT_EQ(s->pmf, thr.pmf(ctx, s->light));
+  }
+  double sum = 0;
+  for (uint32_t l = 0; l < scene.lights.size(); ++l) sum += double(unb.pmf(ctx, l));
+  EXPECT_NEAR(sum, 1.0, 1e-5);
+}
+
+double image_mean(const Image& img, double* stderr_out) {
+  double s = 0, s2 = 0;
+  for (const Vec3f& p : img.pixels) {
+    double v = double(average(p));
+    s += v;
+    s2 += v * v;
+  }
+  const double n = double(img.pixels.size());
+  const double m = s / n;
+  *stderr_out = std::sqrt(std::max(0.0, (s2 / n - m * m)) / n);
+  return m;
+}
+
+RenderOptions options(const char* sampler, int spp, uint64_t seed) {
+  RenderOptions o;
+  o.width = 64;
+  o.height = 48;
+  o.spp = spp;
+  o.camera = "doorway";
+  o.light_sampler = sampler;
+  o.seed = seed;
+  o.threads = 2;
+  return o;
+}
+
+// Unbiased mode converges to the image uniform sampling gives: image means agree (independent seeds,
+// paired per-pixel differences, two-sided z-test at 4.5 sigma: false-positive rate about 7e-6), and so
+// does a per-region check over 4x4 blocks of the image (Bonferroni over the 16 regions at 4.5 sigma).
+TEST(Importance, UnbiasedModeConvergesToTheUniformImage) {
+  static const Scene scene = builtin_scene("default");
+  Image a = render(scene, options("uniform", 256, 1)).film.image();
+  Image b = render(scene, options("importance", 256, 2)).film.image();
+  Image d = a;
+  for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = a.pixels[i] - b.pixels[i];
+  double se = 0;
+  double mean_diff = image_mean(d, &se);
+  double se_a = 0;
+  double mean_a = image_mean(a, &se_a);
+  EXPECT_GT(mean_a, 0.01);
+  EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
+  for (int ry = 0; ry < 4; ++ry)
+    for (int rx = 0; rx < 4; ++rx) {
+      Image block(16, 12);
+      for (int y = 0; y < 12; ++y)
+        for (int x = 0; x < 16; ++x) block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
+      double bse = 0;
+      double bm = image_mean(block, &bse);
+      EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
+    }
+}
+
+// Threshold mode loses at most what it cut: every cut light carries less than the threshold, so the
+// image mean may drop by at most (cut lights x threshold) of the unbiased mean, plus noise (4.5 sigma).
+TEST(Importance, ThresholdModeLosesLessEnergyThanTheThresholdAllows) {
+  static const Scene scene = builtin_scene("default");
+  RenderOptions o = options("importance", 256, 7);
+  Image unbiased = render(scene, o).film.image();
+  o.seed = 8;
+  o.importance.mode = ImportanceMode::Threshold;
+  o.importance.threshold = 0.01f;
+  RenderResult r = render(scene, o);
+  Image thr = r.film.image();
+  const size_t cut = scene.lights.size() - r.active_lights;
+  EXPECT_GE(cut, 2u) << "the sealed room at least";
+  Image d = unbiased;
+  for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = unbiased.pixels[i] - thr.pixels[i];
+  double se = 0, se_u = 0;
+  double loss = image_mean(d, &se);
+  double mean_u = image_mean(unbiased, &se_u);
+  EXPECT_LE(loss, double(cut) * 0.01 * mean_u + 4.5 * se) << "cut " << cut << " lights, reported share " << r.cut_share;
+  EXPECT_LE(r.cut_share, double(cut) * 0.01);
+}
+
+TEST(Importance, SaveAndLoadRoundTrip) {
+  static const Scene scene = builtin_scene("default");
+  EstimateRig rig(scene, "corridor", 48, 32, 6);
+  LightImportance est = rig.estimate(1.0);
+  auto dir = test::temp_dir("importance-io");
+  std::string path = (dir / "est.json").string();
+  est.save(path);
+  LightImportance back = LightImportance::load(path, scene.lights.size());
+  EXPECT_EQ(back.paths, est.paths);
+  for (size_t l = 0; l < est.light_count(); ++l) {
+    EXPECT_DOUBLE_EQ(back.sum[l], est.sum[l]);
+    EXPECT_EQ(back.samples[l], est.samples[l]);
+  }
+  EXPECT_THROW(LightImportance::load(path, scene.lights.size() + 1), UserError);
+  EXPECT_THROW(LightImportance::load((dir / "missing.json").string(), 3), UserError);
+  std::ofstream(dir / "bad.json") << "{ nope";
+  EXPECT_THROW(LightImportance::load((dir / "bad.json").string(), 3), UserError);
+  // A render from the saved estimate equals one that estimates with the same seed.
+  RenderOptions o = options("importance", 2, 1);
+  o.importance_out = (dir / "r.json").string();
+  Image first = render(scene, o).film.image();
+  o.importance_out.clear();
+  o.importance_in = (dir / "r.json").string();
+  Image second = render(scene, o).film.image();
+  for (size_t i = 0; i < first.pixels.size(); ++i) ASSERT_EQ(first.pixels[i], second.pixels[i]);
+}
+
+}  // namespace
+}  // namespace candela
