@@ -64,11 +64,17 @@ enum class ImportanceMode {
   Threshold,  // the paper's choice: lights whose share falls below a threshold get zero
 };
 
+// What the importance-bvh tree weighs each light by (docs/IMPORTANCE.md): its power times its estimated
+// visibility from this view (the BVH then adds distance and orientation), or its estimated share of the
+// image (which already holds an average distance, so the BVH counts distance twice).
+enum class ImportanceBVHWeights { Visibility, Share };
+
 struct ImportanceOptions {
   ImportanceMode mode = ImportanceMode::Unbiased;
   float floor = 0.1f;        // Unbiased: weight of the base (power) distribution in the mixture
   float threshold = 1e-3f;   // Threshold: minimum estimated share of the image for a light to stay on
   double paths_per_pixel = 1.0;  // estimation rate (fewer than one: a fixed, hashed subset of pixels)
+  ImportanceBVHWeights bvh_weights = ImportanceBVHWeights::Visibility;
 };
 
 // Light-selection weights built from an estimate (step 2), with what was kept.

@@ -116,12 +116,13 @@ float LightBounds::importance(const Vec3f& p, const Vec3f& n) const {
     }
   }
 
-  // theta' = max(0, theta_w - theta_o - theta_b); nothing arrives when theta' >= theta_e
+  // theta' = max(0, theta_w - theta_o - theta_b); nothing arrives when theta' > theta_e. pbrt-v4 also
+  // rejects theta' == theta_e, which for a hard-edged spot (theta_e = 0) rejects the inside of its cone.
   const float sin_o = safe_sqrt(1 - sqr(cos_theta_o));
   const float cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, cos_theta_o);
   const float sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, cos_theta_o);
   const float cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
-  if (cos_p <= cos_theta_e) return 0.0f;
+  if (cos_p < cos_theta_e) return 0.0f;
 
   // Power, emitter cosine and inverse squared distance
   float result = phi * cos_p / d2;

@@ -13,7 +13,11 @@
 // Where the descent reaches a node whose two children both have importance 0 (every light below it
 // faces away from the point or is outside its cone, but their union does not), sample() returns
 // nothing, as pbrt-v4 does. The pmfs then sum to one minus the probability of that event; every light
-// that can illuminate the point keeps a positive pmf, so estimators stay unbiased.
+// that can illuminate the point keeps a positive pmf, so estimators stay unbiased. The event is rare
+// with point and area lights (it never occurs at the points tested in the built-in scenes), takes a few
+// percent of lookups with 1000 randomly aimed spots among 1000 points, and about half with only such
+// spots. Removing it exactly would need a search of the sibling subtree at every level (O(depth^2) per
+// lookup), which pbrt-v4 does not do.
 #pragma once
 
 #include <cstddef>
@@ -74,7 +78,8 @@ struct LightBounds {
   //   theta' = max(0, theta_w - theta_o - theta_b) bounds from below the angle between any emitter
   //     normal and the direction to p (theta_w: angle of p seen from the box centre against w; theta_b:
   //     half-angle of the cone from p holding the box's bounding sphere); the result is 0 when
-  //     cos(theta') <= cos(theta_e), i.e. no normal in the cone emits towards any point of the box;
+  //     cos(theta') < cos(theta_e), i.e. no normal in the cone emits towards any point of the box
+  //     (pbrt-v4 tests <=, which loses hard-edged spots: theta_e = 0);
   //   theta'_i = max(0, theta_i - theta_b) bounds from below the angle between the receiver normal n
   //     and the directions towards the box (|cos|: Candela's materials are two-sided). n = zero vector:
   //     no surface, the factor is 1.

@@ -13,7 +13,7 @@ PowerLightSampler::PowerLightSampler(const Scene& scene) {
   table_ = AliasTable(w);
 }
 
-std::vector<std::string> light_sampler_names() { return {"uniform", "power", "importance"}; }
+std::vector<std::string> light_sampler_names() { return {"uniform", "power", "bvh", "importance", "importance-bvh"}; }
 
 bool light_sampler_needs_estimate(const std::string& name) { return name == "importance" || name == "importance-bvh"; }
 
@@ -21,6 +21,7 @@ LightSampler create_light_sampler(const std::string& name, const Scene& scene, c
                                   ImportanceWeights* weights_used) {
   if (name == "uniform") return LightSampler(name, UniformLightSampler(scene.lights.size()));
   if (name == "power") return LightSampler(name, PowerLightSampler(scene));
+  if (name == "bvh") return LightSampler(name, BVHLightSampler(scene));
   if (light_sampler_needs_estimate(name)) {
     if (!inputs.estimate) throw_user_error("light sampler '{}' needs a view-importance estimate", name);
     std::vector<float> power(scene.lights.size());
@@ -31,6 +32,13 @@ LightSampler create_light_sampler(const std::string& name, const Scene& scene, c
       if (weights_used) *weights_used = std::move(w);
       return s;
     }
+    // importance-bvh: the light BVH over per-light weights that carry what the estimate knows.
+    ImportanceWeights w = inputs.importance.bvh_weights == ImportanceBVHWeights::Share
+                              ? importance_weights(*inputs.estimate, power, inputs.importance)
+                              : visibility_weights(*inputs.estimate, power, inputs.importance);
+    LightSampler s(name, BVHLightSampler(scene, w.weights));
+    if (weights_used) *weights_used = std::move(w);
+    return s;
   }
   throw_user_error("unknown light sampler '{}' (choose one of: {})", name, fmt::join(light_sampler_names(), ", "));
 }

@@ -14,6 +14,7 @@
 
 #include "core/sampling.h"
 #include "lights/importance.h"
+#include "lights/lightbvh.h"
 #include "lights/lights.h"
 #include "scene/scene.h"
 
@@ -72,7 +73,7 @@ class TableLightSampler {
 
 class LightSampler {
  public:
-  using Impl = std::variant<UniformLightSampler, PowerLightSampler, TableLightSampler>;
+  using Impl = std::variant<UniformLightSampler, PowerLightSampler, TableLightSampler, BVHLightSampler>;
   LightSampler(std::string name, Impl impl) : name_(std::move(name)), impl_(std::move(impl)) {}
 
   // u uniform in [0, 1); ctx is the shading point (strategies that ignore it are cheaper, not wrong).

@@ -9,10 +9,10 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
-#include <fstream>
 #include <thread>
 
 #include "core/error.h"
+#include "core/files.h"
 #include "film/compare.h"
 #include "integrators/integrator.h"
 #include "lights/lightsamplers.h"
@@ -88,27 +88,6 @@ std::pair<int, int> parse_size(const std::string& s) {
 std::string camera_name(const Scene& scene, const RenderOptions& o) {
   if (!o.camera.empty()) return scene.cameras[scene.find_camera(o.camera)].name;
   return scene.cameras.empty() ? std::string("(none)") : scene.cameras.front().name;
-}
-
-// Writes text to path through a temporary in the same directory and a rename.
-void write_text_atomically(const std::filesystem::path& path, const std::string& text) {
-  std::filesystem::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp-" + std::to_string(::getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (out) out << text;
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw_user_error("{}: cannot write the file", path.string());
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw_user_error("{}: cannot write the file: {}", path.string(), ec.message());
-  }
 }
 
 std::string short_scene_name(const std::string& source) {
@@ -202,7 +181,7 @@ void write_convergence_csv(const std::filesystem::path& path, const std::vector<
   for (const ConvergeCurve& c : curves)
     for (const ConvergePoint& p : c.points)
       text += fmt::format("{},{},{:.6f},{},{:.9g},{:.9g}\n", c.light_sampler, c.integrator, p.seconds, p.spp, p.rmse, p.relmse);
-  write_text_atomically(path, text);
+  write_file_atomic(path, text);
 }
 
 Image plot_convergence(const std::vector<ConvergeCurve>& curves, const std::string& title, int width, int height) {
@@ -370,12 +349,6 @@ int run_converge(ConvergeArgs& a) {
   if (!(a.seconds > 0) || !std::isfinite(a.seconds)) throw_user_error("--time: {} is not a positive number of seconds", a.seconds);
   if (!a.csv.empty()) check_output_file("--csv", a.csv, {".csv"});
   if (!a.plot.empty()) check_output_file("--plot", a.plot, {".png"});
-  if (!a.images_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(a.images_dir, ec);
-    if (!std::filesystem::is_directory(a.images_dir))
-      throw_user_error("--images: {}: cannot create the directory{}", a.images_dir, ec ? ": " + ec.message() : "");
-  }
   const Image reference = read_image(a.reference);
   if (!a.resolution.empty()) {
     std::tie(o.width, o.height) = parse_size(a.resolution);
@@ -389,6 +362,12 @@ int run_converge(ConvergeArgs& a) {
   Scene scene = load_scene(a.scene);
   const std::string camera = camera_name(scene, o);  // fails for an unknown camera before rendering
   validate_options(o);
+  if (!a.images_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(a.images_dir, ec);
+    if (!std::filesystem::is_directory(a.images_dir))
+      throw_user_error("--images: {}: cannot create the directory{}", a.images_dir, ec ? ": " + ec.message() : "");
+  }
 
   std::printf("converge %s: %dx%d, camera '%s', %s integrator, max depth %d, %s per light sampler\n", scene.source.c_str(),
               o.width, o.height, camera.c_str(), o.integrator.c_str(), o.max_depth, format_duration(a.seconds).c_str());

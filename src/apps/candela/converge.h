@@ -68,7 +68,7 @@ std::vector<EqualTimeRatio> equal_time_ratios(const std::vector<ConvergeCurve>& 
 std::string convergence_summary(const std::vector<ConvergeCurve>& curves);
 
 // CSV with the header "light_sampler,integrator,seconds,spp,rmse,relmse" and one row per point, curves in
-// order. Written atomically (temporary file, then rename); throws UserError "<path>: cannot write ...".
+// order. Written atomically (write_file_atomic); throws UserError "<path>: cannot write: <reason>".
 void write_convergence_csv(const std::filesystem::path& path, const std::vector<ConvergeCurve>& curves);
 
 // Log-log plot of RMSE against seconds, one series per curve (named by its light sampler), with `title`.

@@ -174,6 +174,12 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
                  "estimation paths per pixel (below 1: that fraction of the pixels)")
       ->check(CLI::Range(1e-4, 1024.0))
       ->capture_default_str();
+  static const std::map<std::string, ImportanceBVHWeights> bvh_weights{{"visibility", ImportanceBVHWeights::Visibility},
+                                                                       {"share", ImportanceBVHWeights::Share}};
+  cmd.add_option("--importance-bvh-weights", o.importance.bvh_weights,
+                 "importance-bvh: weigh tree lights by power x estimated visibility, or by estimated share")
+      ->transform(CLI::CheckedTransformer(bvh_weights, CLI::ignore_case))
+      ->capture_default_str();
   cmd.add_option("--importance-out", o.importance_out, "Save the view-importance estimate (.json)");
   cmd.add_option("--importance-in", o.importance_in, "Use this saved estimate instead of estimating");
 }
