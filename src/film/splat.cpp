@@ -1,5 +1,6 @@
 #include "film/splat.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace candela {

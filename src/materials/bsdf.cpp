@@ -32,9 +32,10 @@ BSDF::BSDF(MaterialType type, const Vec3f& color, float roughness, const Vec3f& 
 
 float ggx_d(const Vec3f& wm, float alpha) {
   float cos2 = wm.z * wm.z;
-  if (cos2 <= 0) return 0.0f;
+  if (cos2 <= 0 || wm.z <= 0) return 0.0f;
   float a2 = alpha * alpha;
-  float denom = cos2 * (a2 - 1) + 1;
+  // 1 + cos^2 (a^2 - 1) written as sin^2 + cos^2 a^2: no cancellation for small alpha.
+  float denom = (wm.x * wm.x + wm.y * wm.y) + cos2 * a2;
   return a2 / (kPi * denom * denom);
 }
 

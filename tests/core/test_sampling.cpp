@@ -24,9 +24,9 @@ namespace {
 using test::chi2_test;
 using test::uniform_float;
 
-// Chi-square tests run in this file: AliasTable (1), Distribution1D (4), triangle (1), cosine
+// Chi-square tests run in this file: AliasTable (2), Distribution1D (4), triangle (1), cosine
 // hemisphere (1), uniform sphere (1).
-constexpr int kChi2Tests = 8;
+constexpr int kChi2Tests = 9;
 const double kChi2Alpha = test::sidak_alpha(0.01, kChi2Tests);
 
 // ---------------------------------------------------------------------------------------------------
@@ -299,6 +299,14 @@ std::vector<float> alias_weights() {
   return w;
 }
 
+// 97 weights of similar size (0 to 4, zeros among them): many bins start over-full and end under-full
+// during Vose's construction, which the set above (one bin takes every alias) never exercises.
+std::vector<float> varied_weights() {
+  std::vector<float> w(97);
+  for (size_t i = 0; i < w.size(); ++i) w[i] = i % 11 == 4 ? 0.0f : float((i * 7919) % 17) * 0.25f;
+  return w;
+}
+
 double sum_of(const std::vector<float>& w) {
   double s = 0;
   for (float x : w) s += double(x);
@@ -320,24 +328,37 @@ TEST(AliasTable, PmfIsWeightOverSum) {
   EXPECT_EQ(t.pmf(0xffffffffu), 0.0f);
 }
 
-TEST(AliasTable, Chi2AgainstWeights) {
-  const std::vector<float> w = alias_weights();
+test::Chi2Result alias_chi2(const std::vector<float>& w, uint64_t seed) {
   AliasTable t(w);
   constexpr int kSamples = 1000000;
   const double sum = sum_of(w);
   std::vector<double> observed(w.size(), 0.0), expected(w.size());
   for (size_t i = 0; i < w.size(); ++i) expected[i] = double(w[i]) / sum * kSamples;
-  std::mt19937_64 rng(404);
+  std::mt19937_64 rng(seed);
+  int bad = 0;
   for (int k = 0; k < kSamples; ++k) {
     float u = uniform_float(rng);
     auto s = t.sample(u);
-    ASSERT_TRUE(s.has_value()) << "no sample for u = " << u;
-    ASSERT_LT(s->index, w.size());
-    ASSERT_GT(w[s->index], 0.0f) << "zero-weight index " << s->index << " drawn for u = " << u;
-    ASSERT_EQ(s->pmf, t.pmf(s->index)) << "u = " << u;
+    bool ok = s.has_value() && s->index < w.size() && w[s->index] > 0 && s->pmf == t.pmf(s->index);
+    if (!ok) {
+      if (bad++ < 3)
+        ADD_FAILURE() << "u = " << u << ": " << (s ? "index " + std::to_string(s->index) : std::string("no sample"))
+                      << " (zero weight, out of range, or returned pmf != pmf())";
+      continue;
+    }
     observed[s->index] += 1;
   }
-  auto r = chi2_test(observed, expected, 1, int(w.size()), kChi2Alpha);
+  EXPECT_EQ(bad, 0);
+  return chi2_test(observed, expected, 1, int(w.size()), kChi2Alpha);
+}
+
+TEST(AliasTable, Chi2AgainstWeights) {
+  auto r = alias_chi2(alias_weights(), 404);
+  EXPECT_TRUE(r.passed) << r.message;
+}
+
+TEST(AliasTable, Chi2AgainstVariedWeights) {
+  auto r = alias_chi2(varied_weights(), 405);
   EXPECT_TRUE(r.passed) << r.message;
 }
 
@@ -345,17 +366,19 @@ TEST(AliasTable, Chi2AgainstWeights) {
 // count equals pmf * M up to one per bin that can return it (at most n + 1 in all): a deterministic
 // check of the pmf that the random chi-square test can only see to about 2%.
 TEST(AliasTable, EvenlySpacedUHitsEachIndexInProportion) {
-  const std::vector<float> w = alias_weights();
-  AliasTable t(w);
-  constexpr uint32_t kM = 1u << 22;
-  std::vector<double> count(w.size(), 0.0);
-  for (uint32_t k = 0; k < kM; ++k) {
-    auto s = t.sample((float(k) + 0.5f) / float(kM));
-    ASSERT_TRUE(s.has_value());
-    count[s->index] += 1;
+  for (const std::vector<float>& w : {alias_weights(), varied_weights()}) {
+    AliasTable t(w);
+    const double sum = sum_of(w);
+    constexpr uint32_t kM = 1u << 22;
+    std::vector<double> count(w.size(), 0.0);
+    for (uint32_t k = 0; k < kM; ++k) {
+      auto s = t.sample((float(k) + 0.5f) / float(kM));
+      ASSERT_TRUE(s.has_value());
+      count[s->index] += 1;
+    }
+    for (size_t i = 0; i < w.size(); ++i)
+      EXPECT_NEAR(count[i], double(w[i]) / sum * kM, double(w.size() + 1)) << "index " << i << " of " << w.size();
   }
-  for (size_t i = 0; i < w.size(); ++i)
-    EXPECT_NEAR(count[i], double(t.pmf(uint32_t(i))) * kM, double(w.size() + 1)) << "index " << i;
 }
 
 TEST(AliasTable, HugeWeightAndZeros) {

@@ -14,7 +14,6 @@
 #include <xmmintrin.h>
 #include <pmmintrin.h>
 
-#include <chrono>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -204,11 +203,11 @@ TEST(BDPTEmission, DensitiesIntegrateToSupportAndMatchPdfLe) {
     const Light& light = scene.lights[li];
     kinds[light.index()]++;
     double expected_dir = 0, expected_area = 1;
-    if (std::holds_alternative<PointLight>(light)) expected_dir = 4 * kPi;
-    else if (const auto* sl = std::get_if<SpotLight>(&light)) expected_dir = 2 * kPi * (1 - double(sl->cos_outer));
+    if (std::holds_alternative<PointLight>(light)) expected_dir = 4 * double(kPi);
+    else if (const auto* sl = std::get_if<SpotLight>(&light)) expected_dir = 2 * double(kPi) * (1 - double(sl->cos_outer));
     else {
-      expected_dir = kPi * 2;
-      expected_area = std::get<AreaLight>(light).area;
+      expected_dir = 2 * double(kPi);
+      expected_area = double(std::get<AreaLight>(light).area);
     }
     const int n = 20000;
     double s_dir = 0, s2_dir = 0, s_pos = 0, s2_pos = 0;
@@ -226,7 +225,9 @@ TEST(BDPTEmission, DensitiesIntegrateToSupportAndMatchPdfLe) {
       ASSERT_NEAR(pdf.pdf_dir, les->pdf_dir, 1e-4f * les->pdf_dir) << "light " << li;
       ASSERT_NEAR(pdf.pdf_pos, les->pdf_pos, 1e-5f * les->pdf_pos) << "light " << li;
       ASSERT_GT(luminance(light_le(scene, li, les->n_light, les->d)), 0.0f);
-      if (std::holds_alternative<AreaLight>(light)) ASSERT_GT(dot(les->d, les->n_light), 0.0f);
+      if (std::holds_alternative<AreaLight>(light)) {
+        ASSERT_GT(dot(les->d, les->n_light), 0.0f);
+      }
       double a = 1.0 / double(les->pdf_dir), b = 1.0 / double(les->pdf_pos);
       s_dir += a;
       s2_dir += a * a;
@@ -284,8 +285,8 @@ TEST(BDPTCamera, ImportanceAndDirectionDensityAreNormalised) {
     for (int i = 0; i < n; ++i) {
       Sampler sampler(5, 0, 0, uint32_t(i));
       Vec3f w = sample_uniform_sphere(sampler.get2d());
-      double a = 4 * kPi * double(imp.We(w)) * std::max(0.0, double(dot(w, imp.forward)));
-      double b = 4 * kPi * double(imp.pdf_dir(w));
+      double a = 4 * double(kPi) * double(imp.We(w)) * std::max(0.0, double(dot(w, imp.forward)));
+      double b = 4 * double(kPi) * double(imp.pdf_dir(w));
       sw += a;
       sw2 += a * a;
       sp += b;
@@ -338,9 +339,10 @@ TEST(BDPTSplatFilm, SumsDoNotDependOnOrderOrThreads) {
 // ---- The furnace, with the splats ----
 
 // Closed box of albedo 0.5 emitting radiance 1: with pbrt-v4's depth counting max_depth d gives
-// L = sum_{k=0}^{d} 0.5^k. Test on the origin image: |mean - L| < 4.5 standard errors (two-sided
-// false-positive rate about 7e-6 per case, 7 cases). The final image (film + splat image) must have
-// the same mean, and the splats (t = 1) must carry a real share of it.
+// L = sum_{k=0}^{d} 0.5^k (unlimited depth: 2). Test on the origin image: |mean - L| < 4.5 standard
+// errors (two-sided false-positive rate about 7e-6 per case, 8 cases). The final image (film + splat
+// image) must have the same mean, and the splats (t = 1) must carry a share of it (about 0.6% with the
+// power heuristic, 4% with the balance heuristic, at 16 spp both far above the noise).
 struct FurnaceCase {
   const char* sampler;
   int max_depth;
@@ -356,34 +358,36 @@ TEST_P(BDPTFurnace, MeanMatchesAnalyticRadiance) {
   BDPTIntegrator bdpt(rig.ctx, BDPTSettings{c.heuristic});
   BdptRun run = run_bdpt(rig, bdpt, 16);
   double expected = 0;
-  for (int k = 0; k <= c.max_depth; ++k) expected += std::pow(0.5, k);
+  for (int k = 0; k <= c.max_depth && k < 200; ++k) expected += std::pow(0.5, k);
   Stats st = pixel_stats(averages(run.origin));
   EXPECT_EQ(run.counters.nonfinite, 0u);
   EXPECT_EQ(run.bad_strategies, 0u);
   EXPECT_NEAR(st.mean, expected, 4.5 * st.stderr_mean) << "stderr " << st.stderr_mean;
   EXPECT_LT(st.stderr_mean, 0.02);
   EXPECT_NEAR(image_mean(run.combined), st.mean, 1e-5 * expected);
-  EXPECT_GT(image_mean(run.splats), 0.02 * expected) << "t = 1 strategies contribute";
-  // Every depth 0..max_depth and every kind of strategy occurs.
-  for (int depth = 0; depth <= c.max_depth; ++depth)
+  EXPECT_GT(image_mean(run.splats), 0.003 * expected) << "t = 1 strategies contribute";
+  // Every depth 0..max_depth (up to 5) and every kind of strategy occurs.
+  for (int depth = 0; depth <= std::min(c.max_depth, 5); ++depth)
     for (int s = 0; s <= depth + 1; ++s) {
       int t = depth + 2 - s;
       if (s == 1 && t == 1) continue;
-      EXPECT_GT(run.strategy_hits[{s, t}], 0u) << "s " << s << " t " << t;
+      EXPECT_GT((run.strategy_hits[std::pair{s, t}]), 0u) << "s " << s << " t " << t;
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Samplers, BDPTFurnace,
+INSTANTIATE_TEST_SUITE_P(BDPTSamplers, BDPTFurnace,
                          ::testing::Values(FurnaceCase{"uniform", 1, MISHeuristic::Power},
                                            FurnaceCase{"uniform", 2, MISHeuristic::Power},
                                            FurnaceCase{"uniform", 5, MISHeuristic::Power},
                                            FurnaceCase{"power", 1, MISHeuristic::Power},
                                            FurnaceCase{"power", 2, MISHeuristic::Power},
                                            FurnaceCase{"power", 5, MISHeuristic::Power},
-                                           FurnaceCase{"power", 5, MISHeuristic::Balance}),
-                         [](const auto& info) {
-                           return std::string(info.param.sampler) + "_depth" + std::to_string(info.param.max_depth) +
-                                  (info.param.heuristic == MISHeuristic::Power ? "_power" : "_balance");
+                                           FurnaceCase{"power", 5, MISHeuristic::Balance},
+                                           FurnaceCase{"power", 1000, MISHeuristic::Power}),
+                         [](const auto& param_info) {
+                           const FurnaceCase& c = param_info.param;
+                           return std::string(c.sampler) + "_depth" + std::to_string(c.max_depth) +
+                                  (c.heuristic == MISHeuristic::Power ? "_power" : "_balance");
                          });
 
 // max_depth 0: only emission seen directly, which is 1 exactly in every pixel and needs no MIS.
@@ -398,36 +402,56 @@ TEST(BDPTFurnaceDepth0, EmissionOnly) {
 
 // ---- Agreement with the path tracer on the many-light office ----
 
-// The builtin office seen through a doorway (area, point and spot lights; diffuse, glossy and mirror
-// surfaces). Both integrators are unbiased for the same max_depth, so:
-// (1) image means: paired per-pixel differences origin(BDPT) - PT, two-sided z-test at 4.5 sigma
-//     (false-positive rate about 7e-6);
-// (2) per-region means of the final images (film + splats) over a 4 x 3 grid of regions, from K = 16
-//     independent batches each: t-test of the paired batch differences, |t| < 6.5 with 15 degrees of
-//     freedom (two-sided rate 1.0e-5 per region, 1.2e-4 for the 12).
-// Every strategy's contribution must be finite with a weight in [0, 1].
-TEST(BDPTOffice, AgreesWithPathTracer) {
+// The builtin office (area, point and spot lights behind walls; diffuse, glossy and mirror surfaces)
+// from its three cameras. Both integrators are unbiased for the same max_depth. K = 16 independent
+// batches (different seeds) of each:
+// (1) image mean: per pixel the batch differences d_pk = origin(BDPT)_pk - PT_pk, their mean over the
+//     image D and its variance sum_p var_k(d_pk) / K / N^2 (pixels are independent); two-sided z-test
+//     |D| < 4.5 sigma (false-positive rate about 7e-6 per case);
+// (2) per-region means of the final images (film + splats, where the splats land) over a 4 x 3 grid:
+//     t-test of the K paired batch differences, |t| < 6.5 with 15 degrees of freedom (two-sided rate
+//     1.0e-5 per region, 1.2e-4 for the 12 regions of a case).
+// Every strategy's contribution must be finite with a weight in [0, 1], and every kind of strategy
+// (s = 0, s = 1, t = 1, s, t >= 2) must occur. 4 cases: overall false-positive rate about 5e-4. The
+// light BVH case checks the MIS of a light sampler whose s = 1 pmf depends on the shading point while
+// light subpaths start by pmf_emitter.
+struct OfficeCase {
+  const char* camera;
+  const char* sampler;
+  MISHeuristic heuristic;
+  uint32_t spp;  // per batch
+};
+
+class BDPTOffice : public ::testing::TestWithParam<OfficeCase> {};
+
+TEST_P(BDPTOffice, AgreesWithPathTracer) {
   static const Scene scene = builtin_scene("default");
-  const int w = 64, h = 48, K = 16, rx = 4, ry = 3;
-  const uint32_t spp = 8;
-  std::vector<double> diff(size_t(w) * size_t(h), 0.0);
-  std::vector<double> bdpt_mean(size_t(w) * size_t(h), 0.0), pt_mean(size_t(w) * size_t(h), 0.0);
+  const OfficeCase c = GetParam();
+  const int w = 64, h = 48, K = 16, rx = 4, ry = 3, max_depth = 5;
+  const size_t N = size_t(w) * size_t(h);
+  std::vector<double> d_sum(N, 0.0), d_sum2(N, 0.0);
+  double bdpt_total = 0, pt_total = 0, splat_total = 0;
   std::vector<std::vector<double>> region_diff(size_t(rx * ry));
   std::map<std::pair<int, int>, uint64_t> hits;
   uint64_t bad = 0, nonfinite = 0;
   for (int k = 0; k < K; ++k) {
-    Rig rig_b(scene, "doorway", w, h, "power", 5, 1000 + uint64_t(k));
-    BDPTIntegrator bdpt(rig_b.ctx);
-    BdptRun run = run_bdpt(rig_b, bdpt, spp);
-    Rig rig_p(scene, "doorway", w, h, "power", 5, 2000 + uint64_t(k));
+    Rig rig_b(scene, c.camera, w, h, c.sampler, max_depth, 1000 + uint64_t(k));
+    BDPTIntegrator bdpt(rig_b.ctx, BDPTSettings{c.heuristic});
+    BdptRun run = run_bdpt(rig_b, bdpt, getenv("BDPT_SPP") ? uint32_t(atoi(getenv("BDPT_SPP"))) : c.spp);
+    Rig rig_p(scene, c.camera, w, h, c.sampler, max_depth, 2000 + uint64_t(k));
     auto path = create_integrator("path", rig_p.ctx);
-    Image pt = render_tiles(rig_p, *path, spp, 2, 16).image();
+    RayCounters pt_counters;
+    Image pt = render_tiles(rig_p, *path, getenv("BDPT_SPP") ? uint32_t(atoi(getenv("BDPT_SPP"))) : c.spp, 2, 16, &pt_counters).image();
     for (auto& [key, v] : run.strategy_hits) hits[key] += v;
     bad += run.bad_strategies;
-    nonfinite += run.counters.nonfinite;
-    for (size_t i = 0; i < diff.size(); ++i) {
-      bdpt_mean[i] += double(average(run.origin.pixels[i])) / K;
-      pt_mean[i] += double(average(pt.pixels[i])) / K;
+    nonfinite += run.counters.nonfinite + pt_counters.nonfinite;
+    splat_total += image_mean(run.splats) / K;
+    for (size_t i = 0; i < N; ++i) {
+      double b = double(average(run.origin.pixels[i])), p = double(average(pt.pixels[i]));
+      d_sum[i] += b - p;
+      d_sum2[i] += (b - p) * (b - p);
+      bdpt_total += b;
+      pt_total += p;
     }
     for (int r = 0; r < rx * ry; ++r) {
       int x0 = (r % rx) * w / rx, x1 = (r % rx + 1) * w / rx, y0 = (r / rx) * h / ry, y1 = (r / rx + 1) * h / ry;
@@ -440,18 +464,27 @@ TEST(BDPTOffice, AgreesWithPathTracer) {
       region_diff[size_t(r)].push_back((sb - sp) / double((x1 - x0) * (y1 - y0)));
     }
   }
-  for (size_t i = 0; i < diff.size(); ++i) diff[i] = bdpt_mean[i] - pt_mean[i];
-  Stats d = pixel_stats(diff), b = pixel_stats(bdpt_mean), p = pixel_stats(pt_mean);
-  EXPECT_GT(p.mean, 0.01) << "the view should be lit";
-  EXPECT_NEAR(d.mean, 0.0, 4.5 * d.stderr_mean) << "BDPT mean " << b.mean << " path mean " << p.mean;
+  // (1) the image mean
+  double D = 0, var_D = 0;
+  for (size_t i = 0; i < N; ++i) {
+    double mean = d_sum[i] / K;
+    D += mean / double(N);
+    var_D += std::max(0.0, (d_sum2[i] - K * mean * mean) / (K - 1)) / K / (double(N) * double(N));
+  }
+  const double bdpt_mean = bdpt_total / (K * double(N)), pt_mean = pt_total / (K * double(N));
+  EXPECT_GT(pt_mean, 0.01) << "the view should be lit";
+  EXPECT_NEAR(D, 0.0, 4.5 * std::sqrt(var_D)) << "BDPT mean " << bdpt_mean << ", path tracer mean " << pt_mean;
+  if (getenv("BDPT_VERBOSE")) printf("%s %s: bdpt %.6f pt %.6f D %.6f +- %.6f z %.2f splat %.5f\n", c.camera, c.sampler, bdpt_mean, pt_mean, D, std::sqrt(var_D), D/std::sqrt(var_D), splat_total);
+  // The test can fail: without its splats (t = 1) BDPT would be too dark by far more than 4.5 sigma.
+  EXPECT_GT(std::abs(D - splat_total), 4.5 * std::sqrt(var_D)) << "splat image mean " << splat_total;
+  // (2) per region
   for (int r = 0; r < rx * ry; ++r) {
     Stats rs = pixel_stats(region_diff[size_t(r)]);
     double t = rs.stderr_mean > 0 ? rs.mean / rs.stderr_mean : 0.0;
-    EXPECT_LT(std::abs(t), 6.5) << "region " << r << " mean difference " << rs.mean << " +- " << rs.stderr_mean;
+    EXPECT_LT(std::abs(t), 6.5) << "region " << r << ": mean difference " << rs.mean << " +- " << rs.stderr_mean;
   }
-  EXPECT_EQ(bad, 0u);
+  EXPECT_EQ(bad, 0u) << "non-finite strategy contributions or weights outside [0, 1]";
   EXPECT_EQ(nonfinite, 0u);
-  // The scene exercises every kind of strategy.
   uint64_t s0 = 0, s1 = 0, t1 = 0, inner = 0;
   for (auto& [key, v] : hits) {
     auto [s, t] = key;
@@ -466,6 +499,18 @@ TEST(BDPTOffice, AgreesWithPathTracer) {
   EXPECT_GT(inner, 0u);
 }
 
+INSTANTIATE_TEST_SUITE_P(BDPTCameras, BDPTOffice,
+                         ::testing::Values(OfficeCase{"doorway", "power", MISHeuristic::Power, 16},
+                                           OfficeCase{"office", "uniform", MISHeuristic::Balance, 16},
+                                           OfficeCase{"corridor", "power", MISHeuristic::Power, 16},
+                                           // context-dependent s = 1 pmf, emitters by power
+                                           OfficeCase{"doorway", "bvh", MISHeuristic::Power, 16}),
+                         [](const auto& param_info) {
+                           const OfficeCase& c = param_info.param;
+                           return std::string(c.camera) + "_" + c.sampler +
+                                  (c.heuristic == MISHeuristic::Power ? "_power" : "_balance");
+                         });
+
 // ---- Determinism ----
 
 // Same seed: bit-identical film and splat images for 1 and 2 threads and different tile sizes; a
@@ -473,7 +518,7 @@ TEST(BDPTOffice, AgreesWithPathTracer) {
 TEST(BDPTDeterminism, ThreadsAndTilesGiveIdenticalImagesWithSplats) {
   static const Scene scene = builtin_scene("default");
   auto render_once = [&](int threads, int tile, uint64_t seed) {
-    Rig rig(scene, "doorway", 44, 36, "power", 5, seed);
+    Rig rig(scene, "doorway", 46, 34, "power", 5, seed);  // not multiples of the tiles
     BDPTIntegrator bdpt(rig.ctx);
     Film film = render_tiles(rig, bdpt, 3, threads, tile);
     return std::pair{film.image(), bdpt.splat_image(3)};

@@ -275,6 +275,14 @@ TEST(LightBVHBounds, SpotLightImportanceFollowsTheCone) {
     float expected = theta <= 0.3f ? 2.0f / 9 : (theta < 0.7f ? 2.0f * std::cos(theta - 0.3f) / 9 : 0.0f);
     EXPECT_NEAR(lb.importance(p, Vec3f(0.0f)), expected, 1e-5f) << "theta " << theta;
   }
+  // A hard-edged spot (cos_inner == cos_outer, smooth_step is a step): theta_e = 0, lit inside only.
+  s.lights.emplace_back(SpotLight{{0, 0, 0}, {0, 0, 1}, Vec3f(1.0f), std::cos(0.5f), std::cos(0.5f)});
+  LightBounds hard = light_bounds(s, 1, 2.0f);
+  EXPECT_EQ(hard.cos_theta_e, 1.0f);
+  for (float theta : {0.0f, 0.2f, 0.49f})
+    EXPECT_NEAR(hard.importance(3.0f * Vec3f(std::sin(theta), 0, std::cos(theta)), Vec3f(0.0f)), 2.0f / 9, 1e-6f);
+  for (float theta : {0.51f, 1.0f, 3.0f})
+    EXPECT_EQ(hard.importance(3.0f * Vec3f(std::sin(theta), 0, std::cos(theta)), Vec3f(0.0f)), 0.0f);
 }
 
 TEST(LightBVHBounds, AreaLightConesBoundTheirNormals) {
@@ -738,19 +746,23 @@ TEST(LightBVHBuild, TwentyFourThousandLightsInWellUnderASecond) {
 }
 
 TEST(LightBVHBuild, DeepTreesStayWithinSixtyFourLevels) {
-  // Exponentially spaced lights: the cost model peels a few lights off per level, which would go a few
-  // hundred levels deep; the bit trails need every leaf at depth <= 63.
+  // Exponentially spaced lights whose power grows exponentially too: the cost model peels the few
+  // brightest, farthest lights off at every level. Unguarded, this tree is 69 levels deep (pbrt-v4's
+  // 32-bit trails break past 32); the bit trails need every leaf at depth <= 63.
   Scene s;
   s.source = "test:deep";
   add_quad(add_mesh(s, add_material(s, Vec3f(0.0f))), {-1, -1, -1}, {0, 0, 2}, {2, 0, 0});
-  for (int i = 0; i < 1000; ++i)
-    s.lights.emplace_back(PointLight{{std::pow(1.03f, float(i)), float(i % 2), float((i / 2) % 2)}, Vec3f(1.0f)});
+  const int n = 600;
+  for (int i = 0; i < n; ++i)
+    s.lights.emplace_back(PointLight{{std::pow(1.05f, float(i)), float(i % 2), float((i / 2) % 2)},
+                                     Vec3f(std::pow(1.1f, float(i)))});
   finalize_scene(s, false);
   BVHLightSampler sampler(s);
-  EXPECT_EQ(sampler.node_count(), 1999u);
+  EXPECT_EQ(sampler.node_count(), size_t(2 * n - 1));
   size_t depth = max_leaf_depth(sampler);
   EXPECT_LE(depth, 63u);
-  EXPECT_GT(depth, 40u);  // the guard was needed: the tree is deeper than 32-bit trails allow
+  EXPECT_GT(depth, 40u);  // deeper than 32-bit trails allow
+  std::printf("[ LightBVH ] deep: %d lights, depth %zu\n", n, depth);
   LightSampleContext ctx{{0.5f, 3, 0.5f}, Vec3f(0.0f)};
   Reference ref = reference_pmfs(sampler, s.lights.size(), ctx);
   double sum = 0;

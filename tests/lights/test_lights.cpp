@@ -90,11 +90,15 @@ struct NamedScene {
 };
 const NamedScene kScenes[] = {{"default", default_scene}, {"furnace", furnace_scene}, {"zero-power", zero_power_scene}};
 
+// The strategies that need nothing but the scene (the importance strategies need a view-importance
+// estimate and are tested with it elsewhere).
+const std::vector<std::string> kSamplers = {"uniform", "power"};
+
 TEST(LightSelection, PmfSumsToOne) {
   for (const NamedScene& ns : kScenes) {
     const Scene& scene = ns.get();
     ASSERT_GT(scene.lights.size(), 0u);
-    for (const std::string& name : light_sampler_names()) {
+    for (const std::string& name : kSamplers) {
       LightSampler sampler = create_light_sampler(name, scene);
       EXPECT_EQ(sampler.name(), name);
       for (const LightSampleContext& ctx : contexts(scene)) {
@@ -124,7 +128,7 @@ TEST(LightSelection, SamplesMatchPmf) {
   for (const NamedScene& ns : kScenes) {
     const Scene& scene = ns.get();
     const size_t n = scene.lights.size();
-    for (const std::string& name : light_sampler_names()) {
+    for (const std::string& name : kSamplers) {
       LightSampler sampler = create_light_sampler(name, scene);
       const std::string what = std::string(ns.name) + " / " + name;
       const LightSampleContext ctx = contexts(scene).front();
@@ -161,6 +165,36 @@ TEST(LightSelection, SamplesMatchPmf) {
       }
       auto r = test::chi2_test(count, expected, 1, int(n), kChi2Alpha);
       EXPECT_TRUE(r.passed) << what << ":\n" << r.message;
+    }
+  }
+}
+
+// The context-free twins (light-path starts): for these strategies they are sample / pmf without a
+// context. With M evenly spaced u, each light is returned M * pmf_emitter times up to n + 1 (one per
+// alias-table bin), and always with pmf_emitter.
+TEST(LightSelection, EmitterTwinsMatch) {
+  constexpr int kM = 1 << 20;
+  for (const NamedScene& ns : kScenes) {
+    const Scene& scene = ns.get();
+    const size_t n = scene.lights.size();
+    for (const std::string& name : kSamplers) {
+      LightSampler sampler = create_light_sampler(name, scene);
+      const std::string what = std::string(ns.name) + " / " + name;
+      for (uint32_t i = 0; i < n; ++i)
+        for (const LightSampleContext& ctx : contexts(scene))
+          EXPECT_EQ(sampler.pmf_emitter(i), sampler.pmf(ctx, i)) << what << ": light " << i;
+      std::vector<double> count(n, 0.0);
+      for (int k = 0; k < kM; ++k) {
+        float u = (float(k) + 0.5f) / float(kM);
+        auto s = sampler.sample_emitter(u);
+        ASSERT_TRUE(s.has_value()) << what << ": u = " << u;
+        ASSERT_LT(s->light, n) << what;
+        ASSERT_GT(s->pmf, 0.0f) << what;
+        ASSERT_EQ(s->pmf, sampler.pmf_emitter(s->light)) << what << ": light " << s->light;
+        count[s->light] += 1;
+      }
+      for (uint32_t i = 0; i < n; ++i)
+        EXPECT_NEAR(count[i], double(sampler.pmf_emitter(i)) * kM, double(n + 1)) << what << ": light " << i;
     }
   }
 }
@@ -467,8 +501,11 @@ TEST(AreaLights, SampledDirectionsChi2) {
       observed[grid.cell(to_dir(s->wi), kRows, kCols)] += 1;
     }
     EXPECT_EQ(failed, 0) << ac.label;
+    std::vector<Dir> corners;
+    for (const Tri& t : tris)
+      for (const Dir& v : {t.p0, t.p1, t.p2}) corners.push_back(sub(v, to_dir(ac.p)));
     auto expected = grid.expected_counts(
-        [&](const Dir& w) { return direction_pdf(scene, ac.light, tris, ac.p, w); }, kRows, kCols, kSamples);
+        [&](const Dir& w) { return direction_pdf(scene, ac.light, tris, ac.p, w); }, kRows, kCols, kSamples, corners);
     EXPECT_NEAR(test::table_sum(expected), kSamples, 1e-3 * kSamples) << ac.label << ": density does not integrate to 1";
     auto r = test::chi2_test(observed, expected, kRows, kCols, kChi2Alpha, double(failed),
                              std::max(0.0, kSamples - test::table_sum(expected)));
@@ -478,7 +515,7 @@ TEST(AreaLights, SampledDirectionsChi2) {
 
 // One-sided emitters: from behind the light's plane sample_li returns nothing, pdf_li is zero and
 // area_emission towards the point is zero.
-TEST(AreaLights, NothingFromBehindOrFromThePlane) {
+TEST(AreaLights, NothingFromBehind) {
   std::mt19937_64 rng(500);
   for (const Scene* scene : {&furnace_scene(), &default_scene()})
     for (uint32_t i = 0; i < scene->lights.size(); ++i) {

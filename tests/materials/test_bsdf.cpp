@@ -112,6 +112,8 @@ test::Chi2Result bsdf_chi2(MaterialType type, float roughness, float theta_deg, 
   auto expected = grid.expected_counts([&](const Dir& d) { return double(bsdf.pdf(wo, to_vec(d))); }, kRows, kCols,
                                        double(samples));
   const double mass = test::table_sum(expected);
+  // A density cannot integrate to more than 1 (the chi-square test misses a small uniform excess).
+  EXPECT_LE(mass, samples * (1 + 1e-4)) << what << ": pdf integrates to " << mass / samples;
   auto r = test::chi2_test(observed, expected, kRows, kCols, kChi2Alpha, double(failed),
                            std::max(0.0, double(samples) - mass));
   if (!r.passed)
@@ -301,6 +303,47 @@ TEST(BSDFEnergy, GlossyFresnelBetweenF0AndOne) {
         double ac = albedo_quadrature(colored, roughness, wo, kUp, c);
         EXPECT_LE(ac, a1 * (1 + 1e-6)) << "roughness " << roughness << ", " << theta << " deg, channel " << c;
         EXPECT_GE(ac, double(f0[c]) * a1 * (1 - 1e-6)) << "roughness " << roughness << ", " << theta << " deg, channel " << c;
+      }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------
+// The model
+
+// f against the model the header and scene.h name, evaluated in double: Lambertian colour / pi; GGX
+// D, height-correlated Smith G2 = 1 / (1 + Lambda(wo) + Lambda(wi)) and Schlick's Fresnel with F0 =
+// colour, over 4 cos(wo) cos(wi). Roughness >= 0.3, where float D is accurate to 1e-5 (smaller
+// roughness: GGX.DistributionAccurateForSmallAlpha).
+TEST(BSDFModel, MatchesReferenceFormulas) {
+  std::mt19937_64 rng(9000);
+  const Vec3f color(0.9f, 0.5f, 0.2f);
+  auto lambda = [](double cos_theta, double a) {
+    double tan2 = (1 - cos_theta * cos_theta) / (cos_theta * cos_theta);
+    return 0.5 * (std::sqrt(1 + a * a * tan2) - 1);
+  };
+  for (const Vec3f& n : {kUp, kTilted})
+    for (float roughness : {0.3f, 0.6f, 1.0f}) {
+      BSDF glossy(MaterialType::Glossy, color, roughness, n), diffuse(MaterialType::Diffuse, color, roughness, n);
+      const double a = double(alpha_of(roughness));
+      for (int k = 0; k < 3000; ++k) {
+        Vec3f wo = sample_uniform_sphere({uniform_float(rng), uniform_float(rng)});
+        Vec3f wi = sample_uniform_sphere({uniform_float(rng), uniform_float(rng)});
+        double co = double(dot(wo, n)), ci = double(dot(wi, n));
+        if (co * ci <= 0 || std::abs(co) < 0.02 || std::abs(ci) < 0.02) continue;
+        Dir h = test::dnormalize({double(wo.x + wi.x), double(wo.y + wi.y), double(wo.z + wi.z)});
+        double ch = std::abs(test::ddot(h, to_dir(n)));
+        double tan2h = (1 - ch * ch) / (ch * ch);
+        double d = 1 / (test::kPiD * a * a * ch * ch * ch * ch * (1 + tan2h / (a * a)) * (1 + tan2h / (a * a)));
+        double g = 1 / (1 + lambda(std::abs(co), a) + lambda(std::abs(ci), a));
+        double hw = test::ddot(h, to_dir(wi));
+        Vec3f fg = glossy.f(wo, wi), fd = diffuse.f(wo, wi);
+        for (int c = 0; c < 3; ++c) {
+          double f0 = double(color[c]);
+          double fresnel = f0 + (1 - f0) * std::pow(1 - std::abs(hw), 5);
+          double ref = fresnel * d * g / (4 * std::abs(co) * std::abs(ci));
+          ASSERT_NEAR(double(fg[c]), ref, 1e-3 * ref) << "roughness " << roughness << ", channel " << c;
+          ASSERT_NEAR(double(fd[c]), f0 / test::kPiD, 1e-6);
+        }
       }
     }
 }

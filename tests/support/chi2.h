@@ -198,8 +198,17 @@ inline constexpr double kGaussNodes[5] = {-0.9061798459386640, -0.53846931010568
 inline constexpr double kGaussWeights[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
                                             0.4786286704993665, 0.2369268850561891};
 
+struct GridPoint {
+  double x = 0, y = 0;
+};
+
 template <typename F>
-double integrate_rect(const F& density, double x0, double x1, double y0, double y1, int depth) {
+double integrate_rect(const F& density, double x0, double x1, double y0, double y1, int depth,
+                      std::span<const GridPoint> corners) {
+  // A corner of the support (a vertex of a light's outline) inside the cell: its tip can slip between
+  // all the probes below, so refine around it regardless.
+  bool has_corner = false;
+  for (const GridPoint& c : corners) has_corner = has_corner || (c.x >= x0 && c.x <= x1 && c.y >= y0 && c.y <= y1);
   double sum = 0;
   int zeros = 0, nonzeros = 0;
   const double hx = 0.5 * (x1 - x0), hy = 0.5 * (y1 - y0);
@@ -220,10 +229,12 @@ double integrate_rect(const F& density, double x0, double x1, double y0, double 
       for (const auto& p : pts) (density(p[0], p[1]) > 0 ? nonzeros : zeros) += 1;
     }
   }
-  if (zeros > 0 && nonzeros > 0 && depth > 0) {
+  if (((zeros > 0 && nonzeros > 0) || has_corner) && depth > 0) {
     const double xm = 0.5 * (x0 + x1), ym = 0.5 * (y0 + y1);
-    return integrate_rect(density, x0, xm, y0, ym, depth - 1) + integrate_rect(density, xm, x1, y0, ym, depth - 1) +
-           integrate_rect(density, x0, xm, ym, y1, depth - 1) + integrate_rect(density, xm, x1, ym, y1, depth - 1);
+    return integrate_rect(density, x0, xm, y0, ym, depth - 1, corners) +
+           integrate_rect(density, xm, x1, y0, ym, depth - 1, corners) +
+           integrate_rect(density, x0, xm, ym, y1, depth - 1, corners) +
+           integrate_rect(density, xm, x1, ym, y1, depth - 1, corners);
   }
   return sum * hx * hy;
 }
@@ -235,13 +246,17 @@ double integrate_rect(const F& density, double x0, double x1, double y0, double 
 // on the cell's edges) but not at others subdivided up to `max_depth` times, so that the edge of the
 // support costs little accuracy: for the BSDF lobes of test_bsdf.cpp the error of depth 4 against depth
 // 9 adds under 0.05 to a chi-square statistic of 10^6 samples.
+// `corners`: points of [0,1]^2 where the support's boundary has a corner; cells holding one are refined
+// to max_depth.
 template <typename F>
-std::vector<double> integrate_grid(const F& density, int rows, int cols, int max_depth = 4) {
+std::vector<double> integrate_grid(const F& density, int rows, int cols, int max_depth = 4,
+                                   std::span<const detail::GridPoint> corners = {}) {
   std::vector<double> out(size_t(rows) * size_t(cols));
   for (int i = 0; i < rows; ++i)
     for (int j = 0; j < cols; ++j)
-      out[size_t(i) * size_t(cols) + size_t(j)] = detail::integrate_rect(
-          density, double(i) / rows, double(i + 1) / rows, double(j) / cols, double(j + 1) / cols, max_depth);
+      out[size_t(i) * size_t(cols) + size_t(j)] =
+          detail::integrate_rect(density, double(i) / rows, double(i + 1) / rows, double(j) / cols,
+                                 double(j + 1) / cols, max_depth, corners);
   return out;
 }
 
@@ -314,11 +329,19 @@ struct SphereGrid {
     int i = std::clamp(int(x * rows), 0, rows - 1), j = std::clamp(int(y * cols), 0, cols - 1);
     return size_t(i) * size_t(cols) + size_t(j);
   }
-  // Expected counts of `samples` draws from the solid-angle density pdf(Dir) on a rows x cols grid.
+  // Expected counts of `samples` draws from the solid-angle density pdf(Dir) on a rows x cols grid;
+  // `corners` are directions where the support's outline has a corner (see integrate_grid).
   template <typename Pdf>
-  std::vector<double> expected_counts(const Pdf& pdf, int rows, int cols, double samples) const {
+  std::vector<double> expected_counts(const Pdf& pdf, int rows, int cols, double samples,
+                                      std::span<const Dir> corners = {}) const {
     auto density = [&](double x, double y) { return pdf(dir(x, y)) * jacobian(x); };
-    std::vector<double> e = integrate_grid(density, rows, cols);
+    std::vector<detail::GridPoint> pts;
+    for (const Dir& c : corners) {
+      detail::GridPoint g;
+      coords(c, g.x, g.y);
+      pts.push_back(g);
+    }
+    std::vector<double> e = integrate_grid(density, rows, cols, 4, pts);
     for (double& v : e) v *= samples;
     return e;
   }

@@ -232,6 +232,8 @@ int run(int argc, char** argv) {
   CLI::App* converge = add_converge_command(app, converge_args);
   MasterArgs master_args;
   CLI::App* master = add_master_command(app, master_args);
+  add_importance_options(*converge, converge_args.options);
+  add_importance_options(*master, master_args.options);
 
   try {
     app.parse(argc, argv);

@@ -87,10 +87,10 @@ class BDPTIntegrator final : public Integrator {
     ~Workspace();
     Workspace(const Workspace&) = delete;
     Workspace& operator=(const Workspace&) = delete;
+    struct Impl;  // defined in bdpt.cpp (the subpath vertices and MIS scratch)
 
    private:
     friend class BDPTIntegrator;
-    struct Impl;
     std::unique_ptr<Impl> impl_;
   };
 
