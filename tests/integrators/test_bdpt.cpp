@@ -414,7 +414,8 @@ TEST(BDPTFurnaceDepth0, EmissionOnly) {
 // Every strategy's contribution must be finite with a weight in [0, 1], and every kind of strategy
 // (s = 0, s = 1, t = 1, s, t >= 2) must occur. 4 cases: overall false-positive rate about 5e-4. The
 // light BVH case checks the MIS of a light sampler whose s = 1 pmf depends on the shading point while
-// light subpaths start by pmf_emitter.
+// light subpaths start by pmf_emitter (unbiasedness only: any consistent weights sum to one, so an error
+// in how the two pmfs enter the weights would cost variance, not bias).
 struct OfficeCase {
   const char* camera;
   const char* sampler;
@@ -437,11 +438,11 @@ TEST_P(BDPTOffice, AgreesWithPathTracer) {
   for (int k = 0; k < K; ++k) {
     Rig rig_b(scene, c.camera, w, h, c.sampler, max_depth, 1000 + uint64_t(k));
     BDPTIntegrator bdpt(rig_b.ctx, BDPTSettings{c.heuristic});
-    BdptRun run = run_bdpt(rig_b, bdpt, getenv("BDPT_SPP") ? uint32_t(atoi(getenv("BDPT_SPP"))) : c.spp);
+    BdptRun run = run_bdpt(rig_b, bdpt, c.spp);
     Rig rig_p(scene, c.camera, w, h, c.sampler, max_depth, 2000 + uint64_t(k));
     auto path = create_integrator("path", rig_p.ctx);
     RayCounters pt_counters;
-    Image pt = render_tiles(rig_p, *path, getenv("BDPT_SPP") ? uint32_t(atoi(getenv("BDPT_SPP"))) : c.spp, 2, 16, &pt_counters).image();
+    Image pt = render_tiles(rig_p, *path, c.spp, 2, 16, &pt_counters).image();
     for (auto& [key, v] : run.strategy_hits) hits[key] += v;
     bad += run.bad_strategies;
     nonfinite += run.counters.nonfinite + pt_counters.nonfinite;
@@ -474,7 +475,6 @@ TEST_P(BDPTOffice, AgreesWithPathTracer) {
   const double bdpt_mean = bdpt_total / (K * double(N)), pt_mean = pt_total / (K * double(N));
   EXPECT_GT(pt_mean, 0.01) << "the view should be lit";
   EXPECT_NEAR(D, 0.0, 4.5 * std::sqrt(var_D)) << "BDPT mean " << bdpt_mean << ", path tracer mean " << pt_mean;
-  if (getenv("BDPT_VERBOSE")) printf("%s %s: bdpt %.6f pt %.6f D %.6f +- %.6f z %.2f splat %.5f\n", c.camera, c.sampler, bdpt_mean, pt_mean, D, std::sqrt(var_D), D/std::sqrt(var_D), splat_total);
   // The test can fail: without its splats (t = 1) BDPT would be too dark by far more than 4.5 sigma.
   EXPECT_GT(std::abs(D - splat_total), 4.5 * std::sqrt(var_D)) << "splat image mean " << splat_total;
   // (2) per region

@@ -304,7 +304,7 @@ class PathBuilder {
     const double a0 = remap0(pc[0]);
     const double a1 = double(ctx_.light_sampler.pmf(LightSampleContext{x1.p, x1.ng}, x0.light)) * double(pdf_pos);
     const double a2 = double(ctx_.light_sampler.pmf_emitter(x0.light)) * double(pdf_pos);
-    auto a = [&](int i) { return i == 0 ? a0 : (i == 1 ? (getenv("BDPT_WRONG") ? a2 + 0 * a1 : a1) : a2); };
+    auto a = [&](int i) { return i == 0 ? a0 : (i == 1 ? a1 : a2); };
     const double a_s = a(s);
     if (!(a_s > 0)) return 0.0f;
 
