@@ -53,6 +53,10 @@ class Integrator {
   // on threads or tile size. Every random number comes from Sampler(seed, pixel, sample index).
   virtual void render_tile(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
                            RayCounters& counters) const = 0;
+  // Light an integrator splats onto arbitrary pixels (BDPT's light paths reaching the camera), per pixel,
+  // for a film holding `pixel_samples` samples in all; empty for integrators that splat nothing. The
+  // image is film.image() plus this.
+  virtual Image splat_image_for_samples(uint64_t /*pixel_samples*/) const { return {}; }
 };
 
 std::vector<std::string> integrator_names();

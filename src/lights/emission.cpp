@@ -3,23 +3,12 @@
 #include <algorithm>
 
 #include "core/sampling.h"
+#include "lights/lights.h"
 #include "scene/interaction.h"
 
 namespace candela {
 
 namespace {
-
-// Index k of the triangle of light `a` whose area-CDF cell holds u, with u remapped into that cell
-// (the same choice sample_li makes, so both sample the light uniformly by area).
-uint32_t pick_triangle(const Scene& scene, const AreaLight& a, float& u) {
-  const float* cdf = scene.area_cdf.data() + a.first;
-  uint32_t k = uint32_t(std::upper_bound(cdf, cdf + a.count, u) - cdf);
-  k = std::min(k, a.count - 1);
-  float lo = k == 0 ? 0.0f : cdf[k - 1];
-  float w = cdf[k] - lo;
-  u = w > 0 ? std::min((u - lo) / w, kOneMinusEpsilon) : 0.0f;
-  return k;
-}
 
 // Uniform direction in the cone of directions within angle acos(cos_max) of +z. pdf: uniform_cone_pdf.
 Vec3f sample_uniform_cone(Vec2f u, float cos_max) {
@@ -65,7 +54,7 @@ std::optional<LightLeSample> sample_le(const Scene& scene, uint32_t light, Vec2f
     if (!(a.area > 0) || a.count == 0) return std::nullopt;
     // Point uniformly by area (the triangle by its area share, then uniformly on it)
     float ux = u1.x;
-    uint32_t k = pick_triangle(scene, a, ux);
+    uint32_t k = pick_area_light_triangle(scene, a, ux);
     uint32_t tri = scene.area_triangles[a.first + k];
     Vec2f b = sample_uniform_triangle({ux, u1.y});
     SurfacePoint sp = surface_point(scene, a.mesh, tri, b.x, b.y);

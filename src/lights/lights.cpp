@@ -7,10 +7,7 @@
 
 namespace candela {
 
-namespace {
-
-// Index k of the triangle of light `a` whose CDF cell holds u, with u remapped into that cell.
-uint32_t pick_triangle(const Scene& scene, const AreaLight& a, float& u) {
+uint32_t pick_area_light_triangle(const Scene& scene, const AreaLight& a, float& u) {
   const float* cdf = scene.area_cdf.data() + a.first;
   uint32_t k = uint32_t(std::upper_bound(cdf, cdf + a.count, u) - cdf);
   k = std::min(k, a.count - 1);
@@ -19,8 +16,6 @@ uint32_t pick_triangle(const Scene& scene, const AreaLight& a, float& u) {
   u = w > 0 ? std::min((u - lo) / w, kOneMinusEpsilon) : 0.0f;
   return k;
 }
-
-}  // namespace
 
 std::optional<LightLiSample> sample_li(const Scene& scene, uint32_t light, const LightSampleContext& ctx, Vec2f u) {
   const Light& l = scene.lights[light];
@@ -53,7 +48,7 @@ std::optional<LightLiSample> sample_li(const Scene& scene, uint32_t light, const
   }
   const auto& a = std::get<AreaLight>(l);
   float ux = u.x;
-  uint32_t k = pick_triangle(scene, a, ux);
+  uint32_t k = pick_area_light_triangle(scene, a, ux);
   uint32_t tri = scene.area_triangles[a.first + k];
   Vec2f b = sample_uniform_triangle({ux, u.y});
   SurfacePoint sp = surface_point(scene, a.mesh, tri, b.x, b.y);

@@ -36,6 +36,11 @@ std::optional<LightLiSample> sample_li(const Scene& scene, uint32_t light, const
 float pdf_li(const Scene& scene, uint32_t light, const LightSampleContext& ctx, const Vec3f& p_light,
              const Vec3f& n_light);
 
+// Index k (into the light's triangles) of the triangle of area light `a` whose area-CDF cell holds u,
+// with u remapped to [0, 1) inside that cell: choosing triangles by area, as every sampler of the light
+// must.
+uint32_t pick_area_light_triangle(const Scene& scene, const AreaLight& a, float& u);
+
 // Radiance an area light emits at a point with front normal n towards direction w (unit, away from the
 // surface): its radiance on the front side, zero behind.
 inline Vec3f area_emission(const Scene& scene, uint32_t light, const Vec3f& n, const Vec3f& w) {

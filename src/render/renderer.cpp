@@ -71,6 +71,13 @@ void enable_flush_to_zero() {
 
 }  // namespace
 
+Image RenderResult::image() const {
+  Image img = film.image();
+  if (splats.width == img.width && splats.height == img.height)
+    for (size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] += splats.pixels[i];
+  return img;
+}
+
 void validate_options(const RenderOptions& o) {
   if (o.width <= 0 || o.height <= 0 || o.width > 16384 || o.height > 16384)
     throw_user_error("--resolution: {}x{} is not a valid image size (1..16384 per side)", o.width, o.height);
@@ -178,12 +185,14 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     if (pass_size < 16 && result.passes >= 2) pass_size *= 2;
     if (options.on_pass) {
       auto t_cb = Clock::now();
-      options.on_pass(result.film, done, elapsed());
+      result.splats = integrator->splat_image_for_samples(result.film.total_samples());
+      options.on_pass(result.image(), done, elapsed());
       callback_seconds += seconds_since(t_cb);
     }
   }
   progress.finish();
   result.render_seconds = elapsed();
+  result.splats = integrator->splat_image_for_samples(result.film.total_samples());
   result.spp_completed = done;
   result.interrupted = cancelled();
   result.counters = RayCounters(scene.lights.size());

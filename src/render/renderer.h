@@ -31,14 +31,18 @@ struct RenderOptions {
   std::string importance_out;  // save the estimate to this file
   bool progress = false;      // draw a progress bar with ETA on stderr
   const std::atomic<bool>* cancel = nullptr;  // set asynchronously (Ctrl-C): finish running tiles, stop
-  // Called after every pass (on the calling thread) with the film so far, the samples every pixel has
-  // and the seconds since the passes began; the time spent inside the callback is not counted. For
-  // error-over-time curves and checkpoints.
-  std::function<void(const Film& film, uint32_t spp, double seconds)> on_pass;
+  // Called after every pass (on the calling thread) with the image so far (film plus splats), the
+  // samples every pixel has, and the seconds since rendering began, the estimation pass included but
+  // not the BVH build; the time spent inside the callback is not counted. For error-over-time curves
+  // and checkpoints.
+  std::function<void(const Image& image, uint32_t spp, double seconds)> on_pass;
 };
 
 struct RenderResult {
   Film film{0, 0};
+  Image splats;                  // light splatted onto the image (BDPT), empty for other integrators
+  // The rendered image: the film's per-pixel means plus the splats.
+  Image image() const;
   RayCounters counters;
   uint32_t passes = 0;
   uint32_t spp_completed = 0;    // samples every pixel has (pixels of an interrupted pass may have more)

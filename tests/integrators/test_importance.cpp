@@ -7,11 +7,13 @@
 
 #include <cmath>
 #include <fstream>
+#include <random>
 
 #include "core/error.h"
 #include "integrators/estimate/estimate.h"
 #include "render/renderer.h"
 #include "scene/loaders.h"
+#include "support/chi2.h"
 #include "support/test_support.h"
 
 namespace candela {
@@ -264,6 +266,56 @@ TEST(Importance, SaveAndLoadRoundTrip) {
   o.importance_in = (dir / "r.json").string();
   Image second = render(scene, o).film.image();
   for (size_t i = 0; i < first.pixels.size(); ++i) ASSERT_EQ(first.pixels[i], second.pixels[i]);
+}
+
+
+// Both importance samplers built from a real estimate: the pmf returned with a sample equals pmf(),
+// lights of probability zero are never drawn, the pmfs sum to one (importance-bvh: to one minus the
+// probability of drawing nothing, which pbrt's tree descent allows), and a chi-square test of 200k
+// samples against the pmf passes (Sidak-corrected over 2 samplers x 2 modes x 3 points for a 1%
+// family-wise false-positive rate).
+TEST(Importance, SamplersMatchTheirPmf) {
+  static const Scene scene = builtin_scene("default");
+  EstimateRig rig(scene, "doorway", 160, 120, 12);
+  LightImportance est = rig.estimate(1.0);
+  const LightSampleContext points[] = {{{5.9f, 1.0f, 4.0f}, {0, 1, 0}},   // office floor
+                                       {{2.0f, 1.5f, 1.0f}, {0, 0, 1}},   // corridor wall
+                                       {{6.0f, 0.76f, 4.6f}, {0, 0, 0}}}; // no surface
+  const double alpha = test::sidak_alpha(0.01, 12);
+  for (const char* name : {"importance", "importance-bvh"})
+    for (ImportanceMode mode : {ImportanceMode::Unbiased, ImportanceMode::Threshold}) {
+      LightSamplerInputs in;
+      in.estimate = &est;
+      in.importance.mode = mode;
+      LightSampler ls = create_light_sampler(name, scene, in);
+      for (const LightSampleContext& ctx : points) {
+        const size_t n = scene.lights.size();
+        std::vector<double> expected(n), observed(n, 0.0);
+        double sum = 0;
+        for (uint32_t l = 0; l < n; ++l) sum += expected[l] = double(ls.pmf(ctx, l));
+        ASSERT_LE(sum, 1.0 + 1e-5) << name;
+        if (std::string(name) == "importance") {
+          ASSERT_NEAR(sum, 1.0, 1e-5);
+        }
+        const int draws = 200000;
+        std::mt19937_64 rng(77);
+        double none = 0;
+        for (int i = 0; i < draws; ++i) {
+          auto s = ls.sample(test::uniform_float(rng), ctx);
+          if (!s) {
+            none += 1;
+            continue;
+          }
+          ASSERT_GT(expected[s->light], 0.0) << name << " drew light " << s->light << " of probability zero";
+          ASSERT_NEAR(double(s->pmf), expected[s->light], 1e-5 * expected[s->light]) << name;
+          observed[s->light] += 1;
+        }
+        for (double& e : expected) e *= draws;
+        test::Chi2Result r = test::chi2_test(observed, expected, 1, int(n), alpha, none, (1.0 - sum) * draws);
+        EXPECT_TRUE(r.passed) << name << (mode == ImportanceMode::Threshold ? " threshold" : " unbiased") << "\n"
+                              << r.message;
+      }
+    }
 }
 
 }  // namespace

@@ -112,7 +112,7 @@ Image furnace_reference(int size, uint32_t spp) {
   o.width = o.height = size;
   o.spp = int(spp);
   o.seed = 12345;
-  return render(scene, o).film.image();
+  return render(scene, o).image();
 }
 
 TEST(Converge, ErrorFallsOverTimeOnTheFurnace) {

@@ -230,10 +230,10 @@ ConvergeResult measure_convergence(const Scene& scene, const Image& reference, c
     ro.time_seconds = 0;
     ro.progress = false;
     ro.cancel = &stop;
-    ro.on_pass = [&](const Film& film, uint32_t spp, double seconds) {
+    ro.on_pass = [&](const Image& image, uint32_t spp, double seconds) {
       // After a stop the renderer runs one empty pass; a pass cut short by Ctrl-C adds no spp.
       if (stop.load() || spp == 0 || (!curve.points.empty() && spp == curve.points.back().spp)) return;
-      const ImageComparison c = compare_images(film.image(), reference);
+      const ImageComparison c = compare_images(image, reference);
       curve.points.push_back({seconds, spp, c.rmse, c.relmse});
       if (s.on_point) s.on_point(name, curve.points.back());
       if (curve.points.size() >= 2 && seconds >= s.seconds) stop = true;
@@ -255,7 +255,7 @@ ConvergeResult measure_convergence(const Scene& scene, const Image& reference, c
     if (watcher.joinable()) watcher.join();
 
     if (!s.images_dir.empty()) {
-      const Image img = r.film.image();
+      const Image img = r.image();
       write_image(s.images_dir / (name + ".exr"), img);
       write_image(s.images_dir / (name + ".png"), img);
     }
@@ -276,7 +276,7 @@ RenderTimeEstimate estimate_render_time(const Scene& scene, const RenderOptions&
   ro.time_seconds = 0;
   ro.progress = false;
   std::vector<std::pair<uint32_t, double>> passes;  // (spp, seconds) after each complete pass
-  ro.on_pass = [&](const Film&, uint32_t spp, double seconds) {
+  ro.on_pass = [&](const Image&, uint32_t spp, double seconds) {
     if (spp > 0 && (passes.empty() || spp > passes.back().first)) passes.emplace_back(spp, seconds);
   };
   RenderResult r = render(scene, ro);
@@ -485,7 +485,7 @@ int run_master(MasterArgs& a) {
     o.cancel = &g_converge_cancel;
     r = render(scene, o);
   }
-  const size_t bad = write_image(a.output, r.film.image());
+  const size_t bad = write_image(a.output, r.image());
   if (bad) std::fprintf(stderr, "candela: warning: %s: %zu non-finite pixels written as black\n", a.output.c_str(), bad);
   const double took = r.accel_seconds + r.render_seconds;
   if (r.interrupted)

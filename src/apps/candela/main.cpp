@@ -100,7 +100,7 @@ int run_render(RenderArgs& a) {
   RenderResult r = render(scene, o);
   std::signal(SIGINT, SIG_DFL);
 
-  Image img = r.film.image();
+  Image img = r.image();
   for (const auto& out : a.outputs) {
     ImageWriteOptions wo;
     wo.exposure = a.exposure;

@@ -75,7 +75,7 @@ class BDPTIntegrator final : public Integrator {
   // The same for a render whose pixels have unequal sample counts (an interrupted pass): every pixel
   // sample traced one light subpath, so the splat sums are divided by pixel_samples / pixel count
   // (pass Film::total_samples()).
-  Image splat_image_for_samples(uint64_t pixel_samples) const;
+  Image splat_image_for_samples(uint64_t pixel_samples) const override;
   const SplatFilm& splats() const { return splats_; }
   // Empties the splat film (e.g. before rendering again with the same integrator).
   void clear_splats() { splats_.clear(); }
