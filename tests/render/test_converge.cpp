@@ -163,7 +163,7 @@ TEST(Converge, ErrorFallsOverTimeOnTheFurnace) {
   std::ifstream in(dir / "c.csv");
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "light_sampler,integrator,seconds,spp,rmse,relmse");
+  EXPECT_EQ(line, "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw");
   size_t rows = 0;
   while (std::getline(in, line)) ++rows;
   EXPECT_EQ(rows, points);
@@ -399,11 +399,11 @@ TEST(ConvergeCli, MasterThenConverge) {
 
   std::vector<std::string> lines = split(slurp(dir / "c.csv"), '\n');
   ASSERT_FALSE(lines.empty());
-  EXPECT_EQ(lines[0], "light_sampler,integrator,seconds,spp,rmse,relmse");
+  EXPECT_EQ(lines[0], "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw");
   std::map<std::string, std::vector<std::vector<std::string>>> rows;
   for (size_t i = 1; i < lines.size(); ++i) {
     std::vector<std::string> f = split(lines[i], ',');
-    ASSERT_EQ(f.size(), 6u) << lines[i];
+    ASSERT_EQ(f.size(), 7u) << lines[i];
     EXPECT_EQ(f[1], "path");
     rows[f[0]].push_back(f);
   }
@@ -465,6 +465,19 @@ TEST(ConvergeCli, Help) {
   ASSERT_EQ(m.code, 0);
   for (const char* opt : {"--output", "--spp", "--light-sampler", "--dry-run", "--yes", "--resolution", "--max-depth"})
     EXPECT_NE(m.out.find(opt), std::string::npos) << opt;
+}
+
+}  // namespace candela::converge_test
+
+namespace candela::converge_test {
+
+// The master's noise adds its variance to every measured MSE; the correction takes it out again, but
+// never claims less than a tenth of the raw error.
+TEST(ConvergeNoise, CorrectionRemovesTheReferenceVariance) {
+  EXPECT_DOUBLE_EQ(noise_corrected_rmse(0.5, -1), 0.5);
+  EXPECT_NEAR(noise_corrected_rmse(0.5, 0.09), 0.4, 1e-12);
+  EXPECT_NEAR(noise_corrected_rmse(0.1, 1.0), 0.01, 1e-12);
+  EXPECT_EQ(variance_path("out/ref.exr"), std::filesystem::path("out/ref.variance.exr"));
 }
 
 }  // namespace candela::converge_test

@@ -116,6 +116,18 @@ std::optional<double> interpolate_log_log(const std::vector<double>& xs, const s
   return ya + f * (yb - ya);
 }
 
+std::filesystem::path variance_path(const std::filesystem::path& master) {
+  std::filesystem::path p = master;
+  p.replace_extension(".variance.exr");
+  return p;
+}
+
+double noise_corrected_rmse(double rmse_raw, double mean_reference_variance) {
+  if (mean_reference_variance < 0) return rmse_raw;
+  const double mse = rmse_raw * rmse_raw;
+  return std::sqrt(std::max(mse - mean_reference_variance, 0.01 * mse));
+}
+
 std::optional<double> rmse_at(const ConvergeCurve& curve, double seconds) {
   std::vector<double> xs, ys;
   for (const ConvergePoint& p : curve.points) {
@@ -177,10 +189,11 @@ std::string convergence_summary(const std::vector<ConvergeCurve>& curves) {
 }
 
 void write_convergence_csv(const std::filesystem::path& path, const std::vector<ConvergeCurve>& curves) {
-  std::string text = "light_sampler,integrator,seconds,spp,rmse,relmse\n";
+  std::string text = "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw\n";
   for (const ConvergeCurve& c : curves)
     for (const ConvergePoint& p : c.points)
-      text += fmt::format("{},{},{:.6f},{},{:.9g},{:.9g}\n", c.light_sampler, c.integrator, p.seconds, p.spp, p.rmse, p.relmse);
+      text += fmt::format("{},{},{:.6f},{},{:.9g},{:.9g},{:.9g}\n", c.light_sampler, c.integrator, p.seconds, p.spp, p.rmse,
+                          p.relmse, p.rmse_raw);
   write_file_atomic(path, text);
 }
 
@@ -234,7 +247,7 @@ ConvergeResult measure_convergence(const Scene& scene, const Image& reference, c
       // After a stop the renderer runs one empty pass; a pass cut short by Ctrl-C adds no spp.
       if (stop.load() || spp == 0 || (!curve.points.empty() && spp == curve.points.back().spp)) return;
       const ImageComparison c = compare_images(image, reference);
-      curve.points.push_back({seconds, spp, c.rmse, c.relmse});
+      curve.points.push_back({seconds, spp, noise_corrected_rmse(c.rmse, s.reference_variance), c.relmse, c.rmse});
       if (s.on_point) s.on_point(name, curve.points.back());
       if (curve.points.size() >= 2 && seconds >= s.seconds) stop = true;
     };
@@ -350,6 +363,15 @@ int run_converge(ConvergeArgs& a) {
   if (!a.csv.empty()) check_output_file("--csv", a.csv, {".csv"});
   if (!a.plot.empty()) check_output_file("--plot", a.plot, {".png"});
   const Image reference = read_image(a.reference);
+  double reference_variance = -1;
+  if (std::filesystem::exists(variance_path(a.reference))) {
+    const Image var = read_image(variance_path(a.reference));
+    if (var.width != reference.width || var.height != reference.height)
+      throw_user_error("{}: size differs from {}", variance_path(a.reference).string(), a.reference);
+    double sum = 0;
+    for (const Vec3f& v : var.pixels) sum += double(v.x) + double(v.y) + double(v.z);
+    reference_variance = sum / (3.0 * double(var.pixels.size()));
+  }
   if (!a.resolution.empty()) {
     std::tie(o.width, o.height) = parse_size(a.resolution);
     if (o.width != reference.width || o.height != reference.height)
@@ -376,6 +398,10 @@ int run_converge(ConvergeArgs& a) {
   ConvergeSettings s;
   s.render = o;
   s.light_samplers = a.light_samplers;
+  s.reference_variance = reference_variance;
+  if (reference_variance >= 0)
+    std::printf("  rmse corrected for the master's own noise (%s: mean variance %.3g)\n",
+                variance_path(a.reference).filename().c_str(), reference_variance);
   s.seconds = a.seconds;
   s.images_dir = a.images_dir;
   const bool tty = ::isatty(STDERR_FILENO);
@@ -486,6 +512,9 @@ int run_master(MasterArgs& a) {
     r = render(scene, o);
   }
   const size_t bad = write_image(a.output, r.image());
+  // The master's own noise, for converge to correct its error curves (film samples only: BDPT's
+  // splats carry no variance estimate).
+  write_image(variance_path(a.output), r.film.variance_of_mean());
   if (bad) std::fprintf(stderr, "candela: warning: %s: %zu non-finite pixels written as black\n", a.output.c_str(), bad);
   const double took = r.accel_seconds + r.render_seconds;
   if (r.interrupted)

@@ -25,11 +25,21 @@ namespace candela {
 // render's sampling work began (RenderOptions::on_pass: it includes the light sampler's preparation and
 // excludes the BVH build and the time spent measuring), and its error against the reference
 // (compare_images: rmse, and relmse = mean of (a - b)^2 / (b^2 + 1e-2)).
+// When the reference's per-pixel variance is known (the .variance.exr `master` writes beside it),
+// `rmse` is corrected for the reference's own noise: sqrt(MSE - mean variance of the reference), but
+// never below a tenth of the raw value (past that the master cannot resolve the error); `rmse_raw` is
+// always the plain RMSE.
 struct ConvergePoint {
   double seconds = 0;
   uint32_t spp = 0;
   double rmse = 0, relmse = 0;
+  double rmse_raw = 0;
 };
+
+// The variance file `master` writes beside a master image: "ref.exr" -> "ref.variance.exr".
+std::filesystem::path variance_path(const std::filesystem::path& master);
+// RMSE corrected for the reference's noise (see ConvergePoint); mean_reference_variance < 0: none known.
+double noise_corrected_rmse(double rmse_raw, double mean_reference_variance);
 
 // A strategy's curve, points in pass order (so seconds and spp increase).
 struct ConvergeCurve {
@@ -67,7 +77,7 @@ std::vector<EqualTimeRatio> equal_time_ratios(const std::vector<ConvergeCurve>& 
 // the RMSE at the common time, then the ratios as "uniform/power 2.31".
 std::string convergence_summary(const std::vector<ConvergeCurve>& curves);
 
-// CSV with the header "light_sampler,integrator,seconds,spp,rmse,relmse" and one row per point, curves in
+// CSV with the header "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw" and one row per point, curves in
 // order. Written atomically (write_file_atomic); throws UserError "<path>: cannot write: <reason>".
 void write_convergence_csv(const std::filesystem::path& path, const std::vector<ConvergeCurve>& curves);
 
@@ -80,6 +90,8 @@ struct ConvergeSettings {
   // cancel and on_pass are set per strategy.
   RenderOptions render;
   std::vector<std::string> light_samplers;
+  // Mean over pixels and channels of the reference's variance of the mean (-1: unknown).
+  double reference_variance = -1;
   double seconds = 10;  // per strategy: passes run until one ends at or after this time (at least two)
   const std::atomic<bool>* cancel = nullptr;  // Ctrl-C: stops the running pass and the remaining strategies
   std::filesystem::path images_dir;  // when not empty: each strategy's final image as <name>.exr and .png
