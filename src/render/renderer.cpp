@@ -224,7 +224,9 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
                    {"active_lights", r.active_lights},
                    {"cut_share", r.cut_share}};
   j["rays"] = {{"camera", c.camera_rays}, {"bounce", c.bounce_rays}, {"shadow", c.shadow_rays}, {"total", c.total_rays()}};
-  j["rays_per_second"] = r.render_seconds > 0 ? double(c.total_rays()) / r.render_seconds : 0.0;
+  // Over the whole render time, the estimation pass's rays included.
+  j["rays_per_second"] =
+      r.render_seconds > 0 ? double(c.total_rays() + r.estimate_counters.total_rays()) / r.render_seconds : 0.0;
   j["nonfinite_samples_dropped"] = c.nonfinite;
   LightCounts lc = count_lights(scene);
   j["lights"] = {{"total", lc.total()}, {"point", lc.point}, {"spot", lc.spot}, {"area", lc.area}};

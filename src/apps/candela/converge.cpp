@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/sampling.h"
 #include "core/files.h"
 #include "film/compare.h"
 #include "integrators/integrator.h"
@@ -445,6 +446,11 @@ CLI::App* add_master_command(CLI::App& app, MasterArgs& a) {
                 "Light selection: " + fmt::format("{}", fmt::join(light_sampler_names(), ", ")))
       ->capture_default_str();
   add_shared_render_options(c, a.resolution, a.options, "Image size WIDTHxHEIGHT [scene setting, else 640x480]");
+  c->add_option("--batches", a.batches,
+                 "Independent renders (seeds) the samples are split into; their spread gives the variance image "
+                 "that converge uses to correct for the master's noise")
+      ->check(CLI::Range(2, 1024))
+      ->capture_default_str();
   c->add_flag("--dry-run", a.dry_run, "Print the estimate only");
   c->add_flag("-y,--yes", a.yes, "Do not ask before rendering (it only asks on a terminal)");
   c->add_flag("--no-progress", a.no_progress, "Do not draw the progress bar");
@@ -503,20 +509,57 @@ int run_master(MasterArgs& a) {
     }
   }
 
-  // The render
+  // The render: `batches` independent renders (seeds) of spp / batches samples each. The master is their
+  // mean; the spread between them gives the variance of that mean per pixel, which stays right for
+  // quasi-Monte Carlo samples (whose per-pixel sample variance would overstate the error).
   o.progress = !a.no_progress && ::isatty(STDERR_FILENO);
+  const int batches = std::min(a.batches, a.spp);
   RenderResult r;
+  std::vector<double> sum, sum_sq;
+  int done = 0;
+  uint32_t spp_done = 0;
+  double took_render = 0;
   {
     SigintScope sigint;
     o.cancel = &g_converge_cancel;
-    r = render(scene, o);
+    const uint64_t base_seed = o.seed;
+    for (int b = 0; b < batches; ++b) {
+      o.seed = hash_values(base_seed, uint64_t(b));
+      o.spp = a.spp / batches + (b < a.spp % batches ? 1 : 0);
+      r = render(scene, o);
+      took_render += r.accel_seconds + r.render_seconds;
+      if (r.interrupted) break;
+      const Image img = r.image();
+      if (sum.empty()) sum.assign(3 * img.pixels.size(), 0.0), sum_sq.assign(3 * img.pixels.size(), 0.0);
+      for (size_t i = 0; i < img.pixels.size(); ++i)
+        for (int c = 0; c < 3; ++c) {
+          const double v = double(img.pixels[i][c]) * double(o.spp);  // weight batches by their spp
+          sum[3 * i + c] += v;
+          sum_sq[3 * i + c] += double(img.pixels[i][c]) * double(img.pixels[i][c]) * double(o.spp);
+        }
+      spp_done += uint32_t(o.spp);
+      ++done;
+    }
   }
-  const size_t bad = write_image(a.output, r.image());
-  // The master's own noise, for converge to correct its error curves (film samples only: BDPT's
-  // splats carry no variance estimate).
-  write_image(variance_path(a.output), r.film.variance_of_mean());
+  Image master(o.width, o.height), variance(o.width, o.height);
+  if (done > 0) {
+    for (size_t i = 0; i < master.pixels.size(); ++i)
+      for (int c = 0; c < 3; ++c) {
+        const double mean = sum[3 * i + c] / double(spp_done);
+        // Batch means weighted by spp: variance of one sample-weighted batch, scaled to the mean of all.
+        const double var_batch = std::max(0.0, sum_sq[3 * i + c] / double(spp_done) - mean * mean);
+        master.pixels[i][c] = float(mean);
+        variance.pixels[i][c] = done > 1 ? float(var_batch / double(done - 1)) : 0.0f;
+      }
+  } else {
+    master = r.image();  // interrupted in the first batch: what it has
+  }
+  const size_t bad = write_image(a.output, master);
+  if (done > 1) write_image(variance_path(a.output), variance);
+  r.spp_completed = spp_done;
+  r.interrupted = done < batches;
   if (bad) std::fprintf(stderr, "candela: warning: %s: %zu non-finite pixels written as black\n", a.output.c_str(), bad);
-  const double took = r.accel_seconds + r.render_seconds;
+  const double took = took_render;
   if (r.interrupted)
     std::printf("interrupted at %u of %d spp: wrote %s (%u spp) after %s\n", r.spp_completed, a.spp, a.output.c_str(),
                 r.spp_completed, format_duration(took).c_str());

@@ -25,7 +25,9 @@ namespace candela {
 // render's sampling work began (RenderOptions::on_pass: it includes the light sampler's preparation and
 // excludes the BVH build and the time spent measuring), and its error against the reference
 // (compare_images: rmse, and relmse = mean of (a - b)^2 / (b^2 + 1e-2)).
-// When the reference's per-pixel variance is known (the .variance.exr `master` writes beside it),
+// When the reference's per-pixel variance is known (the .variance.exr `master` writes beside it, from
+// the spread between its independent batches: per-pixel sample variances would overstate the error of
+// a quasi-Monte Carlo render),
 // `rmse` is corrected for the reference's own noise: sqrt(MSE - mean variance of the reference), but
 // never below a tenth of the raw value (past that the master cannot resolve the error); `rmse_raw` is
 // always the plain RMSE.
@@ -146,6 +148,7 @@ struct MasterArgs {
   std::string scene;
   std::string output;
   int spp = 4096;
+  int batches = 8;  // independent renders (seeds) the spp are split into, for the variance image
   std::string resolution;
   bool yes = false, dry_run = false, no_progress = false;
   RenderOptions options;

@@ -111,7 +111,9 @@ int run_render(RenderArgs& a) {
 
   LightCounts lc = count_lights(scene);
   const RayCounters& c = r.counters;
-  double rays_per_s = r.render_seconds > 0 ? double(c.total_rays()) / r.render_seconds : 0.0;
+  // Rays per second over the whole render time, the estimation pass's rays included.
+  const double all_rays = double(c.total_rays() + r.estimate_counters.total_rays());
+  double rays_per_s = r.render_seconds > 0 ? all_rays / r.render_seconds : 0.0;
   std::printf("%s%s: %dx%d, camera '%s', %s + %s light sampler, max depth %d\n", r.interrupted ? "interrupted: " : "",
               scene.source.c_str(), o.width, o.height, r.camera.c_str(), r.integrator.c_str(), r.light_sampler.c_str(),
               o.max_depth);
@@ -122,6 +124,11 @@ int run_render(RenderArgs& a) {
               human_count(double(c.camera_rays)).c_str(), human_count(double(c.bounce_rays)).c_str(),
               human_count(double(c.shadow_rays)).c_str());
   if (c.nonfinite) std::printf("; %llu non-finite samples dropped", static_cast<unsigned long long>(c.nonfinite));
+  if (r.estimate_seconds > 0 || !o.importance_in.empty())
+    std::printf("\n  view importance: estimate %.2f s (%.0f%% of the time, %s paths), %zu of %zu lights active%s",
+                r.estimate_seconds, r.render_seconds > 0 ? 100 * r.estimate_seconds / r.render_seconds : 0.0,
+                human_count(double(r.estimate_counters.samples)).c_str(), r.active_lights, scene.lights.size(),
+                r.cut_share > 0 ? fmt::format(", {:.2f}% of the estimate cut", 100 * r.cut_share).c_str() : "");
   std::printf("\n  wrote %s\n", fmt::format("{}", fmt::join(a.outputs, ", ")).c_str());
   return r.interrupted ? 130 : 0;
 }
