@@ -43,6 +43,21 @@ struct RayPacket {
 // leaves from), scaled to p's magnitude in float ulps (Wächter & Binder 2019, Ray Tracing Gems ch. 6).
 Vec3f offset_ray_origin(const Vec3f& p, const Vec3f& n);
 
+// Visibility ray for the open segment between points a and b, each offset along its geometric normal
+// towards the other (na or nb zero: a point with no surface, such as a point light or the eye, is not
+// offset). For Accel::occluded: t runs over (0, 1 - 1e-4) of the offset segment.
+inline Ray segment_ray(const Vec3f& a, const Vec3f& na, const Vec3f& b, const Vec3f& nb) {
+  const Vec3f d = b - a;
+  const Vec3f o = is_black(na) ? a : offset_ray_origin(a, face_forward(na, d));
+  const Vec3f target = is_black(nb) ? b : offset_ray_origin(b, face_forward(nb, -d));
+  Ray r;
+  r.o = o;
+  r.d = target - o;
+  r.tmin = 0.0f;
+  r.tmax = 1.0f - 1e-4f;
+  return r;
+}
+
 class Accel {
  public:
   // Builds the BVH over every mesh of the scene. The scene must outlive the Accel and must not change.

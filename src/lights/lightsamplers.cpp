@@ -7,11 +7,17 @@
 
 namespace candela {
 
-PowerLightSampler::PowerLightSampler(const Scene& scene) {
+namespace {
+
+std::vector<float> light_powers(const Scene& scene) {
   std::vector<float> w(scene.lights.size());
   for (size_t i = 0; i < w.size(); ++i) w[i] = light_power(scene, scene.lights[i]);
-  table_ = AliasTable(w);
+  return w;
 }
+
+}  // namespace
+
+PowerLightSampler::PowerLightSampler(const Scene& scene) : TableLightSampler(light_powers(scene)) {}
 
 std::vector<std::string> light_sampler_names() { return {"uniform", "power", "bvh", "importance", "importance-bvh"}; }
 
@@ -24,8 +30,7 @@ LightSampler create_light_sampler(const std::string& name, const Scene& scene, c
   if (name == "bvh") return LightSampler(name, BVHLightSampler(scene));
   if (light_sampler_needs_estimate(name)) {
     if (!inputs.estimate) throw_user_error("light sampler '{}' needs a view-importance estimate", name);
-    std::vector<float> power(scene.lights.size());
-    for (size_t i = 0; i < power.size(); ++i) power[i] = light_power(scene, scene.lights[i]);
+    const std::vector<float> power = light_powers(scene);
     if (name == "importance") {
       ImportanceWeights w = importance_weights(*inputs.estimate, power, inputs.importance);
       LightSampler s(name, TableLightSampler(w.weights));

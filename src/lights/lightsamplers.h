@@ -40,21 +40,6 @@ class UniformLightSampler {
   uint32_t n_;
 };
 
-// Lights in proportion to emitted power, through an alias table (O(1) per sample).
-class PowerLightSampler {
- public:
-  explicit PowerLightSampler(const Scene& scene);
-  std::optional<SampledLight> sample(float u, const LightSampleContext&) const {
-    auto s = table_.sample(u);
-    if (!s) return std::nullopt;
-    return SampledLight{s->index, s->pmf};
-  }
-  float pmf(const LightSampleContext&, uint32_t light) const { return table_.pmf(light); }
-
- private:
-  AliasTable table_;
-};
-
 // Lights in proportion to arbitrary fixed weights (the view-importance PDF of Wald et al. 2003, and the
 // estimation pass's own distribution), through an alias table.
 class TableLightSampler {
@@ -69,6 +54,12 @@ class TableLightSampler {
 
  private:
   AliasTable table_;
+};
+
+// Lights in proportion to emitted power (light_power), through the alias table.
+class PowerLightSampler : public TableLightSampler {
+ public:
+  explicit PowerLightSampler(const Scene& scene);
 };
 
 class LightSampler {

@@ -318,5 +318,24 @@ TEST(Importance, SamplersMatchTheirPmf) {
     }
 }
 
+// BDPT with the importance strategies (light paths start from the importance PDF, connections use it)
+// converges to the path tracer's image: paired z-test of the image means at 4.5 sigma (false-positive
+// rate about 7e-6 per sampler).
+TEST(Importance, BDPTWithImportanceSamplersMatchesThePathTracer) {
+  static const Scene scene = builtin_scene("default");
+  Image pt = render(scene, options("power", 256, 31)).image();
+  for (const char* name : {"importance", "importance-bvh"}) {
+    RenderOptions o = options(name, 128, 32);
+    o.integrator = "bdpt";
+    Image bd = render(scene, o).image();
+    Image d = pt;
+    for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = pt.pixels[i] - bd.pixels[i];
+    double se = 0, se_pt = 0;
+    double diff = image_mean(d, &se);
+    double mean_pt = image_mean(pt, &se_pt);
+    EXPECT_NEAR(diff, 0.0, 4.5 * se) << name << ": path tracer mean " << mean_pt;
+  }
+}
+
 }  // namespace
 }  // namespace candela

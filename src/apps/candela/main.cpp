@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "apps/candela/converge.h"
+#include "apps/candela/cli_common.h"
 #include "core/error.h"
 #include "film/compare.h"
 #include "film/image.h"
@@ -31,31 +32,6 @@ std::atomic<bool> g_cancel{false};
 extern "C" void on_sigint(int) {
   g_cancel.store(true);
   std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
-}
-
-std::string lower_extension(const std::filesystem::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return e;
-}
-
-// Fails before rendering when an output could not be written afterwards.
-void check_output_path(const std::string& path, std::initializer_list<const char*> extensions) {
-  std::filesystem::path p(path);
-  std::string ext = lower_extension(p);
-  if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end())
-    throw_user_error("{}: unknown output format '{}' (use {})", path, ext, fmt::join(extensions, ", "));
-  std::filesystem::path dir = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
-  if (!std::filesystem::is_directory(dir)) throw_user_error("{}: directory '{}' does not exist", path, dir.string());
-  if (::access(dir.c_str(), W_OK) != 0) throw_user_error("{}: directory '{}' is not writable", path, dir.string());
-}
-
-std::pair<int, int> parse_resolution(const std::string& s) {
-  int w = 0, h = 0;
-  char x = 0, extra = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w <= 0 || h <= 0)
-    throw_user_error("--resolution: '{}' is not WIDTHxHEIGHT (for example 640x480)", s);
-  return {w, h};
 }
 
 std::string human_count(double v) {
@@ -78,9 +54,9 @@ struct RenderArgs {
 int run_render(RenderArgs& a) {
   RenderOptions& o = a.options;
   if (a.outputs.empty()) a.outputs = {"candela.exr", "candela.png"};
-  for (const auto& out : a.outputs) check_output_path(out, {".exr", ".pfm", ".png"});
-  if (!a.stats.empty()) check_output_path(a.stats, {".json"});
-  if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_resolution(a.resolution);
+  for (const auto& out : a.outputs) check_output_file("-o", out, {".exr", ".pfm", ".png"});
+  if (!a.stats.empty()) check_output_file("--stats", a.stats, {".json"});
+  if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_size(a.resolution);
 
   Scene scene = load_scene(a.scene);
   // Scene settings apply where the command line is silent.
@@ -134,7 +110,7 @@ int run_render(RenderArgs& a) {
 }
 
 int run_compare(const std::string& a_path, const std::string& b_path, const std::string& error_png, float max_error) {
-  if (!error_png.empty()) check_output_path(error_png, {".png", ".exr", ".pfm"});
+  if (!error_png.empty()) check_output_file("--error-image", error_png, {".png", ".exr", ".pfm"});
   Image a = read_image(a_path), b = read_image(b_path);
   if (a.width != b.width || a.height != b.height)
     throw_user_error("{}: size {}x{} differs from {} ({}x{})", a_path, a.width, a.height, b_path, b.width, b.height);
@@ -198,6 +174,9 @@ int run(int argc, char** argv) {
 
   RenderArgs ra;
   RenderOptions& o = ra.options;
+  // The CLI's default: the view-importance estimate inside the light BVH, the strategy that measured
+  // best on occluded scenes and no worse on open ones (docs/BENCHMARKS.md).
+  o.light_sampler = "importance-bvh";
   auto* render = app.add_subcommand("render", "Render a scene to EXR/PFM/PNG images");
   render->add_option("scene", ra.scene, "Scene file (.obj, .gltf, .glb, .json) or builtin:NAME (default, furnace)")
       ->capture_default_str();

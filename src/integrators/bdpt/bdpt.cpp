@@ -67,19 +67,8 @@ float shading_correction(const Vertex& v, const Vec3f& wo, const Vec3f& wi) {
   return den > 0 ? num / den : 0.0f;
 }
 
-// Visibility ray between two points; each end is offset along its geometric normal towards the other
-// (no offset at the eye or a point light), tmax = 1 - 1e-4 as the path tracer's shadow rays.
-Ray connection_ray(const Vertex& a, const Vertex& b) {
-  Vec3f d = b.p - a.p;
-  Vec3f o = a.on_surface() ? offset_ray_origin(a.p, face_forward(a.ng, d)) : a.p;
-  Vec3f target = b.on_surface() ? offset_ray_origin(b.p, face_forward(b.ng, -d)) : b.p;
-  Ray r;
-  r.o = o;
-  r.d = target - o;
-  r.tmin = 0.0f;
-  r.tmax = 1.0f - 1e-4f;
-  return r;
-}
+// Visibility ray between two vertices (accel/accel.h: segment_ray), as the path tracer's shadow rays.
+Ray connection_ray(const Vertex& a, const Vertex& b) { return segment_ray(a.p, a.ng, b.p, b.ng); }
 
 // Extension ray leaving surface point p (geometric normal ng) in direction w.
 Ray spawn_ray(const Vec3f& p, const Vec3f& ng, const Vec3f& w) {

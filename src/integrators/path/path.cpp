@@ -14,19 +14,6 @@ namespace {
 constexpr uint32_t kDimsPerBounce = 4;
 constexpr uint32_t bounce_dimension(int depth) { return 1 + kDimsPerBounce * uint32_t(depth); }
 
-// Shadow ray from a surface point to a point on a light (or to a point light), offset at both ends.
-Ray shadow_ray(const SurfacePoint& sp, const LightLiSample& ls) {
-  Vec3f n = face_forward(sp.ng, ls.wi);
-  Vec3f o = offset_ray_origin(sp.p, n);
-  Vec3f target = ls.delta ? ls.p_light : offset_ray_origin(ls.p_light, face_forward(ls.n_light, -ls.wi));
-  Ray r;
-  r.o = o;
-  r.d = target - o;
-  r.tmin = 0.0f;
-  r.tmax = 1.0f - 1e-4f;
-  return r;
-}
-
 }  // namespace
 
 Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
@@ -78,7 +65,7 @@ Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& s
           Vec3f f = bsdf.f(wo, ls->wi) * absdot(ls->wi, sp.ns);
           if (!is_black(f) && !is_black(ls->L)) {
             ++counters.shadow_rays;
-            const bool visible = !ctx_.accel.occluded(shadow_ray(sp, *ls));
+            const bool visible = !ctx_.accel.occluded(segment_ray(sp.p, sp.ng, ls->p_light, ls->n_light));
             if (visible || credit) {
               float light_pdf = sampled->pmf * ls->pdf;
               float w = ls->delta ? 1.0f : power_heuristic(light_pdf, bsdf.pdf(wo, ls->wi));
