@@ -20,3 +20,13 @@ for integrator in path bdpt; do
   run cornell bench/scenes/cornell-box.json main $integrator
   run default builtin:default doorway $integrator
 done
+
+# importance-bvh design: the tree weighted by estimated share instead of power x visibility (path tracer).
+for scene in "bleach ../shared/scenes/nexuiz-bleach/bleach.gltf spawn0" \
+             "oacmpdm2 ../shared/scenes/oacmp-oacmpdm2/oacmpdm2.gltf spawn0" \
+             "default builtin:default doorway"; do
+  set -- $scene
+  ./build/candela converge "$2" --camera "$3" --reference "$masters/$1.exr" --integrator path \
+    --light-samplers importance-bvh --importance-bvh-weights share --time "$secs" --seed 7 \
+    --csv "$out/$1-path-share.csv" | tee "$out/$1-path-share.txt"
+done
