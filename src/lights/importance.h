@@ -71,7 +71,7 @@ enum class ImportanceBVHWeights { Visibility, Share };
 
 struct ImportanceOptions {
   ImportanceMode mode = ImportanceMode::Unbiased;
-  float floor = 0.1f;        // Unbiased: weight of the base (power) distribution in the mixture
+  float floor = 0.3f;        // Unbiased: weight of the base distribution in the mixture (docs/BENCHMARKS.md)
   float threshold = 1e-3f;   // Threshold: minimum estimated share of the image for a light to stay on
   double paths_per_pixel = 1.0;  // estimation rate (fewer than one: a fixed, hashed subset of pixels)
   ImportanceBVHWeights bvh_weights = ImportanceBVHWeights::Visibility;
@@ -85,8 +85,8 @@ struct ImportanceWeights {
 };
 
 // "importance": weights proportional to each light's estimated share, mixed with (Unbiased) or cut by
-// (Threshold) the options. `base` is the base distribution (light powers) used for the floor and as
-// the fallback when the estimate credited nothing at all.
+// (Threshold) the options. `base` is the base distribution used for the floor and as the fallback when
+// the estimate credited nothing at all (create_light_sampler passes half power, half uniform).
 ImportanceWeights importance_weights(const LightImportance& est, std::span<const float> base,
                                      const ImportanceOptions& options);
 

@@ -32,7 +32,14 @@ LightSampler create_light_sampler(const std::string& name, const Scene& scene, c
     if (!inputs.estimate) throw_user_error("light sampler '{}' needs a view-importance estimate", name);
     const std::vector<float> power = light_powers(scene);
     if (name == "importance") {
-      ImportanceWeights w = importance_weights(*inputs.estimate, power, inputs.importance);
+      // The floor's base: half power, half uniform (the estimation pass's own distribution), so that
+      // neither dim lights near the camera nor bright ones far away are starved.
+      std::vector<float> base(power.size());
+      double total = 0;
+      for (float p : power) total += double(p);
+      for (size_t i = 0; i < base.size(); ++i)
+        base[i] = float(0.5 * (total > 0 ? double(power[i]) / total : 0.0) + 0.5 / double(base.size()));
+      ImportanceWeights w = importance_weights(*inputs.estimate, base, inputs.importance);
       LightSampler s(name, TableLightSampler(w.weights));
       if (weights_used) *weights_used = std::move(w);
       return s;
