@@ -331,37 +331,10 @@ TEST(Plot, Text) {
 
 // The command line
 
-struct RunResult {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-RunResult run_candela(const std::string& args, const fs::path& dir) {
-  fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  std::string cmd = "cd '" + dir.string() + "' && '" CANDELA_BINARY "' " + args + " >'" + out.string() + "' 2>'" +
-                    err.string() + "' </dev/null";
-  int status = std::system(cmd.c_str());
-  RunResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
-
-size_t line_count(const std::string& s) {
-  size_t n = 0;
-  for (char c : s) n += c == '\n';
-  return n + (!s.empty() && s.back() != '\n');
-}
+using test::line_count;
+using test::RunResult;
+using test::run_candela;
+using test::slurp;
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> parts;

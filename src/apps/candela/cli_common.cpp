@@ -5,11 +5,27 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
 
 #include "core/error.h"
 
 namespace candela {
+
+std::atomic<bool> g_cancel{false};
+
+namespace {
+extern "C" void on_sigint(int) {
+  g_cancel.store(true);
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
+}
+}  // namespace
+
+SigintScope::SigintScope() {
+  g_cancel.store(false);
+  std::signal(SIGINT, on_sigint);
+}
+SigintScope::~SigintScope() { std::signal(SIGINT, SIG_DFL); }
 
 std::string lowercase_extension(const std::filesystem::path& p) {
   std::string e = p.extension().string();

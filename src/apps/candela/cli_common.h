@@ -1,12 +1,23 @@
 // Small checks every command of the CLI shares.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <initializer_list>
 #include <string>
 #include <utility>
 
 namespace candela {
+
+// Set by Ctrl-C while a SigintScope is alive: commands pass it as RenderOptions::cancel, so the render
+// finishes its running tiles and the command writes what it has. A second Ctrl-C ends the process.
+extern std::atomic<bool> g_cancel;
+struct SigintScope {
+  SigintScope();
+  ~SigintScope();
+  SigintScope(const SigintScope&) = delete;
+  SigintScope& operator=(const SigintScope&) = delete;
+};
 
 // The extension of p in lower case, with its dot (".exr"), or "" when there is none.
 std::string lowercase_extension(const std::filesystem::path& p);

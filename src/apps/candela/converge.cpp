@@ -26,23 +26,6 @@ namespace candela {
 
 namespace {
 
-std::atomic<bool> g_converge_cancel{false};
-
-extern "C" void converge_on_sigint(int) {
-  g_converge_cancel.store(true);
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
-}
-
-// Ctrl-C sets g_converge_cancel while one of these is alive.
-struct SigintScope {
-  SigintScope() {
-    g_converge_cancel.store(false);
-    std::signal(SIGINT, converge_on_sigint);
-  }
-  ~SigintScope() { std::signal(SIGINT, SIG_DFL); }
-  SigintScope(const SigintScope&) = delete;
-  SigintScope& operator=(const SigintScope&) = delete;
-};
 
 bool contains(const std::vector<std::string>& v, const std::string& s) {
   return std::find(v.begin(), v.end(), s) != v.end();
@@ -391,7 +374,7 @@ int run_converge(ConvergeArgs& a) {
   ConvergeResult r;
   {
     SigintScope sigint;
-    s.cancel = &g_converge_cancel;
+    s.cancel = &g_cancel;
     r = measure_convergence(scene, reference, s);
   }
   if (tty) std::fprintf(stderr, "\n");
@@ -460,7 +443,7 @@ int run_master(MasterArgs& a) {
   RenderTimeEstimate est;
   {
     SigintScope sigint;
-    o.cancel = &g_converge_cancel;
+    o.cancel = &g_cancel;
     est = estimate_render_time(scene, o, trial_spp);
   }
   if (est.interrupted) {
@@ -498,7 +481,7 @@ int run_master(MasterArgs& a) {
   double took_render = 0;
   {
     SigintScope sigint;
-    o.cancel = &g_converge_cancel;
+    o.cancel = &g_cancel;
     const uint64_t base_seed = o.seed;
     for (int b = 0; b < batches; ++b) {
       o.seed = hash_values(base_seed, uint64_t(b));

@@ -27,12 +27,6 @@
 namespace candela {
 namespace {
 
-std::atomic<bool> g_cancel{false};
-
-extern "C" void on_sigint(int) {
-  g_cancel.store(true);
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
-}
 
 std::string human_count(double v) {
   if (v >= 1e9) return fmt::format("{:.2f}G", v / 1e9);
@@ -71,10 +65,12 @@ int run_render(RenderArgs& a) {
   if (!o.camera.empty()) scene.find_camera(o.camera);  // fail before building anything
   o.progress = o.progress && ::isatty(STDERR_FILENO);
 
-  std::signal(SIGINT, on_sigint);
-  o.cancel = &g_cancel;
-  RenderResult r = render(scene, o);
-  std::signal(SIGINT, SIG_DFL);
+  RenderResult r;
+  {
+    SigintScope sigint;
+    o.cancel = &g_cancel;
+    r = render(scene, o);
+  }
 
   Image img = r.image();
   for (const auto& out : a.outputs) {
