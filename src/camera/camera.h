@@ -36,6 +36,10 @@ class Camera {
   int height() const { return height_; }
   const Vec3f& position() const { return eye_; }
   const Vec3f& forward() const { return forward_; }
+  // Half-extent vectors of the image on the plane at distance 1 in front of the eye: a ray's direction
+  // is forward + sx * film_dx + sy * film_dy with sx, sy in [-1, 1] (x right, y up).
+  const Vec3f& film_dx() const { return dx_; }
+  const Vec3f& film_dy() const { return dy_; }
 
  private:
   int width_, height_;

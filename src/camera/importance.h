@@ -10,9 +10,6 @@
 // normalised over the whole image is We = 1 / (A cos^4 theta): a splat of value C adds C to the pixel its
 // raster position falls in, and the pixel's estimate is the sum of its splats over the samples per pixel
 // (pbrt-v4: Film::AddSplat, then scale 1 / spp).
-//
-// The basis is recovered from Camera's public generate_ray (Camera keeps dx and dy private), so it is
-// exact to float rounding for the pinhole model only.
 #pragma once
 
 #include <optional>
@@ -31,15 +28,8 @@ struct CameraImportance {
   CameraImportance() = default;
   explicit CameraImportance(const Camera& camera)
       : eye(camera.position()), forward(camera.forward()), width(camera.width()), height(camera.height()) {
-    const float w = float(width), h = float(height);
-    // generate_ray(x, y) = normalize(forward + sx dx + sy dy) with sx = 2x/w - 1, sy = 1 - 2y/h: project
-    // the rays through the left and right (top and bottom) edge midpoints back onto the plane.
-    auto on_plane = [&](float x, float y) {
-      Vec3f d = camera.generate_ray(x, y).d;
-      return d / dot(d, forward);
-    };
-    dx = 0.5f * (on_plane(w, 0.5f * h) - on_plane(0, 0.5f * h));
-    dy = 0.5f * (on_plane(0.5f * w, 0) - on_plane(0.5f * w, h));
+    dx = camera.film_dx();
+    dy = camera.film_dy();
     film_area = 4 * length(dx) * length(dy);
   }
 
