@@ -1,5 +1,5 @@
 // glTF 2.0 (.gltf and .glb) through tinygltf (the Debian library; its implementation is compiled there).
-// This is the only file that includes tiny_gltf.h.
+// It and save_gltf.cpp (the writer) are the only files that include tiny_gltf.h.
 //
 // Mapping (docs/SCENE_FORMAT.md, "glTF"):
 //  - the default scene's node hierarchy (scene 0 when none is marked), transforms composed parent x child;

@@ -39,12 +39,14 @@ class JsonScene {
     }
     if (!root.is_object()) throw_user_error("{}: the top level must be a JSON object", file_);
     for (const auto& [key, value] : root.items())
-      if (key != "cameras" && key != "include" && key != "lights" && key != "render")
-        throw_user_error("{}: unknown top-level key '{}' (expected cameras, include, lights, render)", file_, key);
+      if (key != "cameras" && key != "camera_paths" && key != "include" && key != "lights" && key != "render")
+        throw_user_error("{}: unknown top-level key '{}' (expected cameras, camera_paths, include, lights, render)",
+                         file_, key);
 
     // Everything that lives in this file is checked before any included file is read.
     if (root.contains("render")) read_render(root["render"], "render");
     if (root.contains("cameras")) read_cameras(array(root["cameras"], "cameras"), "cameras");
+    if (root.contains("camera_paths")) read_camera_paths(array(root["camera_paths"], "camera_paths"), "camera_paths");
     std::vector<Light> lights;
     std::vector<Quad> quads;
     if (root.contains("lights")) read_lights(array(root["lights"], "lights"), "lights", lights, quads);
@@ -54,12 +56,15 @@ class JsonScene {
     // Included files, in order
     for (size_t i = 0; i < includes.size(); ++i) {
       const Include& inc = includes[i];
+      const size_t first_mesh = scene_.meshes.size();
       try {
         if (inc.gltf) importers::append_gltf(scene_, inc.path, inc.to_world);
         else importers::append_obj(scene_, inc.path, inc.to_world);
       } catch (const UserError& e) {
         throw_user_error("{}: include[{}]: {}", file_, i, e.what());
       }
+      if (inc.per_surface)
+        for (size_t m = first_mesh; m < scene_.meshes.size(); ++m) scene_.meshes[m].one_light = false;
     }
 
     // Lights of this file
@@ -71,6 +76,7 @@ class JsonScene {
   struct Include {
     fs::path path;
     bool gltf = false;
+    bool per_surface = false;  // "emitters": "per-surface": one light per connected emissive surface
     Transform to_world;
   };
   struct Quad {
@@ -190,6 +196,38 @@ class JsonScene {
     }
   }
 
+  void read_camera_paths(const json& list, const std::string& where) {
+    std::set<std::string> names;
+    for (size_t i = 0; i < list.size(); ++i) {
+      const std::string w = at(where, i);
+      const json& j = object(list[i], w, {"name", "fps", "fov", "up", "keys"});
+      CameraPath p;
+      if (!j.contains("name")) fail(w, "missing \"name\"");
+      p.name = string(j["name"], dot(w, "name"));
+      if (!names.insert(p.name).second) fail(dot(w, "name"), fmt::format("a camera path named '{}' exists already", p.name));
+      if (j.contains("fps")) p.fps = number(j["fps"], dot(w, "fps"));
+      if (!(p.fps > 0 && p.fps <= 1000)) fail(dot(w, "fps"), "must be in (0, 1000]");
+      if (j.contains("fov")) p.vfov_degrees = number(j["fov"], dot(w, "fov"));
+      if (!(p.vfov_degrees > 0 && p.vfov_degrees < 180)) fail(dot(w, "fov"), "must be in (0, 180) degrees");
+      if (j.contains("up")) p.up = vec3(j["up"], dot(w, "up"));
+      if (length_squared(p.up) == 0) fail(dot(w, "up"), "must not be zero");
+      if (!j.contains("keys")) fail(w, "missing \"keys\"");
+      const json& keys = array(j["keys"], dot(w, "keys"));
+      if (keys.empty()) fail(dot(w, "keys"), "needs at least one key");
+      for (size_t k = 0; k < keys.size(); ++k) {
+        const std::string wk = at(dot(w, "keys"), k);
+        const json& jk = object(keys[k], wk, {"time", "eye", "target"});
+        if (!jk.contains("time") || !jk.contains("eye") || !jk.contains("target")) fail(wk, "needs \"time\", \"eye\" and \"target\"");
+        CameraKey key{number(jk["time"], dot(wk, "time")), vec3(jk["eye"], dot(wk, "eye")), vec3(jk["target"], dot(wk, "target"))};
+        if (!p.keys.empty() && !(key.time > p.keys.back().time)) fail(dot(wk, "time"), "times must increase strictly");
+        if (length_squared(key.target - key.eye) == 0) fail(wk, "eye and target are the same point");
+        if (length_squared(cross(key.target - key.eye, p.up)) == 0) fail(wk, "the view direction is parallel to up");
+        p.keys.push_back(key);
+      }
+      scene_.camera_paths.push_back(std::move(p));
+    }
+  }
+
   void read_lights(const json& list, const std::string& where, std::vector<Light>& lights, std::vector<Quad>& quads) const {
     for (size_t i = 0; i < list.size(); ++i) {
       const std::string w = at(where, i);
@@ -276,7 +314,7 @@ class JsonScene {
     std::vector<Include> out;
     for (size_t i = 0; i < list.size(); ++i) {
       const std::string w = at(where, i);
-      const json& j = object(list[i], w, {"file", "transform", "matrix"});
+      const json& j = object(list[i], w, {"file", "transform", "matrix", "emitters"});
       if (!j.contains("file")) fail(w, "missing \"file\"");
       Include inc;
       fs::path p(string(j["file"], dot(w, "file")));
@@ -287,6 +325,12 @@ class JsonScene {
       if (j.contains("transform") && j.contains("matrix")) fail(w, "give \"transform\" or \"matrix\", not both");
       if (j.contains("transform")) inc.to_world = read_transform(j["transform"], dot(w, "transform"));
       if (j.contains("matrix")) inc.to_world = read_matrix(j["matrix"], dot(w, "matrix"));
+      if (j.contains("emitters")) {
+        const std::string e = string(j["emitters"], dot(w, "emitters"));
+        if (e == "per-surface") inc.per_surface = true;
+        else if (e != "per-primitive") fail(dot(w, "emitters"), fmt::format("unknown value '{}' (expected per-primitive or per-surface)", e));
+        if (!inc.gltf && !inc.per_surface) fail(dot(w, "emitters"), "OBJ files always have one light per surface");
+      }
       out.push_back(std::move(inc));
     }
     return out;

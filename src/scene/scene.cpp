@@ -54,6 +54,37 @@ size_t Scene::find_camera(const std::string& name) const {
   throw_user_error("{}: no camera named '{}' (cameras: {})", source, name, names.empty() ? "none" : names);
 }
 
+const CameraPath& Scene::find_camera_path(const std::string& name) const {
+  std::string names;
+  for (size_t i = 0; i < camera_paths.size(); ++i) {
+    if (camera_paths[i].name == name) return camera_paths[i];
+    names += (i ? ", " : "") + camera_paths[i].name;
+  }
+  throw_user_error("{}: no camera path named '{}' (paths: {})", source, name, names.empty() ? "none" : names);
+}
+
+CameraDesc CameraPath::at(float time) const {
+  CameraDesc c;
+  c.name = fmt::format("{}@{:.3f}s", name, time);
+  c.vfov_degrees = vfov_degrees;
+  c.up = up;
+  if (keys.empty()) return c;
+  const float t = clamp(time, keys.front().time, keys.back().time);
+  size_t i = 0;
+  while (i + 2 < keys.size() && keys[i + 1].time <= t) ++i;
+  if (keys.size() == 1) {
+    c.eye = keys[0].eye;
+    c.target = keys[0].target;
+    return c;
+  }
+  const CameraKey& a = keys[i];
+  const CameraKey& b = keys[i + 1];
+  const float u = clamp((t - a.time) / (b.time - a.time), 0.0f, 1.0f);
+  c.eye = lerp(u, a.eye, b.eye);
+  c.target = lerp(u, a.target, b.target);
+  return c;
+}
+
 LightCounts count_lights(const Scene& scene) {
   LightCounts c;
   for (const Light& l : scene.lights) {

@@ -92,6 +92,23 @@ struct CameraDesc {
   float vfov_degrees = 45.0f;  // vertical field of view
 };
 
+// A walkthrough: camera poses at increasing times (seconds), interpolated linearly in eye and target.
+// Frame f of the path is the pose at time f / fps.
+struct CameraKey {
+  float time = 0;
+  Vec3f eye, target;
+};
+struct CameraPath {
+  std::string name;
+  std::vector<CameraKey> keys;  // at least one, times strictly increasing
+  float fps = 30.0f;
+  float vfov_degrees = 60.0f;
+  Vec3f up{0, 1, 0};
+  float duration() const { return keys.empty() ? 0.0f : keys.back().time - keys.front().time; }
+  // The pose at `time` (clamped to the path's span), named "<path>@<time>s".
+  CameraDesc at(float time) const;
+};
+
 // Render settings a scene file may carry; command-line options override them.
 struct RenderSettings {
   std::optional<int> width, height, spp, max_depth;
@@ -109,6 +126,7 @@ struct Scene {
   std::vector<uint32_t> area_triangles;
   std::vector<float> area_cdf;
   std::vector<CameraDesc> cameras;
+  std::vector<CameraPath> camera_paths;
   RenderSettings settings;
 
   size_t triangle_count() const;
@@ -117,6 +135,8 @@ struct Scene {
   CameraDesc framing_camera() const;
   // Index of the camera named `name`; throws UserError listing the names when it does not exist.
   size_t find_camera(const std::string& name) const;
+  // The camera path named `name`; throws UserError listing the names when it does not exist.
+  const CameraPath& find_camera_path(const std::string& name) const;
 };
 
 // Counts of lights by kind, for `info` and the render summary.

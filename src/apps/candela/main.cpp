@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "apps/candela/converge.h"
+#include "apps/candela/generate.h"
 #include "apps/candela/cli_common.h"
 #include "core/error.h"
 #include "film/compare.h"
@@ -214,6 +215,8 @@ int run(int argc, char** argv) {
   CLI::App* converge = add_converge_command(app, converge_args);
   MasterArgs master_args;
   CLI::App* master = add_master_command(app, master_args);
+  GenerateArgs generate_args;
+  CLI::App* generate = add_generate_command(app, generate_args);
   add_importance_options(*converge, converge_args.options);
   add_importance_options(*master, master_args.options);
 
@@ -239,6 +242,7 @@ int run(int argc, char** argv) {
     if (*info) return run_info(info_scene);
     if (*converge) return run_converge(converge_args);
     if (*master) return run_master(master_args);
+    if (*generate) return run_generate(generate_args);
   } catch (const UserError& e) {
     std::fprintf(stderr, "candela: %s\n", e.what());
     return 2;
