@@ -719,8 +719,16 @@ class Generator {
     float time = 0;
     for (size_t i = 0; i < points.size(); ++i) {
       if (i > 0) time += std::max(length(points[i] - points[i - 1]) / kWalk, 0.1f);
-      Vec3f dir = i + 1 < points.size() ? points[i + 1] - points[i] : points[i] - points[i - 1];
-      dir = normalize(Vec3f(dir.x, 0.4f * dir.y, dir.z));
+      // Look along the path; at a corner, halfway between the way in and the way out.
+      auto heading = [&](size_t from, size_t to) {
+        const Vec3f d = points[to] - points[from];
+        return normalize(Vec3f(d.x, 0.4f * d.y, d.z));
+      };
+      Vec3f dir = i + 1 < points.size() ? heading(i, i + 1) : heading(i - 1, i);
+      if (i > 0 && i + 1 < points.size()) {
+        const Vec3f mid = heading(i - 1, i) + heading(i, i + 1);
+        if (length(mid) > 0.3f) dir = normalize(mid);
+      }
       cp.keys.push_back({time, points[i], points[i] + dir * 2.0f});
     }
     b_.scene.camera_paths.push_back(std::move(cp));

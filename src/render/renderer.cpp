@@ -17,6 +17,7 @@
 #include "camera/camera.h"
 #include "core/error.h"
 #include "core/files.h"
+#include "core/memory.h"
 #include "integrators/estimate/estimate.h"
 #include "lights/lightsamplers.h"
 #include "core/sampling.h"
@@ -215,7 +216,7 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
   j["samples"] = c.samples;
   j["passes"] = r.passes;
   j["interrupted"] = r.interrupted;
-  j["wall_seconds"] = {{"accel_build", r.accel_seconds}, {"render", r.render_seconds}, {"estimate", r.estimate_seconds}};
+  j["wall_seconds"] = {{"load", r.load_seconds}, {"accel_build", r.accel_seconds}, {"render", r.render_seconds}, {"estimate", r.estimate_seconds}};
   const RayCounters& e = r.estimate_counters;
   j["estimate"] = {{"seconds", r.estimate_seconds},
                    {"share_of_render_time", r.render_seconds > 0 ? r.estimate_seconds / r.render_seconds : 0.0},
@@ -228,6 +229,8 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
   j["rays_per_second"] =
       r.render_seconds > 0 ? double(c.total_rays() + r.estimate_counters.total_rays()) / r.render_seconds : 0.0;
   j["nonfinite_samples_dropped"] = c.nonfinite;
+  j["triangles"] = scene.triangle_count();
+  j["peak_memory_bytes"] = peak_memory_bytes();
   LightCounts lc = count_lights(scene);
   j["lights"] = {{"total", lc.total()}, {"point", lc.point}, {"spot", lc.spot}, {"area", lc.area}};
   j["light_selected"] = c.light_selected;

@@ -46,6 +46,7 @@ struct RenderResult {
   RayCounters counters;
   uint32_t passes = 0;
   uint32_t spp_completed = 0;    // samples every pixel has (pixels of an interrupted pass may have more)
+  double load_seconds = 0;       // reading the scene: set by the caller that loaded it (0: not measured)
   double accel_seconds = 0;      // BVH build
   double render_seconds = 0;     // light-sampler preparation (the estimation pass) plus the passes
   double estimate_seconds = 0;   // the view-importance estimation pass alone (0 when not used)

@@ -26,6 +26,8 @@ CLI::App* add_generate_command(CLI::App& app, GenerateArgs& a) {
   b->add_option("--wings", a.wings, "Override the preset's corridors per storey")->check(CLI::Range(1, 100));
   b->add_option("--rooms-per-side", a.rooms_per_side, "Override the preset's rooms on each side of a corridor")
       ->check(CLI::Range(1, 1000));
+  b->add_option("--lights-off", a.lights_off, "Override the preset's share of rooms with every light off")
+      ->check(CLI::Range(0.0f, 1.0f));
   return b;
 }
 
@@ -33,11 +35,12 @@ int run_generate(const GenerateArgs& a) {
   const std::string out = a.output.empty() ? a.preset + ".json" : a.output;
   check_output_file("-o", out, {".json"});
   BuildingParams p = building_preset(a.preset);
-  if (p.hall && (a.storeys || a.wings || a.rooms_per_side))
-    throw_user_error("--storeys, --wings and --rooms-per-side do not apply to the '{}' preset (one hall)", a.preset);
+  if (p.hall && (a.storeys || a.wings || a.rooms_per_side || a.lights_off))
+    throw_user_error("--storeys, --wings, --rooms-per-side and --lights-off do not apply to the '{}' preset (one hall)", a.preset);
   if (a.storeys) p.storeys = *a.storeys;
   if (a.wings) p.wings = *a.wings;
   if (a.rooms_per_side) p.rooms_per_side = *a.rooms_per_side;
+  if (a.lights_off) p.lights_off_share = *a.lights_off;
 
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();

@@ -17,6 +17,7 @@ struct GenerateArgs {
   uint64_t seed = 1;
   std::string output;  // .json; default <preset>.json
   std::optional<int> storeys, wings, rooms_per_side;
+  std::optional<float> lights_off;
 };
 
 // Adds `generate` with its `building` subcommand to `app`; returns the `building` subcommand.

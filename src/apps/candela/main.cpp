@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -17,12 +19,15 @@
 #include "apps/candela/converge.h"
 #include "apps/candela/generate.h"
 #include "apps/candela/cli_common.h"
+#include "accel/accel.h"
 #include "core/error.h"
+#include "core/memory.h"
 #include "film/compare.h"
 #include "film/image.h"
 #include "integrators/integrator.h"
 #include "lights/lightsamplers.h"
 #include "render/renderer.h"
+#include "render/visibility.h"
 #include "scene/loaders.h"
 
 namespace candela {
@@ -38,6 +43,9 @@ std::string human_count(double v) {
 
 struct RenderArgs {
   std::string scene = "builtin:default";
+  std::string camera_path;
+  std::optional<float> path_time;
+  std::optional<int> path_frame;
   std::vector<std::string> outputs;
   std::string resolution;
   std::string stats;
@@ -53,7 +61,26 @@ int run_render(RenderArgs& a) {
   if (!a.stats.empty()) check_output_file("--stats", a.stats, {".json"});
   if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_size(a.resolution);
 
+  const auto t_load = std::chrono::steady_clock::now();
   Scene scene = load_scene(a.scene);
+  const double load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
+  if (!a.camera_path.empty()) {
+    // A pose on a walkthrough becomes one more camera.
+    if (!o.camera.empty()) throw_user_error("--camera and --camera-path: give one of them");
+    if (a.path_time && a.path_frame) throw_user_error("--path-time and --path-frame: give one of them");
+    const CameraPath& path = scene.find_camera_path(a.camera_path);
+    float t = path.keys.front().time;
+    if (a.path_time) t = *a.path_time;
+    if (a.path_frame) t = path.keys.front().time + float(*a.path_frame) / path.fps;
+    if (t < path.keys.front().time || t > path.keys.back().time)
+      throw_user_error("{}: camera path '{}' runs from {:.3g} s to {:.3g} s ({} frames at {:g} fps); {:.3g} s is outside it",
+                       scene.source, path.name, path.keys.front().time, path.keys.back().time,
+                       int(std::floor(path.duration() * path.fps)) + 1, path.fps, t);
+    scene.cameras.push_back(path.at(t));
+    o.camera = scene.cameras.back().name;
+  } else if (a.path_time || a.path_frame) {
+    throw_user_error("--path-time and --path-frame need --camera-path");
+  }
   // Scene settings apply where the command line is silent.
   if (a.resolution.empty()) {
     o.width = scene.settings.width.value_or(o.width);
@@ -72,6 +99,7 @@ int run_render(RenderArgs& a) {
     o.cancel = &g_cancel;
     r = render(scene, o);
   }
+  r.load_seconds = load_seconds;
 
   Image img = r.image();
   for (const auto& out : a.outputs) {
@@ -90,8 +118,10 @@ int run_render(RenderArgs& a) {
   std::printf("%s%s: %dx%d, camera '%s', %s + %s light sampler, max depth %d\n", r.interrupted ? "interrupted: " : "",
               scene.source.c_str(), o.width, o.height, r.camera.c_str(), r.integrator.c_str(), r.light_sampler.c_str(),
               o.max_depth);
-  std::printf("  %zu triangles, %zu lights (%zu area, %zu point, %zu spot); BVH built in %.2f s\n", scene.triangle_count(),
-              lc.total(), lc.area, lc.point, lc.spot, r.accel_seconds);
+  std::printf("  %zu triangles, %zu lights (%zu area, %zu point, %zu spot); loaded in %.2f s, BVH built in %.2f s, "
+              "peak memory %.0f MB\n",
+              scene.triangle_count(), lc.total(), lc.area, lc.point, lc.spot, load_seconds, r.accel_seconds,
+              double(peak_memory_bytes()) / 1e6);
   std::printf("  %u spp (%s samples) in %.2f s: %s rays/s (%s camera, %s bounce, %s shadow)", r.spp_completed,
               human_count(double(c.samples)).c_str(), r.render_seconds, human_count(rays_per_s).c_str(),
               human_count(double(c.camera_rays)).c_str(), human_count(double(c.bounce_rays)).c_str(),
@@ -118,8 +148,9 @@ int run_compare(const std::string& a_path, const std::string& b_path, const std:
   return 0;
 }
 
-int run_info(const std::string& path) {
+int run_info(const std::string& path, const std::string& camera) {
   Scene scene = load_scene(path);
+  if (!camera.empty()) scene.find_camera(camera);
   LightCounts lc = count_lights(scene);
   Bounds3f b = scene.bounds();
   size_t emissive_tris = scene.area_triangles.size();
@@ -132,6 +163,17 @@ int run_info(const std::string& path) {
   std::printf("cameras %zu:", scene.cameras.size());
   for (const auto& c : scene.cameras) std::printf(" %s", c.name.c_str());
   std::printf("\n");
+  std::printf("camera paths %zu:", scene.camera_paths.size());
+  for (const auto& p : scene.camera_paths) std::printf(" %s (%.1f s)", p.name.c_str(), double(p.duration()));
+  std::printf("\n");
+  if (!camera.empty()) {
+    const CameraDesc& c = scene.cameras[scene.find_camera(camera)];
+    Accel accel(scene);
+    const std::vector<uint8_t> seen = unoccluded_lights(scene, accel, c.eye);
+    const size_t n = size_t(std::count(seen.begin(), seen.end(), uint8_t(1)));
+    std::printf("lights unoccluded from camera '%s' %zu of %zu (%.2f%%)\n", c.name.c_str(), n, seen.size(),
+                seen.empty() ? 0.0 : 100.0 * double(n) / double(seen.size()));
+  }
   return 0;
 }
 
@@ -187,6 +229,10 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   render->add_option("--resolution", ra.resolution, "Image size WIDTHxHEIGHT [scene setting, else 640x480]");
   render->add_option("--camera", o.camera, "Camera name [the scene's first camera]");
+  render->add_option("--camera-path", ra.camera_path, "Render a pose of this walkthrough (JSON scenes' camera_paths)");
+  render->add_option("--path-time", ra.path_time, "With --camera-path: time in seconds along the path [its start]");
+  render->add_option("--path-frame", ra.path_frame, "With --camera-path: frame index (time = frame / the path's fps)")
+      ->check(CLI::NonNegativeNumber);
   render->add_option("--seed", o.seed, "Random seed")->capture_default_str();
   render->add_option("--threads", o.threads, "Worker threads (0: all cores)")->capture_default_str();
   render->add_option("--max-depth", o.max_depth, "Maximum path depth, as pbrt-v4's maxdepth (1: direct light only)")
@@ -207,9 +253,10 @@ int run(int argc, char** argv) {
   compare->add_option("--error-image", error_png, "Write a false-colour per-pixel error image (.png)");
   compare->add_option("--max-error", max_error, "Error shown as the top colour (0: 99th percentile)");
 
-  std::string info_scene;
+  std::string info_scene, info_camera;
   auto* info = app.add_subcommand("info", "Print a scene's triangles, lights by kind, cameras and bounds");
   info->add_option("scene", info_scene, "Scene file or builtin:NAME")->required();
+  info->add_option("--camera", info_camera, "Also count the lights unoccluded from this camera's eye (shadow rays)");
 
   ConvergeArgs converge_args;
   CLI::App* converge = add_converge_command(app, converge_args);
@@ -239,7 +286,7 @@ int run(int argc, char** argv) {
       return run_render(ra);
     }
     if (*compare) return run_compare(cmp_a, cmp_b, error_png, max_error);
-    if (*info) return run_info(info_scene);
+    if (*info) return run_info(info_scene, info_camera);
     if (*converge) return run_converge(converge_args);
     if (*master) return run_master(master_args);
     if (*generate) return run_generate(generate_args);
