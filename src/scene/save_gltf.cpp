@@ -70,7 +70,14 @@ class GltfWriter {
     for (const Mesh& m : scene_.meshes)
       bytes += m.positions.size() * 12 * (m.normals.empty() ? 1 : 2) + m.indices.size() * 4;
     model_.buffers[0].data.reserve(bytes);
-    for (const Material& m : scene_.materials) add_material(m);
+    // Only the materials some mesh uses (the glTF validator reports unused ones), in scene order.
+    material_index_.assign(scene_.materials.size(), -1);
+    for (const Mesh& m : scene_.meshes) material_index_[m.material] = 0;
+    for (size_t i = 0; i < scene_.materials.size(); ++i)
+      if (material_index_[i] == 0) {
+        material_index_[i] = int(model_.materials.size());
+        add_material(scene_.materials[i]);
+      }
     tinygltf::Scene gscene;
     for (const Mesh& m : scene_.meshes) gscene.nodes.push_back(add_mesh(m));
     for (const Light& l : scene_.lights)
@@ -86,6 +93,7 @@ class GltfWriter {
   const Scene& scene_;
   tinygltf::Model model_;
   bool emissive_strength_used_ = false;
+  std::vector<int> material_index_;  // scene material -> glTF material, -1 when unused
 
   int add_view(const void* data, size_t size, int target) {
     auto& buf = model_.buffers[0].data;
@@ -120,7 +128,7 @@ class GltfWriter {
   int add_mesh(const Mesh& m) {
     tinygltf::Primitive prim;
     prim.mode = TINYGLTF_MODE_TRIANGLES;
-    prim.material = int(m.material);
+    prim.material = material_index_[m.material];
     prim.attributes["POSITION"] = add_vec3_accessor(m.positions, true);
     if (!m.normals.empty()) prim.attributes["NORMAL"] = add_vec3_accessor(m.normals, false);
     tinygltf::Accessor idx;
@@ -199,6 +207,7 @@ class GltfWriter {
     g.perspective.yfov = double(c.vfov_degrees) * 3.14159265358979323846 / 180.0;
     g.perspective.aspectRatio = 4.0 / 3.0;
     g.perspective.znear = 0.01;
+    g.perspective.zfar = 10000.0;  // tinygltf would write 0, which the glTF validator rejects
     model_.cameras.push_back(std::move(g));
     tinygltf::Node node;
     node.name = c.name;
