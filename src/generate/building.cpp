@@ -31,7 +31,7 @@ BuildingParams building_preset(const std::string& name) {
     p.storeys = 1;
     p.rooms_per_side = 5;
     p.desks_min = 4, p.desks_max = 4;
-    p.bookcases_min = 4, p.bookcases_max = 5;
+    p.bookcases_min = 3, p.bookcases_max = 5;
     p.pencils_per_desk = 6;
     p.panel_spacing = 2.0f;
     p.lamp_share = 0.8f;
@@ -182,7 +182,7 @@ struct Opening {
 
 class Generator {
  public:
-  Generator(const BuildingParams& p, uint64_t seed) : p_(p), rng_(seed) {
+  Generator(const BuildingParams& p, uint64_t seed) : p_(p), seed_(seed), rng_(seed) {
     b_.params = p;
     b_.seed = seed;
     b_.scene.source = fmt::format("building:{}", p.preset);
@@ -197,7 +197,8 @@ class Generator {
 
  private:
   const BuildingParams& p_;
-  Rng rng_;
+  uint64_t seed_;
+  Rng rng_;  // the layout's stream; each room is furnished from a stream of its own (see furnish)
   Building b_;
   std::map<std::pair<int, uint32_t>, size_t> meshes_;  // (group, material) -> mesh index
   int group_ = 0;                                      // storey, or -1 for the stair tower
@@ -231,8 +232,10 @@ class Generator {
     door_ = material("door", {0.45f, 0.30f, 0.18f});
     desk_ = material("desk", {0.55f, 0.42f, 0.28f});
     chair_ = material("chair", {0.12f, 0.16f, 0.30f});
-    metal_ = material("metal", {0.55f, 0.55f, 0.56f}, MaterialType::Glossy, 0.45f);
-    screen_ = material("screen", {0.04f, 0.04f, 0.05f}, MaterialType::Glossy, 0.15f);
+    // Diffuse only, like the shared scenes: glossy metal under a desk lamp's spot makes caustics that
+    // path tracing finds by chance, and they, not light selection, then decide the error of a view.
+    metal_ = material("metal", {0.55f, 0.55f, 0.56f});
+    screen_ = material("screen", {0.04f, 0.04f, 0.05f});
     paper_ = material("paper", {0.85f, 0.85f, 0.82f});
     pencil_ = material("pencil", {0.80f, 0.58f, 0.10f});
     shelf_ = material("shelf", {0.48f, 0.34f, 0.22f});
@@ -412,11 +415,14 @@ class Generator {
     put(lamp_, f.box(lu - 0.01f, lu + 0.01f, h + 0.02f, h + 0.45f, ld - 0.01f, ld + 0.01f));
     put(lamp_, f.box(lu - 0.01f, lu + 0.3f, h + 0.43f, h + 0.45f, ld - 0.01f, ld + 0.01f));
     put(lamp_, f.box(lu + 0.22f, lu + 0.36f, h + 0.38f, h + 0.45f, ld - 0.06f, ld + 0.06f));
-    if (lit && rng_.chance(p_.lamp_share)) {
+    // Drawn even when the room is dark, so that dark and lit rooms get the same furniture.
+    const bool lamp_on = rng_.chance(p_.lamp_share);
+    const float lamp_intensity = rng_.uniform(1.5f, 3.5f);
+    if (lit && lamp_on) {
       SpotLight s;
       s.position = f.at(lu + 0.29f, h + 0.37f, ld);
       s.direction = normalize(f.at(lu + 0.4f, h, ld - 0.15f) - s.position);
-      s.intensity = Vec3f(1.0f, 0.85f, 0.65f) * rng_.uniform(1.5f, 3.5f);
+      s.intensity = Vec3f(1.0f, 0.85f, 0.65f) * lamp_intensity;
       s.cos_outer = std::cos(50.0f * kPi / 180.0f);
       s.cos_inner = std::cos(25.0f * kPi / 180.0f);
       b_.scene.lights.emplace_back(s);
@@ -591,7 +597,13 @@ class Generator {
           }
           const float wz0 = north ? zc1 : zc0 - t;
           wall(true, x0_ - t, X_ - t, wz0, wz0 + t, y, y + Hc_, corridor_wall, wall_);
-          for (const RoomPlan& rp : plans) furnish(rp, y, wz0);
+          for (size_t r = 0; r < plans.size(); ++r) {
+            // Each room's own stream: switching its lights off (or any other room's) changes no furniture.
+            const Rng layout = rng_;
+            rng_ = Rng(hash_values(seed_, uint64_t(k), uint64_t(w), uint64_t(side), uint64_t(r)));
+            furnish(plans[r], y, wz0);
+            rng_ = layout;
+          }
           if (k == 0 && w == 0 && !north) first_storey_rooms.push_back(plans);
         }
       }
@@ -620,7 +632,8 @@ class Generator {
       put(door_, f.box(da, da + 0.04f, 0, kDoorH - 0.01f, 0.01f, kDoorW));
     }
     const bool lit = !rp.off;
-    ceiling_panels(rp.x0, rp.x1, rp.z0, rp.z1, y + Hc_, p_.panel_spacing, lit ? panel_radiance() : Vec3f(0.0f),
+    const Vec3f radiance = panel_radiance();
+    ceiling_panels(rp.x0, rp.x1, rp.z0, rp.z1, y + Hc_, p_.panel_spacing, lit ? radiance : Vec3f(0.0f),
                    b_.spaces[rp.space].name);
     // Bookcases along the back wall, desks in a grid in front of them (the strip by the door stays free).
     const int nb = rng_.range(p_.bookcases_min, std::max(p_.bookcases_min, p_.bookcases_max));
