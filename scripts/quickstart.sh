@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The README's first command: set up, build, generate the small office building (two storeys, 12 rooms,
-# 164 lights, most behind walls) into out/building.json + .glb, and render it from the "office" camera to
+# 143 lights, most behind walls) into out/building.json + .glb, and render it from the "office" camera to
 # out/building.exr and out/building.png, printing a short summary. Extra arguments go to `render`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
