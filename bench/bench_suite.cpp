@@ -157,7 +157,7 @@ int main(int argc, char** argv) {
     const std::string name = sc["name"];
     if (!o.only.empty() && std::find(o.only.begin(), o.only.end(), name) == o.only.end()) continue;
     fmt::print("{}\n", name);
-    json r;
+    json r = results.value(name, json::object());  // a partial rerun (--no-quality) keeps the rest
     const std::string res = sc.value("resolution", d.value("resolution", std::string("160x120")));
     const int depth = sc.value("max_depth", d.value("max_depth", 5));
     const std::string camera = sc["camera"];
@@ -200,10 +200,29 @@ int main(int argc, char** argv) {
     if (!sc.value("scale_only", false)) {
       // Path-tracer speed with the default light sampler
       const double secs = o.quick ? 2.0 : d.value("speed_seconds", 10.0);
-      run(fmt::format("{} render {} {} --time {} --spp 0 --resolution {} --stats {} -o {}", candela, scene, common, secs,
-                      d.value("speed_resolution", std::string("320x240")), (o.out / (name + "-speed.json")).string(),
-                      (o.out / (name + "-speed.exr")).string()),
+      const fs::path estimate = o.out / (name + "-importance.json");
+      run(fmt::format("{} render {} {} --time {} --spp 0 --resolution {} --stats {} -o {} --importance-out {}", candela, scene,
+                      common, secs, d.value("speed_resolution", std::string("320x240")),
+                      (o.out / (name + "-speed.json")).string(), (o.out / (name + "-speed.exr")).string(), estimate.string()),
           o.out / (name + "-speed.txt"));
+      // Relevant lights, as the paper counts them: those the view-importance estimate credits at all,
+      // and how few of them carry 99% of the estimate.
+      if (fs::exists(estimate)) {
+        const json est = json::parse(slurp(estimate));
+        std::vector<double> shares;
+        for (const json& l : est["per_light"]) shares.push_back(l["share"].get<double>());
+        std::sort(shares.rbegin(), shares.rend());
+        size_t credited = 0, carry99 = 0;
+        double acc = 0;
+        for (double v : shares) credited += v > 0;
+        for (double v : shares) {
+          if (acc >= 0.99) break;
+          acc += v;
+          ++carry99;
+        }
+        r["lights_credited"] = credited;
+        r["lights_99pct"] = carry99;
+      }
       const json speed = json::parse(slurp(o.out / (name + "-speed.json")));
       r["samples_per_second"] = speed["samples"].get<double>() / speed["wall_seconds"]["render"].get<double>();
       r["light_sampler"] = speed["light_sampler"];
@@ -262,8 +281,8 @@ int main(int argc, char** argv) {
       "({} s, default light sampler, both cores).\n\n",
       date, o.quick ? " in --quick mode (a smoke test, not measurements)" : "", d.value("resolution", std::string()),
       d.value("speed_resolution", std::string()), o.quick ? 2.0 : d.value("speed_seconds", 10.0));
-  scale += "| scene | triangles | lights | generate + write (s) | load (s) | BVH (s) | peak memory (MB) | bytes / triangle | PT samples/s | lights unoccluded from the camera |\n";
-  scale += "|---|---|---|---|---|---|---|---|---|---|\n";
+  scale += "| scene | triangles | lights | generate + write (s) | load (s) | BVH (s) | peak memory (MB) | bytes / triangle | PT samples/s | lights unoccluded from the camera | lights the estimate credits (99% in) |\n";
+  scale += "|---|---|---|---|---|---|---|---|---|---|---|\n";
   std::map<std::string, std::string> quality;  // per integrator
   auto quality_header = [](const std::string& integrator) {
     return fmt::format(
@@ -286,11 +305,17 @@ int main(int argc, char** argv) {
                                  ? fmt::format("{} ({:.2f}%)", thousands(r["lights_unoccluded"].get<double>()),
                                                100.0 * r["lights_unoccluded"].get<double>() / std::max(lights, 1.0))
                                  : "-";
-    scale += fmt::format("| {} | {} | {} | {} | {:.2f} | {:.2f} | {:.0f} | {:.0f} | {} | {} |\n", name, thousands(tris),
+    const std::string credited = r.contains("lights_credited")
+                                     ? fmt::format("{} ({})", thousands(r["lights_credited"].get<double>()),
+                                                   thousands(r["lights_99pct"].get<double>()))
+                                     : "-";
+    scale += fmt::format("| {} | {} | {} | {} | {:.2f} | {:.2f} | {:.0f} | {:.0f} | {} | {} | {} |\n", name, thousands(tris),
                          thousands(lights), gen, r.value("load_seconds", 0.0), r.value("bvh_seconds", 0.0), mem / 1e6,
                          mem / std::max(tris, 1.0),
-                         r.contains("samples_per_second") ? thousands(r["samples_per_second"].get<double>()) : "-", seen);
-    for (const auto& [integrator, q] : r.value("equal_time", json::object()).items()) {
+                         r.contains("samples_per_second") ? thousands(r["samples_per_second"].get<double>()) : "-", seen,
+                         credited);
+    const json equal_time = r.value("equal_time", json::object());  // named: items() would dangle on a temporary
+    for (const auto& [integrator, q] : equal_time.items()) {
       if (!quality.count(integrator)) quality[integrator] = quality_header(integrator);
       std::string row = fmt::format("| {} | {} | {:.2f} |", name, thousands(lights), q["seconds"].get<double>());
       double best_other = kInf, ibvh = kNaN;
