@@ -1,11 +1,20 @@
 #!/usr/bin/env bash
 # The README's first command: set up, build, generate the small office building (two storeys, 12 rooms,
-# 143 lights, most behind walls) into out/building.json + .glb, and render it from the "office" camera to
-# out/building.exr and out/building.png, printing a short summary. Extra arguments go to `render`.
+# 143 lights, most behind walls) into out/building.json + .glb, and render it from the "office" camera at
+# 64 spp to out/building.exr and out/building.png, printing a short summary. Extra arguments go to
+# `render` and replace the defaults they name (e.g. --spp 16, --time 10, --camera corridor).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
 mkdir -p out
 ./build/candela generate building --preset small -o out/building.json
-./build/candela render out/building.json --camera office --spp 64 -o out/building.exr -o out/building.png \
+spp=(--spp 64)
+camera=(--camera office)
+for a in "$@"; do
+  case "$a" in
+    --spp | --spp=* | --time | --time=*) spp=() ;;
+    --camera | --camera=* | --camera-path | --camera-path=*) camera=() ;;
+  esac
+done
+./build/candela render out/building.json "${camera[@]}" "${spp[@]}" -o out/building.exr -o out/building.png \
   --stats out/building-stats.json "$@"
