@@ -39,7 +39,7 @@ struct Options {
   fs::path candela = "build/candela";
   fs::path doc = "docs/BENCHMARKS.md";
   std::vector<std::string> only;
-  bool quality = true, quick = false, update = true;
+  bool quality = true, quick = false, update = true, reuse_masters = false;
 };
 
 std::string slurp(const fs::path& p) {
@@ -124,11 +124,14 @@ int main(int argc, char** argv) {
     } else if (a == "--no-quality") o.quality = false;
     else if (a == "--quick") o.quick = true;
     else if (a == "--no-update") o.update = false;
+    else if (a == "--reuse-masters") o.reuse_masters = true;
     else if (a == "--help" || a == "-h") {
       std::puts("bench_suite [--suite bench/suite.json] [--out bench-out/suite] [--candela build/candela] [--doc docs/BENCHMARKS.md]\n"
-                "            [--only NAME,NAME] [--no-quality] [--quick] [--no-update]\n"
+                "            [--only NAME,NAME] [--no-quality] [--quick] [--no-update] [--reuse-masters]\n"
                 "Run from the repository root. --quick: masters at 1/16 of their spp, 1 s per sampler, 2 s speed runs\n"
-                "(a smoke test; the tables it writes say so). --no-update: leave docs/BENCHMARKS.md alone.");
+                "(a smoke test; the tables it writes say so). --no-update: leave docs/BENCHMARKS.md alone.\n"
+                "--reuse-masters: keep master images already in the output directory (after a change that\n"
+                "cannot change the converged image, such as a new light sampler).");
       return 0;
     } else {
       fmt::print(stderr, "bench_suite: unknown option '{}' (see --help)\n", a);
@@ -232,10 +235,11 @@ int main(int argc, char** argv) {
       const json et = merged(d, sc, "equal_time");
       const int spp = std::max(16, ms.value("spp", 4096) / (o.quick ? 16 : 1));
       const fs::path master = o.out / (name + "-master.exr");
-      run(fmt::format("{} master {} {} -o {} --spp {} --resolution {} --light-sampler {} --batches {} --seed {} --yes", candela,
-                      scene, common, master.string(), spp, res, ms.value("light_sampler", std::string("importance-bvh")),
-                      ms.value("batches", 8), ms.value("seed", 1000)),
-          o.out / (name + "-master.txt"));
+      if (!(o.reuse_masters && fs::exists(master)))
+        run(fmt::format("{} master {} {} -o {} --spp {} --resolution {} --light-sampler {} --batches {} --seed {} --yes",
+                        candela, scene, common, master.string(), spp, res,
+                        ms.value("light_sampler", std::string("importance-bvh")), ms.value("batches", 8), ms.value("seed", 1000)),
+            o.out / (name + "-master.txt"));
       r["master_spp"] = spp;
       const double secs = o.quick ? 1.0 : et.value("seconds", 6.0);
       for (const std::string integrator : et.value("integrators", json::array({"path"}))) {

@@ -125,7 +125,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     if (!options.importance_in.empty()) {
       estimate = LightImportance::load(options.importance_in, scene.lights.size());
     } else {
-      LightSampler estimation = estimation_light_sampler(scene);
+      LightSampler estimation = estimation_light_sampler(scene, options.light_sampler);
       IntegratorSettings est_settings = settings;
       est_settings.seed = hash_values(options.seed, 0xe5717a7eull);  // independent of the render's samples
       RenderContext est_ctx{scene, accel, camera, estimation, est_settings};

@@ -25,8 +25,12 @@ struct EstimateRig {
   Camera camera;
   LightSampler sampler;
   IntegratorSettings settings;
-  EstimateRig(const Scene& s, const std::string& camera_name, int w, int h, uint64_t seed)
-      : scene(s), accel(s), camera(s.cameras[s.find_camera(camera_name)], w, h), sampler(estimation_light_sampler(s)) {
+  EstimateRig(const Scene& s, const std::string& camera_name, int w, int h, uint64_t seed,
+              const std::string& for_sampler = "importance")
+      : scene(s),
+        accel(s),
+        camera(s.cameras[s.find_camera(camera_name)], w, h),
+        sampler(estimation_light_sampler(s, for_sampler)) {
     settings.seed = seed;
     settings.max_depth = 5;
     settings.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
@@ -61,11 +65,15 @@ std::vector<uint32_t> storage_lights(const Scene& s) {
 // share of the whole image does not depend on the resolution). Every light carrying at least 1% must be
 // within 10% (relative) of the truth, those carrying 10% or more within 5%; the estimate's own standard
 // error must be below those bounds, so the test fails if the estimator is noisier than claimed; and a
-// 4.5-sigma z-test (two-sided false-positive rate about 7e-6 per light) catches bias.
+// 4.5-sigma z-test (two-sided false-positive rate about 7e-6 per light) catches bias. Both estimation
+// distributions are checked against the same (power-and-uniform) truth: importance-bvh's estimate picks
+// lights with the light BVH and must credit the same shares.
 TEST(Importance, SharesAtOnePathPerPixelMatchGroundTruth) {
   static const Scene scene = builtin_scene("default");
+  for (const char* for_sampler : {"importance", "importance-bvh"})
   for (const char* cam : {"doorway", "corridor"}) {
-    EstimateRig rig(scene, cam, 640, 480, 21);
+    SCOPED_TRACE(for_sampler);
+    EstimateRig rig(scene, cam, 640, 480, 21, for_sampler);
     LightImportance est = rig.estimate(1.0);
     EstimateRig truth_rig(scene, cam, 320, 240, 99);
     LightImportance truth = truth_rig.estimate(48.0);

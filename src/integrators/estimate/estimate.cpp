@@ -9,7 +9,10 @@
 
 namespace candela {
 
-LightSampler estimation_light_sampler(const Scene& scene) {
+LightSampler estimation_light_sampler(const Scene& scene, const std::string& for_sampler) {
+  // Measured (docs/BENCHMARKS.md): importance-bvh against bvh on soda 1.09 -> 1.32, oacmpdm2 1.11 ->
+  // 1.50, ellipse 1.08 -> 1.12; ties elsewhere.
+  if (for_sampler == "importance-bvh") return create_light_sampler("bvh", scene);
   const size_t n = scene.lights.size();
   std::vector<float> power(n);
   double total = 0;

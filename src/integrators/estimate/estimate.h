@@ -4,6 +4,8 @@
 // emitters hit by BSDF-sampled rays.
 #pragma once
 
+#include <string>
+
 #include "integrators/integrator.h"
 #include "lights/importance.h"
 
@@ -14,9 +16,13 @@ struct EstimateSettings {
   int tile_size = 32;
 };
 
-// The distribution the estimation pass selects lights with: half power, half uniform, so every light
-// has a non-zero probability and none is missed for being dim.
-LightSampler estimation_light_sampler(const Scene& scene);
+// The distribution the estimation pass selects lights with, for the strategy `for_sampler` the estimate
+// will serve. For `importance` (the paper's PDF): half power, half uniform, so every light has a
+// non-zero probability and none is missed for being dim. For `importance-bvh`: the plain light BVH, so
+// that the estimate tests the visibility of exactly the lights the tree would spend shadow rays on
+// (the near ones behind walls) and the visibility weights can take them out; the BVH gives zero only
+// to lights that cannot reach the point, so every contribution can still be credited.
+LightSampler estimation_light_sampler(const Scene& scene, const std::string& for_sampler);
 
 // Estimation paths of one tile, added to `est`. ctx.light_sampler is the estimation distribution;
 // ctx.settings.seed is the estimate's own seed (independent of the render's).
