@@ -1,5 +1,6 @@
 // glTF 2.0 (.gltf and .glb) through tinygltf (the Debian library; its implementation is compiled there).
-// It and save_gltf.cpp (the writer) are the only files that include tiny_gltf.h.
+// It and save_gltf.cpp (the writer) are the only files that include tiny_gltf.h (through
+// scene/tiny_gltf_include.h).
 //
 // Mapping (docs/SCENE_FORMAT.md, "glTF"):
 //  - the default scene's node hierarchy (scene 0 when none is marked), transforms composed parent x child;
@@ -16,19 +17,10 @@
 #include <string>
 #include <vector>
 
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#pragma GCC diagnostic ignored "-Wdouble-promotion"
-#pragma GCC diagnostic ignored "-Wnon-virtual-dtor"
-#pragma GCC diagnostic ignored "-Wnull-dereference"
-#include <tiny_gltf.h>
-#pragma GCC diagnostic pop
-
 #include "core/error.h"
 #include "scene/import.h"
 #include "scene/loaders.h"
+#include "scene/tiny_gltf_include.h"
 
 namespace candela {
 

@@ -5,19 +5,10 @@
 #include <string>
 #include <vector>
 
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#pragma GCC diagnostic ignored "-Wdouble-promotion"
-#pragma GCC diagnostic ignored "-Wnon-virtual-dtor"
-#pragma GCC diagnostic ignored "-Wnull-dereference"
-#include <tiny_gltf.h>
-#pragma GCC diagnostic pop
-
 #include "core/error.h"
 #include "core/files.h"
 #include "scene/export.h"
+#include "scene/tiny_gltf_include.h"
 
 namespace candela {
 

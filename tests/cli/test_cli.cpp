@@ -18,19 +18,12 @@ namespace candela {
 namespace {
 
 namespace fs = std::filesystem;
+using test::files_in;
 
 using test::line_count;
 using test::RunResult;
 using test::slurp;
 RunResult run(const std::string& args, const fs::path& dir) { return test::run_candela(args, dir); }
-
-// Files in dir other than the ones the harness itself uses.
-std::vector<std::string> files_in(const fs::path& dir) {
-  std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
 
 TEST(Cli, RenderWritesImagesStatsAndSummary) {
   fs::path dir = test::temp_dir("cli-render");

@@ -17,19 +17,13 @@ namespace candela {
 namespace {
 
 namespace fs = std::filesystem;
+using test::files_in;
 using test::line_count;
 using test::RunResult;
 using test::slurp;
 using test::temp_dir;
 
 RunResult run(const std::string& args, const fs::path& dir) { return test::run_candela(args, dir); }
-
-std::vector<std::string> files_in(const fs::path& dir) {
-  std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
 
 // A directory holding b.json + b.glb of the small preset, written by the binary.
 fs::path small_building(const std::string& tag) {

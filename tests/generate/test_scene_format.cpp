@@ -18,6 +18,7 @@ namespace candela {
 namespace {
 
 namespace fs = std::filesystem;
+using test::expect_user_error;
 using test::temp_dir;
 
 void write_text(const fs::path& p, const std::string& content) {
@@ -58,17 +59,6 @@ size_t area_lights(const Scene& s) {
   size_t n = 0;
   for (const Light& l : s.lights) n += std::holds_alternative<AreaLight>(l);
   return n;
-}
-
-void expect_user_error(const std::function<void()>& f, std::initializer_list<std::string> parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no UserError thrown";
-  } catch (const UserError& e) {
-    const std::string what = e.what();
-    for (const std::string& p : parts) EXPECT_NE(what.find(p), std::string::npos) << "'" << p << "' not in: " << what;
-    EXPECT_EQ(what.find('\n'), std::string::npos) << "not one line: " << what;
-  }
 }
 
 constexpr const char* kKey0 = R"({"time": 0, "eye": [0, 1, 3], "target": [0, 1, 0]})";

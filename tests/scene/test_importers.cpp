@@ -28,6 +28,7 @@ namespace candela {
 namespace {
 
 namespace fs = std::filesystem;
+using test::expect_user_error;
 using nlohmann::json;
 using test::shared_scene;
 using test::temp_dir;
@@ -46,20 +47,6 @@ std::string read_file(const fs::path& p) {
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-// Runs f, which must throw a one-line UserError containing every string of `parts`.
-void expect_user_error(const std::function<void()>& f, std::initializer_list<std::string> parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no UserError thrown";
-  } catch (const UserError& e) {
-    const std::string what = e.what();
-    for (const std::string& p : parts) EXPECT_NE(what.find(p), std::string::npos) << "'" << p << "' not in: " << what;
-    EXPECT_EQ(what.find('\n'), std::string::npos) << "not one line: " << what;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not a UserError: " << e.what();
-  }
 }
 
 #define EXPECT_VEC3_NEAR(a, b, tol)                              \

@@ -2,7 +2,10 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <initializer_list>
 #include <string>
+#include <vector>
 
 namespace candela::test {
 
@@ -13,6 +16,13 @@ std::filesystem::path temp_dir(const std::string& tag);
 
 // The whole content of a file ("" when it cannot be read).
 std::string slurp(const std::filesystem::path& p);
+// Names of the entries of dir, sorted.
+std::vector<std::string> files_in(const std::filesystem::path& dir);
+
+// Runs f, which must throw a one-line UserError containing every string of `parts` (a gtest failure
+// otherwise).
+void expect_user_error(const std::function<void()>& f, std::initializer_list<std::string> parts);
+
 // Lines in s (a last line without a newline counts).
 size_t line_count(const std::string& s);
 
