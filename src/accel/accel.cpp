@@ -135,16 +135,20 @@ struct PacketTypes;
 template <>
 struct PacketTypes<8> {
   using RayHitN = RTCRayHit8;
+  using RayN = RTCRay8;
   static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHitN* rh) {
     rtcIntersect8(valid, s, c, rh);
   }
+  static void occluded(const int* valid, RTCScene s, RTCIntersectContext* c, RayN* r) { rtcOccluded8(valid, s, c, r); }
 };
 template <>
 struct PacketTypes<16> {
   using RayHitN = RTCRayHit16;
+  using RayN = RTCRay16;
   static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHitN* rh) {
     rtcIntersect16(valid, s, c, rh);
   }
+  static void occluded(const int* valid, RTCScene s, RTCIntersectContext* c, RayN* r) { rtcOccluded16(valid, s, c, r); }
 };
 
 }  // namespace
@@ -189,6 +193,36 @@ void Accel::intersect(const RayPacket<N>& packet, Hit hits[N]) const {
 
 template void Accel::intersect<8>(const RayPacket<8>&, Hit[8]) const;
 template void Accel::intersect<16>(const RayPacket<16>&, Hit[16]) const;
+
+template <int N>
+void Accel::occluded(const RayPacket<N>& packet, bool blocked[N]) const {
+  using T = PacketTypes<N>;
+  alignas(64) typename T::RayN r;
+  alignas(64) int valid[N];
+  for (int i = 0; i < N; ++i) {
+    const Ray& ray = packet.rays[i];
+    valid[i] = packet.active[i] ? -1 : 0;
+    r.org_x[i] = ray.o.x;
+    r.org_y[i] = ray.o.y;
+    r.org_z[i] = ray.o.z;
+    r.tnear[i] = ray.tmin;
+    r.dir_x[i] = ray.d.x;
+    r.dir_y[i] = ray.d.y;
+    r.dir_z[i] = ray.d.z;
+    r.time[i] = 0.0f;
+    r.tfar[i] = ray.tmax;
+    r.mask[i] = 0xffffffffu;
+    r.id[i] = unsigned(i);
+    r.flags[i] = 0;
+  }
+  RTCIntersectContext ctx = make_context(RTC_INTERSECT_CONTEXT_FLAG_COHERENT);
+  T::occluded(valid, impl_->scene, &ctx, &r);
+  for (int i = 0; i < N; ++i)
+    if (packet.active[i]) blocked[i] = r.tfar[i] == -kInfinity;
+}
+
+template void Accel::occluded<8>(const RayPacket<8>&, bool[8]) const;
+template void Accel::occluded<16>(const RayPacket<16>&, bool[16]) const;
 
 int Accel::native_packet_width() {
   RTCDevice dev = device();

@@ -75,6 +75,12 @@ class Accel {
   template <int N>
   void intersect(const RayPacket<N>& packet, Hit hits[N]) const;
 
+  // Occlusion of a packet of N (8 or 16) segments (tmin, tmax) that share an end point (shadow rays
+  // from many shading points towards one VPL, Wald et al. 2002): blocked[i] is set for active lanes
+  // only. Traced with the coherent context flag.
+  template <int N>
+  void occluded(const RayPacket<N>& packet, bool blocked[N]) const;
+
   // Widest packet this Embree build traverses natively on this CPU (16, 8 or 4).
   static int native_packet_width();
 
@@ -85,5 +91,7 @@ class Accel {
 
 extern template void Accel::intersect<8>(const RayPacket<8>&, Hit[8]) const;
 extern template void Accel::intersect<16>(const RayPacket<16>&, Hit[16]) const;
+extern template void Accel::occluded<8>(const RayPacket<8>&, bool[8]) const;
+extern template void Accel::occluded<16>(const RayPacket<16>&, bool[16]) const;
 
 }  // namespace candela

@@ -19,11 +19,12 @@ void RayCounters::merge(const RayCounters& o) {
   for (size_t i = 0; i < o.light_selected.size(); ++i) light_selected[i] += o.light_selected[i];
 }
 
-std::vector<std::string> integrator_names() { return {"path", "bdpt"}; }
+std::vector<std::string> integrator_names() { return {"path", "bdpt", "igi"}; }
 
 std::unique_ptr<Integrator> create_integrator(const std::string& name, const RenderContext& ctx) {
   if (name == "path") return std::make_unique<PathIntegrator>(ctx);
   if (name == "bdpt") return std::make_unique<BDPTIntegrator>(ctx);
+  if (name == "igi") throw_user_error("integrator 'igi' renders frames through the frame loop (render_igi), not tiles of samples");
   throw_user_error("unknown integrator '{}' (choose one of: {})", name, fmt::join(integrator_names(), ", "));
 }
 

@@ -3,8 +3,6 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
-#include <xmmintrin.h>
-#include <pmmintrin.h>
 
 #include <chrono>
 #include <cstdio>
@@ -16,6 +14,7 @@
 #include "accel/accel.h"
 #include "camera/camera.h"
 #include "core/error.h"
+#include "core/fpmode.h"
 #include "core/files.h"
 #include "core/memory.h"
 #include "integrators/estimate/estimate.h"
@@ -64,11 +63,6 @@ class Progress {
   std::mutex mutex_;
   double last_ = -1;
 };
-
-void enable_flush_to_zero() {
-  _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
-  _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
-}
 
 }  // namespace
 

@@ -13,6 +13,25 @@
 
 namespace candela {
 
+// Instant Global Illumination (--integrator igi; render/frame_renderer.h). Defaults measured in
+// docs/BENCHMARKS.md.
+struct IgiSettings {
+  uint32_t vpl_paths = 64;           // light paths per frame over all interleave sets (each leaves ~2-3 VPLs)
+  std::string vpl_pdf = "importance";  // which lights start paths: "importance" (2003) or "power" (the 2002 system)
+  int interleave = 3;                // N x N VPL sets: 1, 3 or 5
+  bool filter = true;                // discontinuity filter over each N x N block
+  float clamp_distance = 0.1f;       // metres: a VPL's squared distance is clamped below by its square (0: off)
+  double estimate_fraction = 0.125;  // share of pixels that trace an estimation path each frame
+  double alpha = 0.25;               // temporal smoothing: P_new = alpha P_est + (1 - alpha) P_old
+  double estimate_floor = 0.1;       // estimation light choice: weight of the base distribution (every light > 0)
+  double vpl_temper = 0.5;           // VPL distribution ~ P^temper, so small lights keep VPLs at low budgets
+  double vpl_floor = 0.02;           // VPL distribution: weight of the base distribution (half power, half uniform)
+  uint32_t clusters = 0;             // > 0: deal paths over this many clusters of the light BVH (0: per light)
+  bool refine = false;               // average fresh VPL sets while pose and scene stay unchanged
+  bool reseed_vpls = false;          // new VPLs every frame (the flicker baseline of the benchmarks)
+  int warmup = 8;                    // render --integrator igi: frames before the one kept
+};
+
 struct RenderOptions {
   int width = 640, height = 480;
   int spp = 16;               // samples per pixel to take (0: no limit, --time decides)
@@ -27,6 +46,7 @@ struct RenderOptions {
   int packet_width = 0;       // 8 or 16; 0: the widest Embree runs natively (16 falls back to 8)
   // View-importance light selection (importance, importance-bvh): PDF mode and estimation rate.
   ImportanceOptions importance;
+  IgiSettings igi;
   std::string importance_in;   // load the estimate from this file instead of running the estimation pass
   std::string importance_out;  // save the estimate to this file
   bool progress = false;      // draw a progress bar with ETA on stderr

@@ -1,4 +1,4 @@
-// candela: the command-line front end (render, compare, info, converge, master).
+// candela: the command-line front end (render, walk, compare, info, converge, master, generate).
 //
 // Exit codes: 0 success, 2 bad input (one line on stderr naming the file or option and the problem),
 // 130 render interrupted by Ctrl-C (what was rendered so far is written first).
@@ -18,6 +18,7 @@
 
 #include "apps/candela/converge.h"
 #include "apps/candela/generate.h"
+#include "apps/candela/walk.h"
 #include "apps/candela/cli_common.h"
 #include "accel/accel.h"
 #include "core/error.h"
@@ -26,6 +27,7 @@
 #include "film/image.h"
 #include "integrators/integrator.h"
 #include "lights/lightsamplers.h"
+#include "render/frame_renderer.h"
 #include "render/renderer.h"
 #include "render/visibility.h"
 #include "scene/loaders.h"
@@ -97,7 +99,7 @@ int run_render(RenderArgs& a) {
   {
     SigintScope sigint;
     o.cancel = &g_cancel;
-    r = render(scene, o);
+    r = o.integrator == "igi" ? render_igi(scene, o) : render(scene, o);
   }
   r.load_seconds = load_seconds;
 
@@ -242,6 +244,7 @@ int run(int argc, char** argv) {
   render->add_option("--exposure", ra.exposure, "PNG exposure in stops")->capture_default_str();
   render->add_option("--stats", ra.stats, "Write render statistics to this .json file");
   add_importance_options(*render, o);
+  add_igi_options(*render, o.igi);
   bool no_progress = false;
   render->add_flag("--no-progress", no_progress, "Do not draw the progress bar");
 
@@ -262,6 +265,9 @@ int run(int argc, char** argv) {
   CLI::App* converge = add_converge_command(app, converge_args);
   MasterArgs master_args;
   CLI::App* master = add_master_command(app, master_args);
+  WalkArgs walk_args;
+  walk_args.options.light_sampler = o.light_sampler;
+  CLI::App* walk = add_walk_command(app, walk_args);
   GenerateArgs generate_args;
   CLI::App* generate = add_generate_command(app, generate_args);
   add_importance_options(*converge, converge_args.options);
@@ -290,6 +296,7 @@ int run(int argc, char** argv) {
     if (*converge) return run_converge(converge_args);
     if (*master) return run_master(master_args);
     if (*generate) return run_generate(generate_args);
+    if (*walk) return run_walk(walk_args);
   } catch (const UserError& e) {
     std::fprintf(stderr, "candela: %s\n", e.what());
     return 2;

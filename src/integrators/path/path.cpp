@@ -1,5 +1,7 @@
 #include "integrators/path/path.h"
 
+#include <type_traits>
+
 #include "core/sampling.h"
 #include "lights/lights.h"
 #include "materials/bsdf.h"
@@ -18,6 +20,17 @@ constexpr uint32_t bounce_dimension(int depth) { return 1 + kDimsPerBounce * uin
 
 Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
                          LightImportance* credit) const {
+  return li_impl(camera_ray, first_hit, sampler, counters, credit);
+}
+
+Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
+                         TileCredit* credit) const {
+  return li_impl(camera_ray, first_hit, sampler, counters, credit);
+}
+
+template <typename Credit>
+Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
+                              Credit* credit) const {
   const Scene& scene = ctx_.scene;
   const int max_depth = ctx_.settings.max_depth;
   Vec3f L(0.0f), beta(1.0f);
@@ -42,7 +55,8 @@ Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& s
           contribution *= power_heuristic(prev_bsdf_pdf, light_pdf);
         }
         L += contribution;
-        if (credit) credit->add_hit(sp.light, double(luminance(contribution)));
+        constexpr bool kCreditsDirectView = !std::is_same_v<Credit, TileCredit>;
+        if (credit && (kCreditsDirectView || depth > 0)) credit->add_hit(sp.light, double(luminance(contribution)));
       }
     }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "integrators/integrator.h"
+#include "lights/frame_estimate.h"
 #include "lights/importance.h"
 
 namespace candela {
@@ -19,8 +20,16 @@ class PathIntegrator final : public Integrator {
   // pass of Wald et al. 2003 is this path tracer with a credit sink.
   Vec3f li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
            LightImportance* credit = nullptr) const;
+  // The same path with the frame loop's sparse, fixed-point per-tile credit (lights/frame_estimate.h),
+  // which is not credited for emitters the camera sees directly.
+  Vec3f li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
+           TileCredit* credit) const;
 
  private:
+  template <typename Credit>
+  Vec3f li_impl(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
+                Credit* credit) const;
+
   RenderContext ctx_;
 };
 

@@ -1,0 +1,50 @@
+// `candela walk`: a headless walkthrough with the interactive frame loop (render/frame_renderer.h):
+// every frame of a camera path (or a still camera), written as images, a per-frame CSV of times and
+// counts, optionally an MP4 through Debian's ffmpeg, and a summary of the frame rate.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "render/renderer.h"
+
+namespace CLI {
+class App;
+}
+
+namespace candela {
+
+struct WalkArgs {
+  std::string scene = "builtin:default";
+  std::string camera_path, camera;
+  std::string frames;   // "A:B", half-open; default: the whole path, or 0:60 for a still camera
+  std::string output;   // printf-style pattern with one integer conversion, e.g. out/%04d.png (.png, .exr, .pfm)
+  std::string csv;      // per-frame CSV; default: frames.csv beside the frames when -o is given
+  std::string video;    // .mp4 through ffmpeg
+  std::string edits;    // JSON list of timed scene edits
+  std::string resolution;
+  float exposure = 0;
+  RenderOptions options;
+};
+
+// The IGI switches, shared by render and walk (and later the viewer).
+void add_igi_options(CLI::App& cmd, IgiSettings& igi);
+
+CLI::App* add_walk_command(CLI::App& app, WalkArgs& args);
+int run_walk(WalkArgs& args);
+
+// A timed scene edit (walk --edits): at frame `frame`, switch `light` on or off, or set the base
+// colour of `material` (by name or index).
+struct SceneEdit {
+  int frame = 0;
+  std::optional<uint32_t> light;
+  bool on = true;
+  std::optional<uint32_t> material;
+  Vec3f color;
+};
+// Reads the edits file: [{"frame": 10, "light": 3, "on": false}, {"frame": 20, "material": "wall",
+// "color": [0.8, 0.2, 0.2]}]; throws UserError naming the file and the entry.
+std::vector<SceneEdit> load_scene_edits(const std::string& path, const Scene& scene);
+
+}  // namespace candela

@@ -1,0 +1,198 @@
+#include "integrators/igi/igi.h"
+
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include "core/sampling.h"
+#include "integrators/path/path.h"
+#include "lights/lights.h"
+#include "materials/bsdf.h"
+#include "scene/interaction.h"
+
+namespace candela {
+
+void GBuffer::resize(int w, int h) {
+  width = w;
+  height = h;
+  const size_t n = size_t(w) * size_t(h);
+  depth.assign(n, kInfinity);
+  normal.assign(n, Vec3f(0.0f));
+  material.assign(n, kInvalidId);
+  albedo.assign(n, Vec3f(0.0f));
+  irradiance.assign(n, Vec3f(0.0f));
+  emission.assign(n, Vec3f(0.0f));
+}
+
+namespace {
+
+// A pixel's shading point: the first non-specular surface along its camera ray (after mirrors).
+struct ShadePoint {
+  size_t pixel;
+  Vec3f p, ng, ns, wo;
+  Vec3f throughput;  // of the mirror chain before it
+  int depth;         // mirror bounces before it
+  std::optional<BSDF> bsdf;
+  Vec3f L;           // VPL light gathered
+};
+
+bool in_estimate_subset(uint64_t seed, int x, int y, double fraction) {
+  if (fraction >= 1) return true;
+  return double(hash_values(seed, x, y, 0x5e7ull) >> 11) * 0x1p-53 < fraction;
+}
+
+Vec3f demodulate(const Vec3f& L, const Vec3f& albedo) {
+  return {albedo.x > 0 ? L.x / albedo.x : 0.0f, albedo.y > 0 ? L.y / albedo.y : 0.0f,
+          albedo.z > 0 ? L.z / albedo.z : 0.0f};
+}
+
+}  // namespace
+
+void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiShadeSettings& s, const TileRect& tile,
+                    GBuffer& gb, const RenderContext* est_ctx, TileCredit* credit, RayCounters& counters,
+                    RayCounters& est_counters, double& est_seconds) {
+  const Scene& scene = ctx.scene;
+  const int K = s.interleave;
+  thread_local std::vector<ShadePoint> points;
+  thread_local std::vector<std::vector<uint32_t>> by_set;
+  points.clear();
+  by_set.resize(size_t(K * K));
+  for (auto& l : by_set) l.clear();
+  std::optional<PathIntegrator> est_path;
+  if (est_ctx && credit && s.estimate_fraction > 0) est_path.emplace(*est_ctx);
+
+  // Camera rays (packets), mirror chains, G-buffer
+  for_each_camera_ray(ctx, tile, s.sample_index, [&](const CameraSample& cs) {
+    ++counters.camera_rays;
+    ++counters.samples;
+    const size_t idx = gb.index(cs.x, cs.y);
+    gb.depth[idx] = kInfinity;
+    gb.normal[idx] = Vec3f(0.0f);
+    gb.material[idx] = kInvalidId;
+    gb.albedo[idx] = Vec3f(0.0f);
+    gb.irradiance[idx] = Vec3f(0.0f);
+    Vec3f emission(0.0f);
+
+    // The estimate, from the same primary hit (Wald et al. 2003, sec. 5.3: no extra camera rays)
+    if (est_path && in_estimate_subset(s.estimate_seed, cs.x, cs.y, s.estimate_fraction)) {
+      const auto t0 = std::chrono::steady_clock::now();
+      Sampler sampler(s.estimate_seed, uint32_t(cs.x), uint32_t(cs.y), 0, 1);
+      credit->add_path();
+      ++est_counters.samples;
+      est_path->li(cs.ray, cs.hit, sampler, est_counters, credit);
+      est_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+
+    Ray ray = cs.ray;
+    Hit hit = cs.hit;
+    Vec3f T(1.0f);
+    float dist = 0;
+    for (int depth = 0;; ++depth) {
+      if (!hit.valid()) break;
+      dist += hit.t * length(ray.d);
+      SurfacePoint sp = surface_point(scene, hit.mesh, hit.triangle, hit.u, hit.v);
+      const Vec3f wo = normalize(-ray.d);
+      if (sp.is_emitter()) emission += T * area_emission(scene, sp.light, sp.ng, wo);
+      if (depth >= s.max_depth) break;
+      BSDF bsdf(scene, sp);
+      if (bsdf.is_specular()) {
+        // Mirrors: follow the reflected ray
+        auto bs = bsdf.sample(wo, Vec2f(0.5f, 0.5f));
+        if (!bs) break;
+        T *= bs->f * (absdot(bs->wi, sp.ns) / bs->pdf);
+        if (is_black(T)) break;
+        ray.o = offset_ray_origin(sp.p, face_forward(sp.ng, bs->wi));
+        ray.d = bs->wi;
+        ray.tmin = 0;
+        ray.tmax = kInfinity;
+        ++counters.bounce_rays;
+        hit = ctx.accel.intersect(ray);
+        continue;
+      }
+      gb.depth[idx] = dist;
+      gb.normal[idx] = sp.ns;
+      gb.material[idx] = sp.material;
+      gb.albedo[idx] = T * bsdf.color();
+      const int set = (cs.x % K) + K * (cs.y % K);
+      by_set[size_t(set)].push_back(uint32_t(points.size()));
+      points.push_back(ShadePoint{idx, sp.p, sp.ng, sp.ns, wo, T, depth, bsdf, Vec3f(0.0f)});
+      break;
+    }
+    gb.emission[idx] = is_finite(emission) ? emission : Vec3f(0.0f);
+  });
+
+  // VPL light: for each set, each of its VPLs, shadow rays from the set's pixels in packets of 16
+  const float clamp2 = s.clamp_distance * s.clamp_distance;
+  RayPacket<16> packet;
+  Vec3f contrib[16];
+  uint32_t owner[16];
+  bool blocked[16];
+  int n = 0;
+  auto flush = [&] {
+    ctx.accel.occluded<16>(packet, blocked);
+    counters.shadow_rays += uint64_t(n);
+    for (int i = 0; i < n; ++i)
+      if (!blocked[i]) points[owner[i]].L += contrib[i];
+    for (int i = 0; i < 16; ++i) packet.active[i] = false;
+    n = 0;
+  };
+  for (int set = 0; set < K * K; ++set) {
+    const auto& list = by_set[size_t(set)];
+    if (list.empty() || size_t(set) >= vpls.sets.size()) continue;
+    for (const Vpl& v : vpls.sets[size_t(set)]) {
+      const bool delta_light = v.on_light() && is_black(v.n);
+      for (uint32_t pi : list) {
+        const ShadePoint& sp = points[pi];
+        if (sp.depth + int(v.generation) + 1 > s.max_depth) continue;
+        const Vec3f d = v.p - sp.p;
+        const float d2 = length_squared(d);
+        if (!(d2 > 0)) continue;
+        const Vec3f wi = d / std::sqrt(d2);
+        const Vec3f f = sp.bsdf->f(sp.wo, wi) * absdot(wi, sp.ns);
+        if (is_black(f)) continue;
+        const Vec3f I = vpl_intensity(scene, v, -wi);
+        if (is_black(I)) continue;
+        // The 1/d^2 singularity of VPLs: clamped below (not for point and spot lights, whose 1/d^2 is real)
+        const float denom = delta_light ? d2 : std::max(d2, clamp2);
+        const Vec3f c = sp.throughput * f * I / denom;
+        if (!is_finite(c)) {
+          ++counters.nonfinite;
+          continue;
+        }
+        packet.rays[n] = segment_ray(sp.p, sp.ng, v.p, v.n);
+        packet.active[n] = true;
+        contrib[n] = c;
+        owner[n] = pi;
+        if (++n == 16) flush();
+      }
+      if (n > 0) flush();
+    }
+  }
+  for (const ShadePoint& sp : points) gb.irradiance[sp.pixel] = demodulate(sp.L, gb.albedo[sp.pixel]);
+}
+
+void discontinuity_filter(const GBuffer& gb, const FilterSettings& fs, int y0, int y1, Image& out) {
+  const int r = fs.n / 2;
+  for (int y = y0; y < y1; ++y)
+    for (int x = 0; x < gb.width; ++x) {
+      const size_t i = gb.index(x, y);
+      if (gb.material[i] == kInvalidId) {
+        out.at(x, y) = gb.emission[i];
+        continue;
+      }
+      Vec3f sum(0.0f);
+      int count = 0;
+      for (int yy = std::max(0, y - r); yy <= std::min(gb.height - 1, y + r); ++yy)
+        for (int xx = std::max(0, x - r); xx <= std::min(gb.width - 1, x + r); ++xx) {
+          const size_t j = gb.index(xx, yy);
+          if (gb.material[j] != gb.material[i]) continue;
+          if (std::abs(gb.depth[j] - gb.depth[i]) > fs.depth_tolerance * std::max(gb.depth[i], gb.depth[j])) continue;
+          if (dot(gb.normal[j], gb.normal[i]) < fs.normal_cos) continue;
+          sum += gb.irradiance[j];
+          ++count;
+        }
+      out.at(x, y) = gb.emission[i] + gb.albedo[i] * (sum / float(count));
+    }
+}
+
+}  // namespace candela

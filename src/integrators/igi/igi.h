@@ -1,0 +1,65 @@
+// Instant Global Illumination shading (Wald, Kollig, Benthin, Keller & Slusallek 2002; Wald, Benthin &
+// Slusallek 2003, sec. 5): every pixel is lit by the VPLs of its interleave set, one shadow ray each,
+// traced in packets of 16 pixels towards the same VPL ("all rays do exactly the same"); then the
+// discontinuity filter averages the demodulated irradiance over each N x M block between pixels whose
+// depth, normal and material agree.
+//
+// Per pixel, camera rays follow mirrors (tracing the reflected ray) to the first non-specular surface,
+// the shading point. Emitters seen directly or through mirrors are added unfiltered.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "film/film.h"
+#include "film/image.h"
+#include "integrators/igi/vpl.h"
+#include "integrators/integrator.h"
+#include "lights/frame_estimate.h"
+
+namespace candela {
+
+// The per-pixel channels the filter and the final composition read (full frame, row-major).
+struct GBuffer {
+  int width = 0, height = 0;
+  std::vector<float> depth;         // path length from the eye to the shading point; infinity: none
+  std::vector<Vec3f> normal;        // shading normal at the shading point
+  std::vector<uint32_t> material;   // material id at the shading point; kInvalidId: none
+  std::vector<Vec3f> albedo;        // reflectance at the shading point times the mirror throughput
+  std::vector<Vec3f> irradiance;    // VPL light divided by albedo (per channel; 0 where albedo is 0)
+  std::vector<Vec3f> emission;      // emitters seen directly or through mirrors
+
+  void resize(int w, int h);
+  size_t index(int x, int y) const { return size_t(y) * size_t(width) + size_t(x); }
+};
+
+struct IgiShadeSettings {
+  int interleave = 3;          // N = M: 1, 3 or 5
+  float clamp_distance = 0.1f;  // metres; the VPL's squared distance is clamped below by its square (0: off)
+  int max_depth = 5;
+  uint32_t sample_index = 0;   // camera sample (pixel jitter): 0 for the stable frame, r in refinement
+  double estimate_fraction = 0;  // share of pixels that trace an estimation path (0: none)
+  uint64_t estimate_seed = 0;    // the estimate's own seed (its frame index folded in)
+};
+
+// Shades one tile into gbuffer: camera rays (packets), mirror chains, the VPL sum of each pixel's set,
+// and, for a hashed subset of its pixels, an estimation path from the same primary hit into `credit`
+// (est_ctx: the estimation light sampler; may be null when estimate_fraction is 0), whose rays go to
+// est_counters and whose time (thread seconds) is added to est_seconds. Deterministic per pixel: the
+// result does not depend on the tile's size or neighbours.
+void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiShadeSettings& settings, const TileRect& tile,
+                    GBuffer& gbuffer, const RenderContext* est_ctx, TileCredit* credit, RayCounters& counters,
+                    RayCounters& est_counters, double& est_seconds);
+
+// The discontinuity filter over rows [y0, y1): for each pixel with a shading point, the mean of the
+// irradiance of the pixels of its N x N window (centred; clipped at the image border) whose depth is
+// within `depth_tolerance` relative, whose normal is within acos(normal_cos) and whose material is the
+// same; then image = emission + albedo * that mean. n = 1 or filter off: no averaging.
+struct FilterSettings {
+  int n = 3;
+  float depth_tolerance = 0.05f;
+  float normal_cos = 0.9f;
+};
+void discontinuity_filter(const GBuffer& gbuffer, const FilterSettings& settings, int y0, int y1, Image& out);
+
+}  // namespace candela

@@ -1,0 +1,272 @@
+#include "integrators/igi/vpl.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+
+#include "accel/accel.h"
+#include "core/error.h"
+#include "core/sampling.h"
+#include "lights/emission.h"
+#include "lights/lightbvh.h"
+#include "lights/lightsamplers.h"
+#include "scene/interaction.h"
+
+namespace candela {
+
+Vec3f vpl_intensity(const Scene& scene, const Vpl& vpl, const Vec3f& w) {
+  if (vpl.on_light()) {
+    Vec3f I = light_le(scene, vpl.light, vpl.n, w);
+    if (!is_black(vpl.n)) I *= std::max(0.0f, dot(vpl.n, w));  // area light: radiance x cosine x area (in alpha)
+    return I * vpl.alpha * vpl.weight;
+  }
+  return vpl.bsdf->f(vpl.wi, w) * (absdot(vpl.ns, w) * vpl.weight) * vpl.alpha;
+}
+
+std::vector<uint32_t> LightClusters::cluster_of(size_t light_count) const {
+  std::vector<uint32_t> of(light_count, 0xffffffffu);
+  for (size_t c = 0; c < size(); ++c)
+    for (uint32_t l : cluster(c)) of[l] = uint32_t(c);
+  return of;
+}
+
+LightClusters per_light_clusters(size_t light_count) {
+  LightClusters c;
+  c.lights.resize(light_count);
+  c.first.resize(light_count + 1);
+  for (size_t i = 0; i < light_count; ++i) {
+    c.lights[i] = uint32_t(i);
+    c.first[i + 1] = uint32_t(i + 1);
+  }
+  return c;
+}
+
+LightClusters bvh_cut_clusters(const Scene& scene, size_t count) {
+  const BVHLightSampler tree(scene);
+  const auto nodes = tree.nodes();
+  LightClusters out;
+  std::vector<uint8_t> in_tree(scene.lights.size(), 0);
+  if (!nodes.empty()) {
+    // Split the node with the largest box first (index order breaks ties), until `count` nodes.
+    auto extent = [&](uint32_t i) { return length(nodes[i].bounds.bounds.diagonal()); };
+    auto cmp = [&](uint32_t a, uint32_t b) {
+      float ea = extent(a), eb = extent(b);
+      return ea != eb ? ea < eb : a > b;
+    };
+    std::priority_queue<uint32_t, std::vector<uint32_t>, decltype(cmp)> open(cmp);
+    std::vector<uint32_t> done;
+    open.push(0);
+    while (!open.empty() && open.size() + done.size() < count) {
+      uint32_t i = open.top();
+      open.pop();
+      if (nodes[i].is_leaf()) {
+        done.push_back(i);
+        continue;
+      }
+      open.push(i + 1);
+      open.push(nodes[i].second_child());
+    }
+    while (!open.empty()) {
+      done.push_back(open.top());
+      open.pop();
+    }
+    std::sort(done.begin(), done.end());  // depth-first order: clusters in tree order
+    for (uint32_t root : done) {
+      std::vector<uint32_t> stack{root};
+      while (!stack.empty()) {
+        uint32_t i = stack.back();
+        stack.pop_back();
+        if (nodes[i].is_leaf()) {
+          out.lights.push_back(nodes[i].light());
+          in_tree[nodes[i].light()] = 1;
+        } else {
+          stack.push_back(nodes[i].second_child());
+          stack.push_back(i + 1);
+        }
+      }
+      out.first.push_back(uint32_t(out.lights.size()));
+    }
+  }
+  for (uint32_t l = 0; l < scene.lights.size(); ++l)
+    if (!in_tree[l]) {
+      out.lights.push_back(l);
+      out.first.push_back(uint32_t(out.lights.size()));
+    }
+  return out;
+}
+
+std::vector<uint32_t> error_diffused_counts(std::span<const double> p, uint32_t budget, double u) {
+  std::vector<uint32_t> counts(p.size(), 0);
+  double total = 0;
+  for (double v : p) total += v > 0 ? v : 0.0;
+  if (!(total > 0) || budget == 0) return counts;
+  u = std::clamp(u, 0.0, std::nextafter(1.0, 0.0));
+  double c = 0;
+  int64_t prev = 0, assigned = 0;
+  size_t last = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (!(p[i] > 0)) continue;
+    c += double(budget) * p[i] / total;
+    const int64_t cur = std::min<int64_t>(int64_t(std::floor(c + u)), budget);
+    counts[i] = uint32_t(cur - prev);
+    assigned += cur - prev;
+    prev = cur;
+    last = i;
+  }
+  // Rounding in the running sum may leave the total one short; the last light takes it.
+  if (assigned < int64_t(budget)) counts[last] += uint32_t(int64_t(budget) - assigned);
+  return counts;
+}
+
+namespace {
+
+Ray spawn(const Vec3f& p, const Vec3f& n, const Vec3f& d) {
+  Ray r;
+  r.o = is_black(n) ? p : offset_ray_origin(p, face_forward(n, d));
+  r.d = d;
+  return r;
+}
+
+// One light path: the VPLs it leaves, appended to `out`; returns the rays traced.
+uint64_t trace_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, float weight, uint32_t cluster,
+                        uint32_t path, Sampler& rng, int max_depth, std::vector<Vpl>& out) {
+  const Vec2f u_pos = rng.get2d(), u_dir = rng.get2d();
+  auto les = sample_le(scene, light, u_pos, u_dir);
+  if (!les) return 0;
+  Vpl v0;
+  v0.p = les->o;
+  v0.n = les->n_light;
+  v0.alpha = Vec3f(1.0f / les->pdf_pos);
+  v0.weight = weight;
+  v0.light = light;
+  v0.cluster = cluster;
+  v0.path = path;
+  v0.generation = 0;
+  out.push_back(v0);
+  if (max_depth < 2) return 0;
+
+  // Bounces: BSDF sampling, Russian roulette as the path tracer (after the first bounce, when the
+  // throughput has fallen below its value at the first hit).
+  const float cos_light = les->delta_position ? 1.0f : absdot(les->n_light, les->d);
+  Vec3f beta = les->Le * (cos_light / (les->pdf_pos * les->pdf_dir));
+  const float beta_start = max_component(beta);
+  Ray ray = spawn(les->o, les->n_light, les->d);
+  uint64_t rays = 0;
+  for (int g = 1; g < max_depth; ++g) {
+    ++rays;
+    Hit hit = accel.intersect(ray);
+    if (!hit.valid()) break;
+    SurfacePoint sp = surface_point(scene, hit.mesh, hit.triangle, hit.u, hit.v);
+    const Vec3f wo = normalize(-ray.d);
+    BSDF bsdf(scene, sp);
+    if (!bsdf.is_specular()) {
+      Vpl v;
+      v.p = sp.p;
+      v.n = sp.ng;
+      v.ns = sp.ns;
+      v.wi = wo;
+      v.alpha = beta;
+      v.weight = weight;
+      v.light = light;
+      v.cluster = cluster;
+      v.path = path;
+      v.generation = uint8_t(g);
+      v.bsdf = bsdf;
+      out.push_back(std::move(v));
+    }
+    if (g + 1 >= max_depth) break;
+    const Vec2f u_bsdf = rng.get2d();
+    const float u_rr = rng.get1d();
+    auto bs = bsdf.sample(wo, u_bsdf);
+    if (!bs) break;
+    beta *= bs->f * (absdot(bs->wi, sp.ns) / bs->pdf);
+    const float rr = beta_start > 0 ? max_component(beta) / beta_start : 0.0f;
+    if (g >= 2 && rr < 1) {
+      const float q = std::max(0.0f, 1 - rr);
+      if (u_rr < q) break;
+      beta /= 1 - q;
+    }
+    if (is_black(beta) || !is_finite(beta)) break;
+    ray = spawn(sp.p, sp.ng, bs->wi);
+  }
+  return rays;
+}
+
+}  // namespace
+
+VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightClusters& clusters, std::span<const double> p,
+                       const VplSettings& s) {
+  CANDELA_CHECK(p.size() == scene.lights.size());
+  CANDELA_CHECK(s.sets >= 1);
+  VplFrame frame;
+  const size_t nc = clusters.size();
+  frame.sets.resize(size_t(s.sets));
+  frame.cluster_paths.assign(nc, 0);
+  frame.light_paths.assign(scene.lights.size(), 0);
+  frame.path_lights.resize(nc);
+  if (s.max_depth < 1 || s.paths == 0) return frame;
+
+  // 1. Counts per cluster, by error diffusion over all interleave sets together.
+  double total = 0;
+  for (double v : p) total += v > 0 ? v : 0.0;
+  if (!(total > 0)) return frame;
+  std::vector<double> pc(nc, 0.0);
+  for (size_t c = 0; c < nc; ++c)
+    for (uint32_t l : clusters.cluster(c)) pc[c] += p[l] > 0 ? p[l] / total : 0.0;
+  const double u0 = double(hash_values(s.seed, 0xc0a7ull, s.refinement) >> 11) * 0x1p-53;
+  frame.cluster_paths = error_diffused_counts(pc, s.paths, u0);
+
+  // 2. The paths, each from its own seed.
+  struct PathKey {
+    uint32_t cluster, index;
+  };
+  std::vector<PathKey> keys;
+  keys.reserve(s.paths);
+  for (size_t c = 0; c < nc; ++c)
+    for (uint32_t k = 0; k < frame.cluster_paths[c]; ++k) keys.push_back({uint32_t(c), k});
+  std::vector<std::vector<Vpl>> per_path(keys.size());
+  std::vector<uint32_t> start_light(keys.size(), 0);
+  std::vector<uint64_t> rays(keys.size(), 0);
+  const double B = double(s.paths), K = double(s.sets);
+  tbb::parallel_for(size_t(0), keys.size(), [&](size_t i) {
+    const uint32_t c = keys[i].cluster, k = keys[i].index;
+    Sampler rng(hash_values(s.seed, 0x1671ull, c, k, s.refinement), 0, 0, 0);
+    // The light inside the cluster, in proportion to p
+    const auto members = clusters.cluster(c);
+    const float u_light = rng.get1d();
+    uint32_t light = members[0];
+    double p_light = p[light] / total;
+    if (members.size() > 1) {
+      double target = double(u_light) * pc[c] * total, acc = 0;
+      for (uint32_t l : members) {
+        if (!(p[l] > 0)) continue;
+        light = l;
+        acc += p[l];
+        if (acc > target) break;
+      }
+      p_light = p[light] / total;
+    }
+    start_light[i] = light;
+    if (!(p_light > 0)) return;
+    const double ideal = B * pc[c];
+    const double cluster_weight = ideal >= 1 ? K / double(frame.cluster_paths[c]) : K / ideal;
+    const float weight = float(cluster_weight * pc[c] / p_light);
+    rays[i] = trace_vpl_path(scene, accel, light, weight, c, k, rng, s.max_depth, per_path[i]);
+  });
+
+  // 3. Into the interleave sets: path k of cluster c goes to set (h_c + k) mod K.
+  for (size_t i = 0; i < keys.size(); ++i) {
+    const uint32_t c = keys[i].cluster, k = keys[i].index;
+    const size_t set = size_t((hash_values(s.seed, 0x5e75ull, c, s.refinement) + k) % uint64_t(s.sets));
+    for (Vpl& v : per_path[i]) frame.sets[set].push_back(std::move(v));
+    frame.vpl_count += per_path[i].size();
+    frame.rays += rays[i] + 1;
+    ++frame.light_paths[start_light[i]];
+    frame.path_lights[c].push_back(start_light[i]);
+  }
+  return frame;
+}
+
+}  // namespace candela

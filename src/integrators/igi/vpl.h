@@ -1,0 +1,99 @@
+// Virtual point lights for Instant Global Illumination (Keller 1997; Wald et al. 2002), placed as Wald,
+// Benthin & Slusallek 2003 (sec. 5.4) place them so that they stay put from frame to frame:
+//
+//  1. Counts first. The budget of light paths is dealt out over clusters of lights (a cluster is one
+//     light, or a subtree of the light BVH when lights outnumber paths) by error diffusion over all
+//     interleave sets together (systematic sampling: counts sum exactly to the budget, each differs
+//     from its ideal share by less than one, and for a uniformly random offset its expectation is the
+//     ideal share exactly).
+//  2. Then the paths. Path k of cluster c draws every random number from a seed unique to (c, k), so a
+//     cluster whose count goes from n to m keeps its first min(n, m) paths, whatever happens to the
+//     others; path k goes to interleave set (h_c + k) mod K with h_c hashed from c.
+//
+// Each path starts on a light (its first VPL carries the light's direct illumination, so point, spot
+// and area lights are all handled by VPLs), then bounces with BSDF sampling and Russian roulette; every
+// non-specular hit leaves a VPL. Weights keep the estimator unbiased (docs/IGI.md): a path of light l
+// in cluster c counts K / (n_c P(l | c)) when the cluster's ideal count B P_c is at least one (n_c is
+// then never zero), and K / (B P_c P(l | c)) = K / (B p_l) otherwise.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "core/math.h"
+#include "materials/bsdf.h"
+#include "scene/scene.h"
+
+namespace candela {
+
+class Accel;
+
+struct Vpl {
+  Vec3f p;                // position (on the light for generation 0)
+  Vec3f n;                // geometric normal: the light's front face (zero for point and spot lights), or the surface's
+  Vec3f ns;               // surface VPLs: shading normal
+  Vec3f wi;               // surface VPLs: unit direction towards where the light came from
+  Vec3f alpha;            // unweighted power: 1 / pdf_pos on a light; the path throughput (W per RGB unit) on a surface
+  float weight = 0;       // selection weight of its path (see the top of this file)
+  uint32_t light = 0;     // the light its path started on
+  uint32_t cluster = 0;   // the cluster and the index of its path in that cluster
+  uint32_t path = 0;
+  uint8_t generation = 0;  // 0: on the light; g: after g bounces
+  std::optional<BSDF> bsdf;  // surface VPLs: the BSDF at the vertex
+
+  bool on_light() const { return generation == 0; }
+};
+
+// Radiant intensity (W/sr per RGB unit, weight included) the VPL sends in unit direction w (away from
+// it): the light's emission (area lights: radiance times area times the cosine, front side only), or
+// the surface's BSDF towards w times the cosine at the VPL.
+Vec3f vpl_intensity(const Scene& scene, const Vpl& vpl, const Vec3f& w);
+
+// Groups of lights that share VPL paths: cluster c holds lights[first[c] .. first[c + 1]).
+struct LightClusters {
+  std::vector<uint32_t> first{0};
+  std::vector<uint32_t> lights;
+  size_t size() const { return first.size() - 1; }
+  std::span<const uint32_t> cluster(size_t c) const { return {lights.data() + first[c], first[c + 1] - first[c]}; }
+  // Cluster of every light (the inverse map).
+  std::vector<uint32_t> cluster_of(size_t light_count) const;
+};
+
+// One cluster per light.
+LightClusters per_light_clusters(size_t light_count);
+// About `count` clusters from a cut of the light BVH built over the lights' power: nodes are split,
+// largest box diagonal first, until the cut has `count` nodes or only leaves. Fixed for a scene, so
+// clusters do not change when the light PDF does. Lights with no power get singleton clusters.
+LightClusters bvh_cut_clusters(const Scene& scene, size_t count);
+
+// Systematic sampling of `budget` items over the weights p (normalised inside) with offset u in [0, 1):
+// count_i = floor(C_i + u) - floor(C_{i-1} + u), C_i = budget * (p_0 + ... + p_i) / sum(p). The counts
+// sum to `budget` exactly and |count_i - budget * p_i / sum(p)| < 1.
+std::vector<uint32_t> error_diffused_counts(std::span<const double> p, uint32_t budget, double u);
+
+struct VplSettings {
+  uint32_t paths = 64;      // light paths per frame, over all interleave sets
+  int sets = 9;             // interleave sets (N x M)
+  int max_depth = 5;        // as pbrt-v4's maxdepth: VPLs of generation g light points g + 1 bounces from them
+  uint64_t seed = 0;
+  uint32_t refinement = 0;  // 0: the stable VPLs; r > 0: fresh, independent ones (refinement frames)
+};
+
+struct VplFrame {
+  std::vector<std::vector<Vpl>> sets;    // per interleave set, in (cluster, path, generation) order
+  std::vector<uint32_t> cluster_paths;   // per cluster: paths this frame
+  std::vector<uint32_t> light_paths;     // per light: paths started on it this frame
+  // Per cluster and path: the light it started on (for the share of paths kept from frame to frame).
+  std::vector<std::vector<uint32_t>> path_lights;
+  size_t vpl_count = 0;
+  uint64_t rays = 0;  // emission and bounce rays traced
+};
+
+// Places the frame's VPLs: counts over `clusters` from the light distribution `p` (per light,
+// normalised inside; lights with p = 0 get no paths), then the paths, in parallel. Deterministic.
+VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightClusters& clusters, std::span<const double> p,
+                       const VplSettings& settings);
+
+}  // namespace candela

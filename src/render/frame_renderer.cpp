@@ -1,0 +1,335 @@
+#include "render/frame_renderer.h"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <optional>
+
+#include "core/error.h"
+#include "core/fpmode.h"
+#include "core/sampling.h"
+#include "lights/lightsamplers.h"
+
+namespace candela {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+bool same_pose(const CameraDesc& a, const CameraDesc& b) {
+  return a.eye == b.eye && a.target == b.target && a.up == b.up && a.vfov_degrees == b.vfov_degrees;
+}
+
+Light switched_off(Light l) {
+  std::visit(
+      [](auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, AreaLight>) v.radiance = Vec3f(0.0f);
+        else v.intensity = Vec3f(0.0f);
+      },
+      l);
+  return l;
+}
+
+}  // namespace
+
+void validate_igi_settings(const IgiSettings& s) {
+  if (s.vpl_paths < 1 || s.vpl_paths > 1u << 20) throw_user_error("--vpl-paths: {} must be between 1 and 1048576", s.vpl_paths);
+  if (s.vpl_pdf != "importance" && s.vpl_pdf != "power")
+    throw_user_error("--vpl-pdf: '{}' must be 'importance' or 'power'", s.vpl_pdf);
+  if (s.interleave != 1 && s.interleave != 3 && s.interleave != 5)
+    throw_user_error("--interleave: {} must be 1, 3 or 5", s.interleave);
+  if (!(s.clamp_distance >= 0) || !std::isfinite(s.clamp_distance))
+    throw_user_error("--vpl-clamp: {} must be a finite distance >= 0", s.clamp_distance);
+  if (!(s.estimate_fraction >= 0 && s.estimate_fraction <= 1))
+    throw_user_error("--estimate-fraction: {} must be in [0, 1]", s.estimate_fraction);
+  if (!(s.alpha > 0 && s.alpha <= 1)) throw_user_error("--alpha: {} must be in (0, 1]", s.alpha);
+  if (!(s.estimate_floor > 0 && s.estimate_floor <= 1))
+    throw_user_error("--estimate-floor: {} must be in (0, 1]", s.estimate_floor);
+  if (!(s.vpl_temper > 0 && s.vpl_temper <= 1)) throw_user_error("--vpl-temper: {} must be in (0, 1]", s.vpl_temper);
+  if (!(s.vpl_floor >= 0 && s.vpl_floor <= 1)) throw_user_error("--vpl-floor: {} must be in [0, 1]", s.vpl_floor);
+  if (s.warmup < 0 || s.warmup > 100000) throw_user_error("--igi-warmup: {} must be between 0 and 100000", s.warmup);
+}
+
+FrameRenderer::FrameRenderer(Scene& scene, const RenderOptions& options) : scene_(scene), options_(options) {
+  validate_options(options_);
+  validate_igi_settings(options_.igi);
+  auto t0 = Clock::now();
+  accel_ = std::make_unique<Accel>(scene_);
+  accel_seconds_ = ms_since(t0) / 1000;
+  original_lights_ = scene_.lights;
+  enabled_.assign(scene_.lights.size(), 1);
+  pdf_ = LightPdf(base_weights());
+  set_options(options_);
+}
+
+FrameRenderer::~FrameRenderer() = default;
+
+void FrameRenderer::set_options(const RenderOptions& options) {
+  validate_options(options);
+  validate_igi_settings(options.igi);
+  options_ = options;
+  if (options_.igi.clusters == 0) {
+    if (clusters_for_ != 0 || clusters_.size() != scene_.lights.size()) clusters_ = per_light_clusters(scene_.lights.size());
+    clusters_for_ = 0;
+  } else if (clusters_for_ != options_.igi.clusters) {
+    clusters_ = bvh_cut_clusters(scene_, options_.igi.clusters);
+    clusters_for_ = options_.igi.clusters;
+  }
+  ++scene_version_;  // restarts refinement
+}
+
+void FrameRenderer::set_light_enabled(uint32_t light, bool on) {
+  CANDELA_CHECK(light < scene_.lights.size());
+  if (bool(enabled_[light]) == on) return;
+  enabled_[light] = on ? 1 : 0;
+  scene_.lights[light] = on ? original_lights_[light] : switched_off(original_lights_[light]);
+  ++scene_version_;
+}
+
+void FrameRenderer::set_material_color(uint32_t material, const Vec3f& color) {
+  CANDELA_CHECK(material < scene_.materials.size());
+  scene_.materials[material].base_color = color;
+  ++scene_version_;
+}
+
+std::vector<float> FrameRenderer::base_weights() const {
+  const size_t n = scene_.lights.size();
+  std::vector<double> power(n, 0.0);
+  double total = 0;
+  size_t on = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!enabled_[i]) continue;
+    total += power[i] = double(light_power(scene_, scene_.lights[i]));
+    ++on;
+  }
+  std::vector<float> w(n, 0.0f);
+  for (size_t i = 0; i < n; ++i)
+    if (enabled_[i]) w[i] = float(0.5 * (total > 0 ? power[i] / total : 0.0) + 0.5 / double(std::max<size_t>(on, 1)));
+  return w;
+}
+
+std::vector<double> FrameRenderer::vpl_distribution() const {
+  const IgiSettings& s = options_.igi;
+  const size_t n = scene_.lights.size();
+  std::vector<double> p(n, 0.0);
+  if (s.vpl_pdf == "power") {
+    // The original system: lights in proportion to their power.
+    for (size_t i = 0; i < n; ++i)
+      if (enabled_[i]) p[i] = double(light_power(scene_, scene_.lights[i]));
+    return p;
+  }
+  // Tempered importance, mixed with a small floor of the base distribution (Wald et al. 2003, sec. 5.1:
+  // a light with 80% of the image must not take 16 of 20 VPLs).
+  const std::vector<float> base = base_weights();
+  double base_total = 0, total = 0;
+  for (float b : base) base_total += double(b);
+  const auto P = pdf_.p();
+  for (size_t i = 0; i < n; ++i)
+    if (enabled_[i]) total += p[i] = std::pow(P[i], s.vpl_temper);
+  for (size_t i = 0; i < n; ++i) {
+    const double imp = total > 0 ? p[i] / total : 0.0;
+    const double flo = base_total > 0 ? double(base[i]) / base_total : 0.0;
+    p[i] = total > 0 ? (1 - s.vpl_floor) * imp + s.vpl_floor * flo : flo;
+  }
+  return p;
+}
+
+const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
+  const auto t_frame = Clock::now();
+  const RenderOptions& o = options_;
+  const IgiSettings& s = o.igi;
+  const int w = o.width, h = o.height;
+  const int K = s.interleave;
+  stats_ = FrameStats();
+  stats_.frame = frame_;
+  stats_.rays = RayCounters(0);
+  stats_.estimate_rays = RayCounters(0);
+
+  // Refinement: the same view as the last frame accumulates fresh VPL sets
+  const bool same_view = s.refine && have_last_ && same_pose(pose, last_pose_) && last_version_ == scene_version_ &&
+                         image_.width == w && image_.height == h;
+  const uint32_t refinement = same_view ? accum_count_ : 0;
+  uint32_t vpl_seed_index = refinement;
+  if (s.reseed_vpls) vpl_seed_index = uint32_t(frame_ + 1);
+
+  // 1-2. VPLs from the PDF the previous frames left
+  auto t = Clock::now();
+  const std::vector<double> p = vpl_distribution();
+  VplSettings vs;
+  vs.paths = s.vpl_paths;
+  vs.sets = K * K;
+  vs.max_depth = o.max_depth;
+  vs.seed = o.seed;
+  vs.refinement = vpl_seed_index;
+  vpls_ = generate_vpls(scene_, *accel_, clusters_, p, vs);
+  stats_.ms_vpls = ms_since(t);
+  stats_.vpls = vpls_.vpl_count;
+  for (uint32_t c : vpls_.cluster_paths) stats_.vpl_paths += c;
+  for (uint32_t c : vpls_.light_paths) stats_.active_lights += c > 0 ? 1 : 0;
+  stats_.rays.bounce_rays += vpls_.rays;
+  {
+    size_t kept = 0;
+    if (vpl_seed_index == prev_refinement_ && prev_path_lights_.size() == vpls_.path_lights.size())
+      for (size_t c = 0; c < vpls_.path_lights.size(); ++c) {
+        const auto &a = vpls_.path_lights[c], &b = prev_path_lights_[c];
+        for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) kept += a[k] == b[k] ? 1 : 0;
+      }
+    stats_.vpls_kept = stats_.vpl_paths > 0 ? double(kept) / double(stats_.vpl_paths) : 0.0;
+    prev_path_lights_ = vpls_.path_lights;
+    prev_refinement_ = vpl_seed_index;
+  }
+
+  // 3. Tiles: shading, and the estimate from the same primary hits
+  t = Clock::now();
+  Camera camera(pose, w, h);
+  IntegratorSettings is;
+  is.max_depth = o.max_depth;
+  is.seed = hash_values(o.seed, 0x161ull);
+  is.packet_width = o.packet_width != 0 ? o.packet_width : (Accel::native_packet_width() >= 16 ? 16 : 8);
+  const LightSampler none("none", UniformLightSampler(scene_.lights.size()));
+  RenderContext ctx{scene_, *accel_, camera, none, is};
+  const bool estimating = s.vpl_pdf == "importance" && s.estimate_fraction > 0;
+  // The estimate's light choice: importance-sampled from the previous PDF, every light with a minimum
+  // probability so that none stays unseen forever (sec. 5.3)
+  std::vector<float> est_w(scene_.lights.size(), 0.0f);
+  if (estimating) {
+    const std::vector<float> base = base_weights();
+    double bt = 0;
+    for (float b : base) bt += double(b);
+    const auto P = pdf_.p();
+    for (size_t i = 0; i < est_w.size(); ++i)
+      est_w[i] = float((1 - s.estimate_floor) * P[i] + s.estimate_floor * (bt > 0 ? double(base[i]) / bt : 0.0));
+  }
+  const LightSampler est_sampler("estimation", TableLightSampler(est_w));
+  IntegratorSettings es = is;
+  es.seed = hash_values(o.seed, 0xe57ull, frame_);
+  RenderContext est_ctx{scene_, *accel_, camera, est_sampler, es};
+  IgiShadeSettings ss;
+  ss.interleave = K;
+  ss.clamp_distance = s.clamp_distance;
+  ss.max_depth = o.max_depth;
+  ss.sample_index = refinement;
+  ss.estimate_fraction = estimating ? s.estimate_fraction : 0.0;
+  ss.estimate_seed = es.seed;
+  if (gbuffer_.width != w || gbuffer_.height != h) gbuffer_.resize(w, h);
+  const std::vector<TileRect> tiles = make_tiles(w, h, o.tile_size);
+  std::vector<TileCredit> credits(tiles.size());
+  struct Local {
+    RayCounters rays = RayCounters(0), est_rays = RayCounters(0);
+    double est_seconds = 0;
+  };
+  tbb::enumerable_thread_specific<Local> locals;
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, tiles.size(), 1),
+      [&](const tbb::blocked_range<size_t>& range) {
+        enable_flush_to_zero();
+        Local& l = locals.local();
+        for (size_t i = range.begin(); i != range.end(); ++i) {
+          igi_shade_tile(ctx, vpls_, ss, tiles[i], gbuffer_, estimating ? &est_ctx : nullptr, &credits[i], l.rays,
+                         l.est_rays, l.est_seconds);
+          credits[i].finish();
+        }
+      },
+      tbb::simple_partitioner());
+  const double shade_ms = ms_since(t);
+  double est_thread_seconds = 0;
+  size_t threads = 0;
+  locals.combine_each([&](const Local& l) {
+    stats_.rays.merge(l.rays);
+    stats_.estimate_rays.merge(l.est_rays);
+    est_thread_seconds += l.est_seconds;
+    ++threads;
+  });
+  // Estimation runs inside the tiles; its wall share is its thread time over the threads that worked.
+  stats_.ms_estimate = threads > 0 ? std::min(shade_ms, 1000 * est_thread_seconds / double(threads)) : 0.0;
+  stats_.ms_shading = shade_ms - stats_.ms_estimate;
+
+  // 4. The discontinuity filter
+  t = Clock::now();
+  if (image_.width != w || image_.height != h) image_ = Image(w, h);
+  FilterSettings fs;
+  fs.n = s.filter ? K : 1;
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {
+    enable_flush_to_zero();
+    discontinuity_filter(gbuffer_, fs, r.begin(), r.end(), image_);
+  });
+  stats_.ms_filter = ms_since(t);
+
+  // 5. Merge the per-tile estimates in tile order, smooth into the PDF for the next frame
+  t = Clock::now();
+  estimate_ = FrameEstimate(scene_.lights.size());
+  for (const TileCredit& c : credits) estimate_.merge(c);
+  if (estimating) stats_.pdf_change = pdf_.update(estimate_, s.alpha);
+  stats_.ms_estimate += ms_since(t);
+
+  // Refinement average
+  if (same_view) {
+    for (size_t i = 0; i < accum_.pixels.size(); ++i) accum_.pixels[i] += image_.pixels[i];
+    ++accum_count_;
+    const float inv = 1.0f / float(accum_count_);
+    for (size_t i = 0; i < image_.pixels.size(); ++i) image_.pixels[i] = accum_.pixels[i] * inv;
+  } else {
+    accum_ = image_;
+    accum_count_ = 1;
+  }
+  stats_.accumulated = accum_count_;
+  have_last_ = true;
+  last_pose_ = pose;
+  last_version_ = scene_version_;
+  ++frame_;
+  stats_.ms_total = ms_since(t_frame);
+  return image_;
+}
+
+RenderResult render_igi(Scene& scene, const RenderOptions& options) {
+  RenderResult result;
+  const CameraDesc& pose = options.camera.empty() ? scene.cameras.at(0) : scene.cameras[scene.find_camera(options.camera)];
+  result.camera = pose.name;
+  result.integrator = "igi";
+  result.light_sampler = "vpl-" + options.igi.vpl_pdf;
+  std::optional<tbb::global_control> limit;
+  if (options.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
+  RenderOptions o = options;
+  o.igi.refine = false;
+  FrameRenderer fr(scene, o);
+  result.accel_seconds = fr.accel_seconds();
+  const auto t0 = Clock::now();
+  result.counters = RayCounters(scene.lights.size());
+  result.estimate_counters = RayCounters(0);
+  auto account = [&] {
+    result.counters.merge(fr.stats().rays);
+    result.estimate_counters.merge(fr.stats().estimate_rays);
+    result.estimate_seconds += fr.stats().ms_estimate / 1000;
+    result.active_lights = fr.stats().active_lights;
+  };
+  auto cancelled = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
+  for (int i = 0; i < o.igi.warmup && !cancelled(); ++i) {
+    fr.render_frame(pose);
+    account();
+  }
+  // Refinement frames: the stable frame first, then fresh VPL sets
+  o.igi.refine = true;
+  fr.set_options(o);
+  const uint32_t frames = options.spp > 0 ? uint32_t(options.spp) : 0xffffffffu;  // 0: until --time
+  const Image* img = nullptr;
+  for (uint32_t i = 0; i < frames; ++i) {
+    if (i > 0 && cancelled()) break;
+    img = &fr.render_frame(pose);
+    account();
+    result.spp_completed = fr.stats().accumulated;
+    ++result.passes;
+    if (options.time_seconds > 0 && std::chrono::duration<double>(Clock::now() - t0).count() >= options.time_seconds) break;
+  }
+  result.render_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  result.interrupted = cancelled();
+  result.film = Film(img->width, img->height);
+  for (int y = 0; y < img->height; ++y)
+    for (int x = 0; x < img->width; ++x) result.film.add_sample(x, y, img->at(x, y));
+  return result;
+}
+
+}  // namespace candela

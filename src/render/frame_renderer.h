@@ -1,0 +1,116 @@
+// The interactive frame loop: Instant Global Illumination with the view-importance estimate folded in
+// frame by frame (Wald, Benthin & Slusallek 2003, sec. 5), on a renderer that persists across frames.
+//
+// One frame, in order:
+//   1. the VPL distribution from the light PDF the previous frames left (one frame of latency);
+//   2. the VPLs: counts per light (or cluster) by error diffusion, paths from per-light seeds;
+//   3. the tiles, in parallel: camera packets, shading from the VPLs of each pixel's interleave set
+//      (shadow packets), and for a share of pixels an estimation path from the same primary hit,
+//      credited into a per-tile sparse, fixed-point estimate;
+//   4. the discontinuity filter;
+//   5. the per-tile estimates merged in tile order and folded into the PDF with temporal smoothing,
+//      for the next frame.
+// A frame is a pure function of (scene, pose, frame state, settings, seed): it does not depend on the
+// thread count or the tile size. The scene may be edited between frames (lights on and off, material
+// colours): nothing is rebuilt, and the next frame shows the change.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "accel/accel.h"
+#include "film/image.h"
+#include "integrators/igi/igi.h"
+#include "integrators/igi/vpl.h"
+#include "lights/frame_estimate.h"
+#include "render/renderer.h"
+#include "scene/scene.h"
+
+namespace candela {
+
+// What one frame did and cost (the walk command's CSV).
+struct FrameStats {
+  uint64_t frame = 0;
+  double ms_total = 0, ms_estimate = 0, ms_vpls = 0, ms_shading = 0, ms_filter = 0;
+  size_t vpls = 0;            // VPLs in all sets
+  size_t vpl_paths = 0;       // light paths traced
+  size_t active_lights = 0;   // lights with at least one path this frame
+  double pdf_change = 0;      // total-variation distance between the PDF before and after this frame's update
+  double vpls_kept = 0;       // share of this frame's paths identical to the previous frame's (same light, same seed)
+  uint32_t accumulated = 1;   // frames in the refinement average shown (1: no refinement)
+  RayCounters rays = RayCounters(0);  // camera, mirror, shadow rays of the frame; VPL path rays in bounce_rays
+  RayCounters estimate_rays = RayCounters(0);  // the estimation paths' rays
+};
+
+class FrameRenderer {
+ public:
+  // Builds the ray-tracing structure once. `scene` must outlive the renderer; edits go through the
+  // methods below. Options: resolution, tile size, seed, max depth, packet width and options.igi.
+  FrameRenderer(Scene& scene, const RenderOptions& options);
+  ~FrameRenderer();
+
+  // Renders the next frame at `pose` and returns it (valid until the next call). With refinement on,
+  // frames at an unchanged pose, scene and settings average fresh VPL sets; any change restarts from
+  // the stable frame.
+  const Image& render_frame(const CameraDesc& pose);
+  const FrameStats& stats() const { return stats_; }
+
+  // Edits, taking effect in the next frame.
+  void set_light_enabled(uint32_t light, bool on);
+  bool light_enabled(uint32_t light) const { return enabled_[light] != 0; }
+  void set_material_color(uint32_t material, const Vec3f& color);
+  // New settings (the viewer's switches); a new resolution restarts nothing but the refinement.
+  void set_options(const RenderOptions& options);
+  const RenderOptions& options() const { return options_; }
+
+  // Frame state, for tests and measurements.
+  uint64_t frame_index() const { return frame_; }
+  std::span<const double> light_pdf() const { return pdf_.p(); }
+  // The distribution the next frame's VPLs are placed with (per light, sums to one).
+  std::vector<double> vpl_distribution() const;
+  const VplFrame& last_vpls() const { return vpls_; }
+  const FrameEstimate& last_estimate() const { return estimate_; }
+  const GBuffer& gbuffer() const { return gbuffer_; }
+  const Accel& accel() const { return *accel_; }
+  double accel_seconds() const { return accel_seconds_; }
+
+ private:
+  std::vector<float> base_weights() const;  // half power, half uniform over the enabled lights
+
+  Scene& scene_;
+  RenderOptions options_;
+  std::unique_ptr<Accel> accel_;
+  double accel_seconds_ = 0;
+  LightClusters clusters_;
+  size_t clusters_for_ = 0;      // the cluster count clusters_ was built for
+  std::vector<Light> original_lights_;
+  std::vector<uint8_t> enabled_;
+  uint64_t scene_version_ = 0;
+
+  // Frame state
+  uint64_t frame_ = 0;
+  LightPdf pdf_;
+  VplFrame vpls_;
+  FrameEstimate estimate_;
+  std::vector<std::vector<uint32_t>> prev_path_lights_;
+  uint32_t prev_refinement_ = 0;
+  GBuffer gbuffer_;
+  Image image_, accum_;
+  uint32_t accum_count_ = 0;
+  bool have_last_ = false;
+  CameraDesc last_pose_;
+  uint64_t last_version_ = 0;
+  FrameStats stats_;
+};
+
+// The IGI options every command takes, checked: throws UserError naming the option.
+void validate_igi_settings(const IgiSettings& s);
+
+// render --integrator igi: `warmup` frames at the pose (the estimate settles), then `spp` frames
+// averaged with refinement (spp = 1: the stable frame after the warm-up, the same frame `walk` shows
+// at that pose after as many frames).
+RenderResult render_igi(Scene& scene, const RenderOptions& options);
+
+}  // namespace candela
