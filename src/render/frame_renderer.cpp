@@ -51,6 +51,8 @@ void validate_igi_settings(const IgiSettings& s) {
     throw_user_error("--estimate-floor: {} must be in (0, 1]", s.estimate_floor);
   if (!(s.vpl_temper > 0 && s.vpl_temper <= 1)) throw_user_error("--vpl-temper: {} must be in (0, 1]", s.vpl_temper);
   if (!(s.vpl_floor >= 0 && s.vpl_floor <= 1)) throw_user_error("--vpl-floor: {} must be in [0, 1]", s.vpl_floor);
+  if (!(s.vpl_threshold >= 0 && s.vpl_threshold < 1))
+    throw_user_error("--vpl-threshold: {} must be in [0, 1)", s.vpl_threshold);
   if (s.warmup < 0 || s.warmup > 100000) throw_user_error("--igi-warmup: {} must be between 0 and 100000", s.warmup);
 }
 
@@ -123,13 +125,15 @@ std::vector<double> FrameRenderer::vpl_distribution() const {
     return p;
   }
   // Tempered importance, mixed with a small floor of the base distribution (Wald et al. 2003, sec. 5.1:
-  // a light with 80% of the image must not take 16 of 20 VPLs).
+  // a light with 80% of the image must not take 16 of 20 VPLs). Only lights above the threshold are
+  // tempered: tempering the long tail of tiny probabilities (tens of thousands of lights behind walls)
+  // would hand it most of the budget.
   const std::vector<float> base = base_weights();
   double base_total = 0, total = 0;
   for (float b : base) base_total += double(b);
   const auto P = pdf_.p();
   for (size_t i = 0; i < n; ++i)
-    if (enabled_[i]) total += p[i] = std::pow(P[i], s.vpl_temper);
+    if (enabled_[i] && P[i] >= s.vpl_threshold) total += p[i] = std::pow(P[i], s.vpl_temper);
   for (size_t i = 0; i < n; ++i) {
     const double imp = total > 0 ? p[i] / total : 0.0;
     const double flo = base_total > 0 ? double(base[i]) / base_total : 0.0;
@@ -267,6 +271,7 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   stats_.ms_estimate += ms_since(t);
 
   // Refinement average
+  frame_image_ = image_;
   if (same_view) {
     for (size_t i = 0; i < accum_.pixels.size(); ++i) accum_.pixels[i] += image_.pixels[i];
     ++accum_count_;

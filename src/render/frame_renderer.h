@@ -73,6 +73,9 @@ class FrameRenderer {
   const VplFrame& last_vpls() const { return vpls_; }
   const FrameEstimate& last_estimate() const { return estimate_; }
   const GBuffer& gbuffer() const { return gbuffer_; }
+  // The last frame on its own, before the refinement average (equal to render_frame's result when
+  // refinement is off or restarted).
+  const Image& frame_image() const { return frame_image_; }
   const Accel& accel() const { return *accel_; }
   double accel_seconds() const { return accel_seconds_; }
 
@@ -97,7 +100,7 @@ class FrameRenderer {
   std::vector<std::vector<uint32_t>> prev_path_lights_;
   uint32_t prev_refinement_ = 0;
   GBuffer gbuffer_;
-  Image image_, accum_;
+  Image image_, accum_, frame_image_;
   uint32_t accum_count_ = 0;
   bool have_last_ = false;
   CameraDesc last_pose_;

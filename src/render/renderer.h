@@ -16,15 +16,16 @@ namespace candela {
 // Instant Global Illumination (--integrator igi; render/frame_renderer.h). Defaults measured in
 // docs/BENCHMARKS.md.
 struct IgiSettings {
-  uint32_t vpl_paths = 64;           // light paths per frame over all interleave sets (each leaves ~2-3 VPLs)
+  uint32_t vpl_paths = 32;           // light paths per frame over all interleave sets (each leaves ~3 VPLs)
   std::string vpl_pdf = "importance";  // which lights start paths: "importance" (2003) or "power" (the 2002 system)
   int interleave = 3;                // N x N VPL sets: 1, 3 or 5
   bool filter = true;                // discontinuity filter over each N x N block
   float clamp_distance = 0.1f;       // metres: a VPL's squared distance is clamped below by its square (0: off)
-  double estimate_fraction = 0.125;  // share of pixels that trace an estimation path each frame
+  double estimate_fraction = 1.0 / 32;  // share of pixels that trace an estimation path each frame
   double alpha = 0.25;               // temporal smoothing: P_new = alpha P_est + (1 - alpha) P_old
   double estimate_floor = 0.1;       // estimation light choice: weight of the base distribution (every light > 0)
   double vpl_temper = 0.5;           // VPL distribution ~ P^temper, so small lights keep VPLs at low budgets
+  double vpl_threshold = 1e-3;       // lights whose PDF is below this get VPLs from the floor only (no tempering of the tail)
   double vpl_floor = 0.02;           // VPL distribution: weight of the base distribution (half power, half uniform)
   uint32_t clusters = 0;             // > 0: deal paths over this many clusters of the light BVH (0: per light)
   bool refine = false;               // average fresh VPL sets while pose and scene stay unchanged

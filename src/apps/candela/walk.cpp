@@ -38,6 +38,8 @@ void add_igi_options(CLI::App& cmd, IgiSettings& igi) {
   cmd.add_option("--estimate-floor", igi.estimate_floor, "IGI: estimation light choice, weight of the base distribution")
       ->capture_default_str();
   cmd.add_option("--vpl-temper", igi.vpl_temper, "IGI: VPL distribution ~ PDF^temper")->capture_default_str();
+  cmd.add_option("--vpl-threshold", igi.vpl_threshold, "IGI: lights below this PDF get VPLs from the floor only")
+      ->capture_default_str();
   cmd.add_option("--vpl-floor", igi.vpl_floor, "IGI: VPL distribution, weight of the base distribution")->capture_default_str();
   cmd.add_option("--vpl-clusters", igi.clusters, "IGI: deal paths over this many light-BVH clusters (0: per light)")
       ->capture_default_str();
