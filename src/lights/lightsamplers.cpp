@@ -55,4 +55,18 @@ LightSampler create_light_sampler(const std::string& name, const Scene& scene, c
   throw_user_error("unknown light sampler '{}' (choose one of: {})", name, fmt::join(light_sampler_names(), ", "));
 }
 
+std::optional<SampledLight> MixtureLightSampler::sample(float u, const LightSampleContext& ctx) const {
+  std::optional<SampledLight> s;
+  if (u < w_) s = bvh_->sample(std::min(u / w_, kOneMinusEpsilon), ctx);
+  else s = table_.sample(std::min((u - w_) / (1 - w_), kOneMinusEpsilon), ctx);
+  if (!s) return std::nullopt;
+  s->pmf = pmf(ctx, s->light);
+  if (!(s->pmf > 0)) return std::nullopt;
+  return s;
+}
+
+float MixtureLightSampler::pmf(const LightSampleContext& ctx, uint32_t light) const {
+  return w_ * bvh_->pmf(ctx, light) + (1 - w_) * table_.pmf(ctx, light);
+}
+
 }  // namespace candela

@@ -62,9 +62,30 @@ class PowerLightSampler : public TableLightSampler {
   explicit PowerLightSampler(const Scene& scene);
 };
 
+// A mixture: with probability `bvh_weight` the light BVH's choice at the shading point, otherwise the
+// table's (the interactive estimate's light choice, Wald et al. 2003 sec. 5.3: importance-sampled from
+// the previous PDF, while the BVH part gives every light near the point a real chance, so that a room
+// coming into view is discovered within a frame or two). The BVH is borrowed and must outlive this.
+class MixtureLightSampler {
+ public:
+  MixtureLightSampler(std::span<const float> weights, const BVHLightSampler& bvh, float bvh_weight)
+      : table_(weights), bvh_(&bvh), w_(bvh_weight) {}
+  std::optional<SampledLight> sample(float u, const LightSampleContext& ctx) const;
+  float pmf(const LightSampleContext& ctx, uint32_t light) const;
+  // Context-free twins: the table alone.
+  std::optional<SampledLight> sample_emitter(float u) const { return table_.sample(u, LightSampleContext{}); }
+  float pmf_emitter(uint32_t light) const { return table_.pmf(LightSampleContext{}, light); }
+
+ private:
+  TableLightSampler table_;
+  const BVHLightSampler* bvh_;
+  float w_;
+};
+
 class LightSampler {
  public:
-  using Impl = std::variant<UniformLightSampler, PowerLightSampler, TableLightSampler, BVHLightSampler>;
+  using Impl = std::variant<UniformLightSampler, PowerLightSampler, TableLightSampler, BVHLightSampler,
+                            MixtureLightSampler>;
   LightSampler(std::string name, Impl impl) : name_(std::move(name)), impl_(std::move(impl)) {}
 
   // u uniform in [0, 1); ctx is the shading point (strategies that ignore it are cheaper, not wrong).

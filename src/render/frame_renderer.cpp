@@ -40,6 +40,8 @@ void validate_igi_settings(const IgiSettings& s) {
   if (s.vpl_paths < 1 || s.vpl_paths > 1u << 20) throw_user_error("--vpl-paths: {} must be between 1 and 1048576", s.vpl_paths);
   if (s.vpl_pdf != "importance" && s.vpl_pdf != "power")
     throw_user_error("--vpl-pdf: '{}' must be 'importance' or 'power'", s.vpl_pdf);
+  if (s.vpl_counts != "dither" && s.vpl_counts != "diffusion")
+    throw_user_error("--vpl-counts: '{}' must be 'dither' or 'diffusion'", s.vpl_counts);
   if (s.interleave != 1 && s.interleave != 3 && s.interleave != 5)
     throw_user_error("--interleave: {} must be 1, 3 or 5", s.interleave);
   if (!(s.clamp_distance >= 0) || !std::isfinite(s.clamp_distance))
@@ -63,6 +65,7 @@ FrameRenderer::FrameRenderer(Scene& scene, const RenderOptions& options) : scene
   accel_ = std::make_unique<Accel>(scene_);
   accel_seconds_ = ms_since(t0) / 1000;
   original_lights_ = scene_.lights;
+  light_bvh_ = std::make_unique<BVHLightSampler>(scene_);
   enabled_.assign(scene_.lights.size(), 1);
   pdf_ = LightPdf(base_weights());
   set_options(options_);
@@ -169,6 +172,7 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   vs.max_depth = o.max_depth;
   vs.seed = o.seed;
   vs.refinement = vpl_seed_index;
+  vs.counts = s.vpl_counts == "diffusion" ? VplCounts::ErrorDiffusion : VplCounts::Dithered;
   vpls_ = generate_vpls(scene_, *accel_, clusters_, p, vs);
   stats_.ms_vpls = ms_since(t);
   stats_.vpls = vpls_.vpl_count;
@@ -197,18 +201,15 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   const LightSampler none("none", UniformLightSampler(scene_.lights.size()));
   RenderContext ctx{scene_, *accel_, camera, none, is};
   const bool estimating = s.vpl_pdf == "importance" && s.estimate_fraction > 0;
-  // The estimate's light choice: importance-sampled from the previous PDF, every light with a minimum
-  // probability so that none stays unseen forever (sec. 5.3)
+  // The estimate's light choice: importance-sampled from the previous PDF, mixed with the light BVH
+  // (weight estimate_floor), which gives every light that can reach the point a minimum probability
+  // so that none stays unseen forever (sec. 5.3), and the lights near it a real one
   std::vector<float> est_w(scene_.lights.size(), 0.0f);
   if (estimating) {
-    const std::vector<float> base = base_weights();
-    double bt = 0;
-    for (float b : base) bt += double(b);
     const auto P = pdf_.p();
-    for (size_t i = 0; i < est_w.size(); ++i)
-      est_w[i] = float((1 - s.estimate_floor) * P[i] + s.estimate_floor * (bt > 0 ? double(base[i]) / bt : 0.0));
+    for (size_t i = 0; i < est_w.size(); ++i) est_w[i] = enabled_[i] ? float(P[i]) : 0.0f;
   }
-  const LightSampler est_sampler("estimation", TableLightSampler(est_w));
+  const LightSampler est_sampler("estimation", MixtureLightSampler(est_w, *light_bvh_, float(s.estimate_floor)));
   IntegratorSettings es = is;
   es.seed = hash_values(o.seed, 0xe57ull, frame_);
   RenderContext est_ctx{scene_, *accel_, camera, est_sampler, es};

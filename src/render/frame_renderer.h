@@ -25,6 +25,7 @@
 #include "integrators/igi/igi.h"
 #include "integrators/igi/vpl.h"
 #include "lights/frame_estimate.h"
+#include "lights/lightbvh.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
 
@@ -86,6 +87,7 @@ class FrameRenderer {
   RenderOptions options_;
   std::unique_ptr<Accel> accel_;
   double accel_seconds_ = 0;
+  std::unique_ptr<BVHLightSampler> light_bvh_;  // the estimate's local light choice (static, by power)
   LightClusters clusters_;
   size_t clusters_for_ = 0;      // the cluster count clusters_ was built for
   std::vector<Light> original_lights_;

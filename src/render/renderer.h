@@ -27,6 +27,7 @@ struct IgiSettings {
   double vpl_temper = 0.5;           // VPL distribution ~ P^temper, so small lights keep VPLs at low budgets
   double vpl_threshold = 1e-3;       // lights whose PDF is below this get VPLs from the floor only (no tempering of the tail)
   double vpl_floor = 0.02;           // VPL distribution: weight of the base distribution (half power, half uniform)
+  std::string vpl_counts = "dither";  // per-light dithered rounding, or "diffusion" (error diffusion, as the paper)
   uint32_t clusters = 0;             // > 0: deal paths over this many clusters of the light BVH (0: per light)
   bool refine = false;               // average fresh VPL sets while pose and scene stay unchanged
   bool reseed_vpls = false;          // new VPLs every frame (the flicker baseline of the benchmarks)

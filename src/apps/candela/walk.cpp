@@ -41,6 +41,8 @@ void add_igi_options(CLI::App& cmd, IgiSettings& igi) {
   cmd.add_option("--vpl-threshold", igi.vpl_threshold, "IGI: lights below this PDF get VPLs from the floor only")
       ->capture_default_str();
   cmd.add_option("--vpl-floor", igi.vpl_floor, "IGI: VPL distribution, weight of the base distribution")->capture_default_str();
+  cmd.add_option("--vpl-counts", igi.vpl_counts, "IGI: paths per light by 'dither' (stable) or 'diffusion' (error diffusion)")
+      ->capture_default_str();
   cmd.add_option("--vpl-clusters", igi.clusters, "IGI: deal paths over this many light-BVH clusters (0: per light)")
       ->capture_default_str();
   cmd.add_flag_callback("--refine", [&igi] { igi.refine = true; }, "IGI: average fresh VPL sets while nothing changes");

@@ -120,6 +120,42 @@ std::vector<uint32_t> error_diffused_counts(std::span<const double> p, uint32_t 
   return counts;
 }
 
+std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget, uint64_t seed) {
+  std::vector<uint32_t> counts(p.size(), 0);
+  double total = 0;
+  for (double v : p) total += v > 0 ? v : 0.0;
+  if (!(total > 0) || budget == 0) return counts;
+  std::vector<double> x(p.size(), 0.0);
+  int64_t sum = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (!(p[i] > 0)) continue;
+    x[i] = double(budget) * p[i] / total;
+    const double u = double(hash_values(seed, 0xd17eull, i) >> 11) * 0x1p-53;
+    counts[i] = uint32_t(std::floor(x[i] + u));
+    sum += counts[i];
+  }
+  // Make the sum exact: move the counts nearest to their rounding threshold, among the lights with
+  // x >= 1 first (their weight does not depend on the rounding), then the others.
+  const int64_t need = int64_t(budget) - sum;
+  if (need != 0) {
+    std::vector<uint32_t> cand;
+    for (size_t i = 0; i < p.size(); ++i) {
+      if (!(x[i] > 0)) continue;
+      const double r = x[i] - double(counts[i]);  // > 0: rounded down, < 0: rounded up
+      if ((need > 0 && r > 0) || (need < 0 && r < 0)) cand.push_back(uint32_t(i));
+    }
+    std::sort(cand.begin(), cand.end(), [&](uint32_t a, uint32_t b) {
+      const bool ba = x[a] >= 1, bb = x[b] >= 1;
+      if (ba != bb) return ba;
+      const double ra = std::abs(x[a] - double(counts[a])), rb = std::abs(x[b] - double(counts[b]));
+      return ra != rb ? ra > rb : a < b;
+    });
+    const size_t moves = std::min(cand.size(), size_t(std::abs(need)));
+    for (size_t k = 0; k < moves; ++k) counts[cand[k]] += need > 0 ? 1u : uint32_t(-1);
+  }
+  return counts;
+}
+
 namespace {
 
 Ray spawn(const Vec3f& p, const Vec3f& n, const Vec3f& d) {
@@ -216,7 +252,8 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
   for (size_t c = 0; c < nc; ++c)
     for (uint32_t l : clusters.cluster(c)) pc[c] += p[l] > 0 ? p[l] / total : 0.0;
   const double u0 = double(hash_values(s.seed, 0xc0a7ull, s.refinement) >> 11) * 0x1p-53;
-  frame.cluster_paths = error_diffused_counts(pc, s.paths, u0);
+  frame.cluster_paths = s.counts == VplCounts::ErrorDiffusion ? error_diffused_counts(pc, s.paths, u0)
+                                                              : dithered_counts(pc, s.paths, hash_values(s.seed, s.refinement));
 
   // 2. The paths, each from its own seed.
   struct PathKey {

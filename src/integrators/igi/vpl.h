@@ -73,7 +73,18 @@ LightClusters bvh_cut_clusters(const Scene& scene, size_t count);
 // sum to `budget` exactly and |count_i - budget * p_i / sum(p)| < 1.
 std::vector<uint32_t> error_diffused_counts(std::span<const double> p, uint32_t budget, double u);
 
+// Per-light dithered rounding (the default; docs/IGI.md): count_i = floor(x_i + u_i) with x_i =
+// budget * p_i / sum(p) and u_i in [0, 1) hashed from (seed, i), so a light's count changes only when
+// its own share crosses its own threshold, not when a light before it in the list changes (as in
+// error diffusion, where every later count can shift). The sum is then made exact by moving the
+// lights nearest to their rounding threshold, those with x_i >= 1 first. The counts sum to `budget`
+// exactly and |count_i - x_i| < 1; a light with x_i >= 1 never gets 0.
+std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget, uint64_t seed);
+
+enum class VplCounts { Dithered, ErrorDiffusion };
+
 struct VplSettings {
+  VplCounts counts = VplCounts::Dithered;
   uint32_t paths = 64;      // light paths per frame, over all interleave sets
   int sets = 9;             // interleave sets (N x M)
   int max_depth = 5;        // as pbrt-v4's maxdepth: VPLs of generation g light points g + 1 bounces from them

@@ -1,0 +1,342 @@
+// Interactive benchmarks of the IGI frame loop (docs/BENCHMARKS.md, "Interactive"):
+//   fps     frame rate and frame-time percentiles at 640x480 (and 512x384) on soda's office and corridor
+//           cameras and along `tour`; the estimate's share of the frame; rays per second
+//   figure6 original IGI (--vpl-pdf power) against importance IGI at the same frame rate, and both
+//           against the path tracer given the same time, as RMSE against a path-traced master
+//   flicker per-pixel luminance coefficient of variation over 60 frames of a still camera, stable
+//           VPLs against VPLs re-randomised every frame
+//   tour    along `tour`: PDF change per frame, share of VPL paths kept, and how many frames a newly
+//           unoccluded light waits for its first VPL
+//   cluster light-BVH clusters against per-light counts where active lights outnumber the paths
+// Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick]
+// Scenes are generated into DIR (default bench-scenes/) when missing. Prints markdown tables.
+#include <fmt/format.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "film/compare.h"
+#include "film/image.h"
+#include "generate/building.h"
+#include "render/frame_renderer.h"
+#include "render/renderer.h"
+#include "render/visibility.h"
+#include "scene/loaders.h"
+
+using namespace candela;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string g_scenes = "bench-scenes", g_out = "bench-out";
+bool g_quick = false;
+
+std::string scene_path(const std::string& preset) {
+  fs::create_directories(g_scenes);
+  fs::path json = fs::path(g_scenes) / (preset + ".json");
+  if (!fs::exists(json)) write_building(generate_building(building_preset(preset), 1), json);
+  return json.string();
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * double(v.size() - 1);
+  const size_t i = size_t(pos);
+  const double f = pos - double(i);
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+double median(const std::vector<double>& v) { return percentile(v, 0.5); }
+
+RenderOptions igi_options(int w, int h) {
+  RenderOptions o;
+  o.width = w;
+  o.height = h;
+  o.integrator = "igi";
+  return o;
+}
+
+struct Run {
+  std::vector<double> ms, est_ms;
+  std::vector<FrameStats> stats;
+  Image last;
+};
+
+// `frames` frames at poses pose(f); the first `skip` are not measured.
+template <typename PoseFn>
+Run run_frames(FrameRenderer& fr, int frames, int skip, PoseFn pose) {
+  Run r;
+  for (int f = 0; f < frames; ++f) {
+    const Image& img = fr.render_frame(pose(f));
+    if (f < skip) continue;
+    r.ms.push_back(fr.stats().ms_total);
+    r.est_ms.push_back(fr.stats().ms_estimate);
+    r.stats.push_back(fr.stats());
+    if (f == frames - 1) r.last = img;
+  }
+  return r;
+}
+
+void bench_fps() {
+  Scene scene = load_scene(scene_path("soda"));
+  std::printf("\n### Frame rate (soda, 2 threads, default settings: %u paths, 3x3, filter)\n\n", IgiSettings{}.vpl_paths);
+  std::printf("| view | resolution | frames | fps median | fps 5th pct | frame ms median / 95th pct | estimate share | VPLs | rays/s |\n|---|---|---|---|---|---|---|---|---|\n");
+  const CameraPath& tour = scene.find_camera_path("tour");
+  for (auto [w, h] : {std::pair{640, 480}, std::pair{512, 384}}) {
+    for (const std::string view : {"office", "corridor", "tour"}) {
+      FrameRenderer fr(scene, igi_options(w, h));
+      const bool is_tour = view == "tour";
+      const int tour_frames = int(tour.duration() * tour.fps) + 1;
+      const int frames = is_tour ? (g_quick ? 60 : tour_frames) : (g_quick ? 15 : 40);
+      const int step = is_tour && !g_quick ? 1 : 1;
+      CameraDesc still = scene.cameras[scene.find_camera(is_tour ? "office" : view)];
+      Run r = run_frames(fr, frames, is_tour ? 0 : 5, [&](int f) {
+        return is_tour ? tour.at(tour.keys.front().time + float(f * step) / tour.fps) : still;
+      });
+      std::vector<double> fps, share, vpls, rays;
+      for (size_t i = 0; i < r.ms.size(); ++i) {
+        fps.push_back(1000 / r.ms[i]);
+        share.push_back(r.est_ms[i] / r.ms[i]);
+        vpls.push_back(double(r.stats[i].vpls));
+        rays.push_back(double(r.stats[i].rays.total_rays() + r.stats[i].estimate_rays.total_rays()) / (r.ms[i] / 1000));
+      }
+      std::printf("| %s | %dx%d | %zu | %.2f | %.2f | %.0f / %.0f | %.1f%% | %.0f | %.1fM |\n", view.c_str(), w, h, r.ms.size(),
+                  median(fps), percentile(fps, 0.05), median(r.ms), percentile(r.ms, 0.95), 100 * median(share),
+                  median(vpls), median(rays) / 1e6);
+      std::fflush(stdout);
+    }
+    if (g_quick) break;
+  }
+}
+
+Image path_master(Scene& scene, const std::string& camera, int w, int h, double seconds) {
+  RenderOptions o;
+  o.width = w;
+  o.height = h;
+  o.integrator = "path";
+  o.light_sampler = "importance-bvh";
+  o.camera = camera;
+  o.spp = 0;
+  o.time_seconds = seconds;
+  o.seed = 12345;
+  return render(scene, o).image();
+}
+
+// A stable frame after warm-up at `camera`, and its median frame time.
+std::pair<Image, double> igi_still(Scene& scene, const std::string& camera, RenderOptions o, int warmup, int measured) {
+  FrameRenderer fr(scene, o);
+  const CameraDesc pose = scene.cameras[scene.find_camera(camera)];
+  Run r = run_frames(fr, warmup + measured, warmup, [&](int) { return pose; });
+  return {r.last, median(r.ms)};
+}
+
+void bench_figure6() {
+  const int w = 320, h = 240;
+  const double master_s = g_quick ? 20 : 90;
+  std::printf("\n### Original IGI against importance IGI at the same frame rate (%dx%d, masters: path tracer %g s)\n\n", w, h,
+              master_s);
+  std::printf("| scene | view | importance: paths, ms | power: paths, ms | RMSE importance | RMSE power | power / importance | RMSE path tracer, same ms |\n|---|---|---|---|---|---|---|---|\n");
+  fs::create_directories(g_out);
+  struct Case {
+    std::string preset, camera;
+  };
+  for (const Case& c : {Case{"erw10", "office"}, Case{"ellipse", "office"}, Case{"soda", "office"}, Case{"soda", "corridor"}}) {
+    Scene scene = load_scene(scene_path(c.preset));
+    if (std::none_of(scene.cameras.begin(), scene.cameras.end(), [&](const CameraDesc& d) { return d.name == c.camera; })) continue;
+    const Image master = path_master(scene, c.camera, w, h, master_s);
+    RenderOptions oi = igi_options(w, h);
+    auto [img_i, ms_i] = igi_still(scene, c.camera, oi, 10, 10);
+    // Original IGI: raise its budget until a frame costs what the importance frame costs
+    RenderOptions op = oi;
+    op.igi.vpl_pdf = "power";
+    op.igi.vpl_paths = oi.igi.vpl_paths;
+    auto [img_p, ms_p] = igi_still(scene, c.camera, op, 2, 6);
+    for (int iter = 0; iter < 3; ++iter) {
+      const double scale = ms_i / ms_p;
+      const uint32_t next = std::max<uint32_t>(1, uint32_t(std::lround(double(op.igi.vpl_paths) * scale)));
+      if (std::abs(scale - 1) < 0.1 || next == op.igi.vpl_paths) break;
+      op.igi.vpl_paths = next;
+      std::tie(img_p, ms_p) = igi_still(scene, c.camera, op, 2, 6);
+    }
+    const Image pt = path_master(scene, c.camera, w, h, ms_i / 1000);
+    const double ri = compare_images(img_i, master).rmse, rp = compare_images(img_p, master).rmse,
+                 rt = compare_images(pt, master).rmse;
+    const std::string tag = c.preset + "-" + c.camera;
+    write_image(fs::path(g_out) / (tag + "-importance.png"), img_i);
+    write_image(fs::path(g_out) / (tag + "-power.png"), img_p);
+    write_image(fs::path(g_out) / (tag + "-path.png"), pt);
+    write_image(fs::path(g_out) / (tag + "-master.png"), master);
+    std::printf("| %s | %s | %u, %.0f | %u, %.0f | %.4f | %.4f | %.2f | %.4f |\n", c.preset.c_str(), c.camera.c_str(),
+                oi.igi.vpl_paths, ms_i, op.igi.vpl_paths, ms_p, ri, rp, rp / ri, rt);
+    std::fflush(stdout);
+  }
+}
+
+// Mean over pixels of std/mean of luminance across frames (pixels with mean luminance below 1% of the
+// image mean are left out).
+double flicker(const std::vector<Image>& frames) {
+  const size_t n = frames.front().pixels.size();
+  std::vector<double> mean(n, 0), sq(n, 0);
+  for (const Image& f : frames)
+    for (size_t i = 0; i < n; ++i) {
+      double l = luminance(f.pixels[i]);
+      mean[i] += l;
+      sq[i] += l * l;
+    }
+  double image_mean = 0;
+  for (size_t i = 0; i < n; ++i) {
+    mean[i] /= double(frames.size());
+    sq[i] /= double(frames.size());
+    image_mean += mean[i];
+  }
+  image_mean /= double(n);
+  double cov = 0;
+  size_t counted = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (mean[i] < 0.01 * image_mean) continue;
+    cov += std::sqrt(std::max(0.0, sq[i] - mean[i] * mean[i])) / mean[i];
+    ++counted;
+  }
+  return counted ? cov / double(counted) : 0.0;
+}
+
+void bench_flicker() {
+  std::printf("\n### Flicker on a still camera (640x480, 60 frames after 10 of warm-up, refinement off)\n\n");
+  std::printf("| scene | view | CoV stable VPLs | CoV re-randomised VPLs | ratio |\n|---|---|---|---|---|\n");
+  struct Case {
+    std::string preset, camera;
+  };
+  for (const Case& c : {Case{"soda", "office"}, Case{"soda", "corridor"}, Case{"erw10", "office"}}) {
+    Scene scene = load_scene(scene_path(c.preset));
+    double cov[2];
+    for (int reseed = 0; reseed < 2; ++reseed) {
+      RenderOptions o = igi_options(640, 480);
+      o.igi.reseed_vpls = reseed == 1;
+      FrameRenderer fr(scene, o);
+      const CameraDesc pose = scene.cameras[scene.find_camera(c.camera)];
+      std::vector<Image> frames;
+      const int n = g_quick ? 20 : 60;
+      for (int f = 0; f < 10 + n; ++f) {
+        const Image& img = fr.render_frame(pose);
+        if (f >= 10) frames.push_back(img);
+      }
+      cov[reseed] = flicker(frames);
+    }
+    std::printf("| %s | %s | %.2f%% | %.2f%% | %.1f |\n", c.preset.c_str(), c.camera.c_str(), 100 * cov[0], 100 * cov[1],
+                cov[1] / cov[0]);
+    std::fflush(stdout);
+  }
+}
+
+void bench_tour() {
+  Scene scene = load_scene(scene_path("soda"));
+  const CameraPath& tour = scene.find_camera_path("tour");
+  const int frames = g_quick ? 90 : int(tour.duration() * tour.fps) + 1;
+  RenderOptions o = igi_options(320, 240);
+  FrameRenderer fr(scene, o);
+  std::vector<double> tv, kept;
+  std::vector<int> first_seen(scene.lights.size(), -1), first_vpl_after(scene.lights.size(), -1);
+  std::vector<double> max_p(scene.lights.size(), 0.0);
+  for (int f = 0; f < frames; ++f) {
+    const CameraDesc pose = tour.at(tour.keys.front().time + float(f) / tour.fps);
+    fr.render_frame(pose);
+    if (f > 0) {
+      tv.push_back(fr.stats().pdf_change);
+      kept.push_back(fr.stats().vpls_kept);
+    }
+    const std::vector<uint8_t> seen = unoccluded_lights(scene, fr.accel(), pose.eye, 4);
+    const auto& paths = fr.last_vpls().light_paths;
+    const auto P = fr.light_pdf();
+    for (size_t l = 0; l < seen.size(); ++l) {
+      if (seen[l] && first_seen[l] < 0) first_seen[l] = f;
+      if (first_seen[l] >= 0) max_p[l] = std::max(max_p[l], P[l]);
+      if (first_seen[l] >= 0 && first_vpl_after[l] < 0 && paths[l] > 0) first_vpl_after[l] = f;
+    }
+  }
+  std::vector<double> wait;
+  size_t never = 0, newly = 0;
+  // Newly visible lights that matter: unoccluded after the first frame, and reaching 1% of the light
+  // PDF at some point after that (lights seen from behind or far through a door do not count)
+  for (size_t l = 0; l < first_seen.size(); ++l) {
+    if (first_seen[l] <= 0 || max_p[l] < 0.01) continue;
+    ++newly;
+    if (first_vpl_after[l] < 0) ++never;
+    else wait.push_back(double(first_vpl_after[l] - first_seen[l]));
+  }
+  std::printf("\n### Along soda's `tour` (%d frames at 320x240, default settings)\n\n", frames);
+  std::printf("| PDF change (TV) median / 90th pct | VPL paths kept median / 10th pct | newly unoccluded lights reaching 1%% of the PDF | frames to first VPL median / 90th pct | never got one |\n|---|---|---|---|---|\n");
+  std::printf("| %.3f / %.3f | %.1f%% / %.1f%% | %zu | %.0f / %.0f | %zu |\n", median(tv), percentile(tv, 0.9), 100 * median(kept),
+              100 * percentile(kept, 0.1), newly, median(wait), percentile(wait, 0.9), never);
+}
+
+void bench_cluster() {
+  std::printf("\n### Light clusters against per-light counts (ellipse: 1,173 small lights; 640x480 frames)\n\n");
+  std::printf("| mode | paths | active lights | VPL paths kept | flicker CoV | RMSE vs master (320x240) |\n|---|---|---|---|---|---|\n");
+  Scene scene = load_scene(scene_path("ellipse"));
+  const std::string camera = "office";
+  const Image master = path_master(scene, camera, 320, 240, g_quick ? 20 : 60);
+  for (uint32_t paths : {16u, 32u}) {
+    for (uint32_t clusters : {0u, paths / 2, paths}) {
+      RenderOptions o = igi_options(320, 240);
+      o.igi.vpl_paths = paths;
+      o.igi.clusters = clusters;
+      FrameRenderer fr(scene, o);
+      const CameraDesc pose = scene.cameras[scene.find_camera(camera)];
+      std::vector<Image> frames;
+      std::vector<double> kept, active;
+      for (int f = 0; f < 10 + (g_quick ? 15 : 40); ++f) {
+        const Image& img = fr.render_frame(pose);
+        if (f < 10) continue;
+        frames.push_back(img);
+        kept.push_back(fr.stats().vpls_kept);
+        active.push_back(double(fr.stats().active_lights));
+      }
+      std::printf("| %s | %u | %.0f | %.1f%% | %.2f%% | %.4f |\n",
+                  clusters ? fmt::format("{} BVH clusters", clusters).c_str() : "per light", paths, median(active),
+                  100 * median(kept), 100 * flicker(frames), compare_images(frames.back(), master).rmse);
+      std::fflush(stdout);
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::set<std::string> only;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--scenes" && i + 1 < argc) g_scenes = argv[++i];
+    else if (a == "--out" && i + 1 < argc) g_out = argv[++i];
+    else if (a == "--quick") g_quick = true;
+    else if (a == "--only" && i + 1 < argc) {
+      std::string list = argv[++i];
+      size_t p = 0;
+      while (p <= list.size()) {
+        size_t q = list.find(',', p);
+        if (q == std::string::npos) q = list.size();
+        only.insert(list.substr(p, q - p));
+        p = q + 1;
+      }
+    } else {
+      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,tour,cluster] [--quick]\n");
+      return 2;
+    }
+  }
+  auto want = [&](const char* name) { return only.empty() || only.count(name); };
+  std::printf("bench_igi: %s\n", g_quick ? "quick" : "full");
+  if (want("fps")) bench_fps();
+  if (want("flicker")) bench_flicker();
+  if (want("tour")) bench_tour();
+  if (want("cluster")) bench_cluster();
+  if (want("figure6")) bench_figure6();
+  return 0;
+}
