@@ -210,7 +210,7 @@ double flicker(const std::vector<Image>& frames) {
 }
 
 void bench_flicker() {
-  std::printf("\n### Flicker on a still camera (640x480, 60 frames after 10 of warm-up, refinement off)\n\n");
+  std::printf("\n### Flicker on a still camera (640x480, 60 frames after 20 of warm-up, refinement off)\n\n");
   std::printf("| scene | view | CoV stable VPLs | CoV re-randomised VPLs | ratio |\n|---|---|---|---|---|\n");
   struct Case {
     std::string preset, camera;
@@ -225,14 +225,42 @@ void bench_flicker() {
       const CameraDesc pose = scene.cameras[scene.find_camera(c.camera)];
       std::vector<Image> frames;
       const int n = g_quick ? 20 : 60;
-      for (int f = 0; f < 10 + n; ++f) {
+      for (int f = 0; f < 20 + n; ++f) {
         const Image& img = fr.render_frame(pose);
-        if (f >= 10) frames.push_back(img);
+        if (f >= 20) frames.push_back(img);
       }
       cov[reseed] = flicker(frames);
     }
     std::printf("| %s | %s | %.2f%% | %.2f%% | %.1f |\n", c.preset.c_str(), c.camera.c_str(), 100 * cov[0], 100 * cov[1],
                 cov[1] / cov[0]);
+    std::fflush(stdout);
+  }
+}
+
+// What the residual flicker of stable VPLs comes from (soda corridor): variants of the settings.
+void bench_flicker_diagnosis() {
+  Scene scene = load_scene(scene_path("soda"));
+  std::printf("\n### Flicker variants (soda corridor, 320x240, 30 frames after 10)\n\n| variant | CoV |\n|---|---|\n");
+  for (int v = 0; v < 5; ++v) {
+    RenderOptions o = igi_options(320, 240);
+    const char* name = "default";
+    if (v == 1) { o.igi.alpha = 0.05; name = "alpha 0.05"; }
+    if (v == 2) { o.igi.vpl_floor = 0; name = "vpl floor 0"; }
+    if (v == 3) { o.igi.vpl_paths = 128; name = "128 paths"; }
+    if (v == 4) { name = "PDF frozen after warm-up"; }
+    FrameRenderer fr(scene, o);
+    const CameraDesc pose = scene.cameras[scene.find_camera("corridor")];
+    std::vector<Image> frames;
+    for (int f = 0; f < 40; ++f) {
+      if (v == 4 && f == 10) {
+        RenderOptions o2 = o;
+        o2.igi.estimate_fraction = 0;
+        fr.set_options(o2);
+      }
+      const Image& img = fr.render_frame(pose);
+      if (f >= 10) frames.push_back(img);
+    }
+    std::printf("| %s | %.2f%% |\n", name, 100 * flicker(frames));
     std::fflush(stdout);
   }
 }
@@ -336,6 +364,7 @@ int main(int argc, char** argv) {
   if (want("fps")) bench_fps();
   if (want("flicker")) bench_flicker();
   if (want("tour")) bench_tour();
+  if (only.count("flickerdiag")) bench_flicker_diagnosis();
   if (want("cluster")) bench_cluster();
   if (want("figure6")) bench_figure6();
   return 0;

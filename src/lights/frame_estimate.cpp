@@ -59,6 +59,8 @@ double LightPdf::update(const FrameEstimate& est, double alpha) {
   CANDELA_CHECK(est.sum.size() == p_.size());
   const int64_t total = est.total();
   if (total <= 0) return 0.0;
+  alpha = std::max(alpha, 1.0 / double(updates_ + 1));
+  ++updates_;
   const double inv = 1.0 / double(total);
   double tv = 0;
   for (size_t i = 0; i < p_.size(); ++i) {

@@ -75,14 +75,18 @@ class LightPdf {
   LightPdf() = default;
   // Starts from `initial` (any non-negative weights with a positive sum).
   explicit LightPdf(std::span<const float> initial);
-  // Folds one frame's estimate in with weight alpha in (0, 1]. Returns the total-variation distance
-  // between the new and the old distribution.
+  // Folds one frame's estimate in with weight max(alpha, 1 / (k + 1)) for the k-th estimate folded in
+  // (k = 0, 1, ...): the first frames average their estimates (so the start-up distribution is gone
+  // after the first frame), later ones smooth exponentially with alpha in (0, 1]. Returns the
+  // total-variation distance between the new and the old distribution.
   double update(const FrameEstimate& est, double alpha);
+  uint64_t updates() const { return updates_; }
   std::span<const double> p() const { return p_; }
   size_t size() const { return p_.size(); }
 
  private:
   std::vector<double> p_;
+  uint64_t updates_ = 0;
 };
 
 // Total-variation distance 1/2 sum |a - b| between two distributions of the same size.

@@ -117,7 +117,9 @@ std::vector<float> FrameRenderer::base_weights() const {
   return w;
 }
 
-std::vector<double> FrameRenderer::vpl_distribution() const {
+std::vector<double> FrameRenderer::vpl_distribution() const { return vpl_distribution(nullptr); }
+
+std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active_out) const {
   const IgiSettings& s = options_.igi;
   const size_t n = scene_.lights.size();
   std::vector<double> p(n, 0.0);
@@ -130,15 +132,31 @@ std::vector<double> FrameRenderer::vpl_distribution() const {
   // Tempered importance, mixed with a small floor of the base distribution (Wald et al. 2003, sec. 5.1:
   // a light with 80% of the image must not take 16 of 20 VPLs). Only lights above the threshold are
   // tempered: tempering the long tail of tiny probabilities (tens of thousands of lights behind walls)
-  // would hand it most of the budget.
+  // would hand it most of the budget. When the budget allows, every light above the threshold first
+  // gets one whole path (its ideal count is then at least one, so its weight is 1 / count, which does
+  // not move with the estimate's noise) and the rest is dealt out by the tempered PDF.
   const std::vector<float> base = base_weights();
   double base_total = 0, total = 0;
   for (float b : base) base_total += double(b);
   const auto P = pdf_.p();
-  for (size_t i = 0; i < n; ++i)
-    if (enabled_[i] && P[i] >= s.vpl_threshold) total += p[i] = std::pow(P[i], s.vpl_temper);
+  // Lights enter at the threshold and leave below a quarter of it (hysteresis: a light near the
+  // threshold would otherwise flip between a whole path and the floor from frame to frame)
+  size_t active = 0;
+  std::vector<uint8_t> is_active(n, 0);
   for (size_t i = 0; i < n; ++i) {
-    const double imp = total > 0 ? p[i] / total : 0.0;
+    const bool was = i < active_.size() && active_[i];
+    if (enabled_[i] && (P[i] >= s.vpl_threshold || (was && P[i] >= 0.25 * s.vpl_threshold))) {
+      total += p[i] = std::pow(P[i], s.vpl_temper);
+      is_active[i] = 1;
+      ++active;
+    }
+  }
+  if (active_out) *active_out = std::move(is_active);
+  const double budget = double(s.vpl_paths) * (1 - s.vpl_floor);
+  const bool one_each = s.clusters == 0 && active > 0 && double(active) <= budget;
+  for (size_t i = 0; i < n; ++i) {
+    double imp = total > 0 ? p[i] / total : 0.0;
+    if (one_each && p[i] > 0) imp = (1 + (budget - double(active)) * imp) / budget;
     const double flo = base_total > 0 ? double(base[i]) / base_total : 0.0;
     p[i] = total > 0 ? (1 - s.vpl_floor) * imp + s.vpl_floor * flo : flo;
   }
@@ -165,7 +183,7 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
 
   // 1-2. VPLs from the PDF the previous frames left
   auto t = Clock::now();
-  const std::vector<double> p = vpl_distribution();
+  const std::vector<double> p = vpl_distribution(&active_);
   VplSettings vs;
   vs.paths = s.vpl_paths;
   vs.sets = K * K;
@@ -173,7 +191,18 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   vs.seed = o.seed;
   vs.refinement = vpl_seed_index;
   vs.counts = s.vpl_counts == "diffusion" ? VplCounts::ErrorDiffusion : VplCounts::Dithered;
-  vpls_ = generate_vpls(scene_, *accel_, clusters_, p, vs);
+  // Hysteresis against the previous frame's counts, when its VPLs came from the same seeds
+  const std::vector<uint32_t> previous = vpls_.cluster_paths;
+  if (vpl_seed_index == prev_refinement_ && previous.size() == clusters_.size()) vs.previous_counts = previous;
+  // Inside a cluster, lights are chosen by power (static), so that a path stays on its light and keeps
+  // its weight while the PDF moves
+  std::vector<double> within;
+  if (s.clusters > 0) {
+    within.assign(scene_.lights.size(), 0.0);
+    for (size_t i = 0; i < within.size(); ++i)
+      if (enabled_[i]) within[i] = double(light_power(scene_, scene_.lights[i]));
+  }
+  vpls_ = generate_vpls(scene_, *accel_, clusters_, p, vs, within);
   stats_.ms_vpls = ms_since(t);
   stats_.vpls = vpls_.vpl_count;
   for (uint32_t c : vpls_.cluster_paths) stats_.vpl_paths += c;

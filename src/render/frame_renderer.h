@@ -81,7 +81,8 @@ class FrameRenderer {
   double accel_seconds() const { return accel_seconds_; }
 
  private:
-  std::vector<float> base_weights() const;  // half power, half uniform over the enabled lights
+  std::vector<float> base_weights() const;
+  std::vector<double> vpl_distribution(std::vector<uint8_t>* active_out) const;  // half power, half uniform over the enabled lights
 
   Scene& scene_;
   RenderOptions options_;
@@ -97,6 +98,7 @@ class FrameRenderer {
   // Frame state
   uint64_t frame_ = 0;
   LightPdf pdf_;
+  std::vector<uint8_t> active_;  // lights the last VPL distribution tempered (hysteresis of the threshold)
   VplFrame vpls_;
   FrameEstimate estimate_;
   std::vector<std::vector<uint32_t>> prev_path_lights_;

@@ -22,7 +22,7 @@ struct IgiSettings {
   bool filter = true;                // discontinuity filter over each N x N block
   float clamp_distance = 0.1f;       // metres: a VPL's squared distance is clamped below by its square (0: off)
   double estimate_fraction = 1.0 / 32;  // share of pixels that trace an estimation path each frame
-  double alpha = 0.25;               // temporal smoothing: P_new = alpha P_est + (1 - alpha) P_old
+  double alpha = 0.1;                // temporal smoothing: P_new = alpha P_est + (1 - alpha) P_old
   double estimate_floor = 0.1;       // estimation light choice: weight of the base distribution (every light > 0)
   double vpl_temper = 0.5;           // VPL distribution ~ P^temper, so small lights keep VPLs at low budgets
   double vpl_threshold = 1e-3;       // lights whose PDF is below this get VPLs from the floor only (no tempering of the tail)

@@ -120,7 +120,9 @@ std::vector<uint32_t> error_diffused_counts(std::span<const double> p, uint32_t 
   return counts;
 }
 
-std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget, uint64_t seed) {
+std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget, uint64_t seed,
+                                      std::span<const uint32_t> previous) {
+  const bool hysteresis = previous.size() == p.size();
   std::vector<uint32_t> counts(p.size(), 0);
   double total = 0;
   for (double v : p) total += v > 0 ? v : 0.0;
@@ -132,6 +134,7 @@ std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget
     x[i] = double(budget) * p[i] / total;
     const double u = double(hash_values(seed, 0xd17eull, i) >> 11) * 0x1p-53;
     counts[i] = uint32_t(std::floor(x[i] + u));
+    if (hysteresis && x[i] >= 1 && std::abs(double(previous[i]) - x[i]) < 1) counts[i] = previous[i];
     sum += counts[i];
   }
   // Make the sum exact: move the counts nearest to their rounding threshold, among the lights with
@@ -233,8 +236,9 @@ uint64_t trace_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, 
 }  // namespace
 
 VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightClusters& clusters, std::span<const double> p,
-                       const VplSettings& s) {
+                       const VplSettings& s, std::span<const double> within) {
   CANDELA_CHECK(p.size() == scene.lights.size());
+  CANDELA_CHECK(within.empty() || within.size() == p.size());
   CANDELA_CHECK(s.sets >= 1);
   VplFrame frame;
   const size_t nc = clusters.size();
@@ -253,7 +257,8 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
     for (uint32_t l : clusters.cluster(c)) pc[c] += p[l] > 0 ? p[l] / total : 0.0;
   const double u0 = double(hash_values(s.seed, 0xc0a7ull, s.refinement) >> 11) * 0x1p-53;
   frame.cluster_paths = s.counts == VplCounts::ErrorDiffusion ? error_diffused_counts(pc, s.paths, u0)
-                                                              : dithered_counts(pc, s.paths, hash_values(s.seed, s.refinement));
+                                                              : dithered_counts(pc, s.paths, hash_values(s.seed, s.refinement),
+                                                                                s.previous_counts);
 
   // 2. The paths, each from its own seed.
   struct PathKey {
@@ -270,26 +275,31 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
   tbb::parallel_for(size_t(0), keys.size(), [&](size_t i) {
     const uint32_t c = keys[i].cluster, k = keys[i].index;
     Sampler rng(hash_values(s.seed, 0x1671ull, c, k, s.refinement), 0, 0, 0);
-    // The light inside the cluster, in proportion to p
+    // The light inside the cluster, in proportion to `within` (or p), among the lights with p > 0
     const auto members = clusters.cluster(c);
     const float u_light = rng.get1d();
+    auto wt = [&](uint32_t l) { return p[l] > 0 ? (within.empty() ? p[l] : std::max(within[l], 0.0)) : 0.0; };
     uint32_t light = members[0];
-    double p_light = p[light] / total;
+    double p_light = 1.0;  // P(light | cluster)
     if (members.size() > 1) {
-      double target = double(u_light) * pc[c] * total, acc = 0;
+      double sum = 0;
+      for (uint32_t l : members) sum += wt(l);
+      double target = double(u_light) * sum, acc = 0;
       for (uint32_t l : members) {
-        if (!(p[l] > 0)) continue;
+        if (!(wt(l) > 0)) continue;
         light = l;
-        acc += p[l];
+        acc += wt(l);
         if (acc > target) break;
       }
-      p_light = p[light] / total;
+      p_light = sum > 0 ? wt(light) / sum : 0.0;
+    } else if (!(p[light] > 0)) {
+      p_light = 0;
     }
     start_light[i] = light;
     if (!(p_light > 0)) return;
     const double ideal = B * pc[c];
     const double cluster_weight = ideal >= 1 ? K / double(frame.cluster_paths[c]) : K / ideal;
-    const float weight = float(cluster_weight * pc[c] / p_light);
+    const float weight = float(cluster_weight / p_light);
     rays[i] = trace_vpl_path(scene, accel, light, weight, c, k, rng, s.max_depth, per_path[i]);
   });
 

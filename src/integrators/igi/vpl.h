@@ -79,7 +79,12 @@ std::vector<uint32_t> error_diffused_counts(std::span<const double> p, uint32_t 
 // error diffusion, where every later count can shift). The sum is then made exact by moving the
 // lights nearest to their rounding threshold, those with x_i >= 1 first. The counts sum to `budget`
 // exactly and |count_i - x_i| < 1; a light with x_i >= 1 never gets 0.
-std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget, uint64_t seed);
+// Hysteresis: given the previous frame's counts (same size), a light with x_i >= 1 whose previous
+// count is still floor(x_i) or ceil(x_i) keeps it, so the noise of the estimate does not flip counts
+// back and forth across a threshold (lights with x_i < 1 are always dithered: their weight 1 / x_i
+// needs P(count = 1) = x_i).
+std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget, uint64_t seed,
+                                      std::span<const uint32_t> previous = {});
 
 enum class VplCounts { Dithered, ErrorDiffusion };
 
@@ -90,6 +95,7 @@ struct VplSettings {
   int max_depth = 5;        // as pbrt-v4's maxdepth: VPLs of generation g light points g + 1 bounces from them
   uint64_t seed = 0;
   uint32_t refinement = 0;  // 0: the stable VPLs; r > 0: fresh, independent ones (refinement frames)
+  std::span<const uint32_t> previous_counts;  // per cluster, the last frame's (empty: none; dithered counts only)
 };
 
 struct VplFrame {
@@ -103,8 +109,10 @@ struct VplFrame {
 };
 
 // Places the frame's VPLs: counts over `clusters` from the light distribution `p` (per light,
-// normalised inside; lights with p = 0 get no paths), then the paths, in parallel. Deterministic.
+// normalised inside; lights with p = 0 get no paths), then the paths, in parallel. Inside a cluster a
+// path picks its light in proportion to `within` (empty: p); lights with p = 0 are never picked.
+// Deterministic.
 VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightClusters& clusters, std::span<const double> p,
-                       const VplSettings& settings);
+                       const VplSettings& settings, std::span<const double> within = {});
 
 }  // namespace candela
