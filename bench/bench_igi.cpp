@@ -88,16 +88,19 @@ Run run_frames(FrameRenderer& fr, int frames, int skip, PoseFn pose) {
 
 void bench_fps() {
   Scene scene = load_scene(scene_path("soda"));
-  std::printf("\n### Frame rate (soda, 2 threads, default settings: %u paths, 3x3, filter)\n\n", IgiSettings{}.vpl_paths);
+  std::printf("\n### Frame rate (soda, 2 threads, default settings: %u paths, 3x3, filter; tour: every 3rd frame)\n\n",
+              IgiSettings{}.vpl_paths);
   std::printf("| view | resolution | frames | fps median | fps 5th pct | frame ms median / 95th pct | estimate share | VPLs | rays/s |\n|---|---|---|---|---|---|---|---|---|\n");
   const CameraPath& tour = scene.find_camera_path("tour");
   for (auto [w, h] : {std::pair{640, 480}, std::pair{512, 384}}) {
     for (const std::string view : {"office", "corridor", "tour"}) {
       FrameRenderer fr(scene, igi_options(w, h));
       const bool is_tour = view == "tour";
-      const int tour_frames = int(tour.duration() * tour.fps) + 1;
+      // The tour at every third frame of its 30 fps (a walk at 10 fps: frame times do not depend on
+      // the frames between)
+      const int step = 3;
+      const int tour_frames = int(tour.duration() * tour.fps) / step + 1;
       const int frames = is_tour ? (g_quick ? 60 : tour_frames) : (g_quick ? 15 : 40);
-      const int step = is_tour && !g_quick ? 1 : 1;
       CameraDesc still = scene.cameras[scene.find_camera(is_tour ? "office" : view)];
       Run r = run_frames(fr, frames, is_tour ? 0 : 5, [&](int f) {
         return is_tour ? tour.at(tour.keys.front().time + float(f * step) / tour.fps) : still;
@@ -175,6 +178,13 @@ void bench_figure6() {
     write_image(fs::path(g_out) / (tag + "-power.png"), img_p);
     write_image(fs::path(g_out) / (tag + "-path.png"), pt);
     write_image(fs::path(g_out) / (tag + "-master.png"), master);
+    // Side by side: original IGI | importance IGI | path tracer at the same time | master
+    Image side(4 * w + 6, h, Vec3f(1.0f));
+    const Image* parts[4] = {&img_p, &img_i, &pt, &master};
+    for (int k = 0; k < 4; ++k)
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) side.at(k * (w + 2) + x, y) = parts[k]->at(x, y);
+    write_image(fs::path(g_out) / ("igi-" + tag + ".png"), side);
     std::printf("| %s | %s | %u, %.0f | %u, %.0f | %.4f | %.4f | %.2f | %.4f |\n", c.preset.c_str(), c.camera.c_str(),
                 oi.igi.vpl_paths, ms_i, op.igi.vpl_paths, ms_p, ri, rp, rp / ri, rt);
     std::fflush(stdout);

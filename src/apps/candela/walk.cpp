@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -218,8 +219,9 @@ int run_walk(WalkArgs& a) {
   if (!a.video.empty()) {
     const double fps = path ? double(path->fps) : 30.0;
     const std::string cmd =
-        fmt::format("ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s {}x{} -r {} -i - -vf pad=ceil(iw/2)*2:ceil(ih/2)*2 -pix_fmt yuv420p -c:v libx264 '{}'",
+        fmt::format("ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s {}x{} -r {} -i - -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p -c:v libx264 '{}'",
                     o.width, o.height, fps, a.video);
+    std::signal(SIGPIPE, SIG_IGN);  // a failing ffmpeg is reported below, not by killing us
     video = ::popen(cmd.c_str(), "w");
     if (!video) throw_user_error("--video: cannot start ffmpeg");
   }
@@ -257,7 +259,10 @@ int run_walk(WalkArgs& a) {
       }
       if (video) {
         to_rgb8(img, a.exposure, rgb);
-        std::fwrite(rgb.data(), 1, rgb.size(), video);
+        if (std::fwrite(rgb.data(), 1, rgb.size(), video) != rgb.size()) {
+          ::pclose(video);
+          throw_user_error("--video: ffmpeg stopped taking frames for {}", a.video);
+        }
       }
     }
   }
