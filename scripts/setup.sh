@@ -11,7 +11,7 @@ packages=(
   libcli11-dev libfmt-dev
   libsdl2-dev libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev libbenchmark-dev
-  ffmpeg
+  libimgui-dev ffmpeg xvfb xdotool
 )
 
 missing=()

@@ -23,6 +23,8 @@ bool same_pose(const CameraDesc& a, const CameraDesc& b) {
   return a.eye == b.eye && a.target == b.target && a.up == b.up && a.vfov_degrees == b.vfov_degrees;
 }
 
+}  // namespace
+
 Light switched_off(Light l) {
   std::visit(
       [](auto& v) {
@@ -33,8 +35,6 @@ Light switched_off(Light l) {
       l);
   return l;
 }
-
-}  // namespace
 
 void validate_igi_settings(const IgiSettings& s) {
   if (s.vpl_paths < 1 || s.vpl_paths > 1u << 20) throw_user_error("--vpl-paths: {} must be between 1 and 1048576", s.vpl_paths);
@@ -85,6 +85,19 @@ void FrameRenderer::set_options(const RenderOptions& options) {
     clusters_for_ = options_.igi.clusters;
   }
   ++scene_version_;  // restarts refinement
+}
+
+void FrameRenderer::reset() {
+  frame_ = 0;
+  pdf_ = LightPdf(base_weights());
+  active_.clear();
+  vpls_ = VplFrame{};
+  estimate_ = FrameEstimate{};
+  prev_path_lights_.clear();
+  prev_refinement_ = 0;
+  accum_count_ = 0;
+  have_last_ = false;
+  ++scene_version_;
 }
 
 void FrameRenderer::set_light_enabled(uint32_t light, bool on) {
@@ -320,7 +333,7 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   return image_;
 }
 
-RenderResult render_igi(Scene& scene, const RenderOptions& options) {
+RenderResult render_igi(Scene& scene, const RenderOptions& options, const std::function<void(FrameRenderer&)>& prepare) {
   RenderResult result;
   const CameraDesc& pose = options.camera.empty() ? scene.cameras.at(0) : scene.cameras[scene.find_camera(options.camera)];
   result.camera = pose.name;
@@ -331,6 +344,10 @@ RenderResult render_igi(Scene& scene, const RenderOptions& options) {
   RenderOptions o = options;
   o.igi.refine = false;
   FrameRenderer fr(scene, o);
+  if (prepare) {
+    prepare(fr);
+    fr.reset();
+  }
   result.accel_seconds = fr.accel_seconds();
   const auto t0 = Clock::now();
   result.counters = RayCounters(scene.lights.size());

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -57,6 +58,11 @@ class FrameRenderer {
   // the stable frame.
   const Image& render_frame(const CameraDesc& pose);
   const FrameStats& stats() const { return stats_; }
+
+  // Forgets the frame state (PDF, VPL counts, refinement; the frame index restarts at 0), keeping the
+  // acceleration structure, the settings and the scene edits: the next frames are those of a new
+  // renderer on the edited scene.
+  void reset();
 
   // Edits, taking effect in the next frame.
   void set_light_enabled(uint32_t light, bool on);
@@ -112,12 +118,17 @@ class FrameRenderer {
   FrameStats stats_;
 };
 
+// The light with its emission set to zero (what FrameRenderer::set_light_enabled(l, false) puts in).
+Light switched_off(Light light);
+
 // The IGI options every command takes, checked: throws UserError naming the option.
 void validate_igi_settings(const IgiSettings& s);
 
 // render --integrator igi: `warmup` frames at the pose (the estimate settles), then `spp` frames
 // averaged with refinement (spp = 1: the stable frame after the warm-up, the same frame `walk` shows
 // at that pose after as many frames).
-RenderResult render_igi(Scene& scene, const RenderOptions& options);
+// `prepare`, when given, runs on the new renderer before the first frame (scene edits).
+RenderResult render_igi(Scene& scene, const RenderOptions& options,
+                        const std::function<void(FrameRenderer&)>& prepare = {});
 
 }  // namespace candela

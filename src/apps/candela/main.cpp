@@ -13,12 +13,15 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <optional>
 
 #include "apps/candela/converge.h"
 #include "apps/candela/generate.h"
+#include "apps/candela/view_state.h"
 #include "apps/candela/walk.h"
+#include "apps/viewer/viewer.h"
 #include "apps/candela/cli_common.h"
 #include "accel/accel.h"
 #include "core/error.h"
@@ -45,6 +48,8 @@ std::string human_count(double v) {
 
 struct RenderArgs {
   std::string scene = "builtin:default";
+  bool scene_given = false;
+  std::string view;  // a view file (viewer screenshots): pose, settings and edits
   std::string camera_path;
   std::optional<float> path_time;
   std::optional<int> path_frame;
@@ -63,6 +68,11 @@ int run_render(RenderArgs& a) {
   if (!a.stats.empty()) check_output_file("--stats", a.stats, {".json"});
   if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_size(a.resolution);
 
+  std::optional<ViewState> view;
+  if (!a.view.empty()) {
+    view = load_view_state(a.view);
+    if (!a.scene_given && !view->scene.empty()) a.scene = view->scene;
+  }
   const auto t_load = std::chrono::steady_clock::now();
   Scene scene = load_scene(a.scene);
   const double load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
@@ -83,6 +93,34 @@ int run_render(RenderArgs& a) {
   } else if (a.path_time || a.path_frame) {
     throw_user_error("--path-time and --path-frame need --camera-path");
   }
+  std::function<void(FrameRenderer&)> prepare;
+  if (view) {
+    // The view's pose, settings and edits replace the command line's
+    view = load_view_state(a.view, &scene);
+    if (!o.camera.empty() || !a.camera_path.empty()) throw_user_error("--view and --camera / --camera-path: give one of them");
+    scene.cameras.push_back(view->pose);
+    o.camera = view->pose.name;
+    const RenderOptions& v = view->options;
+    o.width = v.width;
+    o.height = v.height;
+    o.integrator = v.integrator;
+    o.light_sampler = v.light_sampler;
+    o.igi = v.igi;
+    o.seed = v.seed;
+    o.max_depth = v.max_depth;
+    a.spp = v.integrator == "igi" ? 1 : v.spp;
+    a.resolution = "view";
+    if (a.exposure == 0) a.exposure = view->exposure;
+    if (o.integrator == "igi") {
+      prepare = [lights = view->lights_off, mats = view->material_colors](FrameRenderer& fr) {
+        for (uint32_t l : lights) fr.set_light_enabled(l, false);
+        for (const auto& [m, c] : mats) fr.set_material_color(m, c);
+      };
+    } else {
+      for (uint32_t l : view->lights_off) scene.lights[l] = switched_off(scene.lights[l]);
+      for (const auto& [m, c] : view->material_colors) scene.materials[m].base_color = c;
+    }
+  }
   // Scene settings apply where the command line is silent.
   if (a.resolution.empty()) {
     o.width = scene.settings.width.value_or(o.width);
@@ -99,7 +137,7 @@ int run_render(RenderArgs& a) {
   {
     SigintScope sigint;
     o.cancel = &g_cancel;
-    r = o.integrator == "igi" ? render_igi(scene, o) : render(scene, o);
+    r = o.integrator == "igi" ? render_igi(scene, o, prepare) : render(scene, o);
   }
   r.load_seconds = load_seconds;
 
@@ -220,7 +258,9 @@ int run(int argc, char** argv) {
   o.light_sampler = "importance-bvh";
   auto* render = app.add_subcommand("render", "Render a scene to EXR/PFM/PNG images");
   render->add_option("scene", ra.scene, "Scene file (.obj, .gltf, .glb, .json) or builtin:NAME (default, furnace)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->each([&ra](const std::string&) { ra.scene_given = true; });
+  render->add_option("--view", ra.view, "Render the view of a viewer screenshot's .json (pose, settings, edits)");
   render->add_option("-o,--output", ra.outputs, "Output image(s): .exr, .pfm or .png; repeatable [candela.exr candela.png]");
   render->add_option("--spp", ra.spp, "Samples per pixel [scene setting, else 16; 0 with --time: no limit]");
   render->add_option("--time", o.time_seconds, "Wall-time limit in seconds for the passes (stops at --spp too)");
@@ -268,6 +308,8 @@ int run(int argc, char** argv) {
   WalkArgs walk_args;
   walk_args.options.light_sampler = o.light_sampler;
   CLI::App* walk = add_walk_command(app, walk_args);
+  ViewArgs view_args;
+  CLI::App* view = add_view_command(app, view_args);
   GenerateArgs generate_args;
   CLI::App* generate = add_generate_command(app, generate_args);
   add_importance_options(*converge, converge_args.options);
@@ -297,6 +339,7 @@ int run(int argc, char** argv) {
     if (*master) return run_master(master_args);
     if (*generate) return run_generate(generate_args);
     if (*walk) return run_walk(walk_args);
+    if (*view) return run_view(view_args);
   } catch (const UserError& e) {
     std::fprintf(stderr, "candela: %s\n", e.what());
     return 2;

@@ -128,33 +128,50 @@ std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget
   for (double v : p) total += v > 0 ? v : 0.0;
   if (!(total > 0) || budget == 0) return counts;
   std::vector<double> x(p.size(), 0.0);
-  int64_t sum = 0;
+  for (size_t i = 0; i < p.size(); ++i)
+    if (p[i] > 0) x[i] = double(budget) * p[i] / total;
+
+  // Lights below one path: systematic sampling among themselves (one offset), so that each gets its
+  // path with probability exactly x (its weight 1 / x needs that) and their total is within one of
+  // their ideal total.
+  const double u0 = double(hash_values(seed, 0x5a11ull) >> 11) * 0x1p-53;
+  double c = 0;
+  int64_t prev = 0;
   for (size_t i = 0; i < p.size(); ++i) {
-    if (!(p[i] > 0)) continue;
-    x[i] = double(budget) * p[i] / total;
+    if (!(x[i] > 0 && x[i] < 1)) continue;
+    c += x[i];
+    const int64_t cur = int64_t(std::floor(c + u0));
+    counts[i] = uint32_t(cur - prev);
+    prev = cur;
+  }
+  int64_t sum = prev;
+
+  // Lights of one path or more: dithered rounding from their own offset (plus hysteresis)
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (!(x[i] >= 1)) continue;
     const double u = double(hash_values(seed, 0xd17eull, i) >> 11) * 0x1p-53;
     counts[i] = uint32_t(std::floor(x[i] + u));
-    if (hysteresis && x[i] >= 1 && std::abs(double(previous[i]) - x[i]) < 1) counts[i] = previous[i];
+    if (hysteresis && std::abs(double(previous[i]) - x[i]) < 1) counts[i] = previous[i];
     sum += counts[i];
   }
-  // Make the sum exact: move the counts nearest to their rounding threshold, among the lights with
-  // x >= 1 first (their weight does not depend on the rounding), then the others.
-  const int64_t need = int64_t(budget) - sum;
-  if (need != 0) {
+  // Make the sum exact by moving the counts of the big lights nearest to their rounding threshold
+  // (their weight 1 / count does not depend on how the count was chosen); only if they cannot absorb
+  // it all (a rare corner), small lights are moved too.
+  int64_t need = int64_t(budget) - sum;
+  for (int pass = 0; pass < 2 && need != 0; ++pass) {
     std::vector<uint32_t> cand;
     for (size_t i = 0; i < p.size(); ++i) {
-      if (!(x[i] > 0)) continue;
+      if (!(x[i] > 0) || (pass == 0) != (x[i] >= 1)) continue;
       const double r = x[i] - double(counts[i]);  // > 0: rounded down, < 0: rounded up
       if ((need > 0 && r > 0) || (need < 0 && r < 0)) cand.push_back(uint32_t(i));
     }
     std::sort(cand.begin(), cand.end(), [&](uint32_t a, uint32_t b) {
-      const bool ba = x[a] >= 1, bb = x[b] >= 1;
-      if (ba != bb) return ba;
       const double ra = std::abs(x[a] - double(counts[a])), rb = std::abs(x[b] - double(counts[b]));
       return ra != rb ? ra > rb : a < b;
     });
     const size_t moves = std::min(cand.size(), size_t(std::abs(need)));
     for (size_t k = 0; k < moves; ++k) counts[cand[k]] += need > 0 ? 1u : uint32_t(-1);
+    need += need > 0 ? -int64_t(moves) : int64_t(moves);
   }
   return counts;
 }

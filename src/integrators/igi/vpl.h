@@ -73,16 +73,16 @@ LightClusters bvh_cut_clusters(const Scene& scene, size_t count);
 // sum to `budget` exactly and |count_i - budget * p_i / sum(p)| < 1.
 std::vector<uint32_t> error_diffused_counts(std::span<const double> p, uint32_t budget, double u);
 
-// Per-light dithered rounding (the default; docs/IGI.md): count_i = floor(x_i + u_i) with x_i =
-// budget * p_i / sum(p) and u_i in [0, 1) hashed from (seed, i), so a light's count changes only when
-// its own share crosses its own threshold, not when a light before it in the list changes (as in
-// error diffusion, where every later count can shift). The sum is then made exact by moving the
-// lights nearest to their rounding threshold, those with x_i >= 1 first. The counts sum to `budget`
+// Per-light dithered rounding (the default; docs/IGI.md). Lights with x_i = budget * p_i / sum(p) >= 1
+// get count_i = floor(x_i + u_i) with u_i in [0, 1) hashed from (seed, i), so a light's count changes
+// only when its own share crosses its own threshold, not when a light before it in the list changes
+// (as in error diffusion, where every later count can shift). Lights with x_i < 1 are sampled
+// systematically among themselves, so each gets a path with probability exactly x_i. The sum is made
+// exact by moving the big lights' counts nearest to their threshold. The counts sum to `budget`
 // exactly and |count_i - x_i| < 1; a light with x_i >= 1 never gets 0.
 // Hysteresis: given the previous frame's counts (same size), a light with x_i >= 1 whose previous
 // count is still floor(x_i) or ceil(x_i) keeps it, so the noise of the estimate does not flip counts
-// back and forth across a threshold (lights with x_i < 1 are always dithered: their weight 1 / x_i
-// needs P(count = 1) = x_i).
+// back and forth across a threshold.
 std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget, uint64_t seed,
                                       std::span<const uint32_t> previous = {});
 

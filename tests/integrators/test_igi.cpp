@@ -1,0 +1,1006 @@
+// Instant Global Illumination (integrators/igi, render/frame_renderer.h): the counts dealt to lights,
+// the frame-to-frame stability of the VPLs, the unbiasedness of their weights, the one frame of
+// latency of the view-importance estimate, the discontinuity filter on hand-made G-buffers,
+// convergence of refinement frames to the path tracer, determinism across threads and tile sizes,
+// scene edits between frames, and light clusters.
+//
+// Statistical tests use fixed seeds and state their false-positive rate (for a correct implementation,
+// under the normal approximation) next to their threshold.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <random>
+#include <tuple>
+#include <vector>
+
+#include "accel/accel.h"
+#include "integrators/igi/igi.h"
+#include "integrators/igi/vpl.h"
+#include "render/frame_renderer.h"
+#include "render/renderer.h"
+#include "scene/loaders.h"
+
+namespace candela {
+namespace {
+
+// ---------------------------------------------------------------------------------------------------
+// Helpers
+
+double image_mean(const Image& img) {
+  double s = 0;
+  for (const Vec3f& p : img.pixels) s += double(average(p));
+  return s / double(img.pixels.size());
+}
+
+bool same_bits(float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); }
+bool same_bits(const Vec3f& a, const Vec3f& b) { return same_bits(a.x, b.x) && same_bits(a.y, b.y) && same_bits(a.z, b.z); }
+
+size_t differing_pixels(const Image& a, const Image& b) {
+  if (a.pixels.size() != b.pixels.size()) return std::max(a.pixels.size(), b.pixels.size());
+  size_t n = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) n += same_bits(a.pixels[i], b.pixels[i]) ? 0 : 1;
+  return n;
+}
+
+// Everything a VPL's light depends on except its weight (which may follow its path count).
+::testing::AssertionResult same_vpl(const Vpl& a, const Vpl& b) {
+  if (!same_bits(a.p, b.p)) return ::testing::AssertionFailure() << "p differs";
+  if (!same_bits(a.n, b.n)) return ::testing::AssertionFailure() << "n differs";
+  if (!same_bits(a.ns, b.ns)) return ::testing::AssertionFailure() << "ns differs";
+  if (!same_bits(a.wi, b.wi)) return ::testing::AssertionFailure() << "wi differs";
+  if (!same_bits(a.alpha, b.alpha)) return ::testing::AssertionFailure() << "alpha differs";
+  if (a.light != b.light) return ::testing::AssertionFailure() << "light " << a.light << " vs " << b.light;
+  if (a.generation != b.generation) return ::testing::AssertionFailure() << "generation differs";
+  if (a.cluster != b.cluster || a.path != b.path) return ::testing::AssertionFailure() << "cluster/path differ";
+  if (a.bsdf.has_value() != b.bsdf.has_value()) return ::testing::AssertionFailure() << "bsdf presence differs";
+  return ::testing::AssertionSuccess();
+}
+
+// The VPLs of a frame by (cluster, path, generation), with the interleave set each is in.
+using VplKey = std::tuple<uint32_t, uint32_t, uint32_t>;
+struct Placed {
+  size_t set;
+  const Vpl* vpl;
+};
+std::map<VplKey, Placed> index_vpls(const VplFrame& f) {
+  std::map<VplKey, Placed> m;
+  for (size_t s = 0; s < f.sets.size(); ++s)
+    for (const Vpl& v : f.sets[s]) {
+      const bool inserted = m.emplace(VplKey{v.cluster, v.path, v.generation}, Placed{s, &v}).second;
+      EXPECT_TRUE(inserted) << "duplicate VPL (cluster " << v.cluster << ", path " << v.path << ", generation "
+                            << int(v.generation) << ")";
+    }
+  return m;
+}
+
+// The settings FrameRenderer::render_frame hands generate_vpls (frame_renderer.cpp, step 1-2), for a
+// frame that is not a refinement frame.
+VplSettings frame_vpl_settings(const RenderOptions& o) {
+  VplSettings vs;
+  vs.paths = o.igi.vpl_paths;
+  vs.sets = o.igi.interleave * o.igi.interleave;
+  vs.max_depth = o.max_depth;
+  vs.seed = o.seed;
+  vs.refinement = 0;
+  vs.counts = o.igi.vpl_counts == "diffusion" ? VplCounts::ErrorDiffusion : VplCounts::Dithered;
+  return vs;
+}
+
+std::vector<double> light_powers(const Scene& scene) {
+  std::vector<double> p;
+  for (const Light& l : scene.lights) p.push_back(double(light_power(scene, l)));
+  return p;
+}
+
+RenderOptions small_igi_options(int w, int h) {
+  RenderOptions o;
+  o.width = w;
+  o.height = h;
+  o.tile_size = 16;
+  o.seed = 5;
+  return o;
+}
+
+const CameraDesc& camera(const Scene& scene, const std::string& name) { return scene.cameras[scene.find_camera(name)]; }
+
+// ---------------------------------------------------------------------------------------------------
+// a. Counts
+
+// Random weight vectors: zeros, tiny and one dominant weight among them.
+std::vector<double> random_weights(std::mt19937_64& rng, int trial) {
+  std::uniform_int_distribution<int> size(1, 40);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> p(size_t(size(rng)));
+  for (double& v : p) {
+    const double r = u(rng);
+    v = r < 0.3 ? 0.0 : r < 0.4 ? 1e-12 * u(rng) : u(rng);
+  }
+  if (trial % 3 == 0) p[size_t(rng() % p.size())] = 1e6;  // one dominant weight
+  if (trial % 7 == 0) p.back() = 0.0;                       // the last weight zero
+  return p;
+}
+
+TEST(VplCounts, ErrorDiffusionSumsToTheBudgetWithinOneOfTheShare) {
+  std::mt19937_64 rng(20240611);
+  std::uniform_real_distribution<double> uu(0.0, 1.0);
+  for (int trial = 0; trial < 3000; ++trial) {
+    const std::vector<double> p = random_weights(rng, trial);
+    const double total = std::accumulate(p.begin(), p.end(), 0.0);
+    const uint32_t budget = trial % 5 == 0 ? uint32_t(rng() % 4) : uint32_t(rng() % 5000);
+    const double u = trial % 11 == 0 ? 0.0 : trial % 13 == 0 ? std::nextafter(1.0, 0.0) : uu(rng);
+    const std::vector<uint32_t> n = error_diffused_counts(p, budget, u);
+    ASSERT_EQ(n.size(), p.size());
+    if (!(total > 0)) continue;
+    uint64_t sum = 0;
+    for (size_t i = 0; i < p.size(); ++i) {
+      sum += n[i];
+      const double ideal = double(budget) * p[i] / total;
+      EXPECT_LT(std::abs(double(n[i]) - ideal), 1.0) << "trial " << trial << " light " << i << " of " << p.size();
+      if (p[i] == 0) {
+        EXPECT_EQ(n[i], 0u) << "trial " << trial << " light " << i;
+      }
+    }
+    EXPECT_EQ(sum, budget) << "trial " << trial;
+  }
+  // All zero: nothing; zero budget: nothing.
+  EXPECT_EQ(error_diffused_counts(std::vector<double>{0, 0, 0}, 10, 0.5), (std::vector<uint32_t>{0, 0, 0}));
+  EXPECT_EQ(error_diffused_counts(std::vector<double>{1, 2}, 0, 0.5), (std::vector<uint32_t>{0, 0}));
+}
+
+// Over offsets u = (j + 1/2) / N, j < N, Hermite's identity sum_j floor(x + j / N) = floor(N x) gives
+// mean count_i = (floor(N C_i + 1/2) - floor(N C_{i-1} + 1/2)) / N: within 1/N of the ideal share, and
+// equal to it when the cumulative shares are multiples of 1/N. Deterministic.
+TEST(VplCounts, ErrorDiffusionIsUnbiasedOverTheOffset) {
+  constexpr int N = 4096;
+  std::mt19937_64 rng(77);
+  for (int trial = 0; trial < 60; ++trial) {
+    const std::vector<double> p = random_weights(rng, trial);
+    const double total = std::accumulate(p.begin(), p.end(), 0.0);
+    const uint32_t budget = 1 + uint32_t(rng() % 300);
+    if (!(total > 0)) continue;
+    std::vector<double> mean(p.size(), 0.0);
+    for (int j = 0; j < N; ++j) {
+      const std::vector<uint32_t> n = error_diffused_counts(p, budget, (j + 0.5) / N);
+      for (size_t i = 0; i < p.size(); ++i) mean[i] += double(n[i]) / N;
+    }
+    for (size_t i = 0; i < p.size(); ++i)
+      EXPECT_LE(std::abs(mean[i] - double(budget) * p[i] / total), 1.0 / N + 1e-9) << "trial " << trial << " light " << i;
+  }
+  // Dyadic shares (budget p_i / sum = w_i / 16): the mean is the share exactly.
+  const std::vector<double> w{3, 0, 1, 7, 0.5, 100, 0, 2.5, 13};  // sum 127
+  std::vector<double> p = w;
+  p.push_back(128 - 127);  // sum 128
+  const uint32_t budget = 8;  // shares w_i / 16
+  std::vector<double> mean(p.size(), 0.0);
+  for (int j = 0; j < N; ++j) {
+    const std::vector<uint32_t> n = error_diffused_counts(p, budget, double(j) / N);
+    for (size_t i = 0; i < p.size(); ++i) mean[i] += double(n[i]) / N;
+  }
+  for (size_t i = 0; i < p.size(); ++i) EXPECT_NEAR(mean[i], p[i] / 16, 1e-12) << "light " << i;
+}
+
+// Also with the hysteresis: the previous counts (those of slightly different weights) go in.
+TEST(VplCounts, DitheredSumsToTheBudgetWithinOneOfTheShare) {
+  std::mt19937_64 rng(4242);
+  std::uniform_real_distribution<double> jitter(0.8, 1.25);
+  for (int trial = 0; trial < 6000; ++trial) {
+    const std::vector<double> p = random_weights(rng, trial);
+    const double total = std::accumulate(p.begin(), p.end(), 0.0);
+    const uint32_t budget = trial % 5 == 0 ? uint32_t(rng() % 4) : uint32_t(rng() % 5000);
+    const uint64_t seed = rng();
+    std::vector<uint32_t> previous;
+    if (trial % 2 == 1) {
+      std::vector<double> q = p;
+      for (double& v : q) v *= jitter(rng);
+      previous = dithered_counts(q, budget, seed);
+    }
+    const std::vector<uint32_t> n = dithered_counts(p, budget, seed, previous);
+    ASSERT_EQ(n.size(), p.size());
+    if (!(total > 0)) continue;
+    uint64_t sum = 0;
+    for (size_t i = 0; i < p.size(); ++i) {
+      sum += n[i];
+      const double ideal = double(budget) * p[i] / total;
+      EXPECT_LT(std::abs(double(n[i]) - ideal), 1.0) << "trial " << trial << " light " << i;
+      if (p[i] == 0) {
+        EXPECT_EQ(n[i], 0u) << "trial " << trial << " light " << i;
+      }
+      if (ideal >= 1) {
+        EXPECT_GE(n[i], 1u) << "trial " << trial << " light " << i;
+      }
+    }
+    EXPECT_EQ(sum, budget) << "trial " << trial;
+  }
+}
+
+// The estimator is unbiased when, for every light with p > 0, the expected total weight of the paths
+// started on it is K (the sets): a path of a cluster whose ideal count B P_c is below one weighs
+// K / (B P_c P(l | c)), so the cluster's expected count must be B P_c exactly (docs/IGI.md, "Weights"). Over refinement seeds
+// (fresh counts and paths each), with a budget of 8 paths over 15 lights (most lights below one path).
+// Per light: |mean - K| < 5 standard errors (two-sided false-positive rate 5.7e-7 each; 15 lights x 4
+// cases: about 3e-5).
+void expect_unbiased_weights(VplCounts mode, bool clustered) {
+  const Scene scene = load_scene("builtin:default");
+  const Accel accel(scene);
+  const LightClusters clusters = clustered ? bvh_cut_clusters(scene, 4) : per_light_clusters(scene.lights.size());
+  const std::vector<double> p = light_powers(scene);
+  VplSettings vs;
+  vs.paths = 8;
+  vs.sets = 9;
+  vs.max_depth = 1;  // the paths' first VPLs only
+  vs.seed = 17;
+  vs.counts = mode;
+  constexpr int R = 4096;
+  const size_t L = scene.lights.size();
+  std::vector<double> s(L, 0.0), s2(L, 0.0);
+  for (int r = 1; r <= R; ++r) {
+    vs.refinement = uint32_t(r);
+    const VplFrame f = generate_vpls(scene, accel, clusters, p, vs);
+    std::vector<double> w(L, 0.0);
+    size_t paths = 0;
+    for (const auto& set : f.sets)
+      for (const Vpl& v : set)
+        if (v.on_light()) {
+          w[v.light] += double(v.weight);
+          ++paths;
+        }
+    ASSERT_EQ(paths, vs.paths) << "every path leaves its light's VPL";
+    for (size_t l = 0; l < L; ++l) {
+      s[l] += w[l];
+      s2[l] += w[l] * w[l];
+    }
+  }
+  const double K = vs.sets;
+  for (size_t l = 0; l < L; ++l) {
+    const double mean = s[l] / R, var = std::max(0.0, (s2[l] - R * mean * mean) / (R - 1));
+    const double se = std::sqrt(var / R);
+    EXPECT_NEAR(mean, K, 5 * se + 1e-9 * K)
+        << (mode == VplCounts::Dithered ? "dithered" : "error diffusion") << (clustered ? ", 4 clusters" : "")
+        << ": light " << l << " with ideal share " << vs.paths * p[l] / std::accumulate(p.begin(), p.end(), 0.0)
+        << " paths; expected total weight " << K << ", got " << mean << " +- " << se;
+  }
+}
+
+TEST(VplWeights, UnbiasedWithErrorDiffusion) {
+  expect_unbiased_weights(VplCounts::ErrorDiffusion, false);
+  expect_unbiased_weights(VplCounts::ErrorDiffusion, true);
+}
+
+TEST(VplWeights, UnbiasedWithDitheredCounts) {
+  expect_unbiased_weights(VplCounts::Dithered, false);
+  expect_unbiased_weights(VplCounts::Dithered, true);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// b. Stability: changing one light's probability keeps every other light's first min(n, m) paths.
+
+struct StabilityTally {
+  size_t clusters_compared = 0, count_changed = 0, vpls_compared = 0;
+};
+
+void check_stability(const Scene& scene, const Accel& accel, const LightClusters& clusters, VplCounts mode,
+                     StabilityTally& tally) {
+  const size_t L = scene.lights.size();
+  const std::vector<uint32_t> cluster_of = clusters.cluster_of(L);
+  std::mt19937_64 rng(99);
+  std::uniform_real_distribution<double> u(0.05, 1.0);
+  VplSettings vs;
+  vs.paths = 150;
+  vs.sets = 9;
+  vs.max_depth = 5;
+  vs.seed = 3;
+  vs.counts = mode;
+  for (int base = 0; base < 2; ++base) {
+    std::vector<double> p = base == 0 ? light_powers(scene) : std::vector<double>(L);
+    if (base == 1)
+      for (double& v : p) v = u(rng);
+    const VplFrame a = generate_vpls(scene, accel, clusters, p, vs);
+    const auto ia = index_vpls(a);
+    const double total_a = std::accumulate(p.begin(), p.end(), 0.0);
+    for (uint32_t j : {0u, 7u, 13u})
+      for (double factor : {0.25, 2.0, 6.0, 0.0})
+        for (bool renormalise : {false, true}) {
+          std::vector<double> q = p;
+          q[j] *= factor;
+          if (renormalise) {
+            const double t = std::accumulate(q.begin(), q.end(), 0.0);
+            for (double& v : q) v /= t;
+          }
+          const double total_b = std::accumulate(q.begin(), q.end(), 0.0);
+          const VplFrame b = generate_vpls(scene, accel, clusters, q, vs);
+          const auto ib = index_vpls(b);
+          const std::string what = "light " + std::to_string(j) + " x " + std::to_string(factor) +
+                                   (renormalise ? " renormalised" : "") + ", base " + std::to_string(base);
+          for (uint32_t c = 0; c < clusters.size(); ++c) {
+            if (c == cluster_of[j]) continue;
+            const uint32_t n = a.cluster_paths[c], m = b.cluster_paths[c];
+            ++tally.clusters_compared;
+            if (n != m) ++tally.count_changed;
+            // The first min(n, m) paths: the same VPLs (same generations, same fields, same set)
+            for (const auto& [key, pa] : ia) {
+              const auto [kc, kp, kg] = key;
+              if (kc != c) continue;
+              const auto it = ib.find(key);
+              if (kp >= std::min(n, m)) {
+                if (n == m) {
+                  EXPECT_TRUE(it == ib.end()) << what << ": VPL past the count";
+                }
+                continue;
+              }
+              ASSERT_TRUE(it != ib.end()) << what << ": cluster " << c << " path " << kp << " generation " << kg << " lost";
+              EXPECT_TRUE(same_vpl(*pa.vpl, *it->second.vpl))
+                  << what << ": cluster " << c << " path " << kp << " generation " << kg;
+              EXPECT_EQ(pa.set, it->second.set) << what << ": cluster " << c << " path " << kp << " moved set";
+              ++tally.vpls_compared;
+              // Unchanged count: the weight too (it follows the count and, below one path, the share)
+              if (n == m) {
+                double ideal_a = 0, ideal_b = 0;
+                for (uint32_t l : clusters.cluster(c)) {
+                  ideal_a += vs.paths * p[l] / total_a;
+                  ideal_b += vs.paths * q[l] / total_b;
+                }
+                if (ideal_a >= 1.001 && ideal_b >= 1.001) {
+                  EXPECT_NEAR(pa.vpl->weight, it->second.vpl->weight, 1e-5f * pa.vpl->weight)
+                      << what << ": cluster " << c << " path " << kp;
+                }
+              }
+            }
+            for (const auto& [key, pb] : ib) {
+              const auto [kc, kp, kg] = key;
+              if (kc == c && kp < std::min(n, m)) {
+                EXPECT_TRUE(ia.count(key)) << what << ": cluster " << c << " path " << kp << " gained generation " << kg;
+              }
+            }
+          }
+        }
+  }
+}
+
+TEST(VplStability, OtherLightsKeepTheirPaths) {
+  const Scene scene = load_scene("builtin:default");
+  const Accel accel(scene);
+  StabilityTally t;
+  check_stability(scene, accel, per_light_clusters(scene.lights.size()), VplCounts::Dithered, t);
+  check_stability(scene, accel, per_light_clusters(scene.lights.size()), VplCounts::ErrorDiffusion, t);
+  // The test must have seen counts change (error diffusion shifts them after the changed light) and
+  // many VPLs compared.
+  EXPECT_GT(t.count_changed, 20u);
+  EXPECT_GT(t.vpls_compared, 10000u);
+}
+
+TEST(VplStability, OtherClustersKeepTheirPaths) {
+  const Scene scene = load_scene("builtin:default");
+  const Accel accel(scene);
+  const LightClusters clusters = bvh_cut_clusters(scene, 4);
+  ASSERT_GE(clusters.size(), 3u);
+  StabilityTally t;
+  check_stability(scene, accel, clusters, VplCounts::Dithered, t);
+  check_stability(scene, accel, clusters, VplCounts::ErrorDiffusion, t);
+  EXPECT_GT(t.count_changed, 5u);
+  EXPECT_GT(t.vpls_compared, 5000u);
+}
+
+// Per-light seeds: the same distribution gives the same VPLs; a different seed or refinement index
+// gives different ones (the comparisons above can fail).
+TEST(VplStability, SeedAndRefinementChangeThePaths) {
+  const Scene scene = load_scene("builtin:default");
+  const Accel accel(scene);
+  const LightClusters clusters = per_light_clusters(scene.lights.size());
+  const std::vector<double> p = light_powers(scene);
+  VplSettings vs;
+  vs.paths = 64;
+  const VplFrame a = generate_vpls(scene, accel, clusters, p, vs);
+  const VplFrame a2 = generate_vpls(scene, accel, clusters, p, vs);
+  const auto ia = index_vpls(a), ia2 = index_vpls(a2);
+  ASSERT_EQ(ia.size(), ia2.size());
+  for (const auto& [key, v] : ia) {
+    ASSERT_TRUE(ia2.count(key));
+    EXPECT_TRUE(same_vpl(*v.vpl, *ia2.at(key).vpl));
+  }
+  for (int change = 0; change < 2; ++change) {
+    VplSettings vb = vs;
+    if (change == 0) vb.seed = 1;
+    else vb.refinement = 1;
+    const auto ib = index_vpls(generate_vpls(scene, accel, clusters, p, vb));
+    size_t same = 0, compared = 0;
+    for (const auto& [key, v] : ia)
+      if (ib.count(key) && std::get<2>(key) == 0) {
+        ++compared;
+        same += same_bits(v.vpl->p, ib.at(key).vpl->p) ? 1 : 0;
+      }
+    EXPECT_GT(compared, 20u);
+    // Point and spot lights put every first VPL on the light itself: compare the bounced ones instead
+    size_t moved = 0;
+    for (const auto& [key, v] : ia)
+      if (ib.count(key) && std::get<2>(key) >= 1) moved += same_bits(v.vpl->p, ib.at(key).vpl->p) ? 0 : 1;
+    EXPECT_GT(moved, 20u) << (change == 0 ? "seed" : "refinement") << " did not change the paths";
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------
+// c. One frame of latency: frame k's VPLs come from the PDF left by frame k - 1.
+
+TEST(IgiLatency, FrameVplsComeFromThePreviousFramesEstimate) {
+  Scene scene = load_scene("builtin:default");
+  RenderOptions o = small_igi_options(64, 48);
+  o.igi.vpl_paths = 256;          // enough paths for the counts to follow the PDF
+  o.igi.estimate_fraction = 0.25;
+  o.igi.alpha = 0.3;              // the running average for frames 0-2, then alpha
+  FrameRenderer fr(scene, o);
+  const CameraDesc& pose = camera(scene, "doorway");
+  const LightClusters clusters = per_light_clusters(scene.lights.size());
+  const VplSettings vs = frame_vpl_settings(o);
+  const size_t L = scene.lights.size();
+
+  // The initial PDF: half power, half uniform
+  {
+    const std::vector<double> pw = light_powers(scene);
+    const double tp = std::accumulate(pw.begin(), pw.end(), 0.0);
+    const auto P = fr.light_pdf();
+    ASSERT_EQ(P.size(), L);
+    for (size_t i = 0; i < L; ++i) EXPECT_NEAR(P[i], 0.5 * pw[i] / tp + 0.5 / double(L), 1e-6) << "light " << i;
+  }
+
+  std::vector<double> prev_before;
+  size_t stale_would_differ = 0;
+  for (int k = 0; k < 6; ++k) {
+    const std::vector<double> before(fr.light_pdf().begin(), fr.light_pdf().end());
+    const std::vector<double> dist = fr.vpl_distribution();
+    EXPECT_EQ(fr.vpl_distribution(), dist) << "asking for the distribution must not change it";
+    EXPECT_TRUE(std::equal(before.begin(), before.end(), fr.light_pdf().begin()));
+    if (k >= 1) {
+      EXPECT_NE(before, prev_before) << "frame " << k - 1 << " did not update the PDF";
+    }
+    EXPECT_NEAR(std::accumulate(dist.begin(), dist.end(), 0.0), 1.0, 1e-9);
+
+    // The counts' hysteresis: the previous frame's counts (the same seeds) go in
+    const std::vector<uint32_t> previous = fr.last_vpls().cluster_paths;
+    VplSettings vk = vs;
+    if (k >= 1) vk.previous_counts = previous;
+
+    fr.render_frame(pose);
+
+    const VplFrame expected = generate_vpls(scene, fr.accel(), clusters, dist, vk);
+    const VplFrame& got = fr.last_vpls();
+    EXPECT_EQ(got.cluster_paths, expected.cluster_paths) << "frame " << k;
+    EXPECT_EQ(got.light_paths, expected.light_paths) << "frame " << k;
+    ASSERT_EQ(got.sets.size(), expected.sets.size());
+    for (size_t s = 0; s < got.sets.size(); ++s) {
+      ASSERT_EQ(got.sets[s].size(), expected.sets[s].size()) << "frame " << k << " set " << s;
+      for (size_t i = 0; i < got.sets[s].size(); ++i) {
+        EXPECT_TRUE(same_bits(got.sets[s][i].p, expected.sets[s][i].p)) << "frame " << k << " set " << s << " VPL " << i;
+        EXPECT_TRUE(same_bits(got.sets[s][i].weight, expected.sets[s][i].weight)) << "frame " << k << " set " << s;
+      }
+    }
+
+    // The update after the frame: P = a P_est + (1 - a) P_before with a = max(alpha, 1 / (k + 1)) for
+    // the k-th estimate folded in (every frame here credits something: k is the frame index)
+    const FrameEstimate& est = fr.last_estimate();
+    ASSERT_EQ(est.sum.size(), L);
+    EXPECT_GT(est.paths, 0u);
+    const int64_t total = est.total();
+    ASSERT_GT(total, 0) << "frame " << k << " credited nothing";
+    const auto after = fr.light_pdf();
+    const double a = std::max(o.igi.alpha, 1.0 / double(k + 1));
+    for (size_t i = 0; i < L; ++i)
+      EXPECT_NEAR(after[i], a * (double(est.sum[i]) / double(total)) + (1 - a) * before[i], 1e-15)
+          << "frame " << k << " light " << i;
+    EXPECT_NEAR(fr.stats().pdf_change, total_variation(after, before), 1e-12);
+
+    // Discrimination: VPLs placed from the PDF after this frame would differ (in some frame)
+    VplSettings vn = vs;
+    vn.previous_counts = got.cluster_paths;
+    const VplFrame next = generate_vpls(scene, fr.accel(), clusters, fr.vpl_distribution(), vn);
+    if (next.cluster_paths != got.cluster_paths) ++stale_would_differ;
+    prev_before = before;
+  }
+  EXPECT_GE(stale_would_differ, 2u) << "the PDF barely moved: the test cannot tell the latency apart";
+}
+
+// ---------------------------------------------------------------------------------------------------
+// d. The discontinuity filter on hand-made G-buffers
+
+GBuffer uniform_gbuffer(int w, int h) {
+  GBuffer g;
+  g.resize(w, h);
+  for (size_t i = 0; i < g.depth.size(); ++i) {
+    g.depth[i] = 2.0f;
+    g.normal[i] = Vec3f(0, 0, 1);
+    g.material[i] = 0;
+    g.albedo[i] = Vec3f(1.0f);
+    g.irradiance[i] = Vec3f(1.0f);
+    g.emission[i] = Vec3f(0.0f);
+  }
+  return g;
+}
+
+Image filtered(const GBuffer& g, int n) {
+  Image out(g.width, g.height, Vec3f(-1.0f));
+  FilterSettings fs;
+  fs.n = n;
+  discontinuity_filter(g, fs, 0, g.height, out);
+  return out;
+}
+
+constexpr int kW = 10, kH = 7;
+
+// Left half (x < 5) one way, right half the other; expects every pixel to keep its own side's value.
+void expect_halves(const Image& out, const Vec3f& left, const Vec3f& right, const char* what) {
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      const Vec3f want = x < kW / 2 ? left : right;
+      EXPECT_TRUE(same_bits(out.at(x, y), want))
+          << what << ": pixel (" << x << ", " << y << ") = " << out.at(x, y).x << ", want " << want.x;
+    }
+}
+
+TEST(IgiFilter, DepthEdgeIsKept) {
+  GBuffer g = uniform_gbuffer(kW, kH);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      g.depth[g.index(x, y)] = x < kW / 2 ? 1.0f : 5.0f;
+      g.irradiance[g.index(x, y)] = Vec3f(x < kW / 2 ? 1.0f : 9.0f);
+    }
+  expect_halves(filtered(g, 3), Vec3f(1.0f), Vec3f(9.0f), "depth edge, 3x3");
+  expect_halves(filtered(g, 5), Vec3f(1.0f), Vec3f(9.0f), "depth edge, 5x5");
+  // Within the depth tolerance the same layout blurs across the edge (the filter does average)
+  for (int y = 0; y < kH; ++y)
+    for (int x = kW / 2; x < kW; ++x) g.depth[g.index(x, y)] = 1.01f;
+  const Image blurred = filtered(g, 3);
+  EXPECT_FLOAT_EQ(blurred.at(kW / 2 - 1, 3).x, (6 * 1.0f + 3 * 9.0f) / 9);
+  EXPECT_FLOAT_EQ(blurred.at(kW / 2, 3).x, (3 * 1.0f + 6 * 9.0f) / 9);
+}
+
+TEST(IgiFilter, TextureEdgeIsKept) {
+  // Same surface, uniform demodulated irradiance, albedo 0.2 | 0.8: the filter averages the irradiance
+  // only, so the texture stays sharp.
+  GBuffer g = uniform_gbuffer(kW, kH);
+  const float E = 1.5f;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      g.albedo[g.index(x, y)] = Vec3f(x < kW / 2 ? 0.2f : 0.8f);
+      g.irradiance[g.index(x, y)] = Vec3f(E);
+    }
+  expect_halves(filtered(g, 3), Vec3f(0.2f) * Vec3f(E), Vec3f(0.8f) * Vec3f(E), "texture edge");
+}
+
+TEST(IgiFilter, MaterialAndNormalEdgesAreKept) {
+  GBuffer g = uniform_gbuffer(kW, kH);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      g.material[g.index(x, y)] = x < kW / 2 ? 3u : 4u;
+      g.irradiance[g.index(x, y)] = Vec3f(x < kW / 2 ? 1.0f : 9.0f);
+    }
+  expect_halves(filtered(g, 3), Vec3f(1.0f), Vec3f(9.0f), "material edge");
+  g = uniform_gbuffer(kW, kH);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      g.normal[g.index(x, y)] = x < kW / 2 ? Vec3f(0, 0, 1) : normalize(Vec3f(1, 0, 1));  // 45 degrees apart
+      g.irradiance[g.index(x, y)] = Vec3f(x < kW / 2 ? 1.0f : 9.0f);
+    }
+  expect_halves(filtered(g, 3), Vec3f(1.0f), Vec3f(9.0f), "normal edge");
+}
+
+TEST(IgiFilter, UniformSurfaceIsTheWindowMean) {
+  GBuffer g = uniform_gbuffer(kW, kH);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) g.irradiance[g.index(x, y)] = Vec3f((x + y) % 2 == 0 ? 1.0f : 3.0f, 2.0f, 0.0f);
+  for (int n : {3, 5}) {
+    const Image out = filtered(g, n);
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x) {
+        double s = 0;
+        int count = 0;
+        for (int yy = std::max(0, y - n / 2); yy <= std::min(kH - 1, y + n / 2); ++yy)
+          for (int xx = std::max(0, x - n / 2); xx <= std::min(kW - 1, x + n / 2); ++xx) {
+            s += (xx + yy) % 2 == 0 ? 1.0 : 3.0;
+            ++count;
+          }
+        EXPECT_FLOAT_EQ(out.at(x, y).x, float(s / count)) << n << "x" << n << " pixel (" << x << ", " << y << ")";
+        EXPECT_FLOAT_EQ(out.at(x, y).y, 2.0f);
+        EXPECT_EQ(out.at(x, y).z, 0.0f);
+      }
+    if (n == 3) {
+      EXPECT_FLOAT_EQ(out.at(4, 3).x, (5 * 3.0f + 4 * 1.0f) / 9);  // interior: the full 3x3 window
+    }
+  }
+  // n = 1: no averaging
+  const Image one = filtered(g, 1);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) EXPECT_TRUE(same_bits(one.at(x, y), g.irradiance[g.index(x, y)]));
+}
+
+TEST(IgiFilter, EmissionIsUnfilteredAndEmptyPixelsAreSkipped) {
+  GBuffer g = uniform_gbuffer(kW, kH);
+  // A pixel with no shading point (the sky) holding a huge irradiance that must not leak, and one
+  // seeing an emitter.
+  const size_t sky = g.index(3, 3);
+  g.material[sky] = kInvalidId;
+  g.depth[sky] = kInfinity;
+  g.irradiance[sky] = Vec3f(1000.0f);
+  g.emission[sky] = Vec3f(0.5f);
+  g.emission[g.index(6, 3)] = Vec3f(4.0f);
+  const Image out = filtered(g, 3);
+  EXPECT_TRUE(same_bits(out.at(3, 3), Vec3f(0.5f)));
+  EXPECT_TRUE(same_bits(out.at(6, 3), Vec3f(5.0f)));
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x)
+      if (!(x == 3 && y == 3) && !(x == 6 && y == 3)) {
+        EXPECT_TRUE(same_bits(out.at(x, y), Vec3f(1.0f))) << x << ", " << y;
+      }
+  // Rows filtered in separate calls give the same image.
+  Image parts(kW, kH, Vec3f(-1.0f));
+  FilterSettings fs;
+  for (int y0 = 0; y0 < kH; y0 += 2) discontinuity_filter(g, fs, y0, std::min(kH, y0 + 2), parts);
+  EXPECT_EQ(differing_pixels(parts, out), 0u);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// e. Refinement frames converge to the path tracer (no clamp: IGI is then unbiased)
+
+// Per-block means of an image (B x B blocks; the image size a multiple of B).
+std::vector<double> block_means(const Image& img, int B) {
+  const int bw = img.width / B, bh = img.height / B;
+  std::vector<double> m(size_t(bw * bh), 0.0);
+  for (int y = 0; y < bh * B; ++y)
+    for (int x = 0; x < bw * B; ++x) m[size_t((y / B) * bw + x / B)] += double(average(img.at(x, y)));
+  for (double& v : m) v /= double(B * B);
+  return m;
+}
+
+struct BlockStats {
+  std::vector<double> mean, var_of_mean;  // per block, then the whole image last
+};
+
+// R refinement frames (frame_image: each on its own, with fresh VPLs and camera jitter) at a fixed
+// pose: the mean over frames of each block and of the whole image, and the variance of that mean from
+// the spread between frames. The first `keep` frames are returned too.
+BlockStats igi_frames(FrameRenderer& fr, const CameraDesc& pose, int R, int B, std::vector<Image>* kept, int keep) {
+  std::vector<double> s, s2;
+  for (int r = 0; r < R; ++r) {
+    fr.render_frame(pose);
+    EXPECT_EQ(fr.stats().accumulated, uint32_t(r + 1)) << "refinement restarted";
+    const Image& f = fr.frame_image();
+    if (kept && r < keep) kept->push_back(f);
+    std::vector<double> m = block_means(f, B);
+    m.push_back(image_mean(f));
+    if (s.empty()) s.assign(m.size(), 0.0), s2.assign(m.size(), 0.0);
+    for (size_t b = 0; b < m.size(); ++b) {
+      s[b] += m[b];
+      s2[b] += m[b] * m[b];
+    }
+  }
+  BlockStats st;
+  for (size_t b = 0; b < s.size(); ++b) {
+    const double mean = s[b] / R;
+    st.mean.push_back(mean);
+    st.var_of_mean.push_back(std::max(0.0, (s2[b] - R * mean * mean) / (R - 1)) / R);
+  }
+  return st;
+}
+
+// The path tracer's block means with the variance of each (pixels are independent; the variance of a
+// pixel's RGB average is bounded by the average of its channel variances, which makes the test
+// slightly conservative).
+BlockStats path_tracer_blocks(const Scene& scene, const RenderOptions& igi_options, int spp, int B) {
+  RenderOptions o = igi_options;
+  o.integrator = "path";
+  o.light_sampler = "power";
+  o.spp = spp;
+  o.seed = 1234;
+  const RenderResult r = render(scene, o);
+  const Image mean = r.film.image(), var = r.film.variance_of_mean();
+  BlockStats st;
+  st.mean = block_means(mean, B);
+  st.mean.push_back(image_mean(mean));
+  std::vector<double> v = block_means(var, B);
+  for (double& x : v) x /= double(B * B);
+  v.push_back(image_mean(var) / double(var.pixels.size()));
+  st.var_of_mean = v;
+  return st;
+}
+
+RenderOptions unbiased_igi_options(int w, int h) {
+  RenderOptions o = small_igi_options(w, h);
+  o.igi.clamp_distance = 0;
+  o.igi.interleave = 1;
+  o.igi.filter = false;
+  o.igi.vpl_pdf = "power";
+  o.igi.vpl_paths = 512;
+  o.igi.refine = true;
+  o.max_depth = 5;
+  return o;
+}
+
+// z = (IGI - PT) / sqrt(var_IGI + var_PT) per block and for the whole image, |z| < 6 each. The IGI
+// variance comes from R >= 32 frames, so z follows roughly Student's t with R - 1 >= 31 degrees of
+// freedom: a two-sided probability of at most 1.4e-6 per comparison, below 1e-4 for the 49 of an image
+// (Bonferroni). Unclamped VPL contributions are heavy-tailed, which skews z (most runs miss the rare
+// bright spots and come out slightly low); measured over 34 seeds while writing these tests: largest
+// block |z| 4.0, largest image |z| 3.8.
+void expect_matches(const BlockStats& igi, const BlockStats& pt, const char* what) {
+  ASSERT_EQ(igi.mean.size(), pt.mean.size());
+  const size_t nb = igi.mean.size() - 1;
+  for (size_t b = 0; b <= nb; ++b) {
+    const double z = (igi.mean[b] - pt.mean[b]) / std::sqrt(igi.var_of_mean[b] + pt.var_of_mean[b]);
+    EXPECT_LT(std::abs(z), 6.0)
+        << what << (b == nb ? ": whole image" : ": block ") << (b == nb ? "" : std::to_string(b)) << ": IGI "
+        << igi.mean[b] << " +- " << std::sqrt(igi.var_of_mean[b]) << ", path tracer " << pt.mean[b] << " +- "
+        << std::sqrt(pt.var_of_mean[b]);
+  }
+}
+
+// builtin:default has a glossy and a mirror material: IGI leaves no VPL on a mirror and shades no
+// caustics through it, which the path tracer does; made diffuse, the building is a fair comparison.
+Scene diffuse_building() {
+  Scene s = load_scene("builtin:default");
+  for (Material& m : s.materials) m.type = MaterialType::Diffuse;
+  return s;
+}
+
+// The path tracer's reference of the diffuse building from the corridor, 1024 spp (rendered once per
+// process and resolution).
+const BlockStats& diffuse_building_reference(const Scene& scene, const RenderOptions& o, int B) {
+  static std::map<std::pair<int, int>, BlockStats> cache;
+  const auto key = std::pair{o.width, o.height};
+  if (!cache.count(key)) cache[key] = path_tracer_blocks(scene, o, 1024, B);
+  return cache.at(key);
+}
+
+TEST(IgiConvergesToPathTracer, DiffuseBuilding) {
+  Scene scene = diffuse_building();
+  const int W = 64, H = 48, B = 8, R = 32;
+  RenderOptions o = unbiased_igi_options(W, H);
+  o.camera = "corridor";
+  const CameraDesc& pose = camera(scene, o.camera);
+  const BlockStats& pt = diffuse_building_reference(scene, o, B);
+  std::vector<Image> unclamped;
+  BlockStats igi;
+  {
+    FrameRenderer fr(scene, o);
+    igi = igi_frames(fr, pose, R, B, &unclamped, 4);
+    EXPECT_EQ(fr.last_vpls().cluster_paths.size(), scene.lights.size());
+  }
+  EXPECT_GT(pt.mean.back(), 0.05) << "the view should be lit";
+  expect_matches(igi, pt, "diffuse building, corridor");
+
+  // The default clamp only ever lowers a VPL's contribution: with the same VPLs and jitter, every pixel
+  // of every frame is at most its unclamped value (float rounding is monotone), and some are lower.
+  RenderOptions oc = o;
+  oc.igi.clamp_distance = RenderOptions().igi.clamp_distance;
+  ASSERT_GT(oc.igi.clamp_distance, 0.0f);
+  FrameRenderer fc(scene, oc);
+  size_t above = 0, below = 0;
+  double mean_c = 0, mean_u = 0;
+  for (size_t r = 0; r < unclamped.size(); ++r) {
+    fc.render_frame(pose);
+    const Image& c = fc.frame_image();
+    for (size_t i = 0; i < c.pixels.size(); ++i)
+      for (int ch = 0; ch < 3; ++ch) {
+        above += c.pixels[i][ch] > unclamped[r].pixels[i][ch] ? 1 : 0;
+        below += c.pixels[i][ch] < unclamped[r].pixels[i][ch] ? 1 : 0;
+      }
+    mean_c += image_mean(c);
+    mean_u += image_mean(unclamped[r]);
+  }
+  EXPECT_EQ(above, 0u);
+  EXPECT_GT(below, 0u) << "the clamp changed nothing";
+  EXPECT_LE(mean_c, mean_u);
+}
+
+// Eight paths per frame over 15 lights: most lights have an ideal count below one and a weight of
+// K / (B p_l), which is unbiased only if their expected count is B p_l; the refinement average of
+// R = 2048 such frames must still converge to the path tracer (thresholds and rates as above; z is
+// about normal here: 16 seeds gave image |z| <= 2.1 and block |z| <= 3.6 while writing it).
+void expect_few_paths_converge(const char* counts) {
+  Scene scene = diffuse_building();
+  const int W = 32, H = 24, B = 8, R = 2048;
+  RenderOptions o = unbiased_igi_options(W, H);
+  o.camera = "corridor";
+  o.igi.vpl_paths = 8;
+  o.igi.vpl_counts = counts;
+  const BlockStats& pt = diffuse_building_reference(scene, o, B);
+  FrameRenderer fr(scene, o);
+  const BlockStats igi = igi_frames(fr, camera(scene, o.camera), R, B, nullptr, 0);
+  expect_matches(igi, pt, counts);
+}
+
+TEST(IgiConvergesToPathTracer, FewPathsPerFrameWithErrorDiffusion) { expect_few_paths_converge("diffusion"); }
+TEST(IgiConvergesToPathTracer, FewPathsPerFrameWithDitheredCounts) { expect_few_paths_converge("dither"); }
+
+// The furnace: every surface an area light of radiance 1 and albedo 1/2, so the answer is known:
+// sum_{k=0}^{5} 2^-k at max depth 5 (and 1.5 at max depth 1), the same in every pixel.
+TEST(IgiConvergesToPathTracer, Furnace) {
+  Scene scene = load_scene("builtin:furnace");
+  const int W = 32, H = 32, B = 8, R = 64;
+  for (int depth : {1, 5}) {
+    RenderOptions o = unbiased_igi_options(W, H);
+    o.max_depth = depth;
+    o.igi.vpl_paths = 256;
+    FrameRenderer fr(scene, o);
+    BlockStats igi = igi_frames(fr, scene.cameras[0], R, B, nullptr, 0);
+    double expected = 0;
+    for (int k = 0; k <= depth; ++k) expected += std::pow(0.5, k);
+    BlockStats exact;
+    exact.mean.assign(igi.mean.size(), expected);
+    exact.var_of_mean.assign(igi.mean.size(), 0.0);
+    expect_matches(igi, exact, depth == 1 ? "furnace, max depth 1" : "furnace, max depth 5");
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------
+// f. Determinism
+
+TEST(IgiDeterminism, ThreadsAndTileSizesGiveIdenticalFrames) {
+  struct Run {
+    std::vector<Image> frames;
+    std::vector<std::vector<double>> pdfs;
+  };
+  auto run = [](int threads, int tile, uint64_t seed) {
+    Scene scene = load_scene("builtin:default");
+    RenderOptions o = small_igi_options(70, 46);  // not a multiple of the tiles or of the 3x3 sets
+    o.tile_size = tile;
+    o.seed = seed;
+    o.igi.estimate_fraction = 0.25;
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    FrameRenderer fr(scene, o);
+    Run r;
+    for (int f = 0; f < 3; ++f) {
+      r.frames.push_back(fr.render_frame(camera(scene, "doorway")));
+      r.pdfs.emplace_back(fr.light_pdf().begin(), fr.light_pdf().end());
+    }
+    return r;
+  };
+  const Run ref = run(1, 8, 5);
+  ASSERT_NE(ref.pdfs[0], ref.pdfs[2]) << "the estimate should move the PDF";
+  for (auto [threads, tile] : {std::pair{2, 8}, std::pair{1, 16}, std::pair{2, 16}, std::pair{2, 32}, std::pair{1, 32}}) {
+    const Run r = run(threads, tile, 5);
+    for (size_t f = 0; f < ref.frames.size(); ++f) {
+      EXPECT_EQ(differing_pixels(r.frames[f], ref.frames[f]), 0u) << threads << " threads, tile " << tile << ", frame " << f;
+      EXPECT_EQ(r.pdfs[f], ref.pdfs[f]) << threads << " threads, tile " << tile << ", frame " << f;
+    }
+  }
+  // Another seed: another image (the comparison can fail)
+  const Run other = run(2, 16, 6);
+  EXPECT_GT(differing_pixels(other.frames[2], ref.frames[2]), ref.frames[2].pixels.size() / 4);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// g. Scene edits between frames
+
+TEST(IgiSceneEdits, LightOffAndOnAgain) {
+  Scene scene = load_scene("builtin:default");
+  RenderOptions o = small_igi_options(64, 48);
+  o.igi.vpl_paths = 64;
+  o.igi.estimate_fraction = 1;  // a settled estimate by frame 2: the light with most paths matters to the view
+  o.igi.alpha = 0.5;
+  FrameRenderer fr(scene, o);
+  const CameraDesc& pose = camera(scene, "doorway");
+  for (int f = 0; f < 3; ++f) fr.render_frame(pose);
+  const std::vector<uint32_t> paths = fr.last_vpls().light_paths;
+  const uint32_t L = uint32_t(std::max_element(paths.begin(), paths.end()) - paths.begin());
+  const double mean_on = image_mean(fr.render_frame(pose));
+  EXPECT_GT(fr.last_vpls().light_paths[L], 0u);
+
+  fr.set_light_enabled(L, false);
+  EXPECT_FALSE(fr.light_enabled(L));
+  const double mean_off = image_mean(fr.render_frame(pose));
+  EXPECT_EQ(fr.last_vpls().light_paths[L], 0u) << "light " << L << " is off";
+  EXPECT_LT(mean_off, 0.9 * mean_on) << "switching off light " << L << " (" << paths[L] << " paths) barely changed the image";
+  const double mean_off2 = image_mean(fr.render_frame(pose));
+  EXPECT_EQ(fr.last_vpls().light_paths[L], 0u);
+  EXPECT_LT(mean_off2, 0.9 * mean_on);
+
+  fr.set_light_enabled(L, true);
+  EXPECT_TRUE(fr.light_enabled(L));
+  uint32_t back = 0;
+  double mean_back = 0;
+  for (int f = 0; f < 2 && back == 0; ++f) {
+    mean_back = image_mean(fr.render_frame(pose));
+    back = fr.last_vpls().light_paths[L];
+  }
+  EXPECT_GT(back, 0u) << "light " << L << " got no paths after it was switched back on";
+  EXPECT_GT(mean_back, mean_off2);
+}
+
+// With the power distribution the frames at a still pose do not change; an edit shows in the next frame,
+// and undoing it gives the original frame back.
+TEST(IgiSceneEdits, MaterialColourAndLightsWithStableFrames) {
+  Scene scene = load_scene("builtin:default");
+  RenderOptions o = small_igi_options(64, 48);
+  o.igi.vpl_pdf = "power";
+  FrameRenderer fr(scene, o);
+  const CameraDesc& pose = camera(scene, "corridor");
+  const Image first = fr.render_frame(pose);
+  EXPECT_EQ(differing_pixels(fr.render_frame(pose), first), 0u) << "still pose, power PDF: the same frame";
+
+  uint32_t wall = kInvalidId;
+  for (size_t m = 0; m < scene.materials.size(); ++m)
+    if (scene.materials[m].name == "wall") wall = uint32_t(m);
+  ASSERT_NE(wall, kInvalidId);
+  const Vec3f original = scene.materials[wall].base_color;
+  fr.set_material_color(wall, Vec3f(0.9f, 0.2f, 0.2f));
+  const Image red = fr.render_frame(pose);
+  EXPECT_GT(differing_pixels(red, first), first.pixels.size() / 2);
+  double r = 0, g = 0;
+  for (size_t i = 0; i < red.pixels.size(); ++i) {
+    r += double(red.pixels[i].x) - double(first.pixels[i].x);
+    g += double(red.pixels[i].y) - double(first.pixels[i].y);
+  }
+  EXPECT_GT(r, 0.0) << "walls 0.9 red (from 0.6): redder";
+  EXPECT_LT(g, 0.0) << "walls 0.2 green (from 0.6): less green";
+  fr.set_material_color(wall, original);
+  EXPECT_EQ(differing_pixels(fr.render_frame(pose), first), 0u) << "colour restored";
+
+  // A light off and on again (the power PDF: only the counts' hysteresis remembers the edit): the
+  // corridor's point light nearest the camera (the most powerful light is sealed in the storage room)
+  uint32_t L = kInvalidId;
+  float nearest = kInfinity;
+  for (uint32_t l = 0; l < scene.lights.size(); ++l)
+    if (const auto* pl = std::get_if<PointLight>(&scene.lights[l]); pl && length(pl->position - pose.eye) < nearest) {
+      nearest = length(pl->position - pose.eye);
+      L = l;
+    }
+  ASSERT_NE(L, kInvalidId);
+  const std::vector<uint32_t> paths = fr.last_vpls().light_paths;
+  ASSERT_GT(paths[L], 0u);
+  fr.set_light_enabled(L, false);
+  const double off = image_mean(fr.render_frame(pose));
+  EXPECT_EQ(fr.last_vpls().light_paths[L], 0u);
+  EXPECT_LT(off, 0.9 * image_mean(first));
+  fr.set_light_enabled(L, true);
+  const double on = image_mean(fr.render_frame(pose));
+  EXPECT_GE(fr.last_vpls().light_paths[L] + 1, paths[L]) << "light " << L << " back on";
+  EXPECT_NEAR(on, image_mean(first), 0.05 * image_mean(first));
+}
+
+// ---------------------------------------------------------------------------------------------------
+// h. Clusters
+
+TEST(IgiClusters, PathsStayInsideTheirClusters) {
+  Scene scene = load_scene("builtin:default");
+  for (uint32_t count : {1u, 4u, 6u, 100u}) {
+    const LightClusters clusters = bvh_cut_clusters(scene, count);
+    // A partition of the lights
+    std::vector<int> seen(scene.lights.size(), 0);
+    for (uint32_t l : clusters.lights) ++seen[l];
+    for (size_t l = 0; l < seen.size(); ++l) EXPECT_EQ(seen[l], 1) << "light " << l << " with " << count << " clusters";
+    EXPECT_EQ(clusters.size(), std::min<size_t>(count, scene.lights.size())) << count;
+
+    RenderOptions o = small_igi_options(32, 24);
+    o.igi.clusters = count;
+    o.igi.vpl_paths = 40;
+    FrameRenderer fr(scene, o);
+    const std::vector<uint32_t> cluster_of = clusters.cluster_of(scene.lights.size());
+    for (int f = 0; f < 3; ++f) {
+      fr.render_frame(camera(scene, "doorway"));
+      const VplFrame& v = fr.last_vpls();
+      ASSERT_EQ(v.cluster_paths.size(), clusters.size());
+      ASSERT_EQ(v.path_lights.size(), clusters.size());
+      EXPECT_EQ(std::accumulate(v.cluster_paths.begin(), v.cluster_paths.end(), 0u), o.igi.vpl_paths);
+      EXPECT_EQ(std::accumulate(v.light_paths.begin(), v.light_paths.end(), 0u), o.igi.vpl_paths);
+      std::vector<uint32_t> per_light(scene.lights.size(), 0);
+      for (uint32_t c = 0; c < clusters.size(); ++c) {
+        EXPECT_EQ(v.path_lights[c].size(), v.cluster_paths[c]) << "cluster " << c;
+        for (uint32_t l : v.path_lights[c]) {
+          EXPECT_EQ(cluster_of[l], c) << "a path of cluster " << c << " started on light " << l;
+          ++per_light[l];
+        }
+      }
+      EXPECT_EQ(per_light, v.light_paths);
+      for (const auto& set : v.sets)
+        for (const Vpl& vpl : set) {
+          EXPECT_EQ(cluster_of[vpl.light], vpl.cluster);
+          EXPECT_LT(vpl.path, v.cluster_paths[vpl.cluster]);
+        }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace candela
