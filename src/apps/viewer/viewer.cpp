@@ -24,6 +24,7 @@
 #include "apps/candela/view_state.h"
 #include "apps/candela/walk.h"
 #include "core/error.h"
+#include "core/files.h"
 #include "core/fpmode.h"
 #include "film/film.h"
 #include "film/image.h"
@@ -50,6 +51,7 @@ CLI::App* add_view_command(CLI::App& app, ViewArgs& a) {
       ->capture_default_str();
   view->add_option("--exposure", a.exposure, "Exposure in stops")->capture_default_str();
   view->add_option("--screenshot-dir", a.screenshot_dir, "Directory for screenshots (K or F12)")->capture_default_str();
+  view->add_option("--log", a.log, "At exit, write display and render frame times and input latencies (.json)");
   view->add_flag_callback("--no-panel", [&a] { a.panel = false; }, "Start with the panel hidden (Tab shows it)");
   view->add_option("--seed", o.seed, "Random seed")->capture_default_str();
   view->add_option("--threads", o.threads, "Render threads (0: all cores)")->capture_default_str();
@@ -101,6 +103,7 @@ struct Request {
 struct Published {
   Image image;  // linear
   uint64_t seq = 0;
+  uint64_t req_version = 0;  // the request it was rendered for
   FrameStats stats;
   uint32_t spp = 0;  // path mode: samples per pixel so far
   std::vector<std::pair<uint32_t, double>> top_lights;
@@ -240,6 +243,7 @@ void render_thread(Shared& sh, const ViewArgs& args) {
       cmds.swap(sh.commands);
       if (sh.req_version != seen_version) s.path_dirty = true;
       seen_version = sh.req_version;
+      if (!cmds.empty()) ++sh.req_version, seen_version = sh.req_version;  // edits: the next frame shows them
     }
     try {
       for (auto& c : cmds) c(s, r);
@@ -250,6 +254,7 @@ void render_thread(Shared& sh, const ViewArgs& args) {
           cur.igi.alpha != r.options.igi.alpha || cur.igi.refine != r.options.igi.refine)
         s.fr->set_options(r.options);
       Published p;
+      p.req_version = seen_version;
       if (r.mode == Mode::Igi) {
         p.image = s.fr->render_frame(r.pose);
         p.stats = s.fr->stats();
@@ -348,6 +353,7 @@ int run_view(ViewArgs& a) {
     throw_user_error("--resolution-scale: {} must be between 0.1 and 1", a.resolution_scale);
   if (!std::filesystem::is_directory(a.screenshot_dir))
     throw_user_error("--screenshot-dir: '{}' is not a directory", a.screenshot_dir);
+  if (!a.log.empty()) check_output_file("--log", a.log, {".json"});
   validate_igi_settings(o.igi);
   o.integrator = "igi";
   o.spp = 1;
@@ -415,9 +421,15 @@ int run_view(ViewArgs& a) {
   std::vector<CameraDesc> cameras;
   std::vector<CameraPath> paths;
 
+  // Input-to-photon latency: from an input that changes what is rendered to the present of the first
+  // frame rendered after it
+  std::optional<Clock::time_point> pending_input;
+  uint64_t pending_version = 0;
+  std::vector<double> latencies_ms, display_ms, render_ms;
   auto push = [&](std::function<void(Session&, const Request&)> cmd) {
     std::lock_guard lock(sh.m);
     sh.commands.push_back(std::move(cmd));
+    if (!pending_input) pending_input = Clock::now(), pending_version = sh.req_version + 1;
     sh.cv.notify_one();
   };
   // The film point under the mouse
@@ -577,6 +589,7 @@ int run_view(ViewArgs& a) {
         r.options = o;
         r.mode = mode;
         ++sh.req_version;
+        if (!pending_input) pending_input = Clock::now(), pending_version = sh.req_version;
         sh.cv.notify_one();
       }
     }
@@ -591,10 +604,14 @@ int run_view(ViewArgs& a) {
         fresh = true;
       }
     }
+    bool photon = false;
     if (fresh) {
       frame_ms.push_back(float(shown.stats.ms_total));
       if (frame_ms.size() > 120) frame_ms.pop_front();
+      render_ms.push_back(shown.stats.ms_total);
+      photon = pending_input && shown.req_version >= pending_version;
     }
+    display_ms.push_back(1000.0 * double(dt));
     if ((fresh || shown_exposure != a.exposure) && shown.image.width > 0) {
       shown_exposure = a.exposure;
       const Image& img = shown.image;
@@ -677,6 +694,10 @@ int run_view(ViewArgs& a) {
     if (texture) SDL_RenderCopy(sdl, texture, nullptr, nullptr);
     ImGui_ImplSDLRenderer_RenderDrawData(ImGui::GetDrawData());
     SDL_RenderPresent(sdl);
+    if (photon) {
+      latencies_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - *pending_input).count());
+      pending_input.reset();
+    }
     SDL_Delay(fresh ? 1 : 8);
   }
 
@@ -694,6 +715,16 @@ int run_view(ViewArgs& a) {
   SDL_DestroyWindow(window);
   SDL_Quit();
   if (!error.empty()) throw_user_error("{}", error);
+  if (!a.log.empty()) {
+    std::string j = "{\n \"display_ms\": [";
+    for (size_t i = 0; i < display_ms.size(); ++i) j += fmt::format("{}{:.2f}", i ? ", " : "", display_ms[i]);
+    j += "],\n \"render_ms\": [";
+    for (size_t i = 0; i < render_ms.size(); ++i) j += fmt::format("{}{:.2f}", i ? ", " : "", render_ms[i]);
+    j += "],\n \"latency_ms\": [";
+    for (size_t i = 0; i < latencies_ms.size(); ++i) j += fmt::format("{}{:.2f}", i ? ", " : "", latencies_ms[i]);
+    j += "]\n}\n";
+    write_file_atomic(a.log, j);
+  }
   return 0;
 }
 

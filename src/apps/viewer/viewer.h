@@ -22,6 +22,7 @@ struct ViewArgs {
   float exposure = 0;
   std::string screenshot_dir = ".";  // where screenshots go (shot-NNNN.exr/.png/.json)
   bool panel = true;
+  std::string log;  // at exit, a JSON of displayed frame times, render frame times and input-to-photon latencies
   RenderOptions options;
 };
 
