@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "core/stats.h"
 #include "film/compare.h"
 #include "film/image.h"
 #include "generate/building.h"
@@ -47,14 +48,6 @@ std::string scene_path(const std::string& preset) {
   return json.string();
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * double(v.size() - 1);
-  const size_t i = size_t(pos);
-  const double f = pos - double(i);
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
 double median(const std::vector<double>& v) { return percentile(v, 0.5); }
 
 RenderOptions igi_options(int w, int h) {
@@ -144,10 +137,10 @@ std::pair<Image, double> igi_still(Scene& scene, const std::string& camera, Rend
 
 void bench_figure6() {
   const int w = 320, h = 240;
-  const double master_s = g_quick ? 20 : 90;
+  const double master_s = g_quick ? 20 : 60;
   std::printf("\n### Original IGI against importance IGI at the same frame rate (%dx%d, masters: path tracer %g s)\n\n", w, h,
               master_s);
-  std::printf("| scene | view | importance: paths, ms | power: paths, ms | RMSE importance | RMSE power | power / importance | RMSE path tracer, same ms |\n|---|---|---|---|---|---|---|---|\n");
+  std::printf("| scene | view | importance: paths, ms | power: paths, ms | RMSE importance | RMSE power | power / importance | RMSE path tracer (bvh), 1 spp |\n|---|---|---|---|---|---|---|---|\n");
   fs::create_directories(g_out);
   struct Case {
     std::string preset, camera;
@@ -155,7 +148,10 @@ void bench_figure6() {
   for (const Case& c : {Case{"erw10", "office"}, Case{"ellipse", "office"}, Case{"soda", "office"}, Case{"soda", "corridor"}}) {
     Scene scene = load_scene(scene_path(c.preset));
     if (std::none_of(scene.cameras.begin(), scene.cameras.end(), [&](const CameraDesc& d) { return d.name == c.camera; })) continue;
-    const Image master = path_master(scene, c.camera, w, h, master_s);
+    // Masters are kept in the output folder and reused
+    const fs::path master_file = fs::path(g_out) / fmt::format("{}-{}-master-{}x{}.exr", c.preset, c.camera, w, h);
+    const Image master = fs::exists(master_file) ? read_image(master_file) : path_master(scene, c.camera, w, h, master_s);
+    if (!fs::exists(master_file)) write_image(master_file, master);
     RenderOptions oi = igi_options(w, h);
     auto [img_i, ms_i] = igi_still(scene, c.camera, oi, 10, 10);
     // Original IGI: raise its budget until a frame costs what the importance frame costs
@@ -170,7 +166,17 @@ void bench_figure6() {
       op.igi.vpl_paths = next;
       std::tie(img_p, ms_p) = igi_still(scene, c.camera, op, 2, 6);
     }
-    const Image pt = path_master(scene, c.camera, w, h, ms_i / 1000);
+    // The path tracer (light BVH) at one sample per pixel: the least it can do, and how long that takes
+    RenderOptions po;
+    po.width = w;
+    po.height = h;
+    po.integrator = "path";
+    po.light_sampler = "bvh";
+    po.camera = c.camera;
+    po.spp = 1;
+    const RenderResult pr = render(scene, po);
+    const Image pt = pr.image();
+    const double pt_ms = 1000 * pr.render_seconds;
     const double ri = compare_images(img_i, master).rmse, rp = compare_images(img_p, master).rmse,
                  rt = compare_images(pt, master).rmse;
     const std::string tag = c.preset + "-" + c.camera;
@@ -178,15 +184,15 @@ void bench_figure6() {
     write_image(fs::path(g_out) / (tag + "-power.png"), img_p);
     write_image(fs::path(g_out) / (tag + "-path.png"), pt);
     write_image(fs::path(g_out) / (tag + "-master.png"), master);
-    // Side by side: original IGI | importance IGI | path tracer at the same time | master
+    // Side by side: original IGI | importance IGI | path tracer at 1 spp | master
     Image side(4 * w + 6, h, Vec3f(1.0f));
     const Image* parts[4] = {&img_p, &img_i, &pt, &master};
     for (int k = 0; k < 4; ++k)
       for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) side.at(k * (w + 2) + x, y) = parts[k]->at(x, y);
     write_image(fs::path(g_out) / ("igi-" + tag + ".png"), side);
-    std::printf("| %s | %s | %u, %.0f | %u, %.0f | %.4f | %.4f | %.2f | %.4f |\n", c.preset.c_str(), c.camera.c_str(),
-                oi.igi.vpl_paths, ms_i, op.igi.vpl_paths, ms_p, ri, rp, rp / ri, rt);
+    std::printf("| %s | %s | %u, %.0f | %u, %.0f | %.4f | %.4f | %.2f | %.4f in %.0f ms |\n", c.preset.c_str(),
+                c.camera.c_str(), oi.igi.vpl_paths, ms_i, op.igi.vpl_paths, ms_p, ri, rp, rp / ri, rt, pt_ms);
     std::fflush(stdout);
   }
 }
@@ -250,25 +256,27 @@ void bench_flicker() {
 // What the residual flicker of stable VPLs comes from (soda corridor): variants of the settings.
 void bench_flicker_diagnosis() {
   Scene scene = load_scene(scene_path("soda"));
-  std::printf("\n### Flicker variants (soda corridor, 320x240, 30 frames after 10)\n\n| variant | CoV |\n|---|---|\n");
-  for (int v = 0; v < 5; ++v) {
+  std::printf("\n### Flicker variants (soda corridor, 320x240, 30 frames after 20)\n\n| variant | CoV |\n|---|---|\n");
+  for (int v = 0; v < 7; ++v) {
     RenderOptions o = igi_options(320, 240);
     const char* name = "default";
     if (v == 1) { o.igi.alpha = 0.05; name = "alpha 0.05"; }
     if (v == 2) { o.igi.vpl_floor = 0; name = "vpl floor 0"; }
     if (v == 3) { o.igi.vpl_paths = 128; name = "128 paths"; }
     if (v == 4) { name = "PDF frozen after warm-up"; }
+    if (v == 5) { o.igi.clusters = 32; name = "32 BVH clusters"; }
+    if (v == 6) { o.igi.clusters = 64; o.igi.vpl_paths = 32; name = "64 BVH clusters"; }
     FrameRenderer fr(scene, o);
     const CameraDesc pose = scene.cameras[scene.find_camera("corridor")];
     std::vector<Image> frames;
-    for (int f = 0; f < 40; ++f) {
-      if (v == 4 && f == 10) {
+    for (int f = 0; f < 50; ++f) {
+      if (v == 4 && f == 20) {
         RenderOptions o2 = o;
         o2.igi.estimate_fraction = 0;
         fr.set_options(o2);
       }
       const Image& img = fr.render_frame(pose);
-      if (f >= 10) frames.push_back(img);
+      if (f >= 20) frames.push_back(img);
     }
     std::printf("| %s | %.2f%% |\n", name, 100 * flicker(frames));
     std::fflush(stdout);

@@ -151,6 +151,27 @@ struct PacketTypes<16> {
   static void occluded(const int* valid, RTCScene s, RTCIntersectContext* c, RayN* r) { rtcOccluded16(valid, s, c, r); }
 };
 
+// The packet's rays in Embree's SoA layout; valid[i] = -1 for active lanes, 0 otherwise.
+template <int N, typename RayN>
+void fill_packet(const RayPacket<N>& packet, RayN& r, int* valid) {
+  for (int i = 0; i < N; ++i) {
+    const Ray& ray = packet.rays[i];
+    valid[i] = packet.active[i] ? -1 : 0;
+    r.org_x[i] = ray.o.x;
+    r.org_y[i] = ray.o.y;
+    r.org_z[i] = ray.o.z;
+    r.tnear[i] = ray.tmin;
+    r.dir_x[i] = ray.d.x;
+    r.dir_y[i] = ray.d.y;
+    r.dir_z[i] = ray.d.z;
+    r.time[i] = 0.0f;
+    r.tfar[i] = ray.tmax;
+    r.mask[i] = 0xffffffffu;
+    r.id[i] = unsigned(i);
+    r.flags[i] = 0;
+  }
+}
+
 }  // namespace
 
 template <int N>
@@ -158,21 +179,8 @@ void Accel::intersect(const RayPacket<N>& packet, Hit hits[N]) const {
   using T = PacketTypes<N>;
   alignas(64) typename T::RayHitN rh;
   alignas(64) int valid[N];
+  fill_packet<N>(packet, rh.ray, valid);
   for (int i = 0; i < N; ++i) {
-    const Ray& r = packet.rays[i];
-    valid[i] = packet.active[i] ? -1 : 0;
-    rh.ray.org_x[i] = r.o.x;
-    rh.ray.org_y[i] = r.o.y;
-    rh.ray.org_z[i] = r.o.z;
-    rh.ray.tnear[i] = r.tmin;
-    rh.ray.dir_x[i] = r.d.x;
-    rh.ray.dir_y[i] = r.d.y;
-    rh.ray.dir_z[i] = r.d.z;
-    rh.ray.time[i] = 0.0f;
-    rh.ray.tfar[i] = r.tmax;
-    rh.ray.mask[i] = 0xffffffffu;
-    rh.ray.id[i] = unsigned(i);
-    rh.ray.flags[i] = 0;
     rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
   }
@@ -199,22 +207,7 @@ void Accel::occluded(const RayPacket<N>& packet, bool blocked[N]) const {
   using T = PacketTypes<N>;
   alignas(64) typename T::RayN r;
   alignas(64) int valid[N];
-  for (int i = 0; i < N; ++i) {
-    const Ray& ray = packet.rays[i];
-    valid[i] = packet.active[i] ? -1 : 0;
-    r.org_x[i] = ray.o.x;
-    r.org_y[i] = ray.o.y;
-    r.org_z[i] = ray.o.z;
-    r.tnear[i] = ray.tmin;
-    r.dir_x[i] = ray.d.x;
-    r.dir_y[i] = ray.d.y;
-    r.dir_z[i] = ray.d.z;
-    r.time[i] = 0.0f;
-    r.tfar[i] = ray.tmax;
-    r.mask[i] = 0xffffffffu;
-    r.id[i] = unsigned(i);
-    r.flags[i] = 0;
-  }
+  fill_packet<N>(packet, r, valid);
   RTCIntersectContext ctx = make_context(RTC_INTERSECT_CONTEXT_FLAG_COHERENT);
   T::occluded(valid, impl_->scene, &ctx, &r);
   for (int i = 0; i < N; ++i)

@@ -48,6 +48,7 @@ void validate_igi_settings(const IgiSettings& s) {
     throw_user_error("--vpl-clamp: {} must be a finite distance >= 0", s.clamp_distance);
   if (!(s.estimate_fraction >= 0 && s.estimate_fraction <= 1))
     throw_user_error("--estimate-fraction: {} must be in [0, 1]", s.estimate_fraction);
+  if (s.estimate_paths > 1u << 26) throw_user_error("--estimate-paths: {} is more than 2^26", s.estimate_paths);
   if (!(s.alpha > 0 && s.alpha <= 1)) throw_user_error("--alpha: {} must be in (0, 1]", s.alpha);
   if (!(s.estimate_floor > 0 && s.estimate_floor <= 1))
     throw_user_error("--estimate-floor: {} must be in (0, 1]", s.estimate_floor);
@@ -242,7 +243,9 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   is.packet_width = o.packet_width != 0 ? o.packet_width : (Accel::native_packet_width() >= 16 ? 16 : 8);
   const LightSampler none("none", UniformLightSampler(scene_.lights.size()));
   RenderContext ctx{scene_, *accel_, camera, none, is};
-  const bool estimating = s.vpl_pdf == "importance" && s.estimate_fraction > 0;
+  const double est_fraction =
+      s.estimate_fraction > 0 ? s.estimate_fraction : std::min(1.0, double(s.estimate_paths) / (double(w) * double(h)));
+  const bool estimating = s.vpl_pdf == "importance" && est_fraction > 0;
   // The estimate's light choice: importance-sampled from the previous PDF, mixed with the light BVH
   // (weight estimate_floor), which gives every light that can reach the point a minimum probability
   // so that none stays unseen forever (sec. 5.3), and the lights near it a real one
@@ -260,7 +263,7 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   ss.clamp_distance = s.clamp_distance;
   ss.max_depth = o.max_depth;
   ss.sample_index = refinement;
-  ss.estimate_fraction = estimating ? s.estimate_fraction : 0.0;
+  ss.estimate_fraction = estimating ? est_fraction : 0.0;
   ss.estimate_seed = es.seed;
   if (gbuffer_.width != w || gbuffer_.height != h) gbuffer_.resize(w, h);
   const std::vector<TileRect> tiles = make_tiles(w, h, o.tile_size);

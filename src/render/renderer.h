@@ -21,7 +21,8 @@ struct IgiSettings {
   int interleave = 3;                // N x N VPL sets: 1, 3 or 5
   bool filter = true;                // discontinuity filter over each N x N block
   float clamp_distance = 0.1f;       // metres: a VPL's squared distance is clamped below by its square (0: off)
-  double estimate_fraction = 1.0 / 32;  // share of pixels that trace an estimation path each frame
+  uint32_t estimate_paths = 4096;    // estimation paths per frame, from a hashed share of the pixels (any resolution)
+  double estimate_fraction = 0;      // > 0: this share of the pixels instead of estimate_paths
   double alpha = 0.1;                // temporal smoothing: P_new = alpha P_est + (1 - alpha) P_old
   double estimate_floor = 0.1;       // estimation light choice: weight of the base distribution (every light > 0)
   double vpl_temper = 0.5;           // VPL distribution ~ P^temper, so small lights keep VPLs at low budgets

@@ -39,6 +39,7 @@ void save_view_state(const std::string& path, const ViewState& v) {
   j["igi"] = {{"vpl_paths", g.vpl_paths},       {"vpl_pdf", g.vpl_pdf},
               {"interleave", g.interleave},     {"filter", g.filter},
               {"clamp_distance", g.clamp_distance}, {"estimate_fraction", g.estimate_fraction},
+              {"estimate_paths", g.estimate_paths},
               {"alpha", g.alpha},               {"estimate_floor", g.estimate_floor},
               {"vpl_temper", g.vpl_temper},     {"vpl_threshold", g.vpl_threshold},
               {"vpl_floor", g.vpl_floor},       {"vpl_counts", g.vpl_counts},
@@ -87,6 +88,7 @@ ViewState load_view_state(const std::string& path, const Scene* scene) {
     s.filter = g.at("filter").get<bool>();
     s.clamp_distance = g.at("clamp_distance").get<float>();
     s.estimate_fraction = g.at("estimate_fraction").get<double>();
+    s.estimate_paths = g.value("estimate_paths", s.estimate_paths);
     s.alpha = g.at("alpha").get<double>();
     s.estimate_floor = g.at("estimate_floor").get<double>();
     s.vpl_temper = g.at("vpl_temper").get<double>();

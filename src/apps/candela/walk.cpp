@@ -15,6 +15,7 @@
 
 #include "apps/candela/cli_common.h"
 #include "core/error.h"
+#include "core/stats.h"
 #include "core/files.h"
 #include "film/image.h"
 #include "render/frame_renderer.h"
@@ -28,12 +29,12 @@ void add_igi_options(CLI::App& cmd, IgiSettings& igi) {
   cmd.add_option("--vpl-pdf", igi.vpl_pdf, "IGI: which lights start paths: importance (2003) or power (2002)")
       ->capture_default_str();
   cmd.add_option("--interleave", igi.interleave, "IGI: N x N interleaved VPL sets (1, 3 or 5)")->capture_default_str();
-  bool no_filter = false;
   cmd.add_flag_callback("--no-filter", [&igi] { igi.filter = false; }, "IGI: no discontinuity filter");
-  (void)no_filter;
   cmd.add_option("--vpl-clamp", igi.clamp_distance, "IGI: VPL distance clamp in metres (0: off, unbiased)")
       ->capture_default_str();
-  cmd.add_option("--estimate-fraction", igi.estimate_fraction, "IGI: share of pixels tracing an estimation path per frame")
+  cmd.add_option("--estimate-paths", igi.estimate_paths, "IGI: estimation paths per frame (from the frame's primary hits)")
+      ->capture_default_str();
+  cmd.add_option("--estimate-fraction", igi.estimate_fraction, "IGI: share of pixels tracing an estimation path (overrides --estimate-paths)")
       ->capture_default_str();
   cmd.add_option("--alpha", igi.alpha, "IGI: temporal smoothing of the light PDF (1: no smoothing)")->capture_default_str();
   cmd.add_option("--estimate-floor", igi.estimate_floor, "IGI: estimation light choice, weight of the base distribution")
@@ -137,14 +138,6 @@ std::string frame_path(const std::string& pattern, int frame) {
   return buf;
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * double(v.size() - 1);
-  const size_t i = size_t(pos);
-  const double f = pos - double(i);
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
 
 // An 8-bit sRGB frame for the video, as the PNG writer encodes it.
 void to_rgb8(const Image& img, float exposure, std::vector<uint8_t>& out) {

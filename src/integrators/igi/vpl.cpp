@@ -165,7 +165,12 @@ std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget
       const double r = x[i] - double(counts[i]);  // > 0: rounded down, < 0: rounded up
       if ((need > 0 && r > 0) || (need < 0 && r < 0)) cand.push_back(uint32_t(i));
     }
+    // Moves that bring a count back to the previous frame's come first (no churn from frame to frame)
+    auto back = [&](uint32_t i) {
+      return hysteresis && int64_t(previous[i]) == int64_t(counts[i]) + (need > 0 ? 1 : -1);
+    };
     std::sort(cand.begin(), cand.end(), [&](uint32_t a, uint32_t b) {
+      if (back(a) != back(b)) return back(a);
       const double ra = std::abs(x[a] - double(counts[a])), rb = std::abs(x[b] - double(counts[b]));
       return ra != rb ? ra > rb : a < b;
     });
