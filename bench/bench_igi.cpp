@@ -8,7 +8,8 @@
 //   tour    along `tour`: PDF change per frame, share of VPL paths kept, and how many frames a newly
 //           unoccluded light waits for its first VPL
 //   cluster light-BVH clusters against per-light counts where active lights outnumber the paths
-// Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick]
+// Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick] [--master-seconds S]
+// (masters are kept in the output folder and reused: delete them to recompute)
 // Scenes are generated into DIR (default bench-scenes/) when missing. Prints markdown tables.
 #include <fmt/format.h>
 #include <tbb/global_control.h>
@@ -17,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -40,6 +42,7 @@ namespace {
 
 std::string g_scenes = "bench-scenes", g_out = "bench-out";
 bool g_quick = false;
+double g_master_seconds = 60;
 
 std::string scene_path(const std::string& preset) {
   fs::create_directories(g_scenes);
@@ -137,7 +140,7 @@ std::pair<Image, double> igi_still(Scene& scene, const std::string& camera, Rend
 
 void bench_figure6() {
   const int w = 320, h = 240;
-  const double master_s = g_quick ? 20 : 60;
+  const double master_s = g_quick ? 20 : g_master_seconds;
   std::printf("\n### Original IGI against importance IGI at the same frame rate (%dx%d, masters: path tracer %g s)\n\n", w, h,
               master_s);
   std::printf("| scene | view | importance: paths, ms | power: paths, ms | RMSE importance | RMSE power | power / importance | RMSE path tracer (bvh), 1 spp |\n|---|---|---|---|---|---|---|---|\n");
@@ -273,6 +276,7 @@ void bench_flicker_diagnosis() {
       if (v == 4 && f == 20) {
         RenderOptions o2 = o;
         o2.igi.estimate_fraction = 0;
+        o2.igi.estimate_paths = 0;
         fr.set_options(o2);
       }
       const Image& img = fr.render_frame(pose);
@@ -325,7 +329,7 @@ void bench_tour() {
 }
 
 void bench_cluster() {
-  std::printf("\n### Light clusters against per-light counts (ellipse: 1,173 small lights; 640x480 frames)\n\n");
+  std::printf("\n### Light clusters against per-light counts (ellipse: 1,173 small lights; 320x240 frames)\n\n");
   std::printf("| mode | paths | active lights | VPL paths kept | flicker CoV | RMSE vs master (320x240) |\n|---|---|---|---|---|---|\n");
   Scene scene = load_scene(scene_path("ellipse"));
   const std::string camera = "office";
@@ -363,6 +367,7 @@ int main(int argc, char** argv) {
     if (a == "--scenes" && i + 1 < argc) g_scenes = argv[++i];
     else if (a == "--out" && i + 1 < argc) g_out = argv[++i];
     else if (a == "--quick") g_quick = true;
+    else if (a == "--master-seconds" && i + 1 < argc) g_master_seconds = std::atof(argv[++i]);
     else if (a == "--only" && i + 1 < argc) {
       std::string list = argv[++i];
       size_t p = 0;
@@ -373,7 +378,7 @@ int main(int argc, char** argv) {
         p = q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,tour,cluster] [--quick]\n");
+      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,tour,cluster,flickerdiag] [--quick] [--master-seconds S]\n");
       return 2;
     }
   }

@@ -519,7 +519,9 @@ GBuffer uniform_gbuffer(int w, int h) {
   return g;
 }
 
-Image filtered(const GBuffer& g, int n) {
+// Points on planes z = depth facing +z (so a depth step is a step between parallel planes).
+Image filtered(GBuffer g, int n) {
+  for (size_t i = 0; i < g.depth.size(); ++i) g.position[i] = Vec3f(0, 0, g.depth[i]);
   Image out(g.width, g.height, Vec3f(-1.0f));
   FilterSettings fs;
   fs.n = n;
@@ -554,6 +556,31 @@ TEST(IgiFilter, DepthEdgeIsKept) {
   const Image blurred = filtered(g, 3);
   EXPECT_FLOAT_EQ(blurred.at(kW / 2 - 1, 3).x, (6 * 1.0f + 3 * 9.0f) / 9);
   EXPECT_FLOAT_EQ(blurred.at(kW / 2, 3).x, (3 * 1.0f + 6 * 9.0f) / 9);
+}
+
+TEST(IgiFilter, GrazingWallIsAveragedAlongItsPlane) {
+  // A wall seen at a grazing angle: its depth grows 40% from pixel to pixel, but every point lies on
+  // the plane z = 0 it faces, so the 3x3 mean is taken; the same depths on parallel planes (a step
+  // along the normal at every pixel) are kept apart.
+  GBuffer g = uniform_gbuffer(kW, kH);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      const size_t i = g.index(x, y);
+      g.depth[i] = std::pow(1.4f, float(x));
+      g.position[i] = Vec3f(float(x), float(y), 0.0f);
+      g.irradiance[i] = Vec3f((x + y) % 2 ? 3.0f : 1.0f);
+    }
+  Image out(kW, kH, Vec3f(-1.0f));
+  FilterSettings fs;
+  discontinuity_filter(g, fs, 0, kH, out);
+  EXPECT_NEAR(out.at(4, 3).x, (5 * 3.0f + 4 * 1.0f) / 9, 1e-6f);  // (4 + 3) odd: the centre is a 3
+  EXPECT_NEAR(out.at(5, 3).x, (5 * 1.0f + 4 * 3.0f) / 9, 1e-6f);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) g.position[g.index(x, y)] = Vec3f(float(x), float(y), g.depth[g.index(x, y)]);
+  discontinuity_filter(g, fs, 0, kH, out);
+  // Only the column above and below (same depth, same plane) is averaged in
+  EXPECT_NEAR(out.at(4, 3).x, (3.0f + 2 * 1.0f) / 3, 1e-6f);
+  EXPECT_NEAR(out.at(5, 3).x, (1.0f + 2 * 3.0f) / 3, 1e-6f);
 }
 
 TEST(IgiFilter, TextureEdgeIsKept) {

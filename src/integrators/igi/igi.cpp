@@ -17,6 +17,7 @@ void GBuffer::resize(int w, int h) {
   height = h;
   const size_t n = size_t(w) * size_t(h);
   depth.assign(n, kInfinity);
+  position.assign(n, Vec3f(0.0f));
   normal.assign(n, Vec3f(0.0f));
   material.assign(n, kInvalidId);
   albedo.assign(n, Vec3f(0.0f));
@@ -110,6 +111,7 @@ void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiSha
         continue;
       }
       gb.depth[idx] = dist;
+      gb.position[idx] = sp.p;
       gb.normal[idx] = sp.ns;
       gb.material[idx] = sp.material;
       gb.albedo[idx] = T * bsdf.color();
@@ -186,8 +188,12 @@ void discontinuity_filter(const GBuffer& gb, const FilterSettings& fs, int y0, i
         for (int xx = std::max(0, x - r); xx <= std::min(gb.width - 1, x + r); ++xx) {
           const size_t j = gb.index(xx, yy);
           if (gb.material[j] != gb.material[i]) continue;
-          if (std::abs(gb.depth[j] - gb.depth[i]) > fs.depth_tolerance * std::max(gb.depth[i], gb.depth[j])) continue;
           if (dot(gb.normal[j], gb.normal[i]) < fs.normal_cos) continue;
+          const bool near_depth =
+              std::abs(gb.depth[j] - gb.depth[i]) <= fs.depth_tolerance * std::max(gb.depth[i], gb.depth[j]);
+          if (!near_depth &&
+              std::abs(dot(gb.normal[i], gb.position[j] - gb.position[i])) > fs.plane_tolerance * gb.depth[i])
+            continue;
           sum += gb.irradiance[j];
           ++count;
         }

@@ -23,6 +23,7 @@ namespace candela {
 struct GBuffer {
   int width = 0, height = 0;
   std::vector<float> depth;         // path length from the eye to the shading point; infinity: none
+  std::vector<Vec3f> position;      // the shading point
   std::vector<Vec3f> normal;        // shading normal at the shading point
   std::vector<uint32_t> material;   // material id at the shading point; kInvalidId: none
   std::vector<Vec3f> albedo;        // reflectance at the shading point times the mirror throughput
@@ -52,12 +53,15 @@ void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiSha
                     RayCounters& est_counters, double& est_seconds);
 
 // The discontinuity filter over rows [y0, y1): for each pixel with a shading point, the mean of the
-// irradiance of the pixels of its N x N window (centred; clipped at the image border) whose depth is
-// within `depth_tolerance` relative, whose normal is within acos(normal_cos) and whose material is the
-// same; then image = emission + albedo * that mean. n = 1 or filter off: no averaging.
+// irradiance of the pixels of its N x N window (centred; clipped at the image border) whose material is
+// the same, whose normal is within acos(normal_cos), and which lie on the same surface: depth within
+// `depth_tolerance` relative, or (for walls seen at grazing angles, whose depth changes fast from pixel
+// to pixel) the neighbour's point within `plane_tolerance` x depth of the pixel's tangent plane; then
+// image = emission + albedo * that mean. n = 1 or filter off: no averaging.
 struct FilterSettings {
   int n = 3;
   float depth_tolerance = 0.05f;
+  float plane_tolerance = 0.01f;
   float normal_cos = 0.9f;
 };
 void discontinuity_filter(const GBuffer& gbuffer, const FilterSettings& settings, int y0, int y1, Image& out);
