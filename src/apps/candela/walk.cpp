@@ -163,11 +163,14 @@ int run_walk(WalkArgs& a) {
     static const std::regex one_int("^([^%]|%%)*%0?[0-9]*d([^%]|%%)*$");
     if (!std::regex_match(a.output, one_int))
       throw_user_error("-o: '{}' must hold exactly one integer conversion such as %04d (e.g. out/%04d.png)", a.output);
-    check_output_file("-o", frame_path(a.output, 0), {".png", ".exr", ".pfm"});
-    if (a.csv.empty()) {
-      std::filesystem::path dir = std::filesystem::path(frame_path(a.output, 0)).parent_path();
-      a.csv = (dir.empty() ? std::filesystem::path("frames.csv") : dir / "frames.csv").string();
+    // The frames' folder is made when missing (its parent must exist)
+    const std::filesystem::path dir = std::filesystem::path(frame_path(a.output, 0)).parent_path();
+    if (!dir.empty() && !std::filesystem::exists(dir) && std::filesystem::is_directory(dir.parent_path().empty() ? "." : dir.parent_path())) {
+      std::error_code ec;
+      std::filesystem::create_directory(dir, ec);
     }
+    check_output_file("-o", frame_path(a.output, 0), {".png", ".exr", ".pfm"});
+    if (a.csv.empty()) a.csv = (dir.empty() ? std::filesystem::path("frames.csv") : dir / "frames.csv").string();
   }
   if (!a.csv.empty()) check_output_file("--csv", a.csv, {".csv"});
   if (!a.video.empty()) {
