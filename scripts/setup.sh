@@ -11,7 +11,7 @@ packages=(
   libcli11-dev libfmt-dev
   libsdl2-dev libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev libbenchmark-dev
-  libimgui-dev ffmpeg xvfb xdotool
+  libimgui-dev ffmpeg xvfb xdotool python3
 )
 
 missing=()
