@@ -53,6 +53,11 @@ std::size_t write_image(const std::filesystem::path& path, const Image& img,
 // malformed or oversized content. Never crashes on garbage input.
 Image read_image(const std::filesystem::path& path);
 
+// 8-bit sRGB of linear pixels, 3 bytes a pixel, as the PNG writer encodes them: value * 2^exposure,
+// the sRGB OETF, clamped to [0, 1] (NaN to 0), rounded to the nearest of 256 levels. For video frames
+// and the viewer's texture.
+std::vector<unsigned char> encode_srgb8(const std::vector<Vec3f>& pixels, float exposure);
+
 // The sRGB transfer functions (IEC 61966-2-1), on [0, 1]: encoded = linear_to_srgb(linear).
 float linear_to_srgb(float linear);
 float srgb_to_linear(float encoded);

@@ -41,6 +41,17 @@ float linear_to_srgb(float linear) {
   return linear <= 0.0031308f ? 12.92f * linear : 1.055f * std::pow(linear, 1.0f / 2.4f) - 0.055f;
 }
 
+std::vector<unsigned char> encode_srgb8(const std::vector<Vec3f>& px, float exposure) {
+  const float scale = std::exp2(exposure);
+  std::vector<unsigned char> rgb(px.size() * 3);
+  for (std::size_t i = 0; i < rgb.size(); ++i) {
+    float s = linear_to_srgb(px[i / 3][int(i % 3)] * scale);
+    s = s > 0 ? std::min(s, 1.0f) : 0.0f;  // also maps NaN (from a NaN exposure) to 0
+    rgb[i] = static_cast<unsigned char>(std::lround(s * 255.0f));
+  }
+  return rgb;
+}
+
 float srgb_to_linear(float encoded) {
   return encoded <= 0.04045f ? encoded / 12.92f : std::pow((encoded + 0.055f) / 1.055f, 2.4f);
 }
@@ -277,13 +288,7 @@ Image decode_pfm(const Bytes& data) {
 // PNG (write) and PNG / JPEG (read) via stb
 
 Bytes encode_png(const Image& img, const std::vector<Vec3f>& px, float exposure) {
-  const float scale = std::exp2(exposure);
-  std::vector<unsigned char> rgb(px.size() * 3);
-  for (std::size_t i = 0; i < rgb.size(); ++i) {
-    float s = linear_to_srgb(px[i / 3][int(i % 3)] * scale);
-    s = s > 0 ? std::min(s, 1.0f) : 0.0f;  // also maps NaN (from a NaN exposure) to 0
-    rgb[i] = static_cast<unsigned char>(std::lround(s * 255.0f));
-  }
+  const std::vector<unsigned char> rgb = encode_srgb8(px, exposure);
   Bytes out;
   auto append = [](void* context, void* bytes, int size) {
     auto* o = static_cast<Bytes*>(context);

@@ -57,11 +57,16 @@ LightSampler create_light_sampler(const std::string& name, const Scene& scene, c
 
 std::optional<SampledLight> MixtureLightSampler::sample(float u, const LightSampleContext& ctx) const {
   std::optional<SampledLight> s;
-  if (u < w_) s = bvh_->sample(std::min(u / w_, kOneMinusEpsilon), ctx);
-  else s = table_.sample(std::min((u - w_) / (1 - w_), kOneMinusEpsilon), ctx);
-  if (!s) return std::nullopt;
-  s->pmf = pmf(ctx, s->light);
-  if (!(s->pmf > 0)) return std::nullopt;
+  // The chosen branch already knows its own pmf; only the other one is evaluated (one tree descent
+  // fewer when the BVH chose)
+  if (u < w_) {
+    s = bvh_->sample(std::min(u / w_, kOneMinusEpsilon), ctx);
+    if (s) s->pmf = w_ * s->pmf + (1 - w_) * table_.pmf(ctx, s->light);
+  } else {
+    s = table_.sample(std::min((u - w_) / (1 - w_), kOneMinusEpsilon), ctx);
+    if (s) s->pmf = w_ * bvh_->pmf(ctx, s->light) + (1 - w_) * s->pmf;
+  }
+  if (!s || !(s->pmf > 0)) return std::nullopt;
   return s;
 }
 

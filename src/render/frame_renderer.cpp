@@ -115,15 +115,21 @@ void FrameRenderer::set_material_color(uint32_t material, const Vec3f& color) {
   ++scene_version_;
 }
 
+std::vector<double> FrameRenderer::enabled_power() const {
+  std::vector<double> power(scene_.lights.size(), 0.0);
+  for (size_t i = 0; i < power.size(); ++i)
+    if (enabled_[i]) power[i] = double(light_power(scene_, scene_.lights[i]));
+  return power;
+}
+
 std::vector<float> FrameRenderer::base_weights() const {
   const size_t n = scene_.lights.size();
-  std::vector<double> power(n, 0.0);
+  const std::vector<double> power = enabled_power();
   double total = 0;
   size_t on = 0;
   for (size_t i = 0; i < n; ++i) {
-    if (!enabled_[i]) continue;
-    total += power[i] = double(light_power(scene_, scene_.lights[i]));
-    ++on;
+    total += power[i];
+    on += enabled_[i] ? 1 : 0;
   }
   std::vector<float> w(n, 0.0f);
   for (size_t i = 0; i < n; ++i)
@@ -137,12 +143,7 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
   const IgiSettings& s = options_.igi;
   const size_t n = scene_.lights.size();
   std::vector<double> p(n, 0.0);
-  if (s.vpl_pdf == "power") {
-    // The original system: lights in proportion to their power.
-    for (size_t i = 0; i < n; ++i)
-      if (enabled_[i]) p[i] = double(light_power(scene_, scene_.lights[i]));
-    return p;
-  }
+  if (s.vpl_pdf == "power") return enabled_power();  // the original system: lights in proportion to their power
   // Tempered importance, mixed with a small floor of the base distribution (Wald et al. 2003, sec. 5.1:
   // a light with 80% of the image must not take 16 of 20 VPLs). Only lights above the threshold are
   // tempered: tempering the long tail of tiny probabilities (tens of thousands of lights behind walls)
@@ -210,13 +211,7 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   if (vpl_seed_index == prev_refinement_ && previous.size() == clusters_.size()) vs.previous_counts = previous;
   // Inside a cluster, lights are chosen by power (static), so that a path stays on its light and keeps
   // its weight while the PDF moves
-  std::vector<double> within;
-  if (s.clusters > 0) {
-    within.assign(scene_.lights.size(), 0.0);
-    for (size_t i = 0; i < within.size(); ++i)
-      if (enabled_[i]) within[i] = double(light_power(scene_, scene_.lights[i]));
-  }
-  vpls_ = generate_vpls(scene_, *accel_, clusters_, p, vs, within);
+  vpls_ = generate_vpls(scene_, *accel_, clusters_, p, vs, s.clusters > 0 ? enabled_power() : std::vector<double>{});
   stats_.ms_vpls = ms_since(t);
   stats_.vpls = vpls_.vpl_count;
   for (uint32_t c : vpls_.cluster_paths) stats_.vpl_paths += c;

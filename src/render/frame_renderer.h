@@ -87,7 +87,8 @@ class FrameRenderer {
   double accel_seconds() const { return accel_seconds_; }
 
  private:
-  std::vector<float> base_weights() const;
+  std::vector<float> base_weights() const;    // half power, half uniform over the enabled lights
+  std::vector<double> enabled_power() const;  // light_power of the enabled lights, 0 for the others
   std::vector<double> vpl_distribution(std::vector<uint8_t>* active_out) const;  // half power, half uniform over the enabled lights
 
   Scene& scene_;

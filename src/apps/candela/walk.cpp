@@ -139,17 +139,6 @@ std::string frame_path(const std::string& pattern, int frame) {
 }
 
 
-// An 8-bit sRGB frame for the video, as the PNG writer encodes it.
-void to_rgb8(const Image& img, float exposure, std::vector<uint8_t>& out) {
-  out.resize(size_t(img.width) * size_t(img.height) * 3);
-  const float scale = std::exp2(exposure);
-  for (size_t i = 0; i < img.pixels.size(); ++i)
-    for (int c = 0; c < 3; ++c) {
-      float v = img.pixels[i][c] * scale;
-      if (!std::isfinite(v)) v = 0;
-      out[3 * i + size_t(c)] = uint8_t(std::lround(std::clamp(linear_to_srgb(std::clamp(v, 0.0f, 1.0f)), 0.0f, 1.0f) * 255.0f));
-    }
-}
 
 }  // namespace
 
@@ -225,7 +214,6 @@ int run_walk(WalkArgs& a) {
       "frame,time_s,ms_total,ms_estimate,ms_vpls,ms_shading,ms_filter,vpls,vpl_paths,active_lights,pdf_change,vpls_kept,"
       "rays,shadow_rays,estimate_rays,accumulated\n";
   std::vector<double> ms;
-  std::vector<uint8_t> rgb;
   size_t next_edit = 0;
   bool interrupted = false;
   {
@@ -254,7 +242,7 @@ int run_walk(WalkArgs& a) {
         write_image(frame_path(a.output, f), img, wo);
       }
       if (video) {
-        to_rgb8(img, a.exposure, rgb);
+        const std::vector<unsigned char> rgb = encode_srgb8(img.pixels, a.exposure);
         if (std::fwrite(rgb.data(), 1, rgb.size(), video) != rgb.size()) {
           ::pclose(video);
           throw_user_error("--video: ffmpeg stopped taking frames for {}", a.video);

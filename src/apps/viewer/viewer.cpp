@@ -94,6 +94,14 @@ struct Fly {
 
 enum class Mode { Igi, Path };
 
+// The settings the viewer's switches change (resolution and IGI panel), equal in a and b.
+bool same_switches(const RenderOptions& a, const RenderOptions& b) {
+  const IgiSettings &x = a.igi, &y = b.igi;
+  return a.width == b.width && a.height == b.height && x.vpl_paths == y.vpl_paths && x.vpl_pdf == y.vpl_pdf &&
+         x.interleave == y.interleave && x.filter == y.filter && x.clamp_distance == y.clamp_distance &&
+         x.alpha == y.alpha && x.refine == y.refine;
+}
+
 struct Request {
   CameraDesc pose;
   RenderOptions options;
@@ -138,7 +146,6 @@ struct Shared {
   std::string error;    // a fatal error of the render thread
   std::vector<CameraDesc> cameras;
   std::vector<CameraPath> paths;
-  std::vector<std::string> material_names;
   bool ready = false;
 };
 
@@ -207,7 +214,6 @@ void render_thread(Shared& sh, const ViewArgs& args) {
       sh.status = "building the BVH";
       sh.cameras = s.scene.cameras;
       sh.paths = s.scene.camera_paths;
-      for (const Material& m : s.scene.materials) sh.material_names.push_back(m.name);
     }
     Request r;
     {
@@ -247,12 +253,7 @@ void render_thread(Shared& sh, const ViewArgs& args) {
     }
     try {
       for (auto& c : cmds) c(s, r);
-      const RenderOptions& cur = s.fr->options();
-      if (cur.width != r.options.width || cur.height != r.options.height || cur.igi.vpl_paths != r.options.igi.vpl_paths ||
-          cur.igi.vpl_pdf != r.options.igi.vpl_pdf || cur.igi.interleave != r.options.igi.interleave ||
-          cur.igi.filter != r.options.igi.filter || cur.igi.clamp_distance != r.options.igi.clamp_distance ||
-          cur.igi.alpha != r.options.igi.alpha || cur.igi.refine != r.options.igi.refine)
-        s.fr->set_options(r.options);
+      if (!same_switches(s.fr->options(), r.options)) s.fr->set_options(r.options);
       Published p;
       p.req_version = seen_version;
       if (r.mode == Mode::Igi) {
@@ -412,7 +413,6 @@ int run_view(ViewArgs& a) {
   SDL_Texture* texture = nullptr;
   int tex_w = 0, tex_h = 0;
   uint64_t shown_seq = 0;
-  std::vector<uint8_t> rgb;
   std::deque<float> frame_ms;
   Published shown;
   float shown_exposure = a.exposure;
@@ -579,11 +579,8 @@ int run_view(ViewArgs& a) {
       std::lock_guard lock(sh.m);
       const CameraDesc pose = fly.desc();
       Request& r = sh.req;
-      const bool changed = pose.eye != r.pose.eye || pose.target != r.pose.target || r.mode != mode ||
-                           r.options.width != o.width || r.options.height != o.height || r.options.igi.filter != o.igi.filter ||
-                           r.options.igi.vpl_pdf != o.igi.vpl_pdf || r.options.igi.interleave != o.igi.interleave ||
-                           r.options.igi.vpl_paths != o.igi.vpl_paths || r.options.igi.clamp_distance != o.igi.clamp_distance ||
-                           r.options.igi.alpha != o.igi.alpha || r.options.igi.refine != o.igi.refine;
+      const bool changed =
+          pose.eye != r.pose.eye || pose.target != r.pose.target || r.mode != mode || !same_switches(r.options, o);
       if (changed) {
         r.pose = pose;
         r.options = o;
@@ -621,14 +618,7 @@ int run_view(ViewArgs& a) {
         tex_w = img.width;
         tex_h = img.height;
       }
-      rgb.resize(size_t(img.width) * size_t(img.height) * 3);
-      const float scale = std::exp2(a.exposure);
-      for (size_t i = 0; i < img.pixels.size(); ++i)
-        for (int c = 0; c < 3; ++c) {
-          float v = img.pixels[i][c] * scale;
-          if (!std::isfinite(v)) v = 0;
-          rgb[3 * i + size_t(c)] = uint8_t(std::lround(linear_to_srgb(std::clamp(v, 0.0f, 1.0f)) * 255.0f));
-        }
+      const std::vector<unsigned char> rgb = encode_srgb8(img.pixels, a.exposure);
       SDL_UpdateTexture(texture, nullptr, rgb.data(), img.width * 3);
     }
 
