@@ -13,6 +13,8 @@ void RayCounters::merge(const RayCounters& o) {
   camera_rays += o.camera_rays;
   bounce_rays += o.bounce_rays;
   shadow_rays += o.shadow_rays;
+  nee_rays += o.nee_rays;
+  nee_rays_unoccluded += o.nee_rays_unoccluded;
   samples += o.samples;
   nonfinite += o.nonfinite;
   if (light_selected.size() < o.light_selected.size()) light_selected.resize(o.light_selected.size(), 0);

@@ -20,6 +20,8 @@ struct RayCounters {
   uint64_t camera_rays = 0;
   uint64_t bounce_rays = 0;  // extension rays after the first hit
   uint64_t shadow_rays = 0;
+  uint64_t nee_rays = 0;             // shadow rays towards a light chosen by the light sampler
+  uint64_t nee_rays_unoccluded = 0;  // those of them that reached the light
   uint64_t samples = 0;      // pixel samples taken
   uint64_t nonfinite = 0;    // pixel samples dropped because they were NaN or infinite
   std::vector<uint64_t> light_selected;  // per light: how often next-event estimation chose it

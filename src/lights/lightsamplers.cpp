@@ -19,9 +19,13 @@ std::vector<float> light_powers(const Scene& scene) {
 
 PowerLightSampler::PowerLightSampler(const Scene& scene) : TableLightSampler(light_powers(scene)) {}
 
-std::vector<std::string> light_sampler_names() { return {"uniform", "power", "bvh", "importance", "importance-bvh"}; }
+std::vector<std::string> light_sampler_names() {
+  return {"uniform", "power", "bvh", "importance", "importance-bvh", "cache"};
+}
 
-bool light_sampler_needs_estimate(const std::string& name) { return name == "importance" || name == "importance-bvh"; }
+bool light_sampler_needs_estimate(const std::string& name) {
+  return name == "importance" || name == "importance-bvh" || name == "cache";
+}
 
 LightSampler create_light_sampler(const std::string& name, const Scene& scene, const LightSamplerInputs& inputs,
                                   ImportanceWeights* weights_used) {
@@ -31,14 +35,27 @@ LightSampler create_light_sampler(const std::string& name, const Scene& scene, c
   if (light_sampler_needs_estimate(name)) {
     if (!inputs.estimate) throw_user_error("light sampler '{}' needs a view-importance estimate", name);
     const std::vector<float> power = light_powers(scene);
+    // The floor's base: half power, half uniform (the estimation pass's own distribution), so that
+    // neither dim lights near the camera nor bright ones far away are starved.
+    std::vector<float> base(power.size());
+    double total = 0;
+    for (float p : power) total += double(p);
+    for (size_t i = 0; i < base.size(); ++i)
+      base[i] = float(0.5 * (total > 0 ? double(power[i]) / total : 0.0) + 0.5 / double(base.size()));
+    if (name == "cache") {
+      if (!inputs.cells) throw_user_error("light sampler 'cache' needs its learning pass (it cannot use --importance-in)");
+      // The global table is the importance PDF in its unbiased mode (every light keeps the base's
+      // share of the floor); the fallback BVH is importance-bvh's.
+      ImportanceOptions unbiased = inputs.importance;
+      unbiased.mode = ImportanceMode::Unbiased;
+      unbiased.floor = inputs.cache.global_floor;
+      ImportanceWeights g = importance_weights(*inputs.estimate, base, unbiased);
+      ImportanceWeights v = visibility_weights(*inputs.estimate, power, unbiased);
+      LightSampler s(name, LightCacheSampler(scene, inputs.grid, *inputs.cells, g.weights, v.weights, inputs.cache));
+      if (weights_used) *weights_used = std::move(g);
+      return s;
+    }
     if (name == "importance") {
-      // The floor's base: half power, half uniform (the estimation pass's own distribution), so that
-      // neither dim lights near the camera nor bright ones far away are starved.
-      std::vector<float> base(power.size());
-      double total = 0;
-      for (float p : power) total += double(p);
-      for (size_t i = 0; i < base.size(); ++i)
-        base[i] = float(0.5 * (total > 0 ? double(power[i]) / total : 0.0) + 0.5 / double(base.size()));
       ImportanceWeights w = importance_weights(*inputs.estimate, base, inputs.importance);
       LightSampler s(name, TableLightSampler(w.weights));
       if (weights_used) *weights_used = std::move(w);

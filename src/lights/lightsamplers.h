@@ -15,6 +15,7 @@
 #include "core/sampling.h"
 #include "lights/importance.h"
 #include "lights/lightbvh.h"
+#include "lights/lightcache.h"
 #include "lights/lights.h"
 #include "scene/scene.h"
 
@@ -85,7 +86,7 @@ class MixtureLightSampler {
 class LightSampler {
  public:
   using Impl = std::variant<UniformLightSampler, PowerLightSampler, TableLightSampler, BVHLightSampler,
-                            MixtureLightSampler>;
+                            MixtureLightSampler, LightCacheSampler>;
   LightSampler(std::string name, Impl impl) : name_(std::move(name)), impl_(std::move(impl)) {}
 
   // u uniform in [0, 1); ctx is the shading point (strategies that ignore it are cheaper, not wrong).
@@ -116,6 +117,8 @@ class LightSampler {
         impl_);
   }
   const std::string& name() const { return name_; }
+  // The light cache, when this is one (for stats).
+  const LightCacheSampler* cache() const { return std::get_if<LightCacheSampler>(&impl_); }
 
  private:
   std::string name_;
@@ -126,11 +129,15 @@ class LightSampler {
 struct LightSamplerInputs {
   const LightImportance* estimate = nullptr;
   ImportanceOptions importance;
+  // cache: the learning pass's cell credits (finished) and grid, and the cache's settings
+  const CellCredit* cells = nullptr;
+  CellGrid grid;
+  LightCacheSettings cache;
 };
 
 // The names create_light_sampler accepts, for --help and error messages.
 std::vector<std::string> light_sampler_names();
-// True for the strategies that need a view-importance estimate (importance, importance-bvh).
+// True for the strategies that need a view-importance estimate (importance, importance-bvh, cache).
 bool light_sampler_needs_estimate(const std::string& name);
 // Builds the named strategy for the scene; throws UserError for an unknown name, or when the strategy
 // needs an estimate and inputs has none. `weights_used`, when given, receives what the importance

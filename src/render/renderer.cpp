@@ -114,6 +114,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   LightSamplerInputs inputs;
   inputs.importance = options.importance;
   LightImportance estimate;
+  CacheLearning learning;
   result.estimate_counters = RayCounters(0);
   if (light_sampler_needs_estimate(options.light_sampler)) {
     if (!options.importance_in.empty()) {
@@ -126,14 +127,27 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
       EstimateSettings es;
       es.paths_per_pixel = options.importance.paths_per_pixel;
       es.tile_size = options.tile_size;
-      estimate = estimate_light_importance(est_ctx, es, result.estimate_counters);
+      if (options.light_sampler == "cache") {
+        learning = learn_light_cache(est_ctx, es, options.cache, result.estimate_counters);
+        estimate = std::move(learning.global);
+        inputs.cells = &learning.cells;
+        inputs.grid = learning.grid;
+        inputs.cache = options.cache;
+      } else {
+        estimate = estimate_light_importance(est_ctx, es, result.estimate_counters);
+      }
     }
     result.estimate_seconds = seconds_since(t0);
     if (!options.importance_out.empty()) estimate.save(options.importance_out);
     inputs.estimate = &estimate;
   }
   ImportanceWeights kept;
+  const auto t_cache = Clock::now();
   LightSampler light_sampler = create_light_sampler(options.light_sampler, scene, inputs, &kept);
+  if (const LightCacheSampler* cache = light_sampler.cache()) {
+    result.cache_build_seconds = seconds_since(t_cache);
+    result.cache = cache->stats();
+  }
   result.light_sampler = light_sampler.name();
   result.active_lights = inputs.estimate ? kept.active : scene.lights.size();
   result.cut_share = kept.cut_share;
@@ -219,6 +233,16 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
                    {"active_lights", r.active_lights},
                    {"cut_share", r.cut_share}};
   j["rays"] = {{"camera", c.camera_rays}, {"bounce", c.bounce_rays}, {"shadow", c.shadow_rays}, {"total", c.total_rays()}};
+  j["light_shadow_rays"] = {{"total", c.nee_rays},
+                            {"unoccluded", c.nee_rays_unoccluded},
+                            {"unoccluded_share", c.nee_rays > 0 ? double(c.nee_rays_unoccluded) / double(c.nee_rays) : 0.0}};
+  if (r.light_sampler == "cache")
+    j["cache"] = {{"cells", r.cache.cells},
+                  {"entries", r.cache.entries},
+                  {"bytes", r.cache.bytes},
+                  {"bytes_per_cell", r.cache.cells > 0 ? double(r.cache.bytes) / double(r.cache.cells) : 0.0},
+                  {"cell_size", r.cache.cell_size},
+                  {"build_seconds", r.cache_build_seconds}};
   // Over the whole render time, the estimation pass's rays included.
   j["rays_per_second"] =
       r.render_seconds > 0 ? double(c.total_rays() + r.estimate_counters.total_rays()) / r.render_seconds : 0.0;

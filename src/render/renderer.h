@@ -50,6 +50,7 @@ struct RenderOptions {
   // View-importance light selection (importance, importance-bvh): PDF mode and estimation rate.
   ImportanceOptions importance;
   IgiSettings igi;
+  LightCacheSettings cache;    // the cache light sampler's grid and mixture
   std::string importance_in;   // load the estimate from this file instead of running the estimation pass
   std::string importance_out;  // save the estimate to this file
   bool progress = false;      // draw a progress bar with ETA on stderr
@@ -74,6 +75,8 @@ struct RenderResult {
   double render_seconds = 0;     // light-sampler preparation (the estimation pass) plus the passes
   double estimate_seconds = 0;   // the view-importance estimation pass alone (0 when not used)
   RayCounters estimate_counters; // rays of the estimation pass (not in `counters`)
+  double cache_build_seconds = 0;  // cache: building the cells from the learnt credits (after the pass)
+  LightCacheStats cache;           // cache: cells, entries, memory
   size_t active_lights = 0;      // lights the light sampler can choose
   double cut_share = 0;          // threshold mode: estimated share of the image carried by lights cut
   bool interrupted = false;      // stopped by cancel

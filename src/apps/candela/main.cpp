@@ -172,6 +172,13 @@ int run_render(RenderArgs& a) {
                 r.estimate_seconds, r.render_seconds > 0 ? 100 * r.estimate_seconds / r.render_seconds : 0.0,
                 human_count(double(r.estimate_counters.samples)).c_str(), r.active_lights, scene.lights.size(),
                 r.cut_share > 0 ? fmt::format(", {:.2f}% of the estimate cut", 100 * r.cut_share).c_str() : "");
+  if (r.light_sampler == "cache")
+    std::printf("\n  light cache: %zu cells of %.3g, %zu entries, %.1f KB (%.0f bytes/cell), built in %.3f s",
+                r.cache.cells, double(r.cache.cell_size), r.cache.entries, double(r.cache.bytes) / 1e3,
+                r.cache.cells ? double(r.cache.bytes) / double(r.cache.cells) : 0.0, r.cache_build_seconds);
+  if (c.nee_rays > 0)
+    std::printf("\n  light-sampler shadow rays: %s, %.1f%% reached their light", human_count(double(c.nee_rays)).c_str(),
+                100.0 * double(c.nee_rays_unoccluded) / double(c.nee_rays));
   std::printf("\n  wrote %s\n", fmt::format("{}", fmt::join(a.outputs, ", ")).c_str());
   return r.interrupted ? 130 : 0;
 }
@@ -241,6 +248,26 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
   cmd.add_option("--importance-bvh-weights", o.importance.bvh_weights,
                  "importance-bvh: weigh tree lights by power x estimated visibility, or by estimated share")
       ->transform(CLI::CheckedTransformer(bvh_weights, CLI::ignore_case))
+      ->capture_default_str();
+  cmd.add_option("--cache-cell", o.cache.cell_size,
+                 "cache: cell edge in scene units (0: --cache-cell-factor x the median distance of the first hits)")
+      ->check(CLI::Range(0.0f, 1e6f))
+      ->capture_default_str();
+  cmd.add_option("--cache-cell-factor", o.cache.cell_factor, "cache: automatic cell edge relative to the view")
+      ->check(CLI::Range(1e-4f, 10.0f))
+      ->capture_default_str();
+  cmd.add_option("--cache-floor", o.cache.floor, "cache: weight of the view's global table in a well-learnt cell")
+      ->check(CLI::Range(1e-4f, 1.0f))
+      ->capture_default_str();
+  cmd.add_option("--cache-confidence", o.cache.confidence,
+                 "cache: a cell with N learning rays gives the global table max(floor, c / (c + N))")
+      ->check(CLI::Range(0.0f, 1e6f))
+      ->capture_default_str();
+  cmd.add_option("--cache-neighbours", o.cache.neighbour_weight, "cache: weight of the neighbouring cells' mean")
+      ->check(CLI::Range(0.0f, 100.0f))
+      ->capture_default_str();
+  cmd.add_option("--cache-lights", o.cache.max_lights, "cache: most lights a cell keeps")
+      ->check(CLI::Range(1u, 4096u))
       ->capture_default_str();
   cmd.add_option("--importance-out", o.importance_out, "Save the view-importance estimate (.json)");
   cmd.add_option("--importance-in", o.importance_in, "Use this saved estimate instead of estimating");

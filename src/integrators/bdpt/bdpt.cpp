@@ -207,7 +207,9 @@ class PathBuilder {
       contrib = pt.beta * f(pt, sampled, TransportMode::Radiance) * sampled.beta * absdot(ls->wi, pt.ns);
       if (is_black(contrib)) return contrib;
       ++counters_.shadow_rays;
+      ++counters_.nee_rays;
       if (ctx_.accel.occluded(connection_ray(pt, sampled))) return Vec3f(0.0f);
+      ++counters_.nee_rays_unoccluded;
       return contrib;
     }
     // Join the two subpath ends

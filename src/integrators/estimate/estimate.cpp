@@ -12,7 +12,7 @@ namespace candela {
 LightSampler estimation_light_sampler(const Scene& scene, const std::string& for_sampler) {
   // Measured (docs/BENCHMARKS.md): importance-bvh against bvh on soda 1.09 -> 1.32, oacmpdm2 1.11 ->
   // 1.50, ellipse 1.08 -> 1.12; ties elsewhere.
-  if (for_sampler == "importance-bvh") return create_light_sampler("bvh", scene);
+  if (for_sampler == "importance-bvh" || for_sampler == "cache") return create_light_sampler("bvh", scene);
   const size_t n = scene.lights.size();
   std::vector<float> power(n);
   double total = 0;
@@ -23,8 +23,11 @@ LightSampler estimation_light_sampler(const Scene& scene, const std::string& for
   return LightSampler("estimation", TableLightSampler(w));
 }
 
-void estimate_tile(const RenderContext& ctx, const TileRect& tile, double paths_per_pixel, LightImportance& est,
-                   RayCounters& counters) {
+namespace {
+
+template <typename Sink>
+void estimate_tile_into(const RenderContext& ctx, const TileRect& tile, double paths_per_pixel, LightImportance& est,
+                        Sink* sink, RayCounters& counters) {
   const PathIntegrator path(ctx);
   const uint32_t n = paths_per_pixel >= 1 ? uint32_t(std::lround(paths_per_pixel)) : 1;
   const bool subset = paths_per_pixel < 1;
@@ -36,9 +39,16 @@ void estimate_tile(const RenderContext& ctx, const TileRect& tile, double paths_
       ++counters.samples;
       ++est.paths;
       Sampler sampler(ctx.settings.seed, uint32_t(cs.x), uint32_t(cs.y), s, 1);
-      path.li(cs.ray, cs.hit, sampler, counters, &est);
+      path.li(cs.ray, cs.hit, sampler, counters, sink);
     });
   }
+}
+
+}  // namespace
+
+void estimate_tile(const RenderContext& ctx, const TileRect& tile, double paths_per_pixel, LightImportance& est,
+                   RayCounters& counters) {
+  estimate_tile_into(ctx, tile, paths_per_pixel, est, &est, counters);
 }
 
 LightImportance estimate_light_importance(const RenderContext& ctx, const EstimateSettings& settings,
@@ -65,6 +75,55 @@ LightImportance estimate_light_importance(const RenderContext& ctx, const Estima
     }
   }
   return total;
+}
+
+float median_first_hit_distance(const RenderContext& ctx) {
+  const Camera& cam = ctx.camera;
+  std::vector<float> d;
+  for (int j = 0; j < 24; ++j)
+    for (int i = 0; i < 32; ++i) {
+      const float x = (float(i) + 0.5f) / 32.0f * float(cam.width()), y = (float(j) + 0.5f) / 24.0f * float(cam.height());
+      Ray r = cam.generate_ray(x, y);
+      Hit h = ctx.accel.intersect(r);
+      if (h.valid() && std::isfinite(h.t)) d.push_back(h.t * length(r.d));
+    }
+  if (d.empty()) return 0;
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return d[d.size() / 2];
+}
+
+CacheLearning learn_light_cache(const RenderContext& ctx, const EstimateSettings& settings,
+                                const LightCacheSettings& cache, RayCounters& counters) {
+  CacheLearning out;
+  out.grid.size = cache.cell_size > 0 ? cache.cell_size : cache.cell_factor * median_first_hit_distance(ctx);
+  if (!(out.grid.size > 0)) out.grid.size = 1;  // nothing in view: any size, the cells stay empty
+  const std::vector<TileRect> tiles = make_tiles(ctx.camera.width(), ctx.camera.height(), settings.tile_size);
+  const size_t lights = ctx.scene.lights.size();
+  out.global = LightImportance(lights);
+  // The cells learn per region of the scene, not per pixel: small images get more paths per pixel
+  const double pixels = double(ctx.camera.width()) * double(ctx.camera.height());
+  const double ppp = std::max(settings.paths_per_pixel, std::ceil(double(cache.min_paths) / pixels));
+  const size_t chunk = 8;
+  std::vector<LightImportance> parts(chunk, LightImportance(lights));
+  std::vector<CellCredit> cells(chunk);
+  std::vector<RayCounters> part_counters(chunk, RayCounters(0));
+  for (size_t first = 0; first < tiles.size(); first += chunk) {
+    const size_t count = std::min(chunk, tiles.size() - first);
+    tbb::parallel_for(size_t(0), count, [&](size_t k) {
+      parts[k] = LightImportance(lights);
+      cells[k].clear();
+      part_counters[k] = RayCounters(0);
+      CacheLearningSink sink{&parts[k], &cells[k], out.grid};
+      estimate_tile_into(ctx, tiles[first + k], ppp, parts[k], &sink, part_counters[k]);
+    });
+    for (size_t k = 0; k < count; ++k) {
+      out.global.merge(parts[k]);
+      out.cells.merge(cells[k]);
+      counters.merge(part_counters[k]);
+    }
+  }
+  out.cells.finish();
+  return out;
 }
 
 }  // namespace candela

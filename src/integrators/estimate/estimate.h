@@ -8,6 +8,7 @@
 
 #include "integrators/integrator.h"
 #include "lights/importance.h"
+#include "lights/lightcache.h"
 
 namespace candela {
 
@@ -33,5 +34,23 @@ void estimate_tile(const RenderContext& ctx, const TileRect& tile, double paths_
 // for any thread count and equals adding per-tile estimates in tile order.
 LightImportance estimate_light_importance(const RenderContext& ctx, const EstimateSettings& settings,
                                           RayCounters& counters);
+
+// What the light cache's learning pass gives: the view's global estimate (as above) and the credits
+// of every cell the estimation paths reached.
+struct CacheLearning {
+  LightImportance global;
+  CellCredit cells;
+  CellGrid grid;
+};
+
+// Median distance from the camera to the first hits of a 32 x 24 grid of rays through pixel centres
+// (rays that hit nothing are left out; 0 when none hits).
+float median_first_hit_distance(const RenderContext& ctx);
+
+// The estimation pass with the cache's sink: the same paths as estimate_light_importance (ctx's light
+// sampler and seed), tiles in parallel, merged in tile order. The grid's cell size is settings.cell_size,
+// or cell_factor x the median first-hit distance.
+CacheLearning learn_light_cache(const RenderContext& ctx, const EstimateSettings& settings,
+                                const LightCacheSettings& cache, RayCounters& counters);
 
 }  // namespace candela

@@ -28,6 +28,11 @@ Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& s
   return li_impl(camera_ray, first_hit, sampler, counters, credit);
 }
 
+Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
+                         CacheLearningSink* credit) const {
+  return li_impl(camera_ray, first_hit, sampler, counters, credit);
+}
+
 template <typename Credit>
 Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
                               Credit* credit) const {
@@ -80,6 +85,8 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
           if (!is_black(f) && !is_black(ls->L)) {
             ++counters.shadow_rays;
             const bool visible = !ctx_.accel.occluded(segment_ray(sp.p, sp.ng, ls->p_light, ls->n_light));
+            ++counters.nee_rays;
+            counters.nee_rays_unoccluded += visible;
             if (visible || credit) {
               float light_pdf = sampled->pmf * ls->pdf;
               float w = ls->delta ? 1.0f : power_heuristic(light_pdf, bsdf.pdf(wo, ls->wi));
@@ -88,6 +95,9 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
               if (credit) {
                 double lum = double(luminance(contribution));
                 credit->add_nee(sampled->light, visible ? lum : 0.0, lum);
+                if constexpr (requires { credit->add_local(lctx, 0u, 0.0); })
+                  credit->add_local(lctx, sampled->light,
+                                    visible ? double(luminance(f * ls->L)) / double(light_pdf) : 0.0);
               }
             }
           }

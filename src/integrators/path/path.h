@@ -5,6 +5,7 @@
 #include "integrators/integrator.h"
 #include "lights/frame_estimate.h"
 #include "lights/importance.h"
+#include "lights/lightcache.h"
 
 namespace candela {
 
@@ -24,6 +25,9 @@ class PathIntegrator final : public Integrator {
   // which is not credited for emitters the camera sees directly.
   Vec3f li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
            TileCredit* credit) const;
+  // The light cache's learning pass: the estimate's credits plus each shadow ray's value at its cell.
+  Vec3f li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
+           CacheLearningSink* credit) const;
 
  private:
   template <typename Credit>

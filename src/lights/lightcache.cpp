@@ -1,0 +1,279 @@
+#include "lights/lightcache.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "core/error.h"
+#include "lights/frame_estimate.h"
+#include "lights/lightsamplers.h"
+
+namespace candela {
+
+namespace {
+
+// Key layout: x, y, z cell coordinates (20 bits each, offset by 2^19) above 3 bits of normal class.
+constexpr int kAxisBits = 20;
+constexpr int64_t kAxisOffset = int64_t(1) << (kAxisBits - 1);
+constexpr uint64_t kAxisMask = (uint64_t(1) << kAxisBits) - 1;
+
+uint64_t pack(int64_t x, int64_t y, int64_t z, uint32_t face) {
+  return (uint64_t(x) << (3 + 2 * kAxisBits)) | (uint64_t(y) << (3 + kAxisBits)) | (uint64_t(z) << 3) | face;
+}
+
+int64_t axis_cell(float v, float size) {
+  const double c = std::floor(double(v) / double(size));
+  return std::clamp<int64_t>(int64_t(std::clamp(c, -1e9, 1e9)) + kAxisOffset, 0, int64_t(kAxisMask));
+}
+
+uint32_t normal_class(const Vec3f& n) {
+  const float ax = std::abs(n.x), ay = std::abs(n.y), az = std::abs(n.z);
+  if (!(ax > 0 || ay > 0 || az > 0) || !std::isfinite(ax + ay + az)) return 6;
+  if (ax >= ay && ax >= az) return n.x < 0 ? 1 : 0;
+  if (ay >= az) return n.y < 0 ? 3 : 2;
+  return n.z < 0 ? 5 : 4;
+}
+
+uint64_t slot_hash(uint64_t key) { return mix64(key); }
+
+}  // namespace
+
+uint64_t CellGrid::key(const Vec3f& p, const Vec3f& n) const {
+  if (!(size > 0) || !std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) return kNoCell;
+  return pack(axis_cell(p.x, size), axis_cell(p.y, size), axis_cell(p.z, size), normal_class(n));
+}
+
+uint64_t CellGrid::neighbour(uint64_t key, int dx, int dy, int dz) {
+  const int64_t x = int64_t((key >> (3 + 2 * kAxisBits)) & kAxisMask) + dx;
+  const int64_t y = int64_t((key >> (3 + kAxisBits)) & kAxisMask) + dy;
+  const int64_t z = int64_t((key >> 3) & kAxisMask) + dz;
+  const int64_t hi = int64_t(kAxisMask);
+  if (x < 0 || y < 0 || z < 0 || x > hi || y > hi || z > hi) return kNoCell;
+  return pack(x, y, z, uint32_t(key & 7));
+}
+
+// ---- CellCredit ----
+
+void CellCredit::add(uint64_t key, uint32_t light, double value) {
+  if (key == kNoCell) return;
+  entries_.push_back(Entry{key, light, 1, credit_to_fixed(value)});
+}
+
+void CellCredit::merge(const CellCredit& other) {
+  entries_.insert(entries_.end(), other.entries_.begin(), other.entries_.end());
+}
+
+void CellCredit::finish() {
+  std::sort(entries_.begin(), entries_.end(),
+            [](const Entry& a, const Entry& b) { return a.key != b.key ? a.key < b.key : a.light < b.light; });
+  size_t out = 0;
+  for (size_t i = 0; i < entries_.size(); ++i) {
+    if (out > 0 && entries_[out - 1].key == entries_[i].key && entries_[out - 1].light == entries_[i].light) {
+      entries_[out - 1].sum += entries_[i].sum;
+      entries_[out - 1].samples += entries_[i].samples;
+    } else {
+      entries_[out++] = entries_[i];
+    }
+  }
+  entries_.resize(out);
+}
+
+// ---- LightCacheSampler ----
+
+LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, const CellCredit& credits,
+                                     std::span<const float> global, std::span<const float> bvh_weights,
+                                     const LightCacheSettings& settings)
+    : grid_(grid), global_(global), bvh_(scene, bvh_weights) {
+  CANDELA_CHECK(global.size() == scene.lights.size());
+  // Per cell: its shadow rays and each light's mean credit per shadow ray (what one ray towards the
+  // light gives there on average, visibility included).
+  struct Learnt {
+    double rays = 0;
+    std::vector<std::pair<uint32_t, double>> mean;  // ascending light
+  };
+  std::vector<uint64_t> order;
+  std::unordered_map<uint64_t, Learnt> learnt;
+  const std::span<const CellCredit::Entry> e = credits.entries();
+  for (size_t i = 0; i < e.size();) {
+    size_t j = i;
+    Learnt l;
+    while (j < e.size() && e[j].key == e[i].key) l.rays += double(e[j++].samples);
+    for (size_t k = i; k < j; ++k)
+      if (e[k].sum > 0 && e[k].light < scene.lights.size())
+        l.mean.emplace_back(e[k].light, double(e[k].sum) / kCreditScale / l.rays);
+    order.push_back(e[i].key);
+    learnt.emplace(e[i].key, std::move(l));
+    i = j;
+  }
+  // One ring of cells more around what was learnt, in the plane of each cell's surface (a floor cell's
+  // neighbours to the sides, not above and below), from the neighbours' means: render paths wander a
+  // little beyond the estimation paths.
+  if (settings.dilate) {
+    const size_t learnt_cells = order.size();
+    for (size_t c = 0; c < learnt_cells; ++c) {
+      const uint32_t face = uint32_t(order[c] & 7);
+      if (face == 6) continue;
+      const int axis = int(face / 2);
+      for (int a = -1; a <= 1; ++a)
+        for (int b = -1; b <= 1; ++b) {
+          if (a == 0 && b == 0) continue;
+          const int d[3] = {axis == 0 ? 0 : a, axis == 1 ? 0 : (axis == 0 ? a : b), axis == 2 ? 0 : b};
+          const uint64_t k = CellGrid::neighbour(order[c], d[0], d[1], d[2]);
+          if (k != kNoCell && !learnt.count(k)) order.push_back(k);
+        }
+    }
+    std::sort(order.begin(), order.end());
+    order.erase(std::unique(order.begin(), order.end()), order.end());
+  }
+
+  cells_.reserve(order.size());
+  tables_.reserve(order.size());
+  std::vector<std::pair<uint32_t, double>> acc;
+  std::vector<float> w;
+  const double nw = std::max(0.0f, settings.neighbour_weight);
+  const Learnt nothing;
+  for (uint64_t key : order) {
+    const auto own_it = learnt.find(key);
+    const Learnt& own = own_it != learnt.end() ? own_it->second : nothing;
+    acc.assign(own.mean.begin(), own.mean.end());
+    // The neighbours' mean, each neighbour counted once
+    size_t present = 0;
+    double neighbour_rays = 0;
+    const size_t own_end = acc.size();
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          if (dx == 0 && dy == 0 && dz == 0) continue;
+          auto it = learnt.find(CellGrid::neighbour(key, dx, dy, dz));
+          if (it == learnt.end()) continue;
+          ++present;
+          neighbour_rays += it->second.rays;
+          for (const auto& [light, m] : it->second.mean) acc.emplace_back(light, m);
+        }
+    if (present > 0 && nw > 0) {
+      const double scale = nw / double(present);
+      for (size_t k = own_end; k < acc.size(); ++k) acc[k].second *= scale;
+    } else {
+      acc.resize(own_end);
+    }
+    std::sort(acc.begin(), acc.end());
+    size_t out = 0;
+    for (size_t k = 0; k < acc.size(); ++k) {
+      if (out > 0 && acc[out - 1].first == acc[k].first) acc[out - 1].second += acc[k].second;
+      else acc[out++] = acc[k];
+    }
+    acc.resize(out);
+    // The strongest max_lights (ties by light index), then ascending light for the pmf lookup
+    if (acc.size() > settings.max_lights) {
+      std::nth_element(acc.begin(), acc.begin() + settings.max_lights, acc.end(), [](const auto& a, const auto& b) {
+        return a.second != b.second ? a.second > b.second : a.first < b.first;
+      });
+      acc.resize(settings.max_lights);
+      std::sort(acc.begin(), acc.end());
+    }
+    Cell c;
+    c.first = uint32_t(lights_.size());
+    w.clear();
+    for (const auto& [light, m] : acc) {
+      if (!(m > 0) || !std::isfinite(float(m))) continue;
+      lights_.push_back(light);
+      w.push_back(float(m));
+    }
+    c.count = uint32_t(lights_.size() - c.first);
+    AliasTable table(w);
+    if (table.size() == 0) {
+      lights_.resize(c.first);
+      c.count = 0;
+    }
+    // How much the cell knows: its own rays and (weighted) its neighbours' mean
+    const double known = own.rays + (present > 0 ? nw * neighbour_rays / double(present) : 0.0);
+    const double conf = std::max(0.0f, settings.confidence);
+    c.floor = c.count == 0 ? 1.0f
+                           : float(std::clamp(std::max(double(settings.floor), conf / (conf + known)), 1e-4, 1.0));
+    cells_.push_back(c);
+    tables_.push_back(std::move(table));
+  }
+
+  // The hash: open addressing with linear probing, at most half full
+  size_t cap = 16;
+  while (cap < 2 * cells_.size()) cap *= 2;
+  keys_.assign(cap, kNoCell);
+  slots_.assign(cap, 0);
+  for (size_t i = 0; i < order.size(); ++i) {
+    size_t s = slot_hash(order[i]) & (cap - 1);
+    while (keys_[s] != kNoCell) s = (s + 1) & (cap - 1);
+    keys_[s] = order[i];
+    slots_[s] = uint32_t(i);
+  }
+}
+
+int64_t LightCacheSampler::find(uint64_t key) const {
+  if (key == kNoCell || cells_.empty()) return -1;
+  const size_t mask = keys_.size() - 1;
+  for (size_t s = slot_hash(key) & mask;; s = (s + 1) & mask) {
+    if (keys_[s] == key) return slots_[s];
+    if (keys_[s] == kNoCell) return -1;
+  }
+}
+
+int64_t LightCacheSampler::cell_of(const Vec3f& p, const Vec3f& n) const { return find(grid_.key(p, n)); }
+
+std::span<const uint32_t> LightCacheSampler::cell_lights(int64_t cell) const {
+  if (cell < 0 || size_t(cell) >= cells_.size()) return {};
+  return std::span<const uint32_t>(lights_).subspan(cells_[cell].first, cells_[cell].count);
+}
+
+float LightCacheSampler::in_cell_pmf(const Cell& c, uint32_t light) const {
+  const auto begin = lights_.begin() + c.first, end = begin + c.count;
+  auto it = std::lower_bound(begin, end, light);
+  if (it == end || *it != light) return 0;
+  return tables_[&c - cells_.data()].pmf(uint32_t(it - begin));
+}
+
+std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSampleContext& ctx) const {
+  const int64_t ci = find(grid_.key(ctx.p, ctx.n));
+  if (ci < 0) return bvh_.sample(u, ctx);
+  const Cell& c = cells_[ci];
+  const float f = c.floor;
+  SampledLight s;
+  // The same expression as pmf(), operand for operand, so the twins agree bit for bit
+  if (u >= f) {
+    auto t = tables_[ci].sample(std::min((u - f) / (1 - f), kOneMinusEpsilon));
+    if (!t) return std::nullopt;
+    s.light = lights_[c.first + t->index];
+    s.pmf = (1 - f) * t->pmf + f * global_.pmf(s.light);
+  } else {
+    auto g = global_.sample(std::min(u / f, kOneMinusEpsilon));
+    if (!g) return std::nullopt;
+    s.light = g->index;
+    s.pmf = (1 - f) * in_cell_pmf(c, s.light) + f * g->pmf;
+  }
+  if (!(s.pmf > 0)) return std::nullopt;
+  return s;
+}
+
+float LightCacheSampler::pmf(const LightSampleContext& ctx, uint32_t light) const {
+  const int64_t ci = find(grid_.key(ctx.p, ctx.n));
+  if (ci < 0) return bvh_.pmf(ctx, light);
+  const Cell& c = cells_[ci];
+  const float f = c.floor;
+  return (1 - f) * in_cell_pmf(c, light) + f * global_.pmf(light);
+}
+
+std::optional<SampledLight> LightCacheSampler::sample_emitter(float u) const {
+  auto g = global_.sample(u);
+  if (!g) return std::nullopt;
+  return SampledLight{g->index, g->pmf};
+}
+
+LightCacheStats LightCacheSampler::stats() const {
+  LightCacheStats s;
+  s.cells = cells_.size();
+  s.entries = lights_.size();
+  s.cell_size = grid_.size;
+  s.bytes = keys_.size() * (sizeof(uint64_t) + sizeof(uint32_t)) + cells_.size() * (sizeof(Cell) + sizeof(AliasTable)) +
+            lights_.size() * (sizeof(uint32_t) + 3 * sizeof(float));  // an alias bin is 12 bytes
+  return s;
+}
+
+}  // namespace candela

@@ -1,0 +1,147 @@
+// Localised light selection: a world-space cache of cells, each holding the sparse light distribution
+// its region of the scene sees (the open question of Wald, Benthin & Slusallek 2003, sec. 6.2; in the
+// spirit of LuxCore's DLSC and Disney's cache points, learnt from the view-driven estimation pass).
+//
+// Cells are the cubes of a uniform grid, split by which of the six axis directions the geometric normal
+// lies nearest to, so that the two sides of a wall (and the floor and ceiling of one room) are different
+// cells. They exist only where the estimation paths landed: only where this view touches the scene.
+// Each cell's distribution is learnt from the estimation pass's shadow rays (credit: the light's
+// unweighted next-event estimate at the vertex, without the path's throughput, so the cell learns what
+// each light gives there, visibility included), blended with its neighbours, and mixed with the global
+// view-importance table (the floor, which keeps every light that can reach the point at a non-zero
+// probability). Points outside every cell use the light BVH over the view's visibility weights, as
+// importance-bvh does.
+//
+// The learnt data (CellCredit) are fixed-point sums keyed by (cell, light): parts of tiles, frames or
+// processes merge by adding, in any order, to the same result.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "core/math.h"
+#include "core/sampling.h"
+#include "lights/importance.h"
+#include "lights/lightbvh.h"
+#include "lights/lights.h"
+
+namespace candela {
+
+struct SampledLight;
+
+inline constexpr uint64_t kNoCell = ~0ull;
+
+// The grid: cubes of edge `size` (metres), times the seven normal classes (+-x, +-y, +-z, none).
+struct CellGrid {
+  float size = 0;
+  // Key of the cell holding (p, n); kNoCell when p is not finite or size is not positive. Coordinates
+  // beyond +-2^19 cells are clamped to the outermost cell.
+  uint64_t key(const Vec3f& p, const Vec3f& n) const;
+  // The key of the cell offset by (dx, dy, dz) cells with the same normal class (kNoCell at the edge).
+  static uint64_t neighbour(uint64_t key, int dx, int dy, int dz);
+};
+
+// Sparse learnt credits of one tile (or frame, or process): (cell, light) -> fixed-point sum of
+// credits and the count of shadow rays. Credits are clamped to kMaxCredit and stored at 2^-24
+// (frame_estimate.h), so merging gives the same sums in any order.
+class CellCredit {
+ public:
+  struct Entry {
+    uint64_t key;
+    uint32_t light;
+    uint32_t samples;
+    int64_t sum;
+  };
+  // One shadow ray from a vertex in cell `key` towards `light` with credit `value` (0 when blocked).
+  void add(uint64_t key, uint32_t light, double value);
+  // Adds another part's entries (any order gives the same result after finish()).
+  void merge(const CellCredit& other);
+  // Sorts by (cell, light) and merges duplicates; call before entries().
+  void finish();
+  std::span<const Entry> entries() const { return entries_; }
+  bool empty() const { return entries_.empty(); }
+  void clear() { entries_.clear(); }
+
+ private:
+  std::vector<Entry> entries_;
+};
+
+// The learning pass's credit sink (the path tracer's credit interface plus add_local): the view's
+// global estimate gets every credit as the estimation pass gives it, the cells get each shadow ray's
+// unweighted value at its vertex.
+struct CacheLearningSink {
+  LightImportance* global = nullptr;
+  CellCredit* cells = nullptr;
+  CellGrid grid;
+  void add_nee(uint32_t light, double visible, double unoccluded) { global->add_nee(light, visible, unoccluded); }
+  void add_hit(uint32_t light, double contribution) { global->add_hit(light, contribution); }
+  // `local`: the light's next-event estimate at the vertex without the path throughput or MIS weight
+  // (f L / (pmf pdf)), 0 when the shadow ray was blocked.
+  void add_local(const LightSampleContext& ctx, uint32_t light, double local) {
+    cells->add(grid.key(ctx.p, ctx.n), light, local);
+  }
+};
+
+struct LightCacheSettings {
+  float cell_size = 0;            // metres; 0: cell_factor x the median distance of the camera's first hits
+  float cell_factor = 0.1f;       // auto cell size, relative to that median distance
+  float floor = 0.1f;             // weight of the global table in a well-learnt cell
+  float global_floor = 0.1f;      // weight of the base (half power, half uniform) inside the global table and
+                                  // of power inside the fallback BVH's visibility weights
+  uint32_t min_paths = 65536;     // learning paths at least (more than one per pixel on small images)
+  float confidence = 16;          // a cell with N shadow rays gives the global table max(floor, c / (c + N))
+  float neighbour_weight = 0.5f;  // weight of the mean of the 26 neighbouring cells against the cell's own
+  uint32_t max_lights = 64;       // per cell, the strongest kept (the rest fall to the floor)
+  bool dilate = true;             // add one ring of cells around the learnt ones, in the plane of their surface
+};
+
+// What the cache holds, for stats and the benchmarks.
+struct LightCacheStats {
+  size_t cells = 0;
+  size_t entries = 0;      // (cell, light) pairs kept
+  size_t bytes = 0;        // the cells' memory (tables and hash), without the fallback BVH
+  float cell_size = 0;
+};
+
+class LightCacheSampler {
+ public:
+  // `credits` finished; `global` the view-importance table weights (every light that can reach a point
+  // must have a positive weight, which keeps the sampler unbiased); `bvh_weights` the fallback BVH's.
+  LightCacheSampler(const Scene& scene, const CellGrid& grid, const CellCredit& credits,
+                    std::span<const float> global, std::span<const float> bvh_weights,
+                    const LightCacheSettings& settings);
+
+  std::optional<SampledLight> sample(float u, const LightSampleContext& ctx) const;
+  float pmf(const LightSampleContext& ctx, uint32_t light) const;
+  // Context-free twins (light path starts): the global table.
+  std::optional<SampledLight> sample_emitter(float u) const;
+  float pmf_emitter(uint32_t light) const { return global_.pmf(light); }
+
+  LightCacheStats stats() const;
+  const CellGrid& grid() const { return grid_; }
+  // Index of the cell holding (p, n), or -1 (for tests).
+  int64_t cell_of(const Vec3f& p, const Vec3f& n) const;
+  // The lights a cell holds and their in-cell probabilities (for tests).
+  std::span<const uint32_t> cell_lights(int64_t cell) const;
+
+ private:
+  struct Cell {
+    uint32_t first = 0, count = 0;
+    float floor = 1;  // weight of the global table in this cell
+  };
+  int64_t find(uint64_t key) const;
+  float in_cell_pmf(const Cell& c, uint32_t light) const;
+
+  CellGrid grid_;
+  std::vector<uint64_t> keys_;   // open addressing, power-of-two size; kNoCell = empty slot
+  std::vector<uint32_t> slots_;  // cell index per slot
+  std::vector<Cell> cells_;
+  std::vector<uint32_t> lights_;   // per entry, ascending within a cell
+  std::vector<AliasTable> tables_; // per cell, over its entries
+  AliasTable global_;
+  BVHLightSampler bvh_;
+};
+
+}  // namespace candela

@@ -1,0 +1,293 @@
+// The light cache (lights/lightcache.h): cell keys, order-independent merging of the learnt credits,
+// the sample / pmf twins (exact, chi-square), a positive pmf for every light that can reach a point,
+// unbiased images (path tracer and BDPT against uniform sampling), the sealed room, determinism.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <random>
+
+#include "integrators/estimate/estimate.h"
+#include "render/renderer.h"
+#include "scene/interaction.h"
+#include "scene/loaders.h"
+#include "support/chi2.h"
+#include "support/test_support.h"
+
+namespace candela {
+namespace {
+
+// The estimation pass with the cache's sink on the built-in building, and the sampler built from it.
+struct CacheRig {
+  const Scene& scene;
+  Accel accel;
+  Camera camera;
+  LightSampler estimation;
+  IntegratorSettings settings;
+  CacheLearning learning;
+  CacheRig(const Scene& s, const std::string& cam, int w, int h, uint64_t seed)
+      : scene(s), accel(s), camera(s.cameras[s.find_camera(cam)], w, h), estimation(estimation_light_sampler(s, "cache")) {
+    settings.seed = seed;
+    settings.max_depth = 5;
+    settings.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
+    learning = learn();
+  }
+  CacheLearning learn() const {
+    RayCounters c(0);
+    return learn_light_cache(RenderContext{scene, accel, camera, estimation, settings}, EstimateSettings{},
+                             LightCacheSettings{}, c);
+  }
+  LightSampler sampler(const LightCacheSettings& cs = {}) const {
+    LightSamplerInputs in;
+    in.estimate = &learning.global;
+    in.cells = &learning.cells;
+    in.grid = learning.grid;
+    in.cache = cs;
+    return create_light_sampler("cache", scene, in);
+  }
+};
+
+// Lights of the built-in building inside its sealed storage room (x < -0.2).
+std::vector<uint32_t> storage_lights(const Scene& s) {
+  std::vector<uint32_t> ids;
+  for (uint32_t i = 0; i < s.lights.size(); ++i) {
+    Vec3f p;
+    if (auto* pl = std::get_if<PointLight>(&s.lights[i])) p = pl->position;
+    else if (auto* sl = std::get_if<SpotLight>(&s.lights[i])) p = sl->position;
+    else {
+      const auto& a = std::get<AreaLight>(s.lights[i]);
+      p = triangle_vertex(s.meshes[a.mesh], s.area_triangles[a.first], 0);
+    }
+    if (p.x < -0.2f) ids.push_back(i);
+  }
+  return ids;
+}
+
+RenderOptions options(const char* sampler, int spp, uint64_t seed) {
+  RenderOptions o;
+  o.width = 64;
+  o.height = 48;
+  o.spp = spp;
+  o.camera = "doorway";
+  o.light_sampler = sampler;
+  o.seed = seed;
+  o.threads = 2;
+  return o;
+}
+
+double image_mean(const Image& img, double* stderr_out) {
+  double s = 0, s2 = 0;
+  for (const Vec3f& p : img.pixels) {
+    const double v = double(average(p));
+    s += v;
+    s2 += v * v;
+  }
+  const double n = double(img.pixels.size());
+  const double m = s / n;
+  *stderr_out = std::sqrt(std::max(0.0, (s2 / n - m * m)) / n);
+  return m;
+}
+
+TEST(LightCache, GridKeysSeparateCellsAndTheSidesOfAWall) {
+  CellGrid g{0.5f};
+  const Vec3f up(0, 1, 0), down(0, -1, 0), x(1, 0, 0);
+  EXPECT_EQ(g.key({0.1f, 0.1f, 0.1f}, up), g.key({0.4f, 0.45f, 0.2f}, up));
+  EXPECT_NE(g.key({0.1f, 0.1f, 0.1f}, up), g.key({0.6f, 0.1f, 0.1f}, up));
+  EXPECT_NE(g.key({0.1f, 0.1f, 0.1f}, up), g.key({0.1f, 0.1f, 0.1f}, down)) << "the two sides of a floor slab";
+  EXPECT_NE(g.key({0.1f, 0.1f, 0.1f}, up), g.key({0.1f, 0.1f, 0.1f}, x));
+  EXPECT_NE(g.key({-0.1f, 0.1f, 0.1f}, up), g.key({0.1f, 0.1f, 0.1f}, up)) << "no cell straddles zero";
+  EXPECT_EQ(CellGrid::neighbour(g.key({0.1f, 0.1f, 0.1f}, up), 1, 0, -1), g.key({0.6f, 0.1f, -0.4f}, up));
+  EXPECT_EQ(g.key({std::nanf(""), 0, 0}, up), kNoCell);
+  EXPECT_EQ(g.key({kInfinity, 0, 0}, up), kNoCell);
+  EXPECT_EQ(CellGrid{0.0f}.key({0, 0, 0}, up), kNoCell);
+  // Far coordinates clamp to the outermost cell instead of wrapping onto another one
+  EXPECT_EQ(g.key({1e30f, 0, 0}, up), g.key({1e20f, 0, 0}, up));
+  EXPECT_NE(g.key({1e30f, 0, 0}, up), g.key({-1e30f, 0, 0}, up));
+  EXPECT_EQ(CellGrid::neighbour(g.key({1e30f, 0, 0}, up), 1, 0, 0), kNoCell);
+}
+
+// Merged parts give the same entries in any order (fixed-point sums), and the learning pass gives the
+// same credits for one thread as for two.
+TEST(LightCache, CreditsMergeToTheSameResultInAnyOrder) {
+  std::mt19937_64 rng(5);
+  std::vector<CellCredit> parts(6);
+  for (CellCredit& p : parts)
+    for (int i = 0; i < 500; ++i) p.add(rng() % 40, uint32_t(rng() % 7), double(rng() % 1000) * 0.37e-3);
+  CellCredit forward, backward;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    forward.merge(parts[i]);
+    backward.merge(parts[parts.size() - 1 - i]);
+  }
+  forward.finish();
+  backward.finish();
+  ASSERT_EQ(forward.entries().size(), backward.entries().size());
+  uint64_t samples = 0;
+  for (size_t i = 0; i < forward.entries().size(); ++i) {
+    const auto &a = forward.entries()[i], &b = backward.entries()[i];
+    EXPECT_EQ(a.key, b.key);
+    EXPECT_EQ(a.light, b.light);
+    EXPECT_EQ(a.sum, b.sum);
+    EXPECT_EQ(a.samples, b.samples);
+    samples += a.samples;
+    if (i > 0) {
+      const auto& prev = forward.entries()[i - 1];
+      EXPECT_TRUE(prev.key < a.key || (prev.key == a.key && prev.light < a.light)) << "sorted, no duplicates";
+    }
+  }
+  EXPECT_EQ(samples, 6u * 500u);
+
+  static const Scene scene = builtin_scene("default");
+  CacheRig rig(scene, "doorway", 96, 64, 3);
+  CacheLearning one;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = rig.learn();
+  }
+  ASSERT_GT(rig.learning.cells.entries().size(), 100u);
+  ASSERT_EQ(one.cells.entries().size(), rig.learning.cells.entries().size());
+  for (size_t i = 0; i < one.cells.entries().size(); ++i) {
+    EXPECT_EQ(one.cells.entries()[i].key, rig.learning.cells.entries()[i].key);
+    EXPECT_EQ(one.cells.entries()[i].sum, rig.learning.cells.entries()[i].sum);
+  }
+  for (size_t l = 0; l < scene.lights.size(); ++l) EXPECT_EQ(one.global.sum[l], rig.learning.global.sum[l]);
+}
+
+// At points inside cells, outside every cell and without a surface: the pmf returned with a sample is
+// exactly pmf(); lights of probability zero are never drawn; the pmfs sum to one in a cell (at most one
+// on the BVH fallback, see lightbvh.h); chi-square of 200k draws passes (Sidak over the points, 1%
+// family-wise false-positive rate).
+TEST(LightCache, SamplerMatchesItsPmf) {
+  static const Scene scene = builtin_scene("default");
+  CacheRig rig(scene, "doorway", 160, 120, 12);
+  LightSampler ls = rig.sampler();
+  const LightCacheSampler& cache = *ls.cache();
+  ASSERT_GT(cache.stats().cells, 50u);
+  std::vector<LightSampleContext> points = {{{6.0f, 0.76f, 4.6f}, {0, 0, 0}},         // no surface
+                                            {{900.0f, 900.0f, 900.0f}, {0, 1, 0}}};  // in no cell
+  EXPECT_LT(cache.cell_of(points[1].p, points[1].n), 0);
+  // Three points the camera sees (their cells must exist: the estimation paths start there)
+  for (Vec2f px : {Vec2f(30, 60), Vec2f(80, 90), Vec2f(130, 40)}) {
+    const Hit h = rig.accel.intersect(rig.camera.generate_ray(px.x, px.y));
+    ASSERT_TRUE(h.valid());
+    const SurfacePoint sp = surface_point(scene, h.mesh, h.triangle, h.u, h.v);
+    points.push_back({sp.p, sp.ng});
+    EXPECT_GE(cache.cell_of(sp.p, sp.ng), 0) << "pixel " << px.x << "," << px.y;
+  }
+  const double alpha = test::sidak_alpha(0.01, int(points.size()));
+  for (const LightSampleContext& ctx : points) {
+    const bool in_cell = cache.cell_of(ctx.p, ctx.n) >= 0;
+    const size_t n = scene.lights.size();
+    std::vector<double> expected(n), observed(n, 0.0);
+    double sum = 0;
+    for (uint32_t l = 0; l < n; ++l) sum += expected[l] = double(ls.pmf(ctx, l));
+    ASSERT_LE(sum, 1.0 + 1e-5);
+    if (in_cell) {
+      ASSERT_NEAR(sum, 1.0, 1e-5);
+      // Unbiased: every light that emits keeps a positive probability in a cell (the global floor)
+      for (uint32_t l = 0; l < n; ++l) EXPECT_GT(expected[l], 0.0) << "light " << l;
+    }
+    const int draws = 200000;
+    std::mt19937_64 rng(77);
+    double none = 0;
+    for (int i = 0; i < draws; ++i) {
+      auto s = ls.sample(test::uniform_float(rng), ctx);
+      if (!s) {
+        none += 1;
+        continue;
+      }
+      ASSERT_GT(expected[s->light], 0.0) << "drew light " << s->light << " of probability zero";
+      ASSERT_EQ(s->pmf, ls.pmf(ctx, s->light)) << "the twins must agree bit for bit (MIS)";
+      observed[s->light] += 1;
+    }
+    for (double& e : expected) e *= draws;
+    test::Chi2Result r = test::chi2_test(observed, expected, 1, int(n), alpha, none, (1.0 - sum) * draws);
+    EXPECT_TRUE(r.passed) << (in_cell ? "cell" : "fallback") << "\n" << r.message;
+  }
+  // Every cell's sampling twins, on a sweep of u: what sample() returns is what pmf() says
+  const auto& e = rig.learning.cells.entries();
+  for (size_t i = 0; i < e.size(); i += 37) {
+    // A point inside the cell of entry i: the cell's centre along its axes, with a normal of its class
+    const uint64_t k = e[i].key;
+    const float sz = rig.learning.grid.size;
+    const auto coord = [&](int shift) { return (float(int64_t((k >> shift) & 0xfffff) - (1 << 19)) + 0.5f) * sz; };
+    const uint32_t face = uint32_t(k & 7);
+    Vec3f nrm(0.0f);
+    if (face < 6) nrm[int(face / 2)] = face % 2 ? -1.0f : 1.0f;
+    const LightSampleContext ctx{{coord(43), coord(23), coord(3)}, nrm};
+    ASSERT_GE(cache.cell_of(ctx.p, ctx.n), 0) << "entry " << i;
+    for (int j = 0; j < 64; ++j) {
+      auto s = ls.sample((float(j) + 0.5f) / 64.0f, ctx);
+      ASSERT_TRUE(s.has_value());
+      ASSERT_EQ(s->pmf, ls.pmf(ctx, s->light));
+    }
+  }
+}
+
+// The path tracer with the cache converges to the image uniform sampling gives (independent seeds,
+// paired per-pixel differences, two-sided z-test at 4.5 sigma: false-positive rate about 7e-6), over
+// the whole image and per 4x4 region (4.5 sigma each); so does BDPT with the cache.
+TEST(LightCache, ImagesConvergeToTheUniformImage) {
+  static const Scene scene = builtin_scene("default");
+  const Image a = render(scene, options("uniform", 256, 1)).image();
+  for (const char* integrator : {"path", "bdpt"}) {
+    SCOPED_TRACE(integrator);
+    RenderOptions o = options("cache", integrator == std::string("path") ? 256 : 128, 2);
+    o.integrator = integrator;
+    const Image b = render(scene, o).image();
+    Image d = a;
+    for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = a.pixels[i] - b.pixels[i];
+    double se = 0, se_a = 0;
+    const double mean_diff = image_mean(d, &se);
+    const double mean_a = image_mean(a, &se_a);
+    EXPECT_GT(mean_a, 0.01);
+    EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
+    for (int ry = 0; ry < 4; ++ry)
+      for (int rx = 0; rx < 4; ++rx) {
+        Image block(16, 12);
+        for (int y = 0; y < 12; ++y)
+          for (int x = 0; x < 16; ++x) block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
+        double bse = 0;
+        const double bm = image_mean(block, &bse);
+        EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
+      }
+  }
+}
+
+// From the doorway (outside the sealed storage room) the cache sends almost no shadow rays to the
+// storage room's lights: under 1% of all, and under a fifth of what the light BVH sends there; the
+// image stays unbiased (the test above).
+TEST(LightCache, SealedRoomGetsAlmostNoShadowRays) {
+  static const Scene scene = builtin_scene("default");
+  const std::vector<uint32_t> storage = storage_lights(scene);
+  ASSERT_FALSE(storage.empty());
+  auto share = [&](const char* sampler) {
+    RenderResult r = render(scene, options(sampler, 16, 3));
+    uint64_t all = 0, sealed = 0;
+    for (uint64_t c : r.counters.light_selected) all += c;
+    for (uint32_t l : storage) sealed += r.counters.light_selected[l];
+    EXPECT_GT(all, 10000u);
+    return double(sealed) / double(all);
+  };
+  const double cache = share("cache"), bvh = share("bvh");
+  EXPECT_LT(cache, 0.01) << "bvh sends " << bvh;
+  EXPECT_LT(cache, bvh / 5) << "bvh sends " << bvh;
+}
+
+// Bit-identical images for 1 and 2 threads and tile sizes 16 and 32 (the cache learns in tile order
+// from fixed-point sums, and a lookup is a pure function of the point).
+TEST(LightCache, ImagesAreBitIdenticalAcrossThreadsAndTiles) {
+  static const Scene scene = builtin_scene("default");
+  RenderOptions o = options("cache", 4, 9);
+  const Image ref = render(scene, o).image();
+  for (int threads : {1, 2})
+    for (int tile : {16, 32}) {
+      o.threads = threads;
+      o.tile_size = tile;
+      const Image img = render(scene, o).image();
+      for (size_t i = 0; i < ref.pixels.size(); ++i)
+        ASSERT_EQ(ref.pixels[i], img.pixels[i]) << "threads " << threads << " tile " << tile << " pixel " << i;
+    }
+}
+
+}  // namespace
+}  // namespace candela
