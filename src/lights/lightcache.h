@@ -86,7 +86,7 @@ struct CacheLearningSink {
 
 struct LightCacheSettings {
   float cell_size = 0;            // metres; 0: cell_factor x the median distance of the camera's first hits
-  float cell_factor = 0.1f;       // auto cell size, relative to that median distance
+  float cell_factor = 0.2f;       // auto cell size, relative to that median distance (docs/BENCHMARKS.md)
   float floor = 0.1f;             // weight of the global table in a well-learnt cell
   float global_floor = 0.1f;      // weight of the base (half power, half uniform) inside the global table and
                                   // of power inside the fallback BVH's visibility weights

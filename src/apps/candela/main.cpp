@@ -259,6 +259,13 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
   cmd.add_option("--cache-floor", o.cache.floor, "cache: weight of the view's global table in a well-learnt cell")
       ->check(CLI::Range(1e-4f, 1.0f))
       ->capture_default_str();
+  cmd.add_option("--cache-global-floor", o.cache.global_floor,
+                 "cache: weight of half power, half uniform inside the global table (and of power in the fallback BVH)")
+      ->check(CLI::Range(1e-4f, 1.0f))
+      ->capture_default_str();
+  cmd.add_option("--cache-learn-paths", o.cache.min_paths, "cache: learning paths at least (more per pixel on small images)")
+      ->check(CLI::Range(0u, 1u << 30))
+      ->capture_default_str();
   cmd.add_option("--cache-confidence", o.cache.confidence,
                  "cache: a cell with N learning rays gives the global table max(floor, c / (c + N))")
       ->check(CLI::Range(0.0f, 1e6f))
