@@ -287,6 +287,42 @@ void bench_flicker_diagnosis() {
   }
 }
 
+// The estimate's light choice: the per-frame light cache against the PDF + BVH mixture (issue 11).
+void bench_estimate_cache() {
+  std::printf("\n### The estimate's light choice: light cache against PDF + BVH mixture (320x240, 30 frames after 20)\n\n");
+  std::printf("| scene | view | choice | estimation shadow rays reaching their light | PDF change (median TV) | flicker CoV | ms estimate / frame | of which the cache |\n|---|---|---|---|---|---|---|---|\n");
+  struct Case {
+    std::string preset, camera;
+  };
+  for (const Case& c : {Case{"soda", "office"}, Case{"soda", "corridor"}, Case{"erw10", "office"}}) {
+    Scene scene = load_scene(scene_path(c.preset));
+    for (int cache = 1; cache >= 0; --cache) {
+      RenderOptions o = igi_options(320, 240);
+      o.igi.estimate_cache = cache == 1;
+      FrameRenderer fr(scene, o);
+      const CameraDesc pose = scene.cameras[scene.find_camera(c.camera)];
+      std::vector<Image> frames;
+      std::vector<double> tv, est_ms, cache_ms;
+      uint64_t rays = 0, reached = 0;
+      const int n = g_quick ? 10 : 30;
+      for (int f = 0; f < 20 + n; ++f) {
+        const Image& img = fr.render_frame(pose);
+        if (f < 20) continue;
+        frames.push_back(img);
+        tv.push_back(fr.stats().pdf_change);
+        est_ms.push_back(fr.stats().ms_estimate);
+        cache_ms.push_back(fr.stats().ms_cache);
+        rays += fr.stats().estimate_rays.nee_rays;
+        reached += fr.stats().estimate_rays.nee_rays_unoccluded;
+      }
+      std::printf("| %s | %s | %s | %.1f%% | %.4f | %.2f%% | %.1f | %.1f |\n", c.preset.c_str(), c.camera.c_str(),
+                  cache ? "light cache" : "PDF + BVH", rays ? 100.0 * double(reached) / double(rays) : 0.0, median(tv),
+                  100 * flicker(frames), median(est_ms), median(cache_ms));
+      std::fflush(stdout);
+    }
+  }
+}
+
 void bench_tour() {
   Scene scene = load_scene(scene_path("soda"));
   const CameraPath& tour = scene.find_camera_path("tour");
@@ -378,7 +414,7 @@ int main(int argc, char** argv) {
         p = q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,tour,cluster,flickerdiag] [--quick] [--master-seconds S]\n");
+      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,tour,cluster,flickerdiag,estcache] [--quick] [--master-seconds S]\n");
       return 2;
     }
   }
@@ -388,6 +424,7 @@ int main(int argc, char** argv) {
   if (want("flicker")) bench_flicker();
   if (want("tour")) bench_tour();
   if (only.count("flickerdiag")) bench_flicker_diagnosis();
+  if (only.count("estcache")) bench_estimate_cache();
   if (want("cluster")) bench_cluster();
   if (want("figure6")) bench_figure6();
   return 0;

@@ -31,6 +31,7 @@ void TileCredit::finish() {
     }
   }
   entries_.resize(out);
+  cells.finish();
 }
 
 void FrameEstimate::merge(const TileCredit& tile) {

@@ -13,6 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include "lights/lightcache.h"
+
 namespace candela {
 
 // Fixed-point scale of every credit: 2^-24 luminance units. A single credit is clamped to
@@ -39,6 +41,12 @@ class TileCredit {
   // credited, since no VPL is needed for them).
   void add_hit(uint32_t light, double contribution) { add(light, credit_to_fixed(contribution), 0); }
   void add_path() { ++paths_; }
+  // The light cache's part (when `grid` has a cell size): each shadow ray's value at its cell.
+  void add_local(const LightSampleContext& ctx, uint32_t light, double local) {
+    if (grid.size > 0) cells.add(grid.key(ctx.p, ctx.n), light, local);
+  }
+  CellGrid grid;     // cell size 0: no cache part
+  CellCredit cells;  // finished by finish()
 
   // Sorts and merges duplicate entries; call once the tile is done.
   void finish();
@@ -46,6 +54,7 @@ class TileCredit {
   uint64_t paths() const { return paths_; }
   void clear() {
     entries_.clear();
+    cells.clear();
     paths_ = 0;
   }
 

@@ -80,11 +80,77 @@ void CellCredit::finish() {
 
 // ---- LightCacheSampler ----
 
+LearntCells LearntCells::from_credits(const CellCredit& credits) {
+  LearntCells out;
+  const std::span<const CellCredit::Entry> e = credits.entries();
+  for (size_t i = 0; i < e.size();) {
+    size_t j = i;
+    Cell c{e[i].key, 0.0, uint32_t(out.means.size()), 0, 1, 0};
+    while (j < e.size() && e[j].key == e[i].key) c.rays += double(e[j++].samples);
+    for (size_t k = i; k < j; ++k)
+      if (e[k].sum > 0) out.means.emplace_back(e[k].light, double(e[k].sum) / kCreditScale / c.rays);
+    c.count = uint32_t(out.means.size() - c.first);
+    out.cells.push_back(c);
+    i = j;
+  }
+  return out;
+}
+
+void LearntCells::blend(const LearntCells& frame, double alpha, uint64_t max_age) {
+  ++update_index;
+  LearntCells out;
+  out.update_index = update_index;
+  std::vector<std::pair<uint32_t, double>> acc;
+  auto copy = [&](const LearntCells& from, const Cell& c, uint64_t seen) {
+    Cell n = c;
+    n.first = uint32_t(out.means.size());
+    n.last_seen = seen;
+    out.means.insert(out.means.end(), from.means.begin() + c.first, from.means.begin() + c.first + c.count);
+    out.cells.push_back(n);
+  };
+  size_t i = 0, j = 0;
+  while (i < cells.size() || j < frame.cells.size()) {
+    const bool take_old = j == frame.cells.size() || (i < cells.size() && cells[i].key < frame.cells[j].key);
+    const bool take_new = i == cells.size() || (j < frame.cells.size() && frame.cells[j].key < cells[i].key);
+    if (take_old) {
+      if (update_index - cells[i].last_seen < max_age) copy(*this, cells[i], cells[i].last_seen);
+      ++i;
+    } else if (take_new) {
+      copy(frame, frame.cells[j], update_index);
+      ++j;
+    } else {
+      const Cell &o = cells[i], &f = frame.cells[j];
+      const double a = std::max(alpha, 1.0 / double(o.updates + 1));
+      acc.clear();
+      for (uint32_t k = 0; k < o.count; ++k) acc.emplace_back(means[o.first + k].first, (1 - a) * means[o.first + k].second);
+      for (uint32_t k = 0; k < f.count; ++k)
+        acc.emplace_back(frame.means[f.first + k].first, a * frame.means[f.first + k].second);
+      std::sort(acc.begin(), acc.end());
+      Cell n{o.key, (1 - a) * o.rays + a * f.rays, uint32_t(out.means.size()), 0, o.updates + 1, update_index};
+      for (const auto& [light, m] : acc) {
+        if (!out.means.empty() && out.means.size() > n.first && out.means.back().first == light) out.means.back().second += m;
+        else out.means.emplace_back(light, m);
+      }
+      n.count = uint32_t(out.means.size() - n.first);
+      out.cells.push_back(n);
+      ++i;
+      ++j;
+    }
+  }
+  *this = std::move(out);
+}
+
 LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, const CellCredit& credits,
                                      std::span<const float> global, std::span<const float> bvh_weights,
                                      const LightCacheSettings& settings)
-    : grid_(grid), global_(global), bvh_(scene, bvh_weights) {
-  CANDELA_CHECK(global.size() == scene.lights.size());
+    : LightCacheSampler(scene, grid, LearntCells::from_credits(credits), global,
+                        std::make_shared<const BVHLightSampler>(scene, bvh_weights), settings) {}
+
+LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, const LearntCells& cells,
+                                     std::span<const float> global, std::shared_ptr<const BVHLightSampler> bvh,
+                                     const LightCacheSettings& settings)
+    : grid_(grid), global_(global), bvh_(std::move(bvh)), floor_bvh_(std::clamp(settings.floor_bvh, 0.0f, 1.0f)) {
+  CANDELA_CHECK(global.size() == scene.lights.size() && bvh_);
   // Per cell: its shadow rays and each light's mean credit per shadow ray (what one ray towards the
   // light gives there on average, visibility included).
   struct Learnt {
@@ -93,17 +159,15 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
   };
   std::vector<uint64_t> order;
   std::unordered_map<uint64_t, Learnt> learnt;
-  const std::span<const CellCredit::Entry> e = credits.entries();
-  for (size_t i = 0; i < e.size();) {
-    size_t j = i;
+  for (const LearntCells::Cell& c : cells.cells) {
     Learnt l;
-    while (j < e.size() && e[j].key == e[i].key) l.rays += double(e[j++].samples);
-    for (size_t k = i; k < j; ++k)
-      if (e[k].sum > 0 && e[k].light < scene.lights.size())
-        l.mean.emplace_back(e[k].light, double(e[k].sum) / kCreditScale / l.rays);
-    order.push_back(e[i].key);
-    learnt.emplace(e[i].key, std::move(l));
-    i = j;
+    l.rays = c.rays;
+    for (uint32_t k = 0; k < c.count; ++k) {
+      const auto& [light, m] = cells.means[c.first + k];
+      if (light < global.size() && global[light] > 0 && m > 0) l.mean.emplace_back(light, m);
+    }
+    order.push_back(c.key);
+    learnt.emplace(c.key, std::move(l));
   }
   // One ring of cells more around what was learnt, in the plane of each cell's surface (a floor cell's
   // neighbours to the sides, not above and below), from the neighbours' means: render paths wander a
@@ -125,7 +189,6 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
     std::sort(order.begin(), order.end());
     order.erase(std::unique(order.begin(), order.end()), order.end());
   }
-
   cells_.reserve(order.size());
   tables_.reserve(order.size());
   std::vector<std::pair<uint32_t, double>> acc;
@@ -230,34 +293,42 @@ float LightCacheSampler::in_cell_pmf(const Cell& c, uint32_t light) const {
   return tables_[&c - cells_.data()].pmf(uint32_t(it - begin));
 }
 
+float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light) const {
+  const Cell& c = cells_[size_t(ci)];
+  const float f = c.floor;
+  float floor_pmf = global_.pmf(light);
+  if (floor_bvh_ > 0) floor_pmf = floor_bvh_ * bvh_->pmf(ctx, light) + (1 - floor_bvh_) * floor_pmf;
+  return (1 - f) * in_cell_pmf(c, light) + f * floor_pmf;
+}
+
 std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSampleContext& ctx) const {
   const int64_t ci = find(grid_.key(ctx.p, ctx.n));
-  if (ci < 0) return bvh_.sample(u, ctx);
-  const Cell& c = cells_[ci];
+  if (ci < 0) return bvh_->sample(u, ctx);
+  const Cell& c = cells_[size_t(ci)];
   const float f = c.floor;
-  SampledLight s;
-  // The same expression as pmf(), operand for operand, so the twins agree bit for bit
+  std::optional<uint32_t> light;
   if (u >= f) {
-    auto t = tables_[ci].sample(std::min((u - f) / (1 - f), kOneMinusEpsilon));
-    if (!t) return std::nullopt;
-    s.light = lights_[c.first + t->index];
-    s.pmf = (1 - f) * t->pmf + f * global_.pmf(s.light);
+    if (auto t = tables_[size_t(ci)].sample(std::min((u - f) / (1 - f), kOneMinusEpsilon))) light = lights_[c.first + t->index];
   } else {
-    auto g = global_.sample(std::min(u / f, kOneMinusEpsilon));
-    if (!g) return std::nullopt;
-    s.light = g->index;
-    s.pmf = (1 - f) * in_cell_pmf(c, s.light) + f * g->pmf;
+    float v = std::min(u / f, kOneMinusEpsilon);
+    if (v < floor_bvh_) {
+      if (auto b = bvh_->sample(std::min(v / floor_bvh_, kOneMinusEpsilon), ctx)) light = b->light;
+    } else {
+      v = floor_bvh_ > 0 ? std::min((v - floor_bvh_) / (1 - floor_bvh_), kOneMinusEpsilon) : v;
+      if (auto g = global_.sample(v)) light = g->index;
+    }
   }
-  if (!(s.pmf > 0)) return std::nullopt;
-  return s;
+  if (!light) return std::nullopt;
+  // The pmf is pmf()'s own expression, so the twins agree bit for bit
+  const float pmf = pmf_in(ci, ctx, *light);
+  if (!(pmf > 0)) return std::nullopt;
+  return SampledLight{*light, pmf};
 }
 
 float LightCacheSampler::pmf(const LightSampleContext& ctx, uint32_t light) const {
   const int64_t ci = find(grid_.key(ctx.p, ctx.n));
-  if (ci < 0) return bvh_.pmf(ctx, light);
-  const Cell& c = cells_[ci];
-  const float f = c.floor;
-  return (1 - f) * in_cell_pmf(c, light) + f * global_.pmf(light);
+  if (ci < 0) return bvh_->pmf(ctx, light);
+  return pmf_in(ci, ctx, light);
 }
 
 std::optional<SampledLight> LightCacheSampler::sample_emitter(float u) const {

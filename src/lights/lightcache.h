@@ -17,6 +17,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <vector>
@@ -68,6 +69,29 @@ class CellCredit {
   std::vector<Entry> entries_;
 };
 
+// Learnt cells as means: per cell its shadow rays and each light's mean credit per ray (sparse,
+// ascending light). Built from finished credits, or kept across frames and blended (the frame loop's
+// temporal smoothing); the input of LightCacheSampler.
+struct LearntCells {
+  struct Cell {
+    uint64_t key;
+    double rays;
+    uint32_t first, count;  // into means
+    uint32_t updates;       // frames blended in (from_credits: 1)
+    uint64_t last_seen;     // the update index that last touched it
+  };
+  std::vector<Cell> cells;  // ascending key
+  std::vector<std::pair<uint32_t, double>> means;
+  uint64_t update_index = 0;
+
+  static LearntCells from_credits(const CellCredit& finished);
+  // Cells in both: mean and rays <- a x frame + (1 - a) x this, with a = max(alpha, 1 / (updates + 1)),
+  // so a cell's first frames average and later ones smooth exponentially; cells only in `frame` are
+  // taken as they are; cells only here stay until they are `max_age` updates old (the view has left
+  // them). Deterministic: the result depends only on the two inputs.
+  void blend(const LearntCells& frame, double alpha, uint64_t max_age);
+};
+
 // The learning pass's credit sink (the path tracer's credit interface plus add_local): the view's
 // global estimate gets every credit as the estimation pass gives it, the cells get each shadow ray's
 // unweighted value at its vertex.
@@ -94,6 +118,8 @@ struct LightCacheSettings {
   float confidence = 16;          // a cell with N shadow rays gives the global table max(floor, c / (c + N))
   float neighbour_weight = 0.5f;  // weight of the mean of the 26 neighbouring cells against the cell's own
   uint32_t max_lights = 64;       // per cell, the strongest kept (the rest fall to the floor)
+  float floor_bvh = 0;            // share of the fallback BVH inside the floor (the rest: the global table); the
+                                  // frame loop's estimate uses it so that lights a cell never saw are found
   bool dilate = true;             // add one ring of cells around the learnt ones, in the plane of their surface
 };
 
@@ -111,6 +137,11 @@ class LightCacheSampler {
   // must have a positive weight, which keeps the sampler unbiased); `bvh_weights` the fallback BVH's.
   LightCacheSampler(const Scene& scene, const CellGrid& grid, const CellCredit& credits,
                     std::span<const float> global, std::span<const float> bvh_weights,
+                    const LightCacheSettings& settings);
+  // From learnt means, with a shared fallback BVH (the frame loop rebuilds the cells every frame and
+  // keeps one tree). Lights whose global weight is 0 (switched off) are left out of the cells too.
+  LightCacheSampler(const Scene& scene, const CellGrid& grid, const LearntCells& learnt,
+                    std::span<const float> global, std::shared_ptr<const BVHLightSampler> bvh,
                     const LightCacheSettings& settings);
 
   std::optional<SampledLight> sample(float u, const LightSampleContext& ctx) const;
@@ -133,6 +164,7 @@ class LightCacheSampler {
   };
   int64_t find(uint64_t key) const;
   float in_cell_pmf(const Cell& c, uint32_t light) const;
+  float pmf_in(int64_t cell, const LightSampleContext& ctx, uint32_t light) const;
 
   CellGrid grid_;
   std::vector<uint64_t> keys_;   // open addressing, power-of-two size; kNoCell = empty slot
@@ -141,7 +173,8 @@ class LightCacheSampler {
   std::vector<uint32_t> lights_;   // per entry, ascending within a cell
   std::vector<AliasTable> tables_; // per cell, over its entries
   AliasTable global_;
-  BVHLightSampler bvh_;
+  std::shared_ptr<const BVHLightSampler> bvh_;
+  float floor_bvh_ = 0;
 };
 
 }  // namespace candela

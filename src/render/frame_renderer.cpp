@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/fpmode.h"
 #include "core/sampling.h"
+#include "integrators/estimate/estimate.h"
 #include "lights/lightsamplers.h"
 
 namespace candela {
@@ -66,7 +67,7 @@ FrameRenderer::FrameRenderer(Scene& scene, const RenderOptions& options) : scene
   accel_ = std::make_unique<Accel>(scene_);
   accel_seconds_ = ms_since(t0) / 1000;
   original_lights_ = scene_.lights;
-  light_bvh_ = std::make_unique<BVHLightSampler>(scene_);
+  light_bvh_ = std::make_shared<const BVHLightSampler>(scene_);
   enabled_.assign(scene_.lights.size(), 1);
   pdf_ = LightPdf(base_weights());
   set_options(options_);
@@ -94,6 +95,9 @@ void FrameRenderer::reset() {
   active_.clear();
   vpls_ = VplFrame{};
   estimate_ = FrameEstimate{};
+  cache_grid_ = CellGrid{};
+  cache_cells_ = LearntCells{};
+  cache_sampler_.reset();
   prev_path_lights_.clear();
   prev_refinement_ = 0;
   accum_count_ = 0;
@@ -249,7 +253,16 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
     const auto P = pdf_.p();
     for (size_t i = 0; i < est_w.size(); ++i) est_w[i] = enabled_[i] ? float(P[i]) : 0.0f;
   }
-  const LightSampler est_sampler("estimation", MixtureLightSampler(est_w, *light_bvh_, float(s.estimate_floor)));
+  const LightSampler mixture("estimation", MixtureLightSampler(est_w, *light_bvh_, float(s.estimate_floor)));
+  // With the light cache: from the second frame on, the cells learnt so far choose (their floor mixes
+  // the same PDF and the BVH); the grid is fixed at the first frame, relative to what it sees
+  const bool use_cache = estimating && s.estimate_cache;
+  if (use_cache && !(cache_grid_.size > 0)) {
+    RenderContext probe{scene_, *accel_, camera, mixture, is};
+    const float d = median_first_hit_distance(probe);
+    cache_grid_.size = o.cache.cell_size > 0 ? o.cache.cell_size : (d > 0 ? o.cache.cell_factor * d : 0.0f);
+  }
+  const LightSampler& est_sampler = use_cache && cache_sampler_ ? *cache_sampler_ : mixture;
   IntegratorSettings es = is;
   es.seed = hash_values(o.seed, 0xe57ull, frame_);
   RenderContext est_ctx{scene_, *accel_, camera, est_sampler, es};
@@ -263,6 +276,8 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   if (gbuffer_.width != w || gbuffer_.height != h) gbuffer_.resize(w, h);
   const std::vector<TileRect> tiles = make_tiles(w, h, o.tile_size);
   std::vector<TileCredit> credits(tiles.size());
+  if (use_cache)
+    for (TileCredit& c : credits) c.grid = cache_grid_;
   struct Local {
     RayCounters rays = RayCounters(0), est_rays = RayCounters(0);
     double est_seconds = 0;
@@ -309,6 +324,29 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   estimate_ = FrameEstimate(scene_.lights.size());
   for (const TileCredit& c : credits) estimate_.merge(c);
   if (estimating) stats_.pdf_change = pdf_.update(estimate_, s.alpha);
+  stats_.ms_cache = 0;
+  if (use_cache && cache_grid_.size > 0) {
+    const auto t_cache = Clock::now();
+    // The cells: this frame's tiles merged (fixed point: any order gives the same sums), smoothed into
+    // the cells' means with the PDF's alpha, and the sampler for the next frame built from them
+    CellCredit frame_cells;
+    for (const TileCredit& c : credits) frame_cells.merge(c.cells);
+    frame_cells.finish();
+    cache_cells_.blend(LearntCells::from_credits(frame_cells), s.alpha, 64);
+    std::vector<float> g(scene_.lights.size(), 0.0f);
+    const std::vector<float> base = base_weights();
+    double base_total = 0;
+    for (float b : base) base_total += double(b);
+    const auto P = pdf_.p();
+    for (size_t i = 0; i < g.size(); ++i)
+      if (enabled_[i])
+        g[i] = float((1 - s.estimate_floor) * P[i] + s.estimate_floor * (base_total > 0 ? double(base[i]) / base_total : 0.0));
+    LightCacheSettings cs = o.cache;
+    cs.floor_bvh = 0.5f;
+    cs.floor = std::max(cs.floor, float(s.estimate_floor));
+    cache_sampler_.emplace("cache", LightCacheSampler(scene_, cache_grid_, cache_cells_, g, light_bvh_, cs));
+    stats_.ms_cache = ms_since(t_cache);
+  }
   stats_.ms_estimate += ms_since(t);
 
   // Refinement average

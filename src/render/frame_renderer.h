@@ -36,6 +36,7 @@ namespace candela {
 struct FrameStats {
   uint64_t frame = 0;
   double ms_total = 0, ms_estimate = 0, ms_vpls = 0, ms_shading = 0, ms_filter = 0;
+  double ms_cache = 0;        // the estimate's light cache: merging, smoothing and rebuilding the cells (in ms_estimate)
   size_t vpls = 0;            // VPLs in all sets
   size_t vpl_paths = 0;       // light paths traced
   size_t active_lights = 0;   // lights with at least one path this frame
@@ -95,7 +96,7 @@ class FrameRenderer {
   RenderOptions options_;
   std::unique_ptr<Accel> accel_;
   double accel_seconds_ = 0;
-  std::unique_ptr<BVHLightSampler> light_bvh_;  // the estimate's local light choice (static, by power)
+  std::shared_ptr<const BVHLightSampler> light_bvh_;  // the estimate's local light choice (static, by power)
   LightClusters clusters_;
   size_t clusters_for_ = 0;      // the cluster count clusters_ was built for
   std::vector<Light> original_lights_;
@@ -108,6 +109,11 @@ class FrameRenderer {
   std::vector<uint8_t> active_;  // lights the last VPL distribution tempered (hysteresis of the threshold)
   VplFrame vpls_;
   FrameEstimate estimate_;
+  // The estimate's light cache (IgiSettings::estimate_cache): the grid fixed at the first frame, the
+  // cells' smoothed means, and the sampler built from them for the next frame
+  CellGrid cache_grid_;
+  LearntCells cache_cells_;
+  std::optional<LightSampler> cache_sampler_;
   std::vector<std::vector<uint32_t>> prev_path_lights_;
   uint32_t prev_refinement_ = 0;
   GBuffer gbuffer_;

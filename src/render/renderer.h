@@ -25,6 +25,7 @@ struct IgiSettings {
   double estimate_fraction = 0;      // > 0: this share of the pixels instead of estimate_paths
   double alpha = 0.1;                // temporal smoothing: P_new = alpha P_est + (1 - alpha) P_old
   double estimate_floor = 0.1;       // estimation light choice: weight of the base distribution (every light > 0)
+  bool estimate_cache = true;        // the estimate picks lights with a light cache learnt (and smoothed) frame by frame
   double vpl_temper = 0.5;           // VPL distribution ~ P^temper, so small lights keep VPLs at low budgets
   double vpl_threshold = 1e-3;       // lights whose PDF is below this get VPLs from the floor only (no tempering of the tail)
   double vpl_floor = 0.02;           // VPL distribution: weight of the base distribution (half power, half uniform)

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "integrators/estimate/estimate.h"
+#include "render/frame_renderer.h"
 #include "render/renderer.h"
 #include "scene/interaction.h"
 #include "scene/loaders.h"
@@ -287,6 +288,69 @@ TEST(LightCache, ImagesAreBitIdenticalAcrossThreadsAndTiles) {
       for (size_t i = 0; i < ref.pixels.size(); ++i)
         ASSERT_EQ(ref.pixels[i], img.pixels[i]) << "threads " << threads << " tile " << tile << " pixel " << i;
     }
+}
+
+// Temporal smoothing of the cells: a cell's first frames average, later ones smooth with alpha; a new
+// cell is taken as it comes; a cell the view has left stays for max_age updates, then goes.
+TEST(LightCache, LearntCellsBlendLikeThePdf) {
+  auto frame = [](std::vector<std::tuple<uint64_t, uint32_t, double>> entries) {
+    CellCredit c;
+    for (auto [key, light, v] : entries) c.add(key, light, v);
+    c.finish();
+    return LearntCells::from_credits(c);
+  };
+  LearntCells state;
+  state.blend(frame({{10, 1, 4.0}, {10, 2, 0.0}}), 0.25, 3);  // cell 10: 2 rays, light 1 mean 2
+  ASSERT_EQ(state.cells.size(), 1u);
+  EXPECT_DOUBLE_EQ(state.cells[0].rays, 2.0);
+  ASSERT_EQ(state.cells[0].count, 1u);
+  EXPECT_NEAR(state.means[0].second, 2.0, 1e-6);
+  state.blend(frame({{10, 2, 1.0}, {20, 3, 1.0}}), 0.25, 3);  // second frame: weight 1/2 (max(0.25, 1/2))
+  ASSERT_EQ(state.cells.size(), 2u);
+  EXPECT_EQ(state.cells[0].key, 10u);
+  ASSERT_EQ(state.cells[0].count, 2u);
+  EXPECT_NEAR(state.means[state.cells[0].first].second, 1.0, 1e-6);      // light 1: (2 + 0) / 2
+  EXPECT_NEAR(state.means[state.cells[0].first + 1].second, 0.5, 1e-6);  // light 2: (0 + 1) / 2
+  EXPECT_DOUBLE_EQ(state.cells[0].rays, 1.5);
+  EXPECT_EQ(state.cells[1].key, 20u);
+  state.blend(frame({{10, 1, 3.0}}), 0.25, 3);  // third: weight 1/3
+  EXPECT_NEAR(state.means[state.cells[0].first].second, 1.0 * 2 / 3 + 3.0 / 3, 1e-6);
+  state.blend(frame({{10, 1, 3.0}}), 0.25, 3);  // fourth: alpha 0.25 (1/4 = alpha)
+  state.blend(frame({{10, 1, 3.0}}), 0.25, 3);  // fifth: alpha 0.25, not 1/5
+  const double m4 = (1.0 * 2 / 3 + 1.0) * 0.75 + 0.75;
+  EXPECT_NEAR(state.means[state.cells[0].first].second, m4 * 0.75 + 0.75, 1e-6);
+  // Cell 20 was last seen at update 2; at update 5 it is 3 updates old and has gone
+  ASSERT_EQ(state.cells.size(), 1u);
+  EXPECT_EQ(state.cells[0].key, 10u);
+}
+
+// In the frame loop the estimate's light cache sends more of the estimation shadow rays to lights that
+// reach the point than the PDF + BVH mixture does, and none to the sealed room from the doorway; the
+// smoothed PDF it gives keeps the storage room at the floor.
+TEST(LightCache, FrameLoopEstimateReachesMoreLights) {
+  Scene scene = load_scene("builtin:default");
+  const std::vector<uint32_t> storage = storage_lights(scene);
+  double reach[2] = {0, 0};
+  for (int cache = 0; cache < 2; ++cache) {
+    RenderOptions o;
+    o.width = 96;
+    o.height = 64;
+    o.seed = 3;
+    o.igi.estimate_cache = cache == 1;
+    FrameRenderer fr(scene, o);
+    uint64_t rays = 0, reached = 0;
+    for (int f = 0; f < 8; ++f) {
+      fr.render_frame(scene.cameras[scene.find_camera("doorway")]);
+      if (f < 2) continue;
+      rays += fr.stats().estimate_rays.nee_rays;
+      reached += fr.stats().estimate_rays.nee_rays_unoccluded;
+    }
+    ASSERT_GT(rays, 2000u);
+    reach[cache] = double(reached) / double(rays);
+    for (uint32_t l : storage) EXPECT_LT(fr.light_pdf()[l], 0.02) << "storage light " << l;
+  }
+  EXPECT_GT(reach[1], reach[0] + 0.05) << "mixture " << reach[0] << ", cache " << reach[1];
+  std::printf("estimation rays reaching their light: mixture %.3f, cache %.3f\n", reach[0], reach[1]);
 }
 
 }  // namespace

@@ -39,6 +39,9 @@ void add_igi_options(CLI::App& cmd, IgiSettings& igi) {
   cmd.add_option("--alpha", igi.alpha, "IGI: temporal smoothing of the light PDF (1: no smoothing)")->capture_default_str();
   cmd.add_option("--estimate-floor", igi.estimate_floor, "IGI: estimation light choice, weight of the base distribution")
       ->capture_default_str();
+  cmd.add_option("--estimate-cache", igi.estimate_cache,
+                 "IGI: the estimate picks lights with a light cache learnt frame by frame (else the PDF and the BVH)")
+      ->capture_default_str();
   cmd.add_option("--vpl-temper", igi.vpl_temper, "IGI: VPL distribution ~ PDF^temper")->capture_default_str();
   cmd.add_option("--vpl-threshold", igi.vpl_threshold, "IGI: lights below this PDF get VPLs from the floor only")
       ->capture_default_str();
