@@ -241,6 +241,18 @@ int main(int argc, char** argv) {
                         ms.value("light_sampler", std::string("importance-bvh")), ms.value("batches", 8), ms.value("seed", 1000)),
             o.out / (name + "-master.txt"));
       r["master_spp"] = spp;
+      // Per sampler: samples per second and the share of its shadow rays that reach the chosen light
+      for (const char* ls : {"uniform", "bvh", "importance-bvh", "cache"}) {
+        const fs::path stats = o.out / fmt::format("{}-reach-{}.json", name, ls);
+        run(fmt::format("{} render {} {} --time {} --spp 0 --resolution {} --light-sampler {} --stats {} -o {}", candela,
+                        scene, common, o.quick ? 1.0 : 3.0, res, ls, stats.string(),
+                        (o.out / fmt::format("{}-reach-{}.exr", name, ls)).string()),
+            o.out / fmt::format("{}-reach-{}.txt", name, ls));
+        const json st = json::parse(slurp(stats));
+        r["reach"][ls] = st["light_shadow_rays"]["unoccluded_share"];
+        r["sampler_speed"][ls] = st["samples"].get<double>() / st["wall_seconds"]["render"].get<double>();
+        if (st.contains("cache")) r["cache"] = st["cache"];
+      }
       const double secs = o.quick ? 1.0 : et.value("seconds", 6.0);
       for (const std::string integrator : et.value("integrators", json::array({"path"}))) {
         const fs::path csv = o.out / fmt::format("{}-{}.csv", name, integrator);
@@ -291,9 +303,11 @@ int main(int argc, char** argv) {
   auto quality_header = [](const std::string& integrator) {
     return fmt::format(
         "RMSE against the master at equal time, {} (lower is better; each sampler's curve interpolated at the latest "
-        "time all reached), and the best other sampler's RMSE over importance-bvh's (> 1: importance-bvh wins).\n\n"
-        "| scene | lights | time (s) | uniform | power | bvh | importance | importance-bvh | best other / importance-bvh |\n"
-        "|---|---|---|---|---|---|---|---|---|\n",
+        "time all reached), and the other samplers' RMSE over the light cache's (> 1: cache wins; the issue's goals: "
+        "bvh / cache >= 3 and uniform / cache >= 10 on occluded scenes, best other / cache >= 1 / 1.1 on open ones).\n\n"
+        "| scene | lights | time (s) | uniform | power | bvh | importance | importance-bvh | cache | uniform / cache | "
+        "bvh / cache | best other / cache |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         integrator == "path" ? "path tracer" : integrator == "bdpt" ? "bidirectional path tracer" : integrator);
   };
   for (const json& sc : suite["scenes"]) {
@@ -322,16 +336,34 @@ int main(int argc, char** argv) {
     for (const auto& [integrator, q] : equal_time.items()) {
       if (!quality.count(integrator)) quality[integrator] = quality_header(integrator);
       std::string row = fmt::format("| {} | {} | {:.2f} |", name, thousands(lights), q["seconds"].get<double>());
-      double best_other = kInf, ibvh = kNaN;
-      for (const char* s : {"uniform", "power", "bvh", "importance", "importance-bvh"}) {
-        const double v = q["rmse"].contains(s) ? q["rmse"][s].get<double>() : kNaN;
+      double best_other = kInf, cache = kNaN;
+      auto rmse = [&](const char* s) { return q["rmse"].contains(s) ? q["rmse"][s].get<double>() : kNaN; };
+      for (const char* s : {"uniform", "power", "bvh", "importance", "importance-bvh", "cache"}) {
+        const double v = rmse(s);
         row += fmt::format(" {} |", sig(v));
-        if (std::string(s) == "importance-bvh") ibvh = v;
+        if (std::string(s) == "cache") cache = v;
         else if (std::isfinite(v)) best_other = std::min(best_other, v);
       }
-      row += fmt::format(" {} |\n", sig(best_other / ibvh));
+      row += fmt::format(" {} | {} | {} |\n", sig(rmse("uniform") / cache), sig(rmse("bvh") / cache), sig(best_other / cache));
       quality[integrator] += row;
     }
+  }
+  std::string reach =
+      "Light-sampler shadow rays that reach the light they were aimed at, samples per second at 160x120 (3 s "
+      "path-tracer runs, the cache's learning pass and build included), and the cache itself.\n\n"
+      "| scene | reach uniform | reach bvh | reach importance-bvh | reach cache | samples/s uniform | bvh | importance-bvh | "
+      "cache | cache / bvh | cells | bytes / cell | cache build (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const json& sc : suite["scenes"]) {
+    const std::string name = sc["name"];
+    if (!results.contains(name) || !results[name].contains("reach")) continue;
+    const json& r = results[name];
+    auto pct = [&](const char* s) { return r["reach"].contains(s) ? fmt::format("{:.1f}%", 100 * r["reach"][s].get<double>()) : std::string("-"); };
+    auto sps = [&](const char* s) { return r["sampler_speed"].contains(s) ? r["sampler_speed"][s].get<double>() : kNaN; };
+    const json c = r.value("cache", json::object());
+    reach += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.0f} | {:.3f} |\n", name, pct("uniform"), pct("bvh"),
+                         pct("importance-bvh"), pct("cache"), thousands(sps("uniform")), thousands(sps("bvh")),
+                         thousands(sps("importance-bvh")), thousands(sps("cache")), sig(sps("cache") / sps("bvh")),
+                         thousands(c.value("cells", 0.0)), c.value("bytes_per_cell", 0.0), c.value("build_seconds", 0.0));
   }
   if (results.contains("soda") && results.contains("soda-dark")) {
     const json &a = results["soda"], &b = results["soda-dark"];
@@ -345,11 +377,13 @@ int main(int argc, char** argv) {
   if (o.update) {
     std::string doc = slurp(o.doc);
     doc = replace_block(doc, "scale", scale);
+    doc = replace_block(doc, "reach", reach);
     for (const auto& [integrator, table] : quality) doc = replace_block(doc, "quality-" + integrator, table);
     std::ofstream(o.doc) << doc;
     fmt::print("rewrote the suite tables of {}\n", o.doc.string());
   }
   std::fputs(scale.c_str(), stdout);
+  std::fputs(reach.c_str(), stdout);
   for (const auto& [integrator, table] : quality) std::fputs(table.c_str(), stdout);
   return 0;
 }

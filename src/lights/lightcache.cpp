@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
 
 #include "core/error.h"
 #include "lights/frame_estimate.h"
@@ -151,24 +150,25 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
                                      const LightCacheSettings& settings)
     : grid_(grid), global_(global), bvh_(std::move(bvh)), floor_bvh_(std::clamp(settings.floor_bvh, 0.0f, 1.0f)) {
   CANDELA_CHECK(global.size() == scene.lights.size() && bvh_);
-  // Per cell: its shadow rays and each light's mean credit per shadow ray (what one ray towards the
-  // light gives there on average, visibility included).
-  struct Learnt {
-    double rays = 0;
-    std::vector<std::pair<uint32_t, double>> mean;  // ascending light
+  // `cells` holds per cell its shadow rays and each light's mean credit per shadow ray (what one ray
+  // towards the light gives there on average, visibility included), ascending by key
+  for (size_t i = 1; i < cells.cells.size(); ++i) CANDELA_CHECK(cells.cells[i - 1].key < cells.cells[i].key);
+  auto learnt = [&](uint64_t key) -> const LearntCells::Cell* {
+    auto it = std::lower_bound(cells.cells.begin(), cells.cells.end(), key,
+                               [](const LearntCells::Cell& c, uint64_t k) { return c.key < k; });
+    return it != cells.cells.end() && it->key == key ? &*it : nullptr;
   };
-  std::vector<uint64_t> order;
-  std::unordered_map<uint64_t, Learnt> learnt;
-  for (const LearntCells::Cell& c : cells.cells) {
-    Learnt l;
-    l.rays = c.rays;
+  std::vector<std::pair<uint32_t, double>> acc;
+  // Adds cell c's means (of lights that are on) scaled by `scale` to acc
+  auto gather = [&](const LearntCells::Cell& c, double scale) {
     for (uint32_t k = 0; k < c.count; ++k) {
       const auto& [light, m] = cells.means[c.first + k];
-      if (light < global.size() && global[light] > 0 && m > 0) l.mean.emplace_back(light, m);
+      if (light < global.size() && global[light] > 0 && m > 0) acc.emplace_back(light, m * scale);
     }
-    order.push_back(c.key);
-    learnt.emplace(c.key, std::move(l));
-  }
+  };
+  std::vector<uint64_t> order;
+  order.reserve(cells.cells.size());
+  for (const LearntCells::Cell& c : cells.cells) order.push_back(c.key);
   // One ring of cells more around what was learnt, in the plane of each cell's surface (a floor cell's
   // neighbours to the sides, not above and below), from the neighbours' means: render paths wander a
   // little beyond the estimation paths.
@@ -183,7 +183,7 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
           if (a == 0 && b == 0) continue;
           const int d[3] = {axis == 0 ? 0 : a, axis == 1 ? 0 : (axis == 0 ? a : b), axis == 2 ? 0 : b};
           const uint64_t k = CellGrid::neighbour(order[c], d[0], d[1], d[2]);
-          if (k != kNoCell && !learnt.count(k)) order.push_back(k);
+          if (k != kNoCell && !learnt(k)) order.push_back(k);
         }
     }
     std::sort(order.begin(), order.end());
@@ -191,34 +191,28 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
   }
   cells_.reserve(order.size());
   tables_.reserve(order.size());
-  std::vector<std::pair<uint32_t, double>> acc;
   std::vector<float> w;
   const double nw = std::max(0.0f, settings.neighbour_weight);
-  const Learnt nothing;
+  std::vector<const LearntCells::Cell*> neighbours;
   for (uint64_t key : order) {
-    const auto own_it = learnt.find(key);
-    const Learnt& own = own_it != learnt.end() ? own_it->second : nothing;
-    acc.assign(own.mean.begin(), own.mean.end());
+    const LearntCells::Cell* own = learnt(key);
+    acc.clear();
+    if (own) gather(*own, 1.0);
     // The neighbours' mean, each neighbour counted once
-    size_t present = 0;
+    neighbours.clear();
     double neighbour_rays = 0;
-    const size_t own_end = acc.size();
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          if (dx == 0 && dy == 0 && dz == 0) continue;
-          auto it = learnt.find(CellGrid::neighbour(key, dx, dy, dz));
-          if (it == learnt.end()) continue;
-          ++present;
-          neighbour_rays += it->second.rays;
-          for (const auto& [light, m] : it->second.mean) acc.emplace_back(light, m);
-        }
-    if (present > 0 && nw > 0) {
-      const double scale = nw / double(present);
-      for (size_t k = own_end; k < acc.size(); ++k) acc[k].second *= scale;
-    } else {
-      acc.resize(own_end);
-    }
+    if (nw > 0)
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            if (dx == 0 && dy == 0 && dz == 0) continue;
+            if (const LearntCells::Cell* n = learnt(CellGrid::neighbour(key, dx, dy, dz))) {
+              neighbours.push_back(n);
+              neighbour_rays += n->rays;
+            }
+          }
+    const size_t present = neighbours.size();
+    for (const LearntCells::Cell* n : neighbours) gather(*n, nw / double(present));
     std::sort(acc.begin(), acc.end());
     size_t out = 0;
     for (size_t k = 0; k < acc.size(); ++k) {
@@ -249,7 +243,7 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
       c.count = 0;
     }
     // How much the cell knows: its own rays and (weighted) its neighbours' mean
-    const double known = own.rays + (present > 0 ? nw * neighbour_rays / double(present) : 0.0);
+    const double known = (own ? own->rays : 0.0) + (present > 0 ? nw * neighbour_rays / double(present) : 0.0);
     const double conf = std::max(0.0f, settings.confidence);
     c.floor = c.count == 0 ? 1.0f
                            : float(std::clamp(std::max(double(settings.floor), conf / (conf + known)), 1e-4, 1.0));
