@@ -59,6 +59,12 @@ class Integrator {
   // for a film holding `pixel_samples` samples in all; empty for integrators that splat nothing. The
   // image is film.image() plus this.
   virtual Image splat_image_for_samples(uint64_t /*pixel_samples*/) const { return {}; }
+  // render_tile that also records every light-sampler shadow ray's value at its cell of `grid` into
+  // `cells` (the light cache's progressive refinement); integrators that cannot just render.
+  virtual void render_tile_learning(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
+                                    RayCounters& counters, const CellGrid& /*grid*/, CellCredit& /*cells*/) const {
+    render_tile(tile, sample_begin, sample_end, film, counters);
+  }
 };
 
 std::vector<std::string> integrator_names();

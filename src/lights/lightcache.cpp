@@ -148,7 +148,7 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
 LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, const LearntCells& cells,
                                      std::span<const float> global, std::shared_ptr<const BVHLightSampler> bvh,
                                      const LightCacheSettings& settings)
-    : grid_(grid), global_(global), bvh_(std::move(bvh)), floor_bvh_(std::clamp(settings.floor_bvh, 0.0f, 1.0f)) {
+    : grid_(grid), global_w_(global.begin(), global.end()), global_(global), bvh_(std::move(bvh)), floor_bvh_(std::clamp(settings.floor_bvh, 0.0f, 1.0f)) {
   CANDELA_CHECK(global.size() == scene.lights.size() && bvh_);
   // `cells` holds per cell its shadow rays and each light's mean credit per shadow ray (what one ray
   // towards the light gives there on average, visibility included), ascending by key

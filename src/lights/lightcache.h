@@ -108,6 +108,17 @@ struct CacheLearningSink {
   }
 };
 
+// The render's own shadow rays into the cells (progressive refinement): only add_local records.
+struct CellLearningSink {
+  CellCredit* cells = nullptr;
+  CellGrid grid;
+  void add_nee(uint32_t, double, double) {}
+  void add_hit(uint32_t, double) {}
+  void add_local(const LightSampleContext& ctx, uint32_t light, double local) {
+    cells->add(grid.key(ctx.p, ctx.n), light, local);
+  }
+};
+
 struct LightCacheSettings {
   float cell_size = 0;            // metres; 0: cell_factor x the median distance of the camera's first hits
   float cell_factor = 0.2f;       // auto cell size, relative to that median distance (docs/BENCHMARKS.md)
@@ -120,7 +131,9 @@ struct LightCacheSettings {
   uint32_t max_lights = 64;       // per cell, the strongest kept (the rest fall to the floor)
   float floor_bvh = 0;            // share of the fallback BVH inside the floor (the rest: the global table); the
                                   // frame loop's estimate uses it so that lights a cell never saw are found
-  bool dilate = true;             // add one ring of cells around the learnt ones, in the plane of their surface
+  bool dilate = true;
+  uint32_t refine_spp = 32;       // path tracer: the render's shadow rays of its first samples per pixel refine the
+                                  // cells after every pass (0: the learning pass only)             // add one ring of cells around the learnt ones, in the plane of their surface
 };
 
 // What the cache holds, for stats and the benchmarks.
@@ -150,6 +163,11 @@ class LightCacheSampler {
   std::optional<SampledLight> sample_emitter(float u) const;
   float pmf_emitter(uint32_t light) const { return global_.pmf(light); }
 
+  // The same global table and fallback BVH over other cells (progressive refinement).
+  LightCacheSampler with_cells(const Scene& scene, const LearntCells& cells, const LightCacheSettings& settings) const {
+    return LightCacheSampler(scene, grid_, cells, global_w_, bvh_, settings);
+  }
+
   LightCacheStats stats() const;
   const CellGrid& grid() const { return grid_; }
   // Index of the cell holding (p, n), or -1 (for tests).
@@ -172,6 +190,7 @@ class LightCacheSampler {
   std::vector<Cell> cells_;
   std::vector<uint32_t> lights_;   // per entry, ascending within a cell
   std::vector<AliasTable> tables_; // per cell, over its entries
+  std::vector<float> global_w_;
   AliasTable global_;
   std::shared_ptr<const BVHLightSampler> bvh_;
   float floor_bvh_ = 0;

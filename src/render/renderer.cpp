@@ -153,6 +153,13 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   result.cut_share = kept.cut_share;
   RenderContext ctx{scene, accel, camera, light_sampler, settings};
   std::unique_ptr<Integrator> integrator = create_integrator(options.integrator, ctx);
+  // The light cache's progressive refinement: the render's shadow rays of its first refine_spp samples
+  // per pixel are added to the learnt cells after every whole pass, and the next pass samples from the
+  // rebuilt cache (the integrator sees light_sampler by reference). Each pass's samples use a
+  // distribution fixed before the pass, built from other samples: every pass is unbiased, and so is
+  // their average. Credits are fixed point, so the result does not depend on the tile order.
+  const bool refine = light_sampler.cache() && options.cache.refine_spp > 0 && options.integrator == "path";
+  std::vector<CellCredit> pass_cells;
 
   result.film = Film(options.width, options.height);
   const std::vector<TileRect> tiles = make_tiles(options.width, options.height, options.tile_size);
@@ -173,6 +180,8 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     uint32_t n = pass_size;
     if (options.spp > 0) n = std::min(n, uint32_t(options.spp) - done);
     std::atomic<size_t> tiles_done{0};
+    const bool learning_pass = refine && done < options.cache.refine_spp;
+    if (learning_pass) pass_cells.assign(tiles.size(), CellCredit{});
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, tiles.size(), 1),
         [&](const tbb::blocked_range<size_t>& range) {
@@ -183,7 +192,8 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
               stop = true;
               return;
             }
-            integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
+            if (learning_pass) integrator->render_tile_learning(tiles[t], done, done + n, result.film, counters.local(), inputs.grid, pass_cells[t]);
+            else integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
             tiles_done.fetch_add(1);
             progress.advance(uint64_t(tiles[t].width()) * uint64_t(tiles[t].height()) * n);
           }
@@ -191,6 +201,15 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
         tbb::simple_partitioner());
     ++result.passes;
     if (tiles_done == tiles.size()) done += n;
+    if (learning_pass && tiles_done == tiles.size() && !stop) {
+      const auto t_refine = Clock::now();
+      for (const CellCredit& c : pass_cells) learning.cells.merge(c);
+      learning.cells.finish();
+      pass_cells.clear();
+      light_sampler = LightSampler(light_sampler.name(), light_sampler.cache()->with_cells(scene, LearntCells::from_credits(learning.cells), options.cache));
+      result.cache_build_seconds += seconds_since(t_refine);
+      result.cache = light_sampler.cache()->stats();
+    }
     if (pass_size < 16 && result.passes >= 2) pass_size *= 2;
     if (options.on_pass) {
       auto t_cb = Clock::now();

@@ -266,6 +266,10 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
   cmd.add_option("--cache-learn-paths", o.cache.min_paths, "cache: learning paths at least (more per pixel on small images)")
       ->check(CLI::Range(0u, 1u << 30))
       ->capture_default_str();
+  cmd.add_option("--cache-refine", o.cache.refine_spp,
+                 "cache: the path tracer's first this many samples per pixel refine the cells after every pass (0: off)")
+      ->check(CLI::Range(0u, 1u << 20))
+      ->capture_default_str();
   cmd.add_option("--cache-confidence", o.cache.confidence,
                  "cache: a cell with N learning rays gives the global table max(floor, c / (c + N))")
       ->check(CLI::Range(0.0f, 1e6f))

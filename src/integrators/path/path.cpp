@@ -33,6 +33,11 @@ Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& s
   return li_impl(camera_ray, first_hit, sampler, counters, credit);
 }
 
+Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
+                         CellLearningSink* credit) const {
+  return li_impl(camera_ray, first_hit, sampler, counters, credit);
+}
+
 template <typename Credit>
 Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
                               Credit* credit) const {
@@ -134,12 +139,24 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
 
 void PathIntegrator::render_tile(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
                                  RayCounters& counters) const {
+  render_tile_impl(tile, sample_begin, sample_end, film, counters, static_cast<LightImportance*>(nullptr));
+}
+
+void PathIntegrator::render_tile_learning(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
+                                          RayCounters& counters, const CellGrid& grid, CellCredit& cells) const {
+  CellLearningSink sink{&cells, grid};
+  render_tile_impl(tile, sample_begin, sample_end, film, counters, &sink);
+}
+
+template <typename Sink>
+void PathIntegrator::render_tile_impl(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
+                                      RayCounters& counters, Sink* sink) const {
   for (uint32_t s = sample_begin; s < sample_end; ++s) {
     for_each_camera_ray(ctx_, tile, s, [&](const CameraSample& cs) {
       ++counters.camera_rays;
       ++counters.samples;
       Sampler sampler(ctx_.settings.seed, uint32_t(cs.x), uint32_t(cs.y), s, 1);
-      Vec3f L = li(cs.ray, cs.hit, sampler, counters);
+      Vec3f L = li(cs.ray, cs.hit, sampler, counters, sink);
       if (is_finite(L)) {
         film.add_sample(cs.x, cs.y, L);
       } else {

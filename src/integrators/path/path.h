@@ -14,6 +14,8 @@ class PathIntegrator final : public Integrator {
   explicit PathIntegrator(const RenderContext& ctx) : ctx_(ctx) {}
   void render_tile(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
                    RayCounters& counters) const override;
+  void render_tile_learning(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
+                            RayCounters& counters, const CellGrid& grid, CellCredit& cells) const override;
 
   // Radiance along a camera ray whose first hit is already known. `sampler` is positioned after the
   // camera dimensions. When `credit` is given, every light's share of the result is credited to it
@@ -28,8 +30,14 @@ class PathIntegrator final : public Integrator {
   // The light cache's learning pass: the estimate's credits plus each shadow ray's value at its cell.
   Vec3f li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
            CacheLearningSink* credit) const;
+  // The light cache's refinement: only each shadow ray's value at its cell.
+  Vec3f li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
+           CellLearningSink* credit) const;
 
  private:
+  template <typename Sink>
+  void render_tile_impl(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
+                        RayCounters& counters, Sink* sink) const;
   template <typename Credit>
   Vec3f li_impl(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
                 Credit* credit) const;
