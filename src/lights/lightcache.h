@@ -132,8 +132,8 @@ struct LightCacheSettings {
   float floor_bvh = 0;            // share of the fallback BVH inside the floor (the rest: the global table); the
                                   // frame loop's estimate uses it so that lights a cell never saw are found
   bool dilate = true;
-  uint32_t refine_spp = 32;       // path tracer: the render's shadow rays of its first samples per pixel refine the
-                                  // cells after every pass (0: the learning pass only)             // add one ring of cells around the learnt ones, in the plane of their surface
+  uint32_t refine_spp = 0;        // path tracer: the render's shadow rays of its first samples per pixel refine the
+                                  // cells after every pass (0: off, the default: it made soda worse, LIGHT_CACHE.md)             // add one ring of cells around the learnt ones, in the plane of their surface
 };
 
 // What the cache holds, for stats and the benchmarks.

@@ -226,14 +226,17 @@ TEST(LightCache, SamplerMatchesItsPmf) {
 
 // The path tracer with the cache converges to the image uniform sampling gives (independent seeds,
 // paired per-pixel differences, two-sided z-test at 4.5 sigma: false-positive rate about 7e-6), over
-// the whole image and per 4x4 region (4.5 sigma each); so does BDPT with the cache.
+// the whole image and per 4x4 region (4.5 sigma each); so does the path tracer with progressive
+// refinement (every pass from a cache rebuilt with the render's own shadow rays), and BDPT.
 TEST(LightCache, ImagesConvergeToTheUniformImage) {
   static const Scene scene = builtin_scene("default");
   const Image a = render(scene, options("uniform", 256, 1)).image();
-  for (const char* integrator : {"path", "bdpt"}) {
-    SCOPED_TRACE(integrator);
-    RenderOptions o = options("cache", integrator == std::string("path") ? 256 : 128, 2);
-    o.integrator = integrator;
+  for (const char* variant : {"path", "path-refined", "bdpt"}) {
+    SCOPED_TRACE(variant);
+    const std::string v = variant;
+    RenderOptions o = options("cache", v == "bdpt" ? 128 : 256, 2);
+    o.integrator = v == "bdpt" ? "bdpt" : "path";
+    if (v == "path-refined") o.cache.refine_spp = 64;
     const Image b = render(scene, o).image();
     Image d = a;
     for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = a.pixels[i] - b.pixels[i];
@@ -274,12 +277,18 @@ TEST(LightCache, SealedRoomGetsAlmostNoShadowRays) {
   EXPECT_LT(cache, bvh / 5) << "bvh sends " << bvh;
 }
 
-// Bit-identical images for 1 and 2 threads and tile sizes 16 and 32 (the cache learns in tile order
-// from fixed-point sums, and a lookup is a pure function of the point).
+// Bit-identical images for 1 and 2 threads and tile sizes 16 and 32, with progressive refinement (the
+// cache learns from fixed-point sums, which merge in any order, and a lookup is a pure function of the
+// point).
 TEST(LightCache, ImagesAreBitIdenticalAcrossThreadsAndTiles) {
   static const Scene scene = builtin_scene("default");
   RenderOptions o = options("cache", 4, 9);
+  o.cache.refine_spp = 2;  // passes of 1, 1, 2 samples: rebuilt after the first two
   const Image ref = render(scene, o).image();
+  o.cache.refine_spp = 0;
+  const Image unrefined = render(scene, o).image();
+  EXPECT_NE(ref.pixels, unrefined.pixels) << "refinement should change the samples";
+  o.cache.refine_spp = 2;
   for (int threads : {1, 2})
     for (int tile : {16, 32}) {
       o.threads = threads;
