@@ -79,15 +79,22 @@ void CellCredit::finish() {
 
 // ---- LightCacheSampler ----
 
-LearntCells LearntCells::from_credits(const CellCredit& credits) {
+LearntCells LearntCells::from_credits(const CellCredit& credits, const CellCredit* confidence_from) {
   LearntCells out;
   const std::span<const CellCredit::Entry> e = credits.entries();
   for (size_t i = 0; i < e.size();) {
     size_t j = i;
     Cell c{e[i].key, 0.0, uint32_t(out.means.size()), 0, 1, 0};
     while (j < e.size() && e[j].key == e[i].key) c.rays += double(e[j++].samples);
+    if (confidence_from) {
+      const auto ce = confidence_from->entries();
+      auto it = std::lower_bound(ce.begin(), ce.end(), e[i].key,
+                                 [](const CellCredit::Entry& a, uint64_t k) { return a.key < k; });
+      c.rays = 0;
+      for (; it != ce.end() && it->key == e[i].key; ++it) c.rays += double(it->samples);
+    }
     for (size_t k = i; k < j; ++k)
-      if (e[k].sum > 0) out.means.emplace_back(e[k].light, double(e[k].sum) / kCreditScale / c.rays);
+      if (e[k].sum > 0) out.means.emplace_back(e[k].light, double(e[k].sum) / kCreditScale / double(e[k].samples));
     c.count = uint32_t(out.means.size() - c.first);
     out.cells.push_back(c);
     i = j;
@@ -150,7 +157,7 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
                                      const LightCacheSettings& settings)
     : grid_(grid), global_w_(global.begin(), global.end()), global_(global), bvh_(std::move(bvh)), floor_bvh_(std::clamp(settings.floor_bvh, 0.0f, 1.0f)) {
   CANDELA_CHECK(global.size() == scene.lights.size() && bvh_);
-  // `cells` holds per cell its shadow rays and each light's mean credit per shadow ray (what one ray
+  // `cells` holds per cell its shadow rays and each light's mean credit per shadow ray aimed at it (what one ray
   // towards the light gives there on average, visibility included), ascending by key
   for (size_t i = 1; i < cells.cells.size(); ++i) CANDELA_CHECK(cells.cells[i - 1].key < cells.cells[i].key);
   auto learnt = [&](uint64_t key) -> const LearntCells::Cell* {

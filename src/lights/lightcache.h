@@ -5,9 +5,9 @@
 // Cells are the cubes of a uniform grid, split by which of the six axis directions the geometric normal
 // lies nearest to, so that the two sides of a wall (and the floor and ceiling of one room) are different
 // cells. They exist only where the estimation paths landed: only where this view touches the scene.
-// Each cell's distribution is learnt from the estimation pass's shadow rays (credit: the light's
-// unweighted next-event estimate at the vertex, without the path's throughput, so the cell learns what
-// each light gives there, visibility included), blended with its neighbours, and mixed with the global
+// Each cell's distribution is learnt from the estimation pass's shadow rays (credit: what the chosen
+// light gives at the vertex, f L V / pdf, without the selection pmf, the path's throughput or the MIS
+// weight; a cell keeps each light's mean over the rays aimed at it, visibility included), blended with its neighbours, and mixed with the global
 // view-importance table (the floor, which keeps every light that can reach the point at a non-zero
 // probability). Points outside every cell use the light BVH over the view's visibility weights, as
 // importance-bvh does.
@@ -69,7 +69,7 @@ class CellCredit {
   std::vector<Entry> entries_;
 };
 
-// Learnt cells as means: per cell its shadow rays and each light's mean credit per ray (sparse,
+// Learnt cells as means: per cell its shadow rays and each light's mean credit per ray aimed at it (sparse,
 // ascending light). Built from finished credits, or kept across frames and blended (the frame loop's
 // temporal smoothing); the input of LightCacheSampler.
 struct LearntCells {
@@ -84,7 +84,10 @@ struct LearntCells {
   std::vector<std::pair<uint32_t, double>> means;
   uint64_t update_index = 0;
 
-  static LearntCells from_credits(const CellCredit& finished);
+  // `finished`'s per-light means (each light's credit per shadow ray aimed at it). A cell's rays (its
+  // confidence) count the rays of `confidence_from` in that cell when given (the exploring learning
+  // pass, not the render's own rays, which mostly confirm what the cell already holds), else its own.
+  static LearntCells from_credits(const CellCredit& finished, const CellCredit* confidence_from = nullptr);
   // Cells in both: mean and rays <- a x frame + (1 - a) x this, with a = max(alpha, 1 / (updates + 1)),
   // so a cell's first frames average and later ones smooth exponentially; cells only in `frame` are
   // taken as they are; cells only here stay until they are `max_age` updates old (the view has left
@@ -101,8 +104,8 @@ struct CacheLearningSink {
   CellGrid grid;
   void add_nee(uint32_t light, double visible, double unoccluded) { global->add_nee(light, visible, unoccluded); }
   void add_hit(uint32_t light, double contribution) { global->add_hit(light, contribution); }
-  // `local`: the light's next-event estimate at the vertex without the path throughput or MIS weight
-  // (f L / (pmf pdf)), 0 when the shadow ray was blocked.
+  // `local`: what the chosen light gives at the vertex, f L / pdf (without the selection pmf, the path
+  // throughput or the MIS weight), 0 when the shadow ray was blocked.
   void add_local(const LightSampleContext& ctx, uint32_t light, double local) {
     cells->add(grid.key(ctx.p, ctx.n), light, local);
   }

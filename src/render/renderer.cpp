@@ -160,6 +160,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   // their average. Credits are fixed point, so the result does not depend on the tile order.
   const bool refine = light_sampler.cache() && options.cache.refine_spp > 0 && options.integrator == "path";
   std::vector<CellCredit> pass_cells;
+  const CellCredit learnt_only = refine ? learning.cells : CellCredit{};
 
   result.film = Film(options.width, options.height);
   const std::vector<TileRect> tiles = make_tiles(options.width, options.height, options.tile_size);
@@ -206,7 +207,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
       for (const CellCredit& c : pass_cells) learning.cells.merge(c);
       learning.cells.finish();
       pass_cells.clear();
-      light_sampler = LightSampler(light_sampler.name(), light_sampler.cache()->with_cells(scene, LearntCells::from_credits(learning.cells), options.cache));
+      light_sampler = LightSampler(light_sampler.name(), light_sampler.cache()->with_cells(scene, LearntCells::from_credits(learning.cells, &learnt_only), options.cache));
       result.cache_build_seconds += seconds_since(t_refine);
       result.cache = light_sampler.cache()->stats();
     }

@@ -309,24 +309,25 @@ TEST(LightCache, LearntCellsBlendLikeThePdf) {
     return LearntCells::from_credits(c);
   };
   LearntCells state;
-  state.blend(frame({{10, 1, 4.0}, {10, 2, 0.0}}), 0.25, 3);  // cell 10: 2 rays, light 1 mean 2
+  state.blend(frame({{10, 1, 4.0}, {10, 2, 0.0}}), 0.25, 3);  // cell 10: 2 rays; light 1 gave 4, light 2 nothing
   ASSERT_EQ(state.cells.size(), 1u);
   EXPECT_DOUBLE_EQ(state.cells[0].rays, 2.0);
   ASSERT_EQ(state.cells[0].count, 1u);
-  EXPECT_NEAR(state.means[0].second, 2.0, 1e-6);
+  EXPECT_NEAR(state.means[0].second, 4.0, 1e-6);  // the mean over the rays aimed at light 1
   state.blend(frame({{10, 2, 1.0}, {20, 3, 1.0}}), 0.25, 3);  // second frame: weight 1/2 (max(0.25, 1/2))
   ASSERT_EQ(state.cells.size(), 2u);
   EXPECT_EQ(state.cells[0].key, 10u);
   ASSERT_EQ(state.cells[0].count, 2u);
-  EXPECT_NEAR(state.means[state.cells[0].first].second, 1.0, 1e-6);      // light 1: (2 + 0) / 2
+  EXPECT_NEAR(state.means[state.cells[0].first].second, 2.0, 1e-6);      // light 1: (4 + 0) / 2
   EXPECT_NEAR(state.means[state.cells[0].first + 1].second, 0.5, 1e-6);  // light 2: (0 + 1) / 2
   EXPECT_DOUBLE_EQ(state.cells[0].rays, 1.5);
   EXPECT_EQ(state.cells[1].key, 20u);
   state.blend(frame({{10, 1, 3.0}}), 0.25, 3);  // third: weight 1/3
-  EXPECT_NEAR(state.means[state.cells[0].first].second, 1.0 * 2 / 3 + 3.0 / 3, 1e-6);
+  const double m3 = 2.0 * 2 / 3 + 3.0 / 3;
+  EXPECT_NEAR(state.means[state.cells[0].first].second, m3, 1e-6);
   state.blend(frame({{10, 1, 3.0}}), 0.25, 3);  // fourth: alpha 0.25 (1/4 = alpha)
   state.blend(frame({{10, 1, 3.0}}), 0.25, 3);  // fifth: alpha 0.25, not 1/5
-  const double m4 = (1.0 * 2 / 3 + 1.0) * 0.75 + 0.75;
+  const double m4 = m3 * 0.75 + 0.75;
   EXPECT_NEAR(state.means[state.cells[0].first].second, m4 * 0.75 + 0.75, 1e-6);
   // Cell 20 was last seen at update 2; at update 5 it is 3 updates old and has gone
   ASSERT_EQ(state.cells.size(), 1u);
