@@ -270,6 +270,10 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
                  "cache: the path tracer's first this many samples per pixel refine the cells after every pass (0: off)")
       ->check(CLI::Range(0u, 1u << 20))
       ->capture_default_str();
+  cmd.add_option("--cache-floor-bvh", o.cache.floor_bvh,
+                 "cache: share of the light BVH inside a cell's floor (the rest: the global table)")
+      ->check(CLI::Range(0.0f, 1.0f))
+      ->capture_default_str();
   cmd.add_option("--cache-confidence", o.cache.confidence,
                  "cache: a cell with N learning rays gives the global table max(floor, c / (c + N))")
       ->check(CLI::Range(0.0f, 1e6f))
@@ -292,7 +296,8 @@ int run(int argc, char** argv) {
   RenderArgs ra;
   RenderOptions& o = ra.options;
   // The CLI's default: the view-importance estimate inside the light BVH, the strategy that measured
-  // best on occluded scenes and no worse on open ones (docs/BENCHMARKS.md).
+  // best or tied on every scene (docs/BENCHMARKS.md). The light cache beats it on 9 of 11 but loses 9x
+  // on oacmpdm2 (docs/LIGHT_CACHE.md), so it is not the default yet.
   o.light_sampler = "importance-bvh";
   auto* render = app.add_subcommand("render", "Render a scene to EXR/PFM/PNG images");
   render->add_option("scene", ra.scene, "Scene file (.obj, .gltf, .glb, .json) or builtin:NAME (default, furnace)")
