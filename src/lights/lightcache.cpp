@@ -84,8 +84,11 @@ LearntCells LearntCells::from_credits(const CellCredit& credits, const CellCredi
   const std::span<const CellCredit::Entry> e = credits.entries();
   for (size_t i = 0; i < e.size();) {
     size_t j = i;
-    Cell c{e[i].key, 0.0, uint32_t(out.means.size()), 0, 1, 0};
-    while (j < e.size() && e[j].key == e[i].key) c.rays += double(e[j++].samples);
+    Cell c{e[i].key, 0.0, uint32_t(out.means.size()), 0, 1, 0, 0.0};
+    while (j < e.size() && e[j].key == e[i].key) {
+      c.singletons += e[j].samples == 1 && e[j].sum > 0 ? 1.0 : 0.0;  // a light that reached the cell once
+      c.rays += double(e[j++].samples);
+    }
     if (confidence_from) {
       const auto ce = confidence_from->entries();
       auto it = std::lower_bound(ce.begin(), ce.end(), e[i].key,
@@ -132,7 +135,8 @@ void LearntCells::blend(const LearntCells& frame, double alpha, uint64_t max_age
       for (uint32_t k = 0; k < f.count; ++k)
         acc.emplace_back(frame.means[f.first + k].first, a * frame.means[f.first + k].second);
       std::sort(acc.begin(), acc.end());
-      Cell n{o.key, (1 - a) * o.rays + a * f.rays, uint32_t(out.means.size()), 0, o.updates + 1, update_index};
+      Cell n{o.key, (1 - a) * o.rays + a * f.rays, uint32_t(out.means.size()), 0, o.updates + 1, update_index, 0.0};
+      n.singletons = (1 - a) * o.singletons + a * f.singletons;
       for (const auto& [light, m] : acc) {
         if (!out.means.empty() && out.means.size() > n.first && out.means.back().first == light) out.means.back().second += m;
         else out.means.emplace_back(light, m);
@@ -227,6 +231,8 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
       else acc[out++] = acc[k];
     }
     acc.resize(out);
+    double kept_weight = 0, all_weight = 0;
+    for (const auto& a : acc) all_weight += a.second;
     // The strongest max_lights (ties by light index), then ascending light for the pmf lookup
     if (acc.size() > settings.max_lights) {
       std::nth_element(acc.begin(), acc.begin() + settings.max_lights, acc.end(), [](const auto& a, const auto& b) {
@@ -242,6 +248,7 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
       if (!(m > 0) || !std::isfinite(float(m))) continue;
       lights_.push_back(light);
       w.push_back(float(m));
+      kept_weight += m;
     }
     c.count = uint32_t(lights_.size() - c.first);
     AliasTable table(w);
@@ -254,6 +261,15 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
     const double conf = std::max(0.0f, settings.confidence);
     c.floor = c.count == 0 ? 1.0f
                            : float(std::clamp(std::max(double(settings.floor), conf / (conf + known)), 1e-4, 1.0));
+    // What the cell has not seen: the Good-Turing share of lights its rays never reached (lights aimed
+    // at once over all its rays) plus the weight max_lights cut. Above `unseen`, that share comes from
+    // the light BVH, which knows every light's distance and orientation at the point.
+    const double unseen = (own && own->rays > 0 ? own->singletons / own->rays : 0.0) +
+                          (all_weight > 0 ? std::max(0.0, 1.0 - kept_weight / all_weight) : 0.0);
+    if (c.count > 0 && unseen > double(settings.unseen)) {
+      c.bvh_floor = true;
+      c.floor = float(std::clamp(std::max(double(c.floor), unseen), 1e-4, 1.0));
+    }
     cells_.push_back(c);
     tables_.push_back(std::move(table));
   }
@@ -297,8 +313,13 @@ float LightCacheSampler::in_cell_pmf(const Cell& c, uint32_t light) const {
 float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light) const {
   const Cell& c = cells_[size_t(ci)];
   const float f = c.floor;
-  float floor_pmf = global_.pmf(light);
-  if (floor_bvh_ > 0) floor_pmf = floor_bvh_ * bvh_->pmf(ctx, light) + (1 - floor_bvh_) * floor_pmf;
+  float floor_pmf;
+  if (c.bvh_floor) {
+    floor_pmf = bvh_->pmf(ctx, light);
+  } else {
+    floor_pmf = global_.pmf(light);
+    if (floor_bvh_ > 0) floor_pmf = floor_bvh_ * bvh_->pmf(ctx, light) + (1 - floor_bvh_) * floor_pmf;
+  }
   return (1 - f) * in_cell_pmf(c, light) + f * floor_pmf;
 }
 
@@ -312,7 +333,9 @@ std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSample
     if (auto t = tables_[size_t(ci)].sample(std::min((u - f) / (1 - f), kOneMinusEpsilon))) light = lights_[c.first + t->index];
   } else {
     float v = std::min(u / f, kOneMinusEpsilon);
-    if (v < floor_bvh_) {
+    if (c.bvh_floor) {
+      if (auto b = bvh_->sample(v, ctx)) light = b->light;
+    } else if (v < floor_bvh_) {
       if (auto b = bvh_->sample(std::min(v / floor_bvh_, kOneMinusEpsilon), ctx)) light = b->light;
     } else {
       v = floor_bvh_ > 0 ? std::min((v - floor_bvh_) / (1 - floor_bvh_), kOneMinusEpsilon) : v;

@@ -79,6 +79,8 @@ struct LearntCells {
     uint32_t first, count;  // into means
     uint32_t updates;       // frames blended in (from_credits: 1)
     uint64_t last_seen;     // the update index that last touched it
+    double singletons;      // lights that reached the cell on exactly one ray (Good-Turing: the share of rays that
+                            // would find a light not seen yet is singletons / rays)
   };
   std::vector<Cell> cells;  // ascending key
   std::vector<std::pair<uint32_t, double>> means;
@@ -134,6 +136,8 @@ struct LightCacheSettings {
   uint32_t max_lights = 64;       // per cell, the strongest kept (the rest fall to the floor)
   float floor_bvh = 0;            // share of the fallback BVH inside the floor (the rest: the global table); the
                                   // frame loop's estimate uses it so that lights a cell never saw are found
+  float unseen = 0.02f;           // a cell whose unseen share (Good-Turing, plus the weight cut by max_lights)
+                                  // exceeds this takes that share as its floor, from the light BVH
   bool dilate = true;
   uint32_t refine_spp = 0;        // path tracer: the render's shadow rays of its first samples per pixel refine the
                                   // cells after every pass (0: off, the default: it made soda worse, LIGHT_CACHE.md)             // add one ring of cells around the learnt ones, in the plane of their surface
@@ -181,7 +185,8 @@ class LightCacheSampler {
  private:
   struct Cell {
     uint32_t first = 0, count = 0;
-    float floor = 1;  // weight of the global table in this cell
+    float floor = 1;  // weight of the floor distribution in this cell
+    bool bvh_floor = false;  // the floor is the light BVH (the cell has not seen all its lights), else the global table
   };
   int64_t find(uint64_t key) const;
   float in_cell_pmf(const Cell& c, uint32_t light) const;

@@ -274,6 +274,10 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
                  "cache: share of the light BVH inside a cell's floor (the rest: the global table)")
       ->check(CLI::Range(0.0f, 1.0f))
       ->capture_default_str();
+  cmd.add_option("--cache-unseen", o.cache.unseen,
+                 "cache: a cell whose unseen share (Good-Turing) exceeds this takes it as its floor, from the light BVH")
+      ->check(CLI::Range(0.0f, 1.0f))
+      ->capture_default_str();
   cmd.add_option("--cache-confidence", o.cache.confidence,
                  "cache: a cell with N learning rays gives the global table max(floor, c / (c + N))")
       ->check(CLI::Range(0.0f, 1e6f))
