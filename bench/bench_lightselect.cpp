@@ -26,7 +26,6 @@ struct World {
   std::vector<LightSampleContext> points;
   std::vector<std::unique_ptr<LightSampler>> samplers;  // uniform, bvh, importance-bvh, cache
   CacheLearning learning;
-  LightImportance estimate;
 
   World() {
     // The suite's soda (bench_suite writes it), else generated here
@@ -64,9 +63,8 @@ struct World {
     RenderContext ctx{scene, *accel, *camera, est, is};
     RayCounters c(0);
     learning = learn_light_cache(ctx, EstimateSettings{}, LightCacheSettings{}, c);
-    estimate = learning.global;
     LightSamplerInputs in;
-    in.estimate = &estimate;
+    in.estimate = &learning.global;
     in.cells = &learning.cells;
     in.grid = learning.grid;
     for (const char* name : {"uniform", "bvh", "importance-bvh", "cache"})

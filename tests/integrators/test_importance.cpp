@@ -14,10 +14,15 @@
 #include "render/renderer.h"
 #include "scene/loaders.h"
 #include "support/chi2.h"
+#include "integrators/default_scene.h"
 #include "support/test_support.h"
 
 namespace candela {
 namespace {
+
+using test::doorway_options;
+using test::image_mean;
+using test::storage_lights;
 
 struct EstimateRig {
   const Scene& scene;
@@ -43,22 +48,6 @@ struct EstimateRig {
     return estimate_light_importance(ctx(), es, c);
   }
 };
-
-// Lights of the built-in building inside its sealed storage room (x < -0.2).
-std::vector<uint32_t> storage_lights(const Scene& s) {
-  std::vector<uint32_t> ids;
-  for (uint32_t i = 0; i < s.lights.size(); ++i) {
-    Vec3f p;
-    if (auto* pl = std::get_if<PointLight>(&s.lights[i])) p = pl->position;
-    else if (auto* sl = std::get_if<SpotLight>(&s.lights[i])) p = sl->position;
-    else {
-      const auto& a = std::get<AreaLight>(s.lights[i]);
-      p = triangle_vertex(s.meshes[a.mesh], s.area_triangles[a.first], 0);
-    }
-    if (p.x < -0.2f) ids.push_back(i);
-  }
-  return ids;
-}
 
 // Figure 3 of the paper: at one path per pixel (640x480, as in the paper) the shares of the lights that
 // matter are right to a few percent. Ground truth: 48 paths per pixel at 320x240 with another seed (a
@@ -176,38 +165,13 @@ TEST(Importance, ThresholdModeTurnsOffTheSealedRoom) {
   EXPECT_NEAR(sum, 1.0, 1e-5);
 }
 
-double image_mean(const Image& img, double* stderr_out) {
-  double s = 0, s2 = 0;
-  for (const Vec3f& p : img.pixels) {
-    double v = double(average(p));
-    s += v;
-    s2 += v * v;
-  }
-  const double n = double(img.pixels.size());
-  const double m = s / n;
-  *stderr_out = std::sqrt(std::max(0.0, (s2 / n - m * m)) / n);
-  return m;
-}
-
-RenderOptions options(const char* sampler, int spp, uint64_t seed) {
-  RenderOptions o;
-  o.width = 64;
-  o.height = 48;
-  o.spp = spp;
-  o.camera = "doorway";
-  o.light_sampler = sampler;
-  o.seed = seed;
-  o.threads = 2;
-  return o;
-}
-
 // Unbiased mode converges to the image uniform sampling gives: image means agree (independent seeds,
 // paired per-pixel differences, two-sided z-test at 4.5 sigma: false-positive rate about 7e-6), and so
 // does a per-region check over 4x4 blocks of the image (Bonferroni over the 16 regions at 4.5 sigma).
 TEST(Importance, UnbiasedModeConvergesToTheUniformImage) {
   static const Scene scene = builtin_scene("default");
-  Image a = render(scene, options("uniform", 256, 1)).film.image();
-  Image b = render(scene, options("importance", 256, 2)).film.image();
+  Image a = render(scene, doorway_options("uniform", 256, 1)).film.image();
+  Image b = render(scene, doorway_options("importance", 256, 2)).film.image();
   Image d = a;
   for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = a.pixels[i] - b.pixels[i];
   double se = 0;
@@ -231,7 +195,7 @@ TEST(Importance, UnbiasedModeConvergesToTheUniformImage) {
 // image mean may drop by at most (cut lights x threshold) of the unbiased mean, plus noise (4.5 sigma).
 TEST(Importance, ThresholdModeLosesLessEnergyThanTheThresholdAllows) {
   static const Scene scene = builtin_scene("default");
-  RenderOptions o = options("importance", 256, 7);
+  RenderOptions o = doorway_options("importance", 256, 7);
   Image unbiased = render(scene, o).film.image();
   o.seed = 8;
   o.importance.mode = ImportanceMode::Threshold;
@@ -267,7 +231,7 @@ TEST(Importance, SaveAndLoadRoundTrip) {
   std::ofstream(dir / "bad.json") << "{ nope";
   EXPECT_THROW(LightImportance::load((dir / "bad.json").string(), 3), UserError);
   // A render from the saved estimate equals one that estimates with the same seed.
-  RenderOptions o = options("importance", 2, 1);
+  RenderOptions o = doorway_options("importance", 2, 1);
   o.importance_out = (dir / "r.json").string();
   Image first = render(scene, o).film.image();
   o.importance_out.clear();
@@ -275,7 +239,6 @@ TEST(Importance, SaveAndLoadRoundTrip) {
   Image second = render(scene, o).film.image();
   for (size_t i = 0; i < first.pixels.size(); ++i) ASSERT_EQ(first.pixels[i], second.pixels[i]);
 }
-
 
 // Both importance samplers built from a real estimate: the pmf returned with a sample equals pmf(),
 // lights of probability zero are never drawn, the pmfs sum to one (importance-bvh: to one minus the
@@ -331,9 +294,9 @@ TEST(Importance, SamplersMatchTheirPmf) {
 // rate about 7e-6 per sampler).
 TEST(Importance, BDPTWithImportanceSamplersMatchesThePathTracer) {
   static const Scene scene = builtin_scene("default");
-  Image pt = render(scene, options("power", 256, 31)).image();
+  Image pt = render(scene, doorway_options("power", 256, 31)).image();
   for (const char* name : {"importance", "importance-bvh"}) {
-    RenderOptions o = options(name, 128, 32);
+    RenderOptions o = doorway_options(name, 128, 32);
     o.integrator = "bdpt";
     Image bd = render(scene, o).image();
     Image d = pt;

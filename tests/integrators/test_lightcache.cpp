@@ -13,10 +13,15 @@
 #include "scene/interaction.h"
 #include "scene/loaders.h"
 #include "support/chi2.h"
+#include "integrators/default_scene.h"
 #include "support/test_support.h"
 
 namespace candela {
 namespace {
+
+using test::doorway_options;
+using test::image_mean;
+using test::storage_lights;
 
 // The estimation pass with the cache's sink on the built-in building, and the sampler built from it.
 struct CacheRig {
@@ -47,47 +52,6 @@ struct CacheRig {
     return create_light_sampler("cache", scene, in);
   }
 };
-
-// Lights of the built-in building inside its sealed storage room (x < -0.2).
-std::vector<uint32_t> storage_lights(const Scene& s) {
-  std::vector<uint32_t> ids;
-  for (uint32_t i = 0; i < s.lights.size(); ++i) {
-    Vec3f p;
-    if (auto* pl = std::get_if<PointLight>(&s.lights[i])) p = pl->position;
-    else if (auto* sl = std::get_if<SpotLight>(&s.lights[i])) p = sl->position;
-    else {
-      const auto& a = std::get<AreaLight>(s.lights[i]);
-      p = triangle_vertex(s.meshes[a.mesh], s.area_triangles[a.first], 0);
-    }
-    if (p.x < -0.2f) ids.push_back(i);
-  }
-  return ids;
-}
-
-RenderOptions options(const char* sampler, int spp, uint64_t seed) {
-  RenderOptions o;
-  o.width = 64;
-  o.height = 48;
-  o.spp = spp;
-  o.camera = "doorway";
-  o.light_sampler = sampler;
-  o.seed = seed;
-  o.threads = 2;
-  return o;
-}
-
-double image_mean(const Image& img, double* stderr_out) {
-  double s = 0, s2 = 0;
-  for (const Vec3f& p : img.pixels) {
-    const double v = double(average(p));
-    s += v;
-    s2 += v * v;
-  }
-  const double n = double(img.pixels.size());
-  const double m = s / n;
-  *stderr_out = std::sqrt(std::max(0.0, (s2 / n - m * m)) / n);
-  return m;
-}
 
 TEST(LightCache, GridKeysSeparateCellsAndTheSidesOfAWall) {
   CellGrid g{0.5f};
@@ -230,11 +194,11 @@ TEST(LightCache, SamplerMatchesItsPmf) {
 // refinement (every pass from a cache rebuilt with the render's own shadow rays), and BDPT.
 TEST(LightCache, ImagesConvergeToTheUniformImage) {
   static const Scene scene = builtin_scene("default");
-  const Image a = render(scene, options("uniform", 256, 1)).image();
+  const Image a = render(scene, doorway_options("uniform", 256, 1)).image();
   for (const char* variant : {"path", "path-refined", "bdpt"}) {
     SCOPED_TRACE(variant);
     const std::string v = variant;
-    RenderOptions o = options("cache", v == "bdpt" ? 128 : 256, 2);
+    RenderOptions o = doorway_options("cache", v == "bdpt" ? 128 : 256, 2);
     o.integrator = v == "bdpt" ? "bdpt" : "path";
     if (v == "path-refined") o.cache.refine_spp = 64;
     const Image b = render(scene, o).image();
@@ -265,7 +229,7 @@ TEST(LightCache, SealedRoomGetsAlmostNoShadowRays) {
   const std::vector<uint32_t> storage = storage_lights(scene);
   ASSERT_FALSE(storage.empty());
   auto share = [&](const char* sampler) {
-    RenderResult r = render(scene, options(sampler, 16, 3));
+    RenderResult r = render(scene, doorway_options(sampler, 16, 3));
     uint64_t all = 0, sealed = 0;
     for (uint64_t c : r.counters.light_selected) all += c;
     for (uint32_t l : storage) sealed += r.counters.light_selected[l];
@@ -282,7 +246,7 @@ TEST(LightCache, SealedRoomGetsAlmostNoShadowRays) {
 // point).
 TEST(LightCache, ImagesAreBitIdenticalAcrossThreadsAndTiles) {
   static const Scene scene = builtin_scene("default");
-  RenderOptions o = options("cache", 4, 9);
+  RenderOptions o = doorway_options("cache", 4, 9);
   o.cache.refine_spp = 2;  // passes of 1, 1, 2 samples: rebuilt after the first two
   const Image ref = render(scene, o).image();
   o.cache.refine_spp = 0;

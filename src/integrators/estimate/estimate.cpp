@@ -51,30 +51,47 @@ void estimate_tile(const RenderContext& ctx, const TileRect& tile, double paths_
   estimate_tile_into(ctx, tile, paths_per_pixel, est, &est, counters);
 }
 
-LightImportance estimate_light_importance(const RenderContext& ctx, const EstimateSettings& settings,
-                                          RayCounters& counters) {
-  const Camera& cam = ctx.camera;
-  const std::vector<TileRect> tiles = make_tiles(cam.width(), cam.height(), settings.tile_size);
+namespace {
+
+// The whole image: chunks of tiles run in parallel; each chunk's per-tile parts are then added in tile
+// order. Memory stays at a few dense estimates even for tens of thousands of lights. With `cells`, every
+// shadow ray is also credited to its cell of `grid` (the light cache's sink).
+LightImportance estimate_image(const RenderContext& ctx, int tile_size, double paths_per_pixel, const CellGrid* grid,
+                               CellCredit* cells, RayCounters& counters) {
+  const std::vector<TileRect> tiles = make_tiles(ctx.camera.width(), ctx.camera.height(), tile_size);
   const size_t lights = ctx.scene.lights.size();
   LightImportance total(lights);
-  // Chunks of tiles run in parallel; each chunk's per-tile estimates are then added in tile order.
-  // Memory stays at a few dense estimates even for tens of thousands of lights.
   const size_t chunk = 8;
   std::vector<LightImportance> parts(chunk, LightImportance(lights));
+  std::vector<CellCredit> cell_parts(cells ? chunk : 0);
   std::vector<RayCounters> part_counters(chunk, RayCounters(0));
   for (size_t first = 0; first < tiles.size(); first += chunk) {
     const size_t count = std::min(chunk, tiles.size() - first);
     tbb::parallel_for(size_t(0), count, [&](size_t k) {
       parts[k] = LightImportance(lights);
       part_counters[k] = RayCounters(0);
-      estimate_tile(ctx, tiles[first + k], settings.paths_per_pixel, parts[k], part_counters[k]);
+      if (cells) {
+        cell_parts[k].clear();
+        CacheLearningSink sink{&parts[k], &cell_parts[k], *grid};
+        estimate_tile_into(ctx, tiles[first + k], paths_per_pixel, parts[k], &sink, part_counters[k]);
+      } else {
+        estimate_tile(ctx, tiles[first + k], paths_per_pixel, parts[k], part_counters[k]);
+      }
     });
     for (size_t k = 0; k < count; ++k) {
       total.merge(parts[k]);
+      if (cells) cells->merge(cell_parts[k]);
       counters.merge(part_counters[k]);
     }
   }
   return total;
+}
+
+}  // namespace
+
+LightImportance estimate_light_importance(const RenderContext& ctx, const EstimateSettings& settings,
+                                          RayCounters& counters) {
+  return estimate_image(ctx, settings.tile_size, settings.paths_per_pixel, nullptr, nullptr, counters);
 }
 
 float median_first_hit_distance(const RenderContext& ctx) {
@@ -97,31 +114,10 @@ CacheLearning learn_light_cache(const RenderContext& ctx, const EstimateSettings
   CacheLearning out;
   out.grid.size = cache.cell_size > 0 ? cache.cell_size : cache.cell_factor * median_first_hit_distance(ctx);
   if (!(out.grid.size > 0)) out.grid.size = 1;  // nothing in view: any size, the cells stay empty
-  const std::vector<TileRect> tiles = make_tiles(ctx.camera.width(), ctx.camera.height(), settings.tile_size);
-  const size_t lights = ctx.scene.lights.size();
-  out.global = LightImportance(lights);
   // The cells learn per region of the scene, not per pixel: small images get more paths per pixel
   const double pixels = double(ctx.camera.width()) * double(ctx.camera.height());
   const double ppp = std::max(settings.paths_per_pixel, std::ceil(double(cache.min_paths) / pixels));
-  const size_t chunk = 8;
-  std::vector<LightImportance> parts(chunk, LightImportance(lights));
-  std::vector<CellCredit> cells(chunk);
-  std::vector<RayCounters> part_counters(chunk, RayCounters(0));
-  for (size_t first = 0; first < tiles.size(); first += chunk) {
-    const size_t count = std::min(chunk, tiles.size() - first);
-    tbb::parallel_for(size_t(0), count, [&](size_t k) {
-      parts[k] = LightImportance(lights);
-      cells[k].clear();
-      part_counters[k] = RayCounters(0);
-      CacheLearningSink sink{&parts[k], &cells[k], out.grid};
-      estimate_tile_into(ctx, tiles[first + k], ppp, parts[k], &sink, part_counters[k]);
-    });
-    for (size_t k = 0; k < count; ++k) {
-      out.global.merge(parts[k]);
-      out.cells.merge(cells[k]);
-      counters.merge(part_counters[k]);
-    }
-  }
+  out.global = estimate_image(ctx, settings.tile_size, ppp, &out.grid, &out.cells, counters);
   out.cells.finish();
   return out;
 }
