@@ -42,8 +42,8 @@ class TileCredit {
   void add_hit(uint32_t light, double contribution) { add(light, credit_to_fixed(contribution), 0); }
   void add_path() { ++paths_; }
   // The light cache's part (when `grid` has a cell size): each shadow ray's value at its cell.
-  void add_local(const LightSampleContext& ctx, uint32_t light, double local) {
-    if (grid.size > 0) cells.add(grid.key(ctx.p, ctx.n), light, local);
+  void add_local(const LightSampleContext& ctx, uint32_t light, double local, double pmf) {
+    if (grid.size > 0) cells.add(grid.key(ctx.p, ctx.n), light, local, pmf);
   }
   CellGrid grid;     // cell size 0: no cache part
   CellCredit cells;  // finished by finish()

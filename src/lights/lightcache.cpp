@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/error.h"
 #include "lights/frame_estimate.h"
@@ -10,6 +11,9 @@
 namespace candela {
 
 namespace {
+
+// Learnt cells with fewer rays keep the fixed rule (their second moments are too noisy to choose by)
+constexpr double kSelectRays = 8;
 
 // Key layout: x, y, z cell coordinates (20 bits each, offset by 2^19) above 3 bits of normal class.
 constexpr int kAxisBits = 20;
@@ -53,9 +57,18 @@ uint64_t CellGrid::neighbour(uint64_t key, int dx, int dy, int dz) {
 
 // ---- CellCredit ----
 
-void CellCredit::add(uint64_t key, uint32_t light, double value) {
+void CellCredit::add(uint64_t key, uint32_t light, double value, double pmf) {
   if (key == kNoCell) return;
-  entries_.push_back(Entry{key, light, 1, credit_to_fixed(value)});
+  const int64_t fixed = credit_to_fixed(value);
+  Wide m1 = 0, m2 = 0;
+  if (fixed > 0 && pmf > 0) {
+    // The clamped credit's second moments, each term clamped (the choice only steers sampling)
+    const double c = double(fixed) / kCreditScale, cc = c * c;
+    auto wide = [](double v) { return Wide(std::min(v, 1e24) * kCreditScale); };
+    m1 = wide(cc / pmf);
+    m2 = wide(cc / pmf / pmf);
+  }
+  entries_.push_back(Entry{key, light, 1, fixed, m1, m2});
 }
 
 void CellCredit::merge(const CellCredit& other) {
@@ -70,6 +83,8 @@ void CellCredit::finish() {
     if (out > 0 && entries_[out - 1].key == entries_[i].key && entries_[out - 1].light == entries_[i].light) {
       entries_[out - 1].sum += entries_[i].sum;
       entries_[out - 1].samples += entries_[i].samples;
+      entries_[out - 1].m1 += entries_[i].m1;
+      entries_[out - 1].m2 += entries_[i].m2;
     } else {
       entries_[out++] = entries_[i];
     }
@@ -96,8 +111,13 @@ LearntCells LearntCells::from_credits(const CellCredit& credits, const CellCredi
       c.rays = 0;
       for (; it != ce.end() && it->key == e[i].key; ++it) c.rays += double(it->samples);
     }
+    const double own_rays = c.rays;
     for (size_t k = i; k < j; ++k)
-      if (e[k].sum > 0) out.means.emplace_back(e[k].light, double(e[k].sum) / kCreditScale / double(e[k].samples));
+      if (e[k].sum > 0) {
+        out.means.emplace_back(e[k].light, double(e[k].sum) / kCreditScale / double(e[k].samples));
+        out.moments.push_back({double(e[k].m1) / kCreditScale / own_rays, double(e[k].m2) / kCreditScale / own_rays,
+                               double(e[k].samples)});
+      }
     c.count = uint32_t(out.means.size() - c.first);
     out.cells.push_back(c);
     i = j;
@@ -109,12 +129,19 @@ void LearntCells::blend(const LearntCells& frame, double alpha, uint64_t max_age
   ++update_index;
   LearntCells out;
   out.update_index = update_index;
-  std::vector<std::pair<uint32_t, double>> acc;
+  struct Blended {
+    uint32_t light;
+    double mean;
+    Moments m;
+    bool operator<(const Blended& o) const { return light < o.light; }
+  };
+  std::vector<Blended> acc;
   auto copy = [&](const LearntCells& from, const Cell& c, uint64_t seen) {
     Cell n = c;
     n.first = uint32_t(out.means.size());
     n.last_seen = seen;
     out.means.insert(out.means.end(), from.means.begin() + c.first, from.means.begin() + c.first + c.count);
+    out.moments.insert(out.moments.end(), from.moments.begin() + c.first, from.moments.begin() + c.first + c.count);
     out.cells.push_back(n);
   };
   size_t i = 0, j = 0;
@@ -131,15 +158,24 @@ void LearntCells::blend(const LearntCells& frame, double alpha, uint64_t max_age
       const Cell &o = cells[i], &f = frame.cells[j];
       const double a = std::max(alpha, 1.0 / double(o.updates + 1));
       acc.clear();
-      for (uint32_t k = 0; k < o.count; ++k) acc.emplace_back(means[o.first + k].first, (1 - a) * means[o.first + k].second);
+      auto scaled = [](const Moments& m, double w) { return Moments{w * m.m1, w * m.m2, w * m.samples}; };
+      for (uint32_t k = 0; k < o.count; ++k)
+        acc.push_back({means[o.first + k].first, (1 - a) * means[o.first + k].second, scaled(moments[o.first + k], 1 - a)});
       for (uint32_t k = 0; k < f.count; ++k)
-        acc.emplace_back(frame.means[f.first + k].first, a * frame.means[f.first + k].second);
-      std::sort(acc.begin(), acc.end());
+        acc.push_back({frame.means[f.first + k].first, a * frame.means[f.first + k].second, scaled(frame.moments[f.first + k], a)});
+      std::stable_sort(acc.begin(), acc.end());
       Cell n{o.key, (1 - a) * o.rays + a * f.rays, uint32_t(out.means.size()), 0, o.updates + 1, update_index, 0.0};
       n.singletons = (1 - a) * o.singletons + a * f.singletons;
-      for (const auto& [light, m] : acc) {
-        if (!out.means.empty() && out.means.size() > n.first && out.means.back().first == light) out.means.back().second += m;
-        else out.means.emplace_back(light, m);
+      for (const Blended& b : acc) {
+        if (out.means.size() > n.first && out.means.back().first == b.light) {
+          out.means.back().second += b.mean;
+          out.moments.back().m1 += b.m.m1;
+          out.moments.back().m2 += b.m.m2;
+          out.moments.back().samples += b.m.samples;
+        } else {
+          out.means.emplace_back(b.light, b.mean);
+          out.moments.push_back(b.m);
+        }
       }
       n.count = uint32_t(out.means.size() - n.first);
       out.cells.push_back(n);
@@ -205,6 +241,44 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
   std::vector<float> w;
   const double nw = std::max(0.0f, settings.neighbour_weight);
   std::vector<const LearntCells::Cell*> neighbours;
+  // Chooses cell c's distribution among the global-table floor at c's floor, the BVH floor at several
+  // weights, and the BVH alone, by the second moment each would give the cell's learning rays: for a
+  // light l with per-ray moments m1 = E[C^2 / p], m2 = E[C^2 / p^2] (p the learning BVH's pmf) and
+  // in-cell probability t, a constant distribution q gives sum m1 / q, the BVH floor at weight f about
+  // sum m1 / ((1 - f) t + f p~) with p~ = m1 / m2 (exact when p is constant over the cell). A light the
+  // cell saw on one ray only is scored as if it had not seen it (its table weight without its own mean):
+  // it stands in for the lights the cell never saw (Good-Turing), so the tables are not trusted for
+  // knowing what they could not know.
+  auto select = [&](Cell& c, const LearntCells::Cell& own, const std::vector<float>& kept, double kept_weight) {
+    const uint32_t* cl = lights_.data() + c.first;
+    constexpr float kFloors[] = {0.25f, 0.5f, 0.75f, 1.0f};
+    double best_global = 0, best[5] = {0, 0, 0, 0, 0};
+    float floors[5] = {c.floor, 0, 0, 0, 0};
+    for (int k = 0; k < 4; ++k) floors[k + 1] = std::max(c.floor, kFloors[k]);
+    const double fg = double(c.floor);
+    for (uint32_t k = 0; k < own.count; ++k) {
+      const uint32_t light = cells.means[own.first + k].first;
+      const LearntCells::Moments& m = cells.moments[own.first + k];
+      if (!(m.m1 > 0) || !(m.m2 > 0) || !(global_w_[light] > 0)) continue;
+      const uint32_t* it = std::lower_bound(cl, cl + c.count, light);
+      double t = it != cl + c.count && *it == light ? double(kept[size_t(it - cl)]) / kept_weight : 0.0;
+      if (m.samples < 1.5 && t > 0) t = std::max(0.0, t - cells.means[own.first + k].second / kept_weight);
+      best_global += m.m1 / ((1 - fg) * t + fg * double(global_.pmf(light)));
+      const double p = m.m1 / m.m2;
+      for (int f = 0; f < 5; ++f) best[f] += m.m1 / ((1 - double(floors[f])) * t + double(floors[f]) * p);
+    }
+    double least = c.bvh_floor ? std::numeric_limits<double>::infinity() : best_global;
+    int pick = -1;
+    for (int f = 0; f < 5; ++f)
+      if (best[f] < least) {
+        least = best[f];
+        pick = f;
+      }
+    if (pick >= 0) {
+      c.bvh_floor = true;
+      c.floor = floors[pick];
+    }
+  };
   for (uint64_t key : order) {
     const LearntCells::Cell* own = learnt(key);
     acc.clear();
@@ -270,6 +344,7 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
       c.bvh_floor = true;
       c.floor = float(std::clamp(std::max(double(c.floor), unseen), 1e-4, 1.0));
     }
+    if (settings.select && c.count > 0 && own && own->rays >= kSelectRays && !cells.moments.empty()) select(c, *own, w, kept_weight);
     cells_.push_back(c);
     tables_.push_back(std::move(table));
   }
@@ -310,15 +385,17 @@ float LightCacheSampler::in_cell_pmf(const Cell& c, uint32_t light) const {
   return tables_[&c - cells_.data()].pmf(uint32_t(it - begin));
 }
 
-float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light) const {
+float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light, float bvh_pmf) const {
   const Cell& c = cells_[size_t(ci)];
   const float f = c.floor;
+  // The BVH's pmf of `light` at ctx, unless the caller has it already (a BVH sample carries pmf()'s own value)
+  auto bvh = [&] { return bvh_pmf >= 0 ? bvh_pmf : bvh_->pmf(ctx, light); };
   float floor_pmf;
   if (c.bvh_floor) {
-    floor_pmf = bvh_->pmf(ctx, light);
+    floor_pmf = bvh();
   } else {
     floor_pmf = global_.pmf(light);
-    if (floor_bvh_ > 0) floor_pmf = floor_bvh_ * bvh_->pmf(ctx, light) + (1 - floor_bvh_) * floor_pmf;
+    if (floor_bvh_ > 0) floor_pmf = floor_bvh_ * bvh() + (1 - floor_bvh_) * floor_pmf;
   }
   return (1 - f) * in_cell_pmf(c, light) + f * floor_pmf;
 }
@@ -329,22 +406,30 @@ std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSample
   const Cell& c = cells_[size_t(ci)];
   const float f = c.floor;
   std::optional<uint32_t> light;
+  float bvh_pmf = -1;
+  auto from_bvh = [&](float v) {
+    if (auto b = bvh_->sample(v, ctx)) {
+      light = b->light;
+      bvh_pmf = b->pmf;
+    }
+  };
   if (u >= f) {
     if (auto t = tables_[size_t(ci)].sample(std::min((u - f) / (1 - f), kOneMinusEpsilon))) light = lights_[c.first + t->index];
   } else {
     float v = std::min(u / f, kOneMinusEpsilon);
     if (c.bvh_floor) {
-      if (auto b = bvh_->sample(v, ctx)) light = b->light;
+      from_bvh(v);
     } else if (v < floor_bvh_) {
-      if (auto b = bvh_->sample(std::min(v / floor_bvh_, kOneMinusEpsilon), ctx)) light = b->light;
+      from_bvh(std::min(v / floor_bvh_, kOneMinusEpsilon));
     } else {
       v = floor_bvh_ > 0 ? std::min((v - floor_bvh_) / (1 - floor_bvh_), kOneMinusEpsilon) : v;
       if (auto g = global_.sample(v)) light = g->index;
     }
   }
   if (!light) return std::nullopt;
-  // The pmf is pmf()'s own expression, so the twins agree bit for bit
-  const float pmf = pmf_in(ci, ctx, *light);
+  // The pmf is pmf()'s own expression (and the BVH's pmf its sample's, equal to its pmf() bit for bit),
+  // so the twins agree bit for bit
+  const float pmf = pmf_in(ci, ctx, *light, bvh_pmf);
   if (!(pmf > 0)) return std::nullopt;
   return SampledLight{*light, pmf};
 }
@@ -365,6 +450,10 @@ LightCacheStats LightCacheSampler::stats() const {
   LightCacheStats s;
   s.cells = cells_.size();
   s.entries = lights_.size();
+  for (const Cell& c : cells_) {
+    s.bvh_floor_cells += c.bvh_floor;
+    s.bvh_only_cells += c.bvh_floor && c.floor >= 1;
+  }
   s.cell_size = grid_.size;
   s.bytes = keys_.size() * (sizeof(uint64_t) + sizeof(uint32_t)) + cells_.size() * (sizeof(Cell) + sizeof(AliasTable)) +
             lights_.size() * (sizeof(uint32_t) + 3 * sizeof(float));  // an alias bin is 12 bytes

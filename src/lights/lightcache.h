@@ -49,14 +49,20 @@ struct CellGrid {
 // (frame_estimate.h), so merging gives the same sums in any order.
 class CellCredit {
  public:
+  __extension__ using Wide = __int128;  // the second moments' fixed-point sums (GCC and Clang)
   struct Entry {
     uint64_t key;
     uint32_t light;
     uint32_t samples;
     int64_t sum;
+    // Second moments of the ray's estimate, for choosing a cell's distribution by its variance: with
+    // C the credit and p the selection pmf the learning sampler chose the light with, sum C^2 / p and
+    // sum C^2 / p^2 (fixed point at 2^-24, each term clamped to 1e24).
+    Wide m1, m2;
   };
-  // One shadow ray from a vertex in cell `key` towards `light` with credit `value` (0 when blocked).
-  void add(uint64_t key, uint32_t light, double value);
+  // One shadow ray from a vertex in cell `key` towards `light` with credit `value` (0 when blocked),
+  // the light chosen with probability `pmf`.
+  void add(uint64_t key, uint32_t light, double value, double pmf);
   // Adds another part's entries (any order gives the same result after finish()).
   void merge(const CellCredit& other);
   // Sorts by (cell, light) and merges duplicates; call before entries().
@@ -84,6 +90,12 @@ struct LearntCells {
   };
   std::vector<Cell> cells;  // ascending key
   std::vector<std::pair<uint32_t, double>> means;
+  // Per mean: the light's part of the cell's second moments per ray (sum C^2 / p and sum C^2 / p^2 over
+  // the rays aimed at it, divided by all the cell's rays; CellCredit::Entry) and the rays aimed at it
+  struct Moments {
+    double m1 = 0, m2 = 0, samples = 0;
+  };
+  std::vector<Moments> moments;
   uint64_t update_index = 0;
 
   // `finished`'s per-light means (each light's credit per shadow ray aimed at it). A cell's rays (its
@@ -107,9 +119,9 @@ struct CacheLearningSink {
   void add_nee(uint32_t light, double visible, double unoccluded) { global->add_nee(light, visible, unoccluded); }
   void add_hit(uint32_t light, double contribution) { global->add_hit(light, contribution); }
   // `local`: what the chosen light gives at the vertex, f L / pdf (without the selection pmf, the path
-  // throughput or the MIS weight), 0 when the shadow ray was blocked.
-  void add_local(const LightSampleContext& ctx, uint32_t light, double local) {
-    cells->add(grid.key(ctx.p, ctx.n), light, local);
+  // throughput or the MIS weight), 0 when the shadow ray was blocked; `pmf` the selection pmf.
+  void add_local(const LightSampleContext& ctx, uint32_t light, double local, double pmf) {
+    cells->add(grid.key(ctx.p, ctx.n), light, local, pmf);
   }
 };
 
@@ -119,8 +131,8 @@ struct CellLearningSink {
   CellGrid grid;
   void add_nee(uint32_t, double, double) {}
   void add_hit(uint32_t, double) {}
-  void add_local(const LightSampleContext& ctx, uint32_t light, double local) {
-    cells->add(grid.key(ctx.p, ctx.n), light, local);
+  void add_local(const LightSampleContext& ctx, uint32_t light, double local, double pmf) {
+    cells->add(grid.key(ctx.p, ctx.n), light, local, pmf);
   }
 };
 
@@ -138,15 +150,19 @@ struct LightCacheSettings {
                                   // frame loop's estimate uses it so that lights a cell never saw are found
   float unseen = 0.02f;           // a cell whose unseen share (Good-Turing, plus the weight cut by max_lights)
                                   // exceeds this takes that share as its floor, from the light BVH
-  bool dilate = true;
+  bool dilate = true;             // add one ring of cells around the learnt ones, in the plane of their surface
+  bool select = true;             // per learnt cell, the candidate distribution (global or BVH floor, or the BVH
+                                  // alone) with the least estimated second moment on the learning rays
   uint32_t refine_spp = 0;        // path tracer: the render's shadow rays of its first samples per pixel refine the
-                                  // cells after every pass (0: off, the default: it made soda worse, LIGHT_CACHE.md)             // add one ring of cells around the learnt ones, in the plane of their surface
+                                  // cells after every pass (0: off, the default: it made soda worse, LIGHT_CACHE.md)
 };
 
 // What the cache holds, for stats and the benchmarks.
 struct LightCacheStats {
   size_t cells = 0;
   size_t entries = 0;      // (cell, light) pairs kept
+  size_t bvh_floor_cells = 0;  // cells whose floor is the light BVH (the rest: the global table)
+  size_t bvh_only_cells = 0;   // of those, cells that use the BVH alone (floor 1)
   size_t bytes = 0;        // the cells' memory (tables and hash), without the fallback BVH
   float cell_size = 0;
 };
@@ -190,7 +206,7 @@ class LightCacheSampler {
   };
   int64_t find(uint64_t key) const;
   float in_cell_pmf(const Cell& c, uint32_t light) const;
-  float pmf_in(int64_t cell, const LightSampleContext& ctx, uint32_t light) const;
+  float pmf_in(int64_t cell, const LightSampleContext& ctx, uint32_t light, float bvh_pmf = -1) const;
 
   CellGrid grid_;
   std::vector<uint64_t> keys_;   // open addressing, power-of-two size; kNoCell = empty slot

@@ -77,7 +77,7 @@ TEST(LightCache, CreditsMergeToTheSameResultInAnyOrder) {
   std::mt19937_64 rng(5);
   std::vector<CellCredit> parts(6);
   for (CellCredit& p : parts)
-    for (int i = 0; i < 500; ++i) p.add(rng() % 40, uint32_t(rng() % 7), double(rng() % 1000) * 0.37e-3);
+    for (int i = 0; i < 500; ++i) p.add(rng() % 40, uint32_t(rng() % 7), double(rng() % 1000) * 0.37e-3, double(rng() % 100 + 1) * 0.01);
   CellCredit forward, backward;
   for (size_t i = 0; i < parts.size(); ++i) {
     forward.merge(parts[i]);
@@ -93,6 +93,7 @@ TEST(LightCache, CreditsMergeToTheSameResultInAnyOrder) {
     EXPECT_EQ(a.light, b.light);
     EXPECT_EQ(a.sum, b.sum);
     EXPECT_EQ(a.samples, b.samples);
+    EXPECT_TRUE(a.m1 == b.m1 && a.m2 == b.m2) << "second moments merge exactly too";
     samples += a.samples;
     if (i > 0) {
       const auto& prev = forward.entries()[i - 1];
@@ -263,12 +264,56 @@ TEST(LightCache, ImagesAreBitIdenticalAcrossThreadsAndTiles) {
     }
 }
 
+// Each learnt cell's distribution is chosen by the second moment its learning rays say it would give:
+// a cell whose one light the BVH rarely picks keeps its table; a cell where two lights each dominate
+// one half, which the BVH's pmf follows (p = 0.9 where the light gives 10, 0.1 where it gives 0.1) and
+// a constant table cannot, uses the BVH alone (second moments 62 against 123 for the table); with
+// selection off, both keep the table.
+TEST(LightCache, EachCellChoosesTheDistributionWithTheLeastSecondMoment) {
+  static const Scene scene = builtin_scene("default");
+  ASSERT_GE(scene.lights.size(), 2u);
+  const CellGrid grid{1.0f};
+  const Vec3f up(0, 1, 0);
+  const uint64_t table_cell = grid.key({0.5f, 0.5f, 0.5f}, up), bvh_cell = grid.key({10.5f, 0.5f, 0.5f}, up);
+  CellCredit credits;
+  for (int i = 0; i < 100; ++i) credits.add(table_cell, 0, 1.0, 0.01);
+  for (uint32_t light : {0u, 1u})
+    for (int i = 0; i < 16; ++i) {
+      credits.add(bvh_cell, light, 10.0, 0.9);
+      credits.add(bvh_cell, light, 0.1, 0.1);
+    }
+  credits.finish();
+  const std::vector<float> ones(scene.lights.size(), 1.0f);
+  for (bool select : {true, false}) {
+    SCOPED_TRACE(select ? "select" : "fixed rule");
+    LightCacheSettings cs;
+    cs.select = select;
+    cs.dilate = false;
+    const LightCacheSampler cache(scene, grid, credits, ones, ones, cs);
+    const LightCacheStats st = cache.stats();
+    ASSERT_EQ(st.cells, 2u);
+    EXPECT_EQ(st.bvh_only_cells, select ? 1u : 0u);
+    EXPECT_EQ(st.bvh_floor_cells, select ? 1u : 0u);
+    // The table cell: light 0 gets the table's share whichever rule
+    const LightSampleContext at_table{{0.5f, 0.5f, 0.5f}, up};
+    EXPECT_GT(cache.pmf(at_table, 0), 0.85f);
+    // The BVH cell with selection: exactly the BVH's pmf, which the cell's table does not give
+    const LightSampleContext at_bvh{{10.5f, 0.5f, 0.5f}, up};
+    const BVHLightSampler bvh(scene, ones);
+    if (select) {
+      for (uint32_t l = 0; l < scene.lights.size(); ++l) EXPECT_FLOAT_EQ(cache.pmf(at_bvh, l), bvh.pmf(at_bvh, l));
+    } else {
+      EXPECT_GT(cache.pmf(at_bvh, 0) + cache.pmf(at_bvh, 1), 0.75f);  // the table, floor 16 / (16 + 64)
+    }
+  }
+}
+
 // Temporal smoothing of the cells: a cell's first frames average, later ones smooth with alpha; a new
 // cell is taken as it comes; a cell the view has left stays for max_age updates, then goes.
 TEST(LightCache, LearntCellsBlendLikeThePdf) {
   auto frame = [](std::vector<std::tuple<uint64_t, uint32_t, double>> entries) {
     CellCredit c;
-    for (auto [key, light, v] : entries) c.add(key, light, v);
+    for (auto [key, light, v] : entries) c.add(key, light, v, 0.5);
     c.finish();
     return LearntCells::from_credits(c);
   };
@@ -278,12 +323,18 @@ TEST(LightCache, LearntCellsBlendLikeThePdf) {
   EXPECT_DOUBLE_EQ(state.cells[0].rays, 2.0);
   ASSERT_EQ(state.cells[0].count, 1u);
   EXPECT_NEAR(state.means[0].second, 4.0, 1e-6);  // the mean over the rays aimed at light 1
+  ASSERT_EQ(state.moments.size(), state.means.size());
+  EXPECT_NEAR(state.moments[0].m1, 16.0 / 0.5 / 2, 1e-6);  // C^2 / p over the cell's 2 rays
+  EXPECT_NEAR(state.moments[0].m2, 16.0 / 0.25 / 2, 1e-6);
   state.blend(frame({{10, 2, 1.0}, {20, 3, 1.0}}), 0.25, 3);  // second frame: weight 1/2 (max(0.25, 1/2))
   ASSERT_EQ(state.cells.size(), 2u);
   EXPECT_EQ(state.cells[0].key, 10u);
   ASSERT_EQ(state.cells[0].count, 2u);
   EXPECT_NEAR(state.means[state.cells[0].first].second, 2.0, 1e-6);      // light 1: (4 + 0) / 2
   EXPECT_NEAR(state.means[state.cells[0].first + 1].second, 0.5, 1e-6);  // light 2: (0 + 1) / 2
+  // Blended like the means: light 1's old 16 / 0.5 / 2 rays, light 2's new 1 / 0.5 / 1 ray, each halved
+  EXPECT_NEAR(state.moments[state.cells[0].first].m1, (16.0 / 0.5 / 2) / 2, 1e-6);
+  EXPECT_NEAR(state.moments[state.cells[0].first + 1].m1, (1.0 / 0.5 / 1) / 2, 1e-6);
   EXPECT_DOUBLE_EQ(state.cells[0].rays, 1.5);
   EXPECT_EQ(state.cells[1].key, 20u);
   state.blend(frame({{10, 1, 3.0}}), 0.25, 3);  // third: weight 1/3

@@ -173,9 +173,11 @@ int run_render(RenderArgs& a) {
                 human_count(double(r.estimate_counters.samples)).c_str(), r.active_lights, scene.lights.size(),
                 r.cut_share > 0 ? fmt::format(", {:.2f}% of the estimate cut", 100 * r.cut_share).c_str() : "");
   if (r.light_sampler == "cache")
-    std::printf("\n  light cache: %zu cells of %.3g, %zu entries, %.1f KB (%.0f bytes/cell), built in %.3f s",
-                r.cache.cells, double(r.cache.cell_size), r.cache.entries, double(r.cache.bytes) / 1e3,
-                r.cache.cells ? double(r.cache.bytes) / double(r.cache.cells) : 0.0, r.cache_build_seconds);
+    std::printf("\n  light cache: %zu cells of %.3g (%zu with a BVH floor, %zu the BVH alone), %zu entries, %.1f KB "
+                "(%.0f bytes/cell), built in %.3f s",
+                r.cache.cells, double(r.cache.cell_size), r.cache.bvh_floor_cells, r.cache.bvh_only_cells, r.cache.entries,
+                double(r.cache.bytes) / 1e3, r.cache.cells ? double(r.cache.bytes) / double(r.cache.cells) : 0.0,
+                r.cache_build_seconds);
   if (c.nee_rays > 0)
     std::printf("\n  light-sampler shadow rays: %s, %.1f%% reached their light", human_count(double(c.nee_rays)).c_str(),
                 100.0 * double(c.nee_rays_unoccluded) / double(c.nee_rays));
@@ -278,6 +280,8 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
                  "cache: a cell whose unseen share (Good-Turing) exceeds this takes it as its floor, from the light BVH")
       ->check(CLI::Range(0.0f, 1.0f))
       ->capture_default_str();
+  cmd.add_flag("!--no-cache-select", o.cache.select,
+               "cache: keep the fixed floor rule instead of choosing each cell's distribution by its learnt second moment");
   cmd.add_option("--cache-confidence", o.cache.confidence,
                  "cache: a cell with N learning rays gives the global table max(floor, c / (c + N))")
       ->check(CLI::Range(0.0f, 1e6f))

@@ -116,6 +116,11 @@ CacheLearning learn_light_cache(const RenderContext& ctx, const EstimateSettings
   if (!(out.grid.size > 0)) out.grid.size = 1;  // nothing in view: any size, the cells stay empty
   // The cells learn per region of the scene, not per pixel: small images get more paths per pixel
   const double pixels = double(ctx.camera.width()) * double(ctx.camera.height());
+  // With one light every distribution is the same: no cells (the sampler is the BVH, trivially)
+  if (ctx.scene.lights.size() <= 1) {
+    out.global = estimate_image(ctx, settings.tile_size, settings.paths_per_pixel, nullptr, nullptr, counters);
+    return out;
+  }
   const double ppp = std::max(settings.paths_per_pixel, std::ceil(double(cache.min_paths) / pixels));
   out.global = estimate_image(ctx, settings.tile_size, ppp, &out.grid, &out.cells, counters);
   out.cells.finish();

@@ -100,9 +100,9 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
               if (credit) {
                 double lum = double(luminance(contribution));
                 credit->add_nee(sampled->light, visible ? lum : 0.0, lum);
-                if constexpr (requires { credit->add_local(lctx, 0u, 0.0); })
+                if constexpr (requires { credit->add_local(lctx, 0u, 0.0, 1.0); })
                   credit->add_local(lctx, sampled->light,
-                                    visible ? double(luminance(f * ls->L)) / double(ls->pdf) : 0.0);
+                                    visible ? double(luminance(f * ls->L)) / double(ls->pdf) : 0.0, double(sampled->pmf));
               }
             }
           }
