@@ -43,7 +43,7 @@ LightSampler create_light_sampler(const std::string& name, const Scene& scene, c
     for (size_t i = 0; i < base.size(); ++i)
       base[i] = float(0.5 * (total > 0 ? double(power[i]) / total : 0.0) + 0.5 / double(base.size()));
     if (name == "cache") {
-      if (!inputs.cells) throw_user_error("light sampler 'cache' needs its learning pass (it cannot use --importance-in)");
+      if (!inputs.cells) throw_user_error("--importance-in: the light sampler 'cache' learns its cells in its own pass and cannot use a saved estimate (use --light-sampler importance-bvh)");
       // The global table is the importance PDF in its unbiased mode (every light keeps the base's
       // share of the floor); the fallback BVH is importance-bvh's.
       ImportanceOptions unbiased = inputs.importance;

@@ -50,9 +50,11 @@ TEST(Cli, RenderWritesImagesStatsAndSummary) {
   for (const auto& v : stats["light_selected"]) selected += v.get<uint64_t>();
   EXPECT_GT(selected, 0u);
   EXPECT_EQ(stats["nonfinite_samples_dropped"], 0);
-  // The default light sampler (importance-bvh) runs the estimation pass: one path per pixel, reported apart.
-  EXPECT_EQ(stats["light_sampler"], "importance-bvh");
-  EXPECT_EQ(stats["estimate"]["paths"], 40 * 30);
+  // The default light sampler (the light cache) runs its learning pass: at least 65,536 paths, whole
+  // paths per pixel (ceil(65536 / 1200) = 55), reported apart, and its cells.
+  EXPECT_EQ(stats["light_sampler"], "cache");
+  EXPECT_EQ(stats["estimate"]["paths"], 40 * 30 * 55);
+  EXPECT_GT(stats["cache"]["cells"].get<size_t>(), 0u);
   EXPECT_GT(stats["estimate"]["rays"]["shadow"].get<uint64_t>(), 0u);
   EXPECT_GT(stats["estimate"]["active_lights"].get<size_t>(), 0u);
   EXPECT_NE(r.out.find("view importance"), std::string::npos) << r.out;

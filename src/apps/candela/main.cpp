@@ -303,10 +303,10 @@ int run(int argc, char** argv) {
 
   RenderArgs ra;
   RenderOptions& o = ra.options;
-  // The CLI's default: the view-importance estimate inside the light BVH, the strategy that measured
-  // best or tied on every scene (docs/BENCHMARKS.md). The light cache beats it on 9 of 11 but loses 9x
-  // on oacmpdm2 (docs/LIGHT_CACHE.md), so it is not the default yet.
-  o.light_sampler = "importance-bvh";
+  // The CLI's default: the light cache, which measured best on 8 of the 10 suite scenes at equal time
+  // (3.5x importance-bvh on soda's office) and within 1.25x of the best on the other two (oacmpdm2,
+  // conference; docs/BENCHMARKS.md, docs/LIGHT_CACHE.md).
+  o.light_sampler = "cache";
   auto* render = app.add_subcommand("render", "Render a scene to EXR/PFM/PNG images");
   render->add_option("scene", ra.scene, "Scene file (.obj, .gltf, .glb, .json) or builtin:NAME (default, furnace)")
       ->capture_default_str()
