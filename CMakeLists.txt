@@ -22,6 +22,7 @@ find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
@@ -59,6 +60,7 @@ candela_module(film DEPS candela_core OpenEXR::OpenEXR PkgConfig::STB)
 candela_module(plot DEPS candela_film)
 candela_module(integrators DEPS candela_accel candela_lights candela_materials candela_film TBB::tbb)
 candela_module(render DEPS candela_integrators TBB::tbb nlohmann_json::nlohmann_json)
+candela_module(dist DEPS candela_render MPI::MPI_CXX)
 
 # The CLI: commands in a library (so the tests can call them), main.cpp in the executable.
 file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/apps/candela/*.cpp)
@@ -66,7 +68,7 @@ list(REMOVE_ITEM app_srcs ${CMAKE_SOURCE_DIR}/src/apps/candela/main.cpp)
 add_library(candela_app STATIC ${app_srcs})
 target_include_directories(candela_app PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_compile_options(candela_app PRIVATE ${CANDELA_WARNINGS})
-target_link_libraries(candela_app PUBLIC candela_render candela_plot candela_generate CLI11::CLI11)
+target_link_libraries(candela_app PUBLIC candela_render candela_dist candela_plot candela_generate CLI11::CLI11)
 # The viewer: the only code that uses SDL2 and Dear ImGui. Debian's libimgui-dev ships the SDL2 backend
 # in libimgui and the SDL_Renderer backend as a source file, compiled here from where the package puts it.
 pkg_check_modules(SDL2 REQUIRED IMPORTED_TARGET sdl2)

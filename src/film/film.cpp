@@ -1,6 +1,9 @@
 #include "film/film.h"
 
 #include <algorithm>
+#include <cstring>
+#include <stdexcept>
+#include <type_traits>
 
 namespace candela {
 
@@ -59,6 +62,30 @@ void Film::copy_tile(const Film& other, const TileRect& r) {
       size_t i = size_t(y) * size_t(width_) + size_t(x);
       pixels_[i] = other.pixels_[i];
     }
+}
+
+std::vector<std::byte> Film::tile_bytes(const TileRect& r) const {
+  static_assert(sizeof(Pixel) == kPixelBytes && std::is_trivially_copyable_v<Pixel>);
+  std::vector<std::byte> out(size_t(r.width()) * size_t(r.height()) * sizeof(Pixel));
+  std::byte* o = out.data();
+  for (int y = r.y0; y < r.y1; ++y) {
+    const size_t row = size_t(r.width()) * sizeof(Pixel);
+    std::memcpy(o, &pixels_[size_t(y) * size_t(width_) + size_t(r.x0)], row);
+    o += row;
+  }
+  return out;
+}
+
+void Film::set_tile_bytes(const TileRect& r, std::span<const std::byte> bytes) {
+  if (r.x0 < 0 || r.y0 < 0 || r.x1 > width_ || r.y1 > height_ || r.x0 > r.x1 || r.y0 > r.y1 ||
+      bytes.size() != size_t(r.width()) * size_t(r.height()) * sizeof(Pixel))
+    throw std::invalid_argument("film tile data does not match its rectangle");
+  const std::byte* in = bytes.data();
+  for (int y = r.y0; y < r.y1; ++y) {
+    const size_t row = size_t(r.width()) * sizeof(Pixel);
+    std::memcpy(&pixels_[size_t(y) * size_t(width_) + size_t(r.x0)], in, row);
+    in += row;
+  }
 }
 
 }  // namespace candela

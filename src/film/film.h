@@ -6,7 +6,9 @@
 // tiles never touch the same pixel, and the result does not depend on tile order.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "core/math.h"
@@ -51,6 +53,13 @@ class Film {
 
   // Copies the pixels of `rect` from `other` (same size), for merging tiles rendered apart.
   void copy_tile(const Film& other, const TileRect& rect);
+  // The raw state of the pixels of `rect` (sums, sums of squares, counts), which set_tile_bytes restores
+  // bit for bit: tiles sent to other processes and back, checkpoints. The whole image is
+  // TileRect{0, 0, width, height}.
+  std::vector<std::byte> tile_bytes(const TileRect& rect) const;
+  // Throws std::invalid_argument when `bytes` does not hold exactly rect's pixels.
+  void set_tile_bytes(const TileRect& rect, std::span<const std::byte> bytes);
+  static constexpr size_t kPixelBytes = 40;
 
   int width() const { return width_; }
   int height() const { return height_; }

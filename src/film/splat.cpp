@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace candela {
 
@@ -65,6 +66,17 @@ Image SplatFilm::image(double scale) const {
 void SplatFilm::clear() {
   const size_t n = 3 * size_t(width_) * size_t(height_);
   for (size_t i = 0; i < n; ++i) sums_[i].store(0, std::memory_order_relaxed);
+}
+
+std::vector<uint64_t> SplatFilm::raw() const {
+  std::vector<uint64_t> out(3 * size_t(width_) * size_t(height_));
+  for (size_t i = 0; i < out.size(); ++i) out[i] = sums_[i].load(std::memory_order_relaxed);
+  return out;
+}
+
+void SplatFilm::set_raw(std::span<const uint64_t> sums) {
+  if (sums.size() != 3 * size_t(width_) * size_t(height_)) throw std::invalid_argument("splat data does not match the image size");
+  for (size_t i = 0; i < sums.size(); ++i) sums_[i].store(sums[i], std::memory_order_relaxed);
 }
 
 }  // namespace candela

@@ -12,6 +12,8 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <span>
+#include <vector>
 
 #include "core/math.h"
 #include "film/image.h"
@@ -36,6 +38,10 @@ class SplatFilm {
   Vec3f sum(int px, int py) const;
   // Sets every sum to zero. Not thread-safe against concurrent add().
   void clear();
+  // The fixed-point sums (3 per pixel, row-major): other processes' splats add to them exactly, and
+  // checkpoints restore them. Not thread-safe against concurrent add().
+  std::vector<uint64_t> raw() const;
+  void set_raw(std::span<const uint64_t> sums);  // throws std::invalid_argument on a size mismatch
 
   int width() const { return width_; }
   int height() const { return height_; }

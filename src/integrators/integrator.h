@@ -10,6 +10,7 @@
 #include "accel/accel.h"
 #include "camera/camera.h"
 #include "film/film.h"
+#include "film/splat.h"
 #include "lights/lightsamplers.h"
 #include "scene/scene.h"
 
@@ -59,6 +60,9 @@ class Integrator {
   // for a film holding `pixel_samples` samples in all; empty for integrators that splat nothing. The
   // image is film.image() plus this.
   virtual Image splat_image_for_samples(uint64_t /*pixel_samples*/) const { return {}; }
+  // The film light paths splat onto (BDPT), or nullptr: distributed renders add the processes' sums,
+  // checkpoints save and restore them.
+  virtual SplatFilm* splat_film() { return nullptr; }
   // render_tile that also records every light-sampler shadow ray's value at its cell of `grid` into
   // `cells` (the light cache's progressive refinement); integrators that cannot just render.
   virtual void render_tile_learning(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,

@@ -65,6 +65,8 @@ class CellCredit {
   void add(uint64_t key, uint32_t light, double value, double pmf);
   // Adds another part's entries (any order gives the same result after finish()).
   void merge(const CellCredit& other);
+  // Adds one entry as it is (a part received from another process).
+  void append(const Entry& e) { entries_.push_back(e); }
   // Sorts by (cell, light) and merges duplicates; call before entries().
   void finish();
   std::span<const Entry> entries() const { return entries_; }

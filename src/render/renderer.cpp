@@ -6,7 +6,11 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <optional>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -20,6 +24,7 @@
 #include "integrators/estimate/estimate.h"
 #include "lights/lightsamplers.h"
 #include "core/sampling.h"
+#include "render/wire.h"
 
 namespace candela {
 
@@ -87,13 +92,137 @@ void validate_options(const RenderOptions& o) {
     throw_user_error("--packet: {} must be 8 or 16", o.packet_width);
 }
 
+namespace {
+
+constexpr const char* kCheckpointMagic = "candela-checkpoint-1";
+
+// The estimation pass on the farm's workers: each tile's part comes back to the server, which adds
+// the parts in tile order (as the single-process pass does) and sends the merged estimate, and the
+// cache's credits, to everyone.
+LightImportance distributed_estimate(TileFarm& farm, const RenderContext& ctx, const EstimatePlan& plan,
+                                     CellCredit* cells, RayCounters& counters) {
+  const size_t lights = ctx.scene.lights.size();
+  LightImportance total(lights);
+  std::vector<std::optional<EstimatePart>> pending(plan.tiles.size());
+  size_t next = 0;
+  farm.run(
+      plan.tiles.size(), [](size_t) { return Bytes{}; },
+      [&](size_t t, std::span<const std::byte>) {
+        const EstimatePart part = estimate_part(ctx, plan, t);
+        WireWriter w;
+        write_importance(w, part.importance);
+        write_cells(w, part.cells);
+        w.put_vector(flatten(part.counters));
+        return w.take();
+      },
+      [&](size_t t, std::span<const std::byte> bytes) {
+        WireReader r(bytes);
+        EstimatePart part;
+        part.importance = read_importance(r, lights);
+        part.cells = read_cells(r);
+        part.counters = unflatten(r.get_vector<uint64_t>());
+        pending[t] = std::move(part);
+        for (; next < pending.size() && pending[next]; ++next) {
+          merge_part(*pending[next], total, cells, counters);
+          pending[next].reset();
+        }
+      },
+      [] { return false; });
+  if (cells) cells->finish();
+  WireWriter w;
+  if (farm.server()) {
+    CANDELA_CHECK(next == pending.size());
+    write_importance(w, total);
+    if (cells) write_cells(w, *cells);
+  }
+  Bytes merged = w.take();
+  farm.broadcast(merged);
+  WireReader r(merged);
+  total = read_importance(r, lights);
+  if (cells) {
+    *cells = read_cells(r);
+    cells->finish();
+  }
+  return total;
+}
+
+struct Checkpoint {
+  uint32_t done = 0, passes = 0, pass_size = 1;
+  double seconds = 0;
+  Bytes film;
+  std::vector<uint64_t> splats;
+  std::vector<uint64_t> counters;
+};
+
+void write_checkpoint(const std::string& path, const std::string& key, int width, int height, const Checkpoint& c) {
+  WireWriter w;
+  w.put_string(kCheckpointMagic);
+  w.put_string(key);
+  w.put(int32_t(width));
+  w.put(int32_t(height));
+  w.put(c.done);
+  w.put(c.passes);
+  w.put(c.pass_size);
+  w.put(c.seconds);
+  w.put_bytes(c.film);
+  w.put_vector(c.splats);
+  w.put_vector(c.counters);
+  const Bytes& b = w.bytes();
+  write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(b.data()), b.size()));
+}
+
+Checkpoint read_checkpoint(const std::string& path, const std::string& key, int width, int height) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw_user_error("{}: --resume: no such checkpoint file", path);
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (!in || in.bad()) throw_user_error("{}: --resume: cannot read the checkpoint", path);
+  const std::string data = std::move(ss).str();
+  try {
+    WireReader r(std::as_bytes(std::span<const char>(data.data(), data.size())));
+    if (r.get_string() != kCheckpointMagic) throw_user_error("{}: --resume: not a Candela checkpoint", path);
+    if (r.get_string() != key)
+      throw_user_error("{}: --resume: the checkpoint is of another render (scene, camera, size, seed or sampling options differ)", path);
+    const int32_t w = r.get<int32_t>(), h = r.get<int32_t>();
+    if (w != width || h != height) throw_user_error("{}: --resume: the checkpoint is {}x{}, the render {}x{}", path, w, h, width, height);
+    Checkpoint c;
+    c.done = r.get<uint32_t>();
+    c.passes = r.get<uint32_t>();
+    c.pass_size = r.get<uint32_t>();
+    c.seconds = r.get<double>();
+    const auto film = r.get_bytes();
+    c.film.assign(film.begin(), film.end());
+    c.splats = r.get_vector<uint64_t>();
+    c.counters = r.get_vector<uint64_t>();
+    if (!r.done() || c.film.size() != size_t(width) * size_t(height) * Film::kPixelBytes || c.pass_size == 0 || c.pass_size > 16)
+      throw std::runtime_error("malformed");
+    return c;
+  } catch (const std::runtime_error& e) {
+    if (dynamic_cast<const UserError*>(&e)) throw;
+    throw_user_error("{}: --resume: the checkpoint is damaged ({})", path, e.what());
+  }
+}
+
+}  // namespace
+
 RenderResult render(const Scene& scene, const RenderOptions& options) {
   validate_options(options);
+  TileFarm* farm = options.farm && options.farm->distributed() ? options.farm : nullptr;
+  const bool server = !farm || farm->server();
   RenderResult result;
+  result.processes = farm ? farm->size() : 1;
   const CameraDesc& cam_desc = options.camera.empty() ? scene.cameras.at(0) : scene.cameras[scene.find_camera(options.camera)];
   result.camera = cam_desc.name;
   if (!light_sampler_needs_estimate(options.light_sampler)) create_light_sampler(options.light_sampler, scene);  // name check
   result.integrator = options.integrator;
+  if (farm && options.cache.refine_spp > 0 && options.light_sampler == "cache")
+    throw_user_error("--cache-refine: not available in a distributed render yet");
+  if (!options.resume.empty() && options.cache.refine_spp > 0 && options.light_sampler == "cache")
+    throw_user_error("--resume: cannot continue a render with --cache-refine (its cells are not in the checkpoint)");
+  std::optional<Checkpoint> resumed;
+  if (!options.resume.empty() && server)
+    resumed = read_checkpoint(options.resume, options.checkpoint_key, options.width, options.height);
 
   std::optional<tbb::global_control> limit;
   if (options.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
@@ -127,18 +256,25 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
       EstimateSettings es;
       es.paths_per_pixel = options.importance.paths_per_pixel;
       es.tile_size = options.tile_size;
-      if (options.light_sampler == "cache") {
+      const bool cache = options.light_sampler == "cache";
+      if (farm) {
+        const EstimatePlan plan = plan_estimate(est_ctx, es, cache ? &options.cache : nullptr);
+        learning.grid = plan.grid;
+        estimate = distributed_estimate(*farm, est_ctx, plan, plan.cells ? &learning.cells : nullptr, result.estimate_counters);
+      } else if (cache) {
         learning = learn_light_cache(est_ctx, es, options.cache, result.estimate_counters);
         estimate = std::move(learning.global);
-        inputs.cells = &learning.cells;
-        inputs.grid = learning.grid;
-        inputs.cache = options.cache;
       } else {
         estimate = estimate_light_importance(est_ctx, es, result.estimate_counters);
       }
+      if (cache) {
+        inputs.cells = &learning.cells;
+        inputs.grid = learning.grid;
+        inputs.cache = options.cache;
+      }
     }
     result.estimate_seconds = seconds_since(t0);
-    if (!options.importance_out.empty()) estimate.save(options.importance_out);
+    if (!options.importance_out.empty() && server) estimate.save(options.importance_out);
     inputs.estimate = &estimate;
   }
   ImportanceWeights kept;
@@ -166,43 +302,118 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   const std::vector<TileRect> tiles = make_tiles(options.width, options.height, options.tile_size);
   tbb::enumerable_thread_specific<RayCounters> counters([&] { return RayCounters(scene.lights.size()); });
 
-  const uint64_t pixels = uint64_t(options.width) * uint64_t(options.height);
-  Progress progress(options.progress, options.time_seconds, options.spp > 0 ? pixels * uint64_t(options.spp) : 0);
-  double callback_seconds = 0;  // time spent in on_pass, excluded from the time limit and the stats
-  auto elapsed = [&] { return seconds_since(t0) - callback_seconds; };
-  auto out_of_time = [&] { return options.time_seconds > 0 && elapsed() >= options.time_seconds; };
-  auto cancelled = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
-
   // Progressive passes of 1, 1, 2, 4, ... samples (at most 16), so a time limit or Ctrl-C stops soon
   // and an interrupted render still has every pixel sampled about equally.
   uint32_t done = 0, pass_size = 1;
+  double resumed_seconds = 0;
+  std::vector<uint64_t> splat_base;  // the resumed checkpoint's splats (a server that renders none adds the workers')
+  RayCounters resumed_counters(scene.lights.size());
+  if (resumed) {
+    result.film.set_tile_bytes(TileRect{0, 0, options.width, options.height}, resumed->film);
+    if (SplatFilm* sf = integrator->splat_film()) {
+      if (resumed->splats.size() != 3 * size_t(options.width) * size_t(options.height))
+        throw_user_error("{}: --resume: the checkpoint has no splats for this integrator", options.resume);
+      sf->set_raw(resumed->splats);
+      splat_base = resumed->splats;
+    }
+    resumed_counters.merge(unflatten(resumed->counters));
+    done = resumed->done;
+    result.passes = resumed->passes;
+    pass_size = resumed->pass_size;
+    resumed_seconds = resumed->seconds;
+    result.resumed_spp = done;
+  }
+
+  const uint64_t pixels = uint64_t(options.width) * uint64_t(options.height);
+  Progress progress(options.progress && server, options.time_seconds,
+                    options.spp > 0 ? pixels * uint64_t(std::max(0, options.spp - int(done))) : 0);
+  double callback_seconds = 0;  // time spent in on_pass and checkpoints, excluded from the time limit and the stats
+  auto elapsed = [&] { return resumed_seconds + seconds_since(t0) - callback_seconds; };
+  auto out_of_time = [&] { return options.time_seconds > 0 && elapsed() >= options.time_seconds; };
+  auto cancelled = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
+  auto last_checkpoint = Clock::now();
+
+  // The farm's splats on the server: the workers' sums plus what the checkpoint had
+  auto gather_splats = [&] {
+    SplatFilm* sf = integrator->splat_film();
+    if (!farm || !sf) return;
+    std::vector<uint64_t> sums = server ? std::vector<uint64_t>(3 * pixels, 0) : sf->raw();
+    farm->sum_to_server(sums);
+    if (server) {
+      for (size_t i = 0; i < splat_base.size(); ++i) sums[i] += splat_base[i];
+      sf->set_raw(sums);
+    }
+  };
+  // Every process's counters, summed on the server
+  auto gather_counters = [&] {
+    RayCounters mine(scene.lights.size());
+    counters.combine_each([&](const RayCounters& c) { mine.merge(c); });
+    if (!farm) return mine;
+    std::vector<uint64_t> v = flatten(mine);
+    farm->sum_to_server(v);
+    return unflatten(v);
+  };
+
   std::atomic<bool> stop{false};
-  while ((options.spp == 0 || done < uint32_t(options.spp)) && !stop) {
+  while (true) {
+    // The pass plan, decided by the server: go on?, the samples, the pass size
+    uint32_t plan[3] = {(options.spp == 0 || done < uint32_t(options.spp)) && !stop && !cancelled() && !out_of_time(), done, pass_size};
+    if (farm) {
+      Bytes b(sizeof(plan));
+      std::memcpy(b.data(), plan, sizeof(plan));
+      farm->broadcast(b);
+      std::memcpy(plan, b.data(), sizeof(plan));
+      done = plan[1];
+      pass_size = plan[2];
+    }
+    if (!plan[0]) break;
     uint32_t n = pass_size;
     if (options.spp > 0) n = std::min(n, uint32_t(options.spp) - done);
-    std::atomic<size_t> tiles_done{0};
+    size_t tiles_done = 0;
     const bool learning_pass = refine && done < options.cache.refine_spp;
     if (learning_pass) pass_cells.assign(tiles.size(), CellCredit{});
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, tiles.size(), 1),
-        [&](const tbb::blocked_range<size_t>& range) {
-          enable_flush_to_zero();
-          for (size_t t = range.begin(); t != range.end(); ++t) {
-            if (stop.load(std::memory_order_relaxed)) return;
-            if (cancelled() || out_of_time()) {
-              stop = true;
-              return;
-            }
-            if (learning_pass) integrator->render_tile_learning(tiles[t], done, done + n, result.film, counters.local(), inputs.grid, pass_cells[t]);
-            else integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
-            tiles_done.fetch_add(1);
+    if (farm) {
+      const TileRect whole{0, 0, options.width, options.height};
+      (void)whole;
+      tiles_done = farm->run(
+          tiles.size(), [&](size_t t) { return result.film.tile_bytes(tiles[t]); },
+          [&](size_t t, std::span<const std::byte> in) {
+            enable_flush_to_zero();
+            result.film.set_tile_bytes(tiles[t], in);
+            integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
+            return result.film.tile_bytes(tiles[t]);
+          },
+          [&](size_t t, std::span<const std::byte> out) {
+            result.film.set_tile_bytes(tiles[t], out);
             progress.advance(uint64_t(tiles[t].width()) * uint64_t(tiles[t].height()) * n);
-          }
-        },
-        tbb::simple_partitioner());
+          },
+          [&] { return cancelled() || out_of_time(); });
+      if (server && tiles_done < tiles.size()) stop = true;
+    } else {
+      std::atomic<size_t> finished{0};
+      tbb::parallel_for(
+          tbb::blocked_range<size_t>(0, tiles.size(), 1),
+          [&](const tbb::blocked_range<size_t>& range) {
+            enable_flush_to_zero();
+            for (size_t t = range.begin(); t != range.end(); ++t) {
+              if (stop.load(std::memory_order_relaxed)) return;
+              if (cancelled() || out_of_time()) {
+                stop = true;
+                return;
+              }
+              if (learning_pass) integrator->render_tile_learning(tiles[t], done, done + n, result.film, counters.local(), inputs.grid, pass_cells[t]);
+              else integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
+              finished.fetch_add(1);
+              progress.advance(uint64_t(tiles[t].width()) * uint64_t(tiles[t].height()) * n);
+            }
+          },
+          tbb::simple_partitioner());
+      tiles_done = finished;
+    }
     ++result.passes;
-    if (tiles_done == tiles.size()) done += n;
-    if (learning_pass && tiles_done == tiles.size() && !stop) {
+    const bool whole_pass = tiles_done == tiles.size();
+    if (whole_pass) done += n;
+    if (learning_pass && whole_pass && !stop) {
       const auto t_refine = Clock::now();
       for (const CellCredit& c : pass_cells) learning.cells.merge(c);
       learning.cells.finish();
@@ -212,20 +423,48 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
       result.cache = light_sampler.cache()->stats();
     }
     if (pass_size < 16 && result.passes >= 2) pass_size *= 2;
-    if (options.on_pass) {
+    // After a whole pass: the image so far to on_pass, and a checkpoint when one is due
+    const bool checkpoint_due = !options.checkpoint.empty() && whole_pass &&
+                                seconds_since(last_checkpoint) >= options.checkpoint_seconds;
+    uint32_t after[2] = {options.on_pass != nullptr, checkpoint_due};
+    if (farm) {
+      Bytes b(sizeof(after));
+      std::memcpy(b.data(), after, sizeof(after));
+      farm->broadcast(b);
+      std::memcpy(after, b.data(), sizeof(after));
+    }
+    if (after[0] || after[1]) {
       auto t_cb = Clock::now();
-      result.splats = integrator->splat_image_for_samples(result.film.total_samples());
-      options.on_pass(result.image(), done, elapsed());
+      gather_splats();
+      RayCounters all = after[1] ? gather_counters() : RayCounters(0);
+      if (server && after[1]) {
+        all.merge(resumed_counters);
+        Checkpoint c;
+        c.done = done;
+        c.passes = result.passes;
+        c.pass_size = pass_size;
+        c.seconds = elapsed();
+        c.film = result.film.tile_bytes(TileRect{0, 0, options.width, options.height});
+        if (SplatFilm* sf = integrator->splat_film()) c.splats = sf->raw();
+        c.counters = flatten(all);
+        write_checkpoint(options.checkpoint, options.checkpoint_key, options.width, options.height, c);
+        last_checkpoint = Clock::now();
+      }
+      if (server && after[0]) {
+        result.splats = integrator->splat_image_for_samples(result.film.total_samples());
+        options.on_pass(result.image(), done, elapsed());
+      }
       callback_seconds += seconds_since(t_cb);
     }
   }
   progress.finish();
   result.render_seconds = elapsed();
+  gather_splats();
   result.splats = integrator->splat_image_for_samples(result.film.total_samples());
   result.spp_completed = done;
   result.interrupted = cancelled();
-  result.counters = RayCounters(scene.lights.size());
-  counters.combine_each([&](const RayCounters& c) { result.counters.merge(c); });
+  result.counters = gather_counters();
+  result.counters.merge(resumed_counters);
   return result;
 }
 

@@ -9,6 +9,7 @@
 #include "film/film.h"
 #include "integrators/integrator.h"
 #include "lights/importance.h"
+#include "render/tile_farm.h"
 #include "scene/scene.h"
 
 namespace candela {
@@ -61,6 +62,19 @@ struct RenderOptions {
   // not the BVH build; the time spent inside the callback is not counted. For error-over-time curves
   // and checkpoints.
   std::function<void(const Image& image, uint32_t spp, double seconds)> on_pass;
+  // Distribution (render/tile_farm.h; dist/ runs it on Open MPI): with a farm of several processes,
+  // the estimation pass and every pass's tiles run on the workers, and the server (rank 0) keeps the
+  // film. The image is bit-identical to a single-process render with the same options.
+  TileFarm* farm = nullptr;
+  // Checkpoints: after a whole pass, at most every checkpoint_seconds, the film (and BDPT's splats,
+  // the counters, the passes) go atomically to `checkpoint` (on the server). `resume` continues
+  // from such a file: the same samples as an uninterrupted render, so the same image. checkpoint_key
+  // names what the image depends on (the caller's scene and options); a file with another key is
+  // refused.
+  std::string checkpoint;
+  double checkpoint_seconds = 60;
+  std::string resume;
+  std::string checkpoint_key;
 };
 
 struct RenderResult {
@@ -81,6 +95,8 @@ struct RenderResult {
   size_t active_lights = 0;      // lights the light sampler can choose
   double cut_share = 0;          // threshold mode: estimated share of the image carried by lights cut
   bool interrupted = false;      // stopped by cancel
+  uint32_t resumed_spp = 0;      // samples per pixel the --resume checkpoint already had
+  int processes = 1;             // processes that rendered (the farm's size)
   std::string camera;
   std::string light_sampler, integrator;
 };

@@ -16,6 +16,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <thread>
 
 #include "apps/candela/converge.h"
 #include "apps/candela/generate.h"
@@ -23,6 +24,7 @@
 #include "apps/candela/walk.h"
 #include "apps/viewer/viewer.h"
 #include "apps/candela/cli_common.h"
+#include "apps/candela/distributed.h"
 #include "accel/accel.h"
 #include "core/error.h"
 #include "core/memory.h"
@@ -132,6 +134,15 @@ int run_render(RenderArgs& a) {
   validate_options(o);
   if (!o.camera.empty()) scene.find_camera(o.camera);  // fail before building anything
   o.progress = o.progress && ::isatty(STDERR_FILENO);
+  // Distributed (mpirun): every rank must render the same thing; rank 0 alone writes and prints
+  check_ranks_agree(scene, command_line());
+  o.farm = distributed_farm();
+  if (o.farm && o.integrator == "igi")
+    throw_user_error("--integrator igi: a single IGI frame is not distributed yet (use candela walk, or run without mpirun)");
+  if (!o.checkpoint.empty() || !o.resume.empty()) {
+    if (o.integrator == "igi") throw_user_error("--checkpoint / --resume: only for the path tracer and BDPT");
+    o.checkpoint_key = render_checkpoint_key(scene, command_line());
+  }
 
   RenderResult r;
   {
@@ -140,6 +151,7 @@ int run_render(RenderArgs& a) {
     r = o.integrator == "igi" ? render_igi(scene, o, prepare) : render(scene, o);
   }
   r.load_seconds = load_seconds;
+  if (is_worker()) return 0;  // the server writes the outputs
 
   Image img = r.image();
   for (const auto& out : a.outputs) {
@@ -296,6 +308,20 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
   cmd.add_option("--importance-in", o.importance_in, "Use this saved estimate instead of estimating");
 }
 
+// One line on stderr. In a distributed run an error on any rank stops every rank at once (the others
+// may be waiting for it); rank 0 says it plainly, a worker names itself, and waits a moment so that an
+// error every rank has is said once, by rank 0.
+void fail(const std::string& message) {
+  MpiSession* mpi = mpi_session();
+  if (!mpi || mpi->size() == 1) {
+    std::fprintf(stderr, "candela: %s\n", message.c_str());
+    return;
+  }
+  if (mpi->rank() == 0) mpi->abort(message, 2);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  mpi->abort(fmt::format("rank {} ({}): {}", mpi->rank(), mpi->host(), message), 2);
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"Candela: global illumination for complex, highly occluded scenes with many lights"};
   app.require_subcommand(1);
@@ -303,6 +329,7 @@ int run(int argc, char** argv) {
 
   RenderArgs ra;
   RenderOptions& o = ra.options;
+  MpiSettings mpi_settings;
   // The CLI's default: the light cache, which measured best on 8 of the 10 suite scenes at equal time
   // (3.5x importance-bvh on soda's office) and within 1.25x of the best on the other two (oacmpdm2,
   // conference; docs/BENCHMARKS.md, docs/LIGHT_CACHE.md).
@@ -334,6 +361,16 @@ int run(int argc, char** argv) {
   render->add_option("--packet", o.packet_width, "Camera-ray packet width: 8 or 16 (0: widest native)")->capture_default_str();
   render->add_option("--exposure", ra.exposure, "PNG exposure in stops")->capture_default_str();
   render->add_option("--stats", ra.stats, "Write render statistics to this .json file");
+  render->add_option("--checkpoint", o.checkpoint,
+                     "Save the film to this file after whole passes (at most every --checkpoint-every seconds), to --resume from");
+  render->add_option("--checkpoint-every", o.checkpoint_seconds, "Seconds between checkpoints")
+      ->check(CLI::Range(0.0, 1e9))
+      ->capture_default_str();
+  render->add_option("--resume", o.resume, "Continue the render saved in this checkpoint (same scene and options; a larger --spp goes on)");
+  render->add_option("--mpi-timeout", mpi_settings.timeout_seconds,
+                     "Distributed: a rank silent this long (hung or dead) stops the job with a message (0: wait forever)")
+      ->check(CLI::Range(0.0, 1e9))
+      ->capture_default_str();
   add_importance_options(*render, o);
   add_igi_options(*render, o.igi);
   bool no_progress = false;
@@ -380,6 +417,7 @@ int run(int argc, char** argv) {
   }
 
   try {
+    if (mpi_session()) mpi_session()->set(mpi_settings);
     if (*render) {
       o.progress = !no_progress;
       return run_render(ra);
@@ -392,10 +430,10 @@ int run(int argc, char** argv) {
     if (*walk) return run_walk(walk_args);
     if (*view) return run_view(view_args);
   } catch (const UserError& e) {
-    std::fprintf(stderr, "candela: %s\n", e.what());
+    fail(e.what());
     return 2;
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "candela: out of memory\n");
+    fail("out of memory");
     return 2;
   }
   return 0;
@@ -404,4 +442,15 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace candela
 
-int main(int argc, char** argv) { return candela::run(argc, argv); }
+int main(int argc, char** argv) {
+  candela::set_command_line(argc, argv);
+  // Started by mpirun: one MPI session for the whole run (docs/DISTRIBUTED.md); otherwise no MPI at all
+  if (candela::launched_by_mpi()) {
+    candela::MpiSession session(argc, argv);
+    candela::set_mpi_session(&session);
+    const int rc = candela::run(argc, argv);
+    candela::set_mpi_session(nullptr);
+    return rc;
+  }
+  return candela::run(argc, argv);
+}

@@ -77,6 +77,7 @@ class BDPTIntegrator final : public Integrator {
   // (pass Film::total_samples()).
   Image splat_image_for_samples(uint64_t pixel_samples) const override;
   const SplatFilm& splats() const { return splats_; }
+  SplatFilm* splat_film() override { return &splats_; }
   // Empties the splat film (e.g. before rendering again with the same integrator).
   void clear_splats() { splats_.clear(); }
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "core/fpmode.h"
 #include "core/sampling.h"
 #include "integrators/path/path.h"
 
@@ -51,47 +52,63 @@ void estimate_tile(const RenderContext& ctx, const TileRect& tile, double paths_
   estimate_tile_into(ctx, tile, paths_per_pixel, est, &est, counters);
 }
 
+EstimatePart estimate_part(const RenderContext& ctx, const EstimatePlan& plan, size_t tile) {
+  enable_flush_to_zero();
+  EstimatePart part;
+  part.importance = LightImportance(ctx.scene.lights.size());
+  if (plan.cells) {
+    CacheLearningSink sink{&part.importance, &part.cells, plan.grid};
+    estimate_tile_into(ctx, plan.tiles[tile], plan.paths_per_pixel, part.importance, &sink, part.counters);
+  } else {
+    estimate_tile(ctx, plan.tiles[tile], plan.paths_per_pixel, part.importance, part.counters);
+  }
+  return part;
+}
+
+void merge_part(const EstimatePart& part, LightImportance& total, CellCredit* cells, RayCounters& counters) {
+  total.merge(part.importance);
+  if (cells) cells->merge(part.cells);
+  counters.merge(part.counters);
+}
+
 namespace {
 
 // The whole image: chunks of tiles run in parallel; each chunk's per-tile parts are then added in tile
-// order. Memory stays at a few dense estimates even for tens of thousands of lights. With `cells`, every
-// shadow ray is also credited to its cell of `grid` (the light cache's sink).
-LightImportance estimate_image(const RenderContext& ctx, int tile_size, double paths_per_pixel, const CellGrid* grid,
-                               CellCredit* cells, RayCounters& counters) {
-  const std::vector<TileRect> tiles = make_tiles(ctx.camera.width(), ctx.camera.height(), tile_size);
-  const size_t lights = ctx.scene.lights.size();
-  LightImportance total(lights);
+// order. Memory stays at a few dense estimates even for tens of thousands of lights. With plan.cells,
+// every shadow ray is also credited to its cell (the light cache's sink).
+LightImportance estimate_image(const RenderContext& ctx, const EstimatePlan& plan, CellCredit* cells, RayCounters& counters) {
+  LightImportance total(ctx.scene.lights.size());
   const size_t chunk = 8;
-  std::vector<LightImportance> parts(chunk, LightImportance(lights));
-  std::vector<CellCredit> cell_parts(cells ? chunk : 0);
-  std::vector<RayCounters> part_counters(chunk, RayCounters(0));
-  for (size_t first = 0; first < tiles.size(); first += chunk) {
-    const size_t count = std::min(chunk, tiles.size() - first);
-    tbb::parallel_for(size_t(0), count, [&](size_t k) {
-      parts[k] = LightImportance(lights);
-      part_counters[k] = RayCounters(0);
-      if (cells) {
-        cell_parts[k].clear();
-        CacheLearningSink sink{&parts[k], &cell_parts[k], *grid};
-        estimate_tile_into(ctx, tiles[first + k], paths_per_pixel, parts[k], &sink, part_counters[k]);
-      } else {
-        estimate_tile(ctx, tiles[first + k], paths_per_pixel, parts[k], part_counters[k]);
-      }
-    });
-    for (size_t k = 0; k < count; ++k) {
-      total.merge(parts[k]);
-      if (cells) cells->merge(cell_parts[k]);
-      counters.merge(part_counters[k]);
-    }
+  std::vector<EstimatePart> parts(chunk);
+  for (size_t first = 0; first < plan.tiles.size(); first += chunk) {
+    const size_t count = std::min(chunk, plan.tiles.size() - first);
+    tbb::parallel_for(size_t(0), count, [&](size_t k) { parts[k] = estimate_part(ctx, plan, first + k); });
+    for (size_t k = 0; k < count; ++k) merge_part(parts[k], total, cells, counters);
   }
   return total;
 }
 
 }  // namespace
 
+EstimatePlan plan_estimate(const RenderContext& ctx, const EstimateSettings& settings, const LightCacheSettings* cache) {
+  EstimatePlan plan;
+  plan.tiles = make_tiles(ctx.camera.width(), ctx.camera.height(), settings.tile_size);
+  plan.paths_per_pixel = settings.paths_per_pixel;
+  // With one light every distribution is the same: no cells (the cache's sampler is the BVH, trivially)
+  if (cache && ctx.scene.lights.size() > 1) {
+    plan.cells = true;
+    plan.grid.size = cache->cell_size > 0 ? cache->cell_size : cache->cell_factor * median_first_hit_distance(ctx);
+    if (!(plan.grid.size > 0)) plan.grid.size = 1;  // nothing in view: any size, the cells stay empty
+    // The cells learn per region of the scene, not per pixel: small images get more paths per pixel
+    const double pixels = double(ctx.camera.width()) * double(ctx.camera.height());
+    plan.paths_per_pixel = std::max(settings.paths_per_pixel, std::ceil(double(cache->min_paths) / pixels));
+  }
+  return plan;
+}
+
 LightImportance estimate_light_importance(const RenderContext& ctx, const EstimateSettings& settings,
                                           RayCounters& counters) {
-  return estimate_image(ctx, settings.tile_size, settings.paths_per_pixel, nullptr, nullptr, counters);
+  return estimate_image(ctx, plan_estimate(ctx, settings, nullptr), nullptr, counters);
 }
 
 float median_first_hit_distance(const RenderContext& ctx) {
@@ -111,18 +128,10 @@ float median_first_hit_distance(const RenderContext& ctx) {
 
 CacheLearning learn_light_cache(const RenderContext& ctx, const EstimateSettings& settings,
                                 const LightCacheSettings& cache, RayCounters& counters) {
+  const EstimatePlan plan = plan_estimate(ctx, settings, &cache);
   CacheLearning out;
-  out.grid.size = cache.cell_size > 0 ? cache.cell_size : cache.cell_factor * median_first_hit_distance(ctx);
-  if (!(out.grid.size > 0)) out.grid.size = 1;  // nothing in view: any size, the cells stay empty
-  // The cells learn per region of the scene, not per pixel: small images get more paths per pixel
-  const double pixels = double(ctx.camera.width()) * double(ctx.camera.height());
-  // With one light every distribution is the same: no cells (the sampler is the BVH, trivially)
-  if (ctx.scene.lights.size() <= 1) {
-    out.global = estimate_image(ctx, settings.tile_size, settings.paths_per_pixel, nullptr, nullptr, counters);
-    return out;
-  }
-  const double ppp = std::max(settings.paths_per_pixel, std::ceil(double(cache.min_paths) / pixels));
-  out.global = estimate_image(ctx, settings.tile_size, ppp, &out.grid, &out.cells, counters);
+  out.grid = plan.grid;
+  out.global = estimate_image(ctx, plan, plan.cells ? &out.cells : nullptr, counters);
   out.cells.finish();
   return out;
 }

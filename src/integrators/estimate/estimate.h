@@ -43,6 +43,27 @@ struct CacheLearning {
   CellGrid grid;
 };
 
+// The estimation pass as tile jobs, for a driver that runs them elsewhere (render/: other processes):
+// the tiles, the paths per pixel, and for the cache its grid. Each tile's part is computed alone
+// (estimate_part); adding the parts in tile order (merge_part) gives exactly what
+// estimate_light_importance and learn_light_cache give.
+struct EstimatePlan {
+  std::vector<TileRect> tiles;
+  double paths_per_pixel = 1;
+  bool cells = false;  // learn the light cache's cells on `grid`
+  CellGrid grid;
+};
+EstimatePlan plan_estimate(const RenderContext& ctx, const EstimateSettings& settings, const LightCacheSettings* cache);
+struct EstimatePart {
+  LightImportance importance;
+  CellCredit cells;
+  RayCounters counters{0};
+};
+// Tile `tile` of the plan (flush-to-zero set on the calling thread first, so a part does not depend on
+// what the thread did before).
+EstimatePart estimate_part(const RenderContext& ctx, const EstimatePlan& plan, size_t tile);
+void merge_part(const EstimatePart& part, LightImportance& total, CellCredit* cells, RayCounters& counters);
+
 // Median distance from the camera to the first hits of a 32 x 24 grid of rays through pixel centres
 // (rays that hit nothing are left out; 0 when none hits).
 float median_first_hit_distance(const RenderContext& ctx);

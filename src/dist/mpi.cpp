@@ -1,0 +1,282 @@
+#include "dist/mpi.h"
+
+#include <mpi.h>
+#include <tbb/parallel_for.h>
+#include <tbb/global_control.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/sampling.h"
+#include "render/wire.h"
+
+namespace candela {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr int kTagResult = 11;  // worker -> server: results of the last tiles, and how many more it wants
+constexpr int kTagWork = 12;    // server -> worker: tiles with their inputs (none: this run is over)
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+int g_error_fd = STDERR_FILENO;  // workers: the original stderr (theirs goes to /dev/null)
+
+[[noreturn]] void stop_job(const std::string& message, int code) {
+  const std::string line = "candela: " + message + "\n";
+  std::fflush(stderr);
+  ssize_t ignored = ::write(g_error_fd, line.data(), line.size());
+  (void)ignored;
+  MPI_Abort(MPI_COMM_WORLD, code);
+  std::_Exit(code);
+}
+
+int checked_count(size_t n) {
+  if (n > size_t(std::numeric_limits<int>::max())) stop_job(fmt::format("a message of {} bytes is too large for MPI", n), 3);
+  return int(n);
+}
+
+// The server of a distributed render is stopped from outside (mpirun ends the job when a rank dies):
+// one clear line on the way out.
+extern "C" void on_terminate(int) {
+  static const char msg[] =
+      "candela: the distributed render was stopped by mpirun (a rank died, was killed or lost its "
+      "connection); the last checkpoint, if any, is kept\n";
+  ssize_t ignored = ::write(STDERR_FILENO, msg, sizeof(msg) - 1);
+  (void)ignored;
+  std::_Exit(3);
+}
+
+class MpiFarm final : public TileFarm {
+ public:
+  MpiFarm(int rank, int size, std::vector<std::string> hosts) : rank_(rank), size_(size), hosts_(std::move(hosts)) {}
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
+  double timeout = 120;
+
+  size_t run(size_t count, const std::function<Bytes(size_t)>& input,
+             const std::function<Bytes(size_t, std::span<const std::byte>)>& work,
+             const std::function<void(size_t, std::span<const std::byte>)>& collect,
+             const std::function<bool()>& stop) override {
+    return rank_ == 0 ? serve(count, input, collect, stop) : render(work);
+  }
+
+  void broadcast(Bytes& data) override {
+    uint64_t n = data.size();
+    MPI_Request r;
+    MPI_Ibcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD, &r);
+    wait(r, "a broadcast");
+    data.resize(size_t(n));
+    if (n == 0) return;
+    MPI_Ibcast(data.data(), checked_count(data.size()), MPI_BYTE, 0, MPI_COMM_WORLD, &r);
+    wait(r, "a broadcast");
+  }
+
+  void sum_to_server(std::vector<uint64_t>& values) override {
+    MPI_Request r;
+    const int n = checked_count(values.size());
+    if (rank_ == 0) MPI_Ireduce(MPI_IN_PLACE, values.data(), n, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD, &r);
+    else MPI_Ireduce(values.data(), nullptr, n, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD, &r);
+    wait(r, "a sum over the ranks");
+  }
+
+  std::string who(int rank) const {
+    return fmt::format("rank {} ({})", rank, size_t(rank) < hosts_.size() ? hosts_[size_t(rank)] : "?");
+  }
+
+ private:
+  // Polls `r` to completion; past the timeout the job stops with a line naming what never came.
+  void wait(MPI_Request& r, const char* what) {
+    const auto t0 = Clock::now();
+    for (int spins = 0;; ++spins) {
+      int flag = 0;
+      MPI_Test(&r, &flag, MPI_STATUS_IGNORE);
+      if (flag) return;
+      if (timeout > 0 && seconds_since(t0) > timeout)
+        stop_job(fmt::format("{}: waited {:.0f} s for {} that another rank never joined (a rank hung or died); stopping",
+                             who(rank_), timeout, what),
+                 3);
+      if (spins > 100) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  }
+
+  size_t serve(size_t count, const std::function<Bytes(size_t)>& input,
+               const std::function<void(size_t, std::span<const std::byte>)>& collect, const std::function<bool()>& stop) {
+    std::vector<size_t> outstanding(size_t(size_), 0);
+    std::vector<Clock::time_point> since(size_t(size_), Clock::now());
+    size_t next = 0, collected = 0;
+    int finished = 0;
+    bool stopped = false;
+    while (finished < size_ - 1) {
+      MPI_Status st;
+      int flag = 0;
+      MPI_Iprobe(MPI_ANY_SOURCE, kTagResult, MPI_COMM_WORLD, &flag, &st);
+      if (!flag) {
+        for (int w = 1; w < size_; ++w)
+          if (timeout > 0 && outstanding[size_t(w)] > 0 && seconds_since(since[size_t(w)]) > timeout)
+            stop_job(fmt::format("{} has sent nothing for {:.0f} s while rendering {} tile(s) (it hung or died); stopping "
+                                 "the distributed render (the last checkpoint, if any, is kept)",
+                                 who(w), timeout, outstanding[size_t(w)]),
+                     3);
+        std::this_thread::sleep_for(std::chrono::microseconds(100));
+        continue;
+      }
+      int bytes = 0;
+      MPI_Get_count(&st, MPI_BYTE, &bytes);
+      Bytes msg(size_t(std::max(bytes, 0)));
+      const int w = st.MPI_SOURCE;
+      MPI_Recv(msg.data(), bytes, MPI_BYTE, w, kTagResult, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      WireReader r(msg);
+      const uint32_t want = r.get<uint32_t>(), results = r.get<uint32_t>();
+      for (uint32_t k = 0; k < results; ++k) {
+        const uint64_t t = r.get<uint64_t>();
+        const std::span<const std::byte> b = r.get_bytes();
+        if (t >= count) stop_job(fmt::format("{} returned tile {} of {}", who(w), t, count), 3);
+        collect(size_t(t), b);
+        --outstanding[size_t(w)];
+        ++collected;
+      }
+      if (!stopped) stopped = stop();
+      const uint32_t give = !stopped && next < count ? uint32_t(std::min<size_t>(std::max(want, 1u), count - next)) : 0;
+      WireWriter out;
+      out.put(give);
+      for (uint32_t k = 0; k < give; ++k, ++next) {
+        out.put(uint64_t(next));
+        out.put_bytes(input(next));
+      }
+      outstanding[size_t(w)] += give;
+      since[size_t(w)] = Clock::now();
+      if (give == 0) ++finished;
+      const Bytes& ob = out.bytes();
+      MPI_Request sr;
+      MPI_Isend(ob.data(), checked_count(ob.size()), MPI_BYTE, w, kTagWork, MPI_COMM_WORLD, &sr);
+      wait(sr, "a worker to take its tiles");
+    }
+    return collected;
+  }
+
+  size_t render(const std::function<Bytes(size_t, std::span<const std::byte>)>& work) {
+    const uint32_t want = uint32_t(std::max<size_t>(1, tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
+    std::vector<std::pair<uint64_t, Bytes>> results;
+    while (true) {
+      WireWriter w;
+      w.put(want);
+      w.put(uint32_t(results.size()));
+      for (const auto& [t, b] : results) {
+        w.put(t);
+        w.put_bytes(b);
+      }
+      const Bytes& wb = w.bytes();
+      MPI_Request sr;
+      MPI_Isend(wb.data(), checked_count(wb.size()), MPI_BYTE, 0, kTagResult, MPI_COMM_WORLD, &sr);
+      wait(sr, "the server to take the results");
+      // The server answers every request at once (tiles, or none: this run is over)
+      MPI_Status st;
+      const auto t0 = Clock::now();
+      for (int flag = 0; !flag;) {
+        MPI_Iprobe(0, kTagWork, MPI_COMM_WORLD, &flag, &st);
+        if (flag) break;
+        if (timeout > 0 && seconds_since(t0) > timeout)
+          stop_job(fmt::format("{}: the server ({}) sent nothing for {:.0f} s (it hung or died); stopping", who(rank_), who(0), timeout), 3);
+        std::this_thread::sleep_for(std::chrono::microseconds(100));
+      }
+      int bytes = 0;
+      MPI_Get_count(&st, MPI_BYTE, &bytes);
+      Bytes msg(size_t(std::max(bytes, 0)));
+      MPI_Recv(msg.data(), bytes, MPI_BYTE, 0, kTagWork, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      WireReader r(msg);
+      const uint32_t give = r.get<uint32_t>();
+      if (give == 0) return 0;
+      std::vector<std::pair<uint64_t, std::span<const std::byte>>> items(give);
+      for (auto& [t, in] : items) {
+        t = r.get<uint64_t>();
+        in = r.get_bytes();
+      }
+      results.assign(give, {});
+      tbb::parallel_for(uint32_t(0), give, [&](uint32_t k) {
+        results[k] = {items[k].first, work(size_t(items[k].first), items[k].second)};
+      }, tbb::simple_partitioner());
+    }
+  }
+
+  int rank_, size_;
+  std::vector<std::string> hosts_;
+};
+
+}  // namespace
+
+bool launched_by_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE", "MPI_LOCALNRANKS"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
+MpiSession::MpiSession(int& argc, char**& argv) {
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  char name[MPI_MAX_PROCESSOR_NAME] = {};
+  int len = 0;
+  MPI_Get_processor_name(name, &len);
+  host_ = std::string(name, size_t(std::max(len, 0)));
+  // Every rank's host name, for messages
+  std::vector<char> all(size_t(size_) * MPI_MAX_PROCESSOR_NAME, 0);
+  MPI_Allgather(name, MPI_MAX_PROCESSOR_NAME, MPI_CHAR, all.data(), MPI_MAX_PROCESSOR_NAME, MPI_CHAR, MPI_COMM_WORLD);
+  std::vector<std::string> hosts;
+  for (int r = 0; r < size_; ++r) hosts.emplace_back(all.data() + size_t(r) * MPI_MAX_PROCESSOR_NAME);
+  farm_ = std::make_unique<MpiFarm>(rank_, size_, std::move(hosts));
+  if (rank_ == 0 && size_ > 1) std::signal(SIGTERM, on_terminate);
+  // Workers print nothing (every rank would repeat rank 0's warnings and results); a line that stops
+  // the job still reaches the terminal through the original stderr
+  if (rank_ > 0) {
+    std::fflush(stdout);
+    std::fflush(stderr);
+    g_error_fd = ::dup(STDERR_FILENO);
+    const int null = ::open("/dev/null", O_WRONLY);
+    if (null >= 0) {
+      ::dup2(null, STDOUT_FILENO);
+      ::dup2(null, STDERR_FILENO);
+      ::close(null);
+    }
+  }
+}
+
+MpiSession::~MpiSession() { MPI_Finalize(); }
+
+void MpiSession::set(const MpiSettings& s) { static_cast<MpiFarm&>(*farm_).timeout = s.timeout_seconds; }
+
+std::string MpiSession::mismatch(const std::string& what, const std::string& key) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : key) h = mix64(h ^ c);
+  std::vector<uint64_t> all(size_t(size_), 0);
+  MPI_Gather(&h, 1, MPI_UINT64_T, all.data(), 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  Bytes message;
+  if (rank_ == 0)
+    for (int r = 1; r < size_; ++r)
+      if (all[size_t(r)] != all[0]) {
+        const std::string m = fmt::format("{} differs between {} and {}: every rank must run the same build on the same "
+                                          "scene with the same options (docs/DISTRIBUTED.md)",
+                                          what, static_cast<MpiFarm&>(*farm_).who(0), static_cast<MpiFarm&>(*farm_).who(r));
+        const auto* p = reinterpret_cast<const std::byte*>(m.data());
+        message.assign(p, p + m.size());
+        break;
+      }
+  farm_->broadcast(message);
+  return std::string(reinterpret_cast<const char*>(message.data()), message.size());
+}
+
+void MpiSession::abort(const std::string& message, int code) { stop_job(message, code); }
+
+}  // namespace candela

@@ -1,0 +1,43 @@
+// Where a render's tiles run: this interface lets the driver (renderer.cpp) hand its tile jobs to other
+// processes without knowing how they talk (dist/: Open MPI). With no farm, or a farm of one process,
+// everything runs here on threads, as always.
+//
+// Process 0 is the server: it keeps the film and the merged estimates, decides the passes, and writes
+// the outputs; the others are workers that render the tiles they are handed. Every call is collective:
+// every process makes the same calls in the same order.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <vector>
+
+namespace candela {
+
+class TileFarm {
+ public:
+  using Bytes = std::vector<std::byte>;
+  virtual ~TileFarm() = default;
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  bool server() const { return rank() == 0; }
+  bool distributed() const { return size() > 1; }
+
+  // Tiles [0, count): the server hands them to the workers as they ask (so a faster worker takes more),
+  // each with input(t); a worker runs work(t, input) (from several of its threads at once) and its
+  // result comes back to the server's collect(t, result), on the server's thread, in arrival order.
+  // The server stops handing tiles out once stop() is true. Returns on every process when every tile
+  // handed out has come back; returns the number of tiles collected (on the server; 0 elsewhere).
+  virtual size_t run(size_t count, const std::function<Bytes(size_t)>& input,
+                     const std::function<Bytes(size_t, std::span<const std::byte>)>& work,
+                     const std::function<void(size_t, std::span<const std::byte>)>& collect,
+                     const std::function<bool()>& stop) = 0;
+  // The server's `data` to every process.
+  virtual void broadcast(Bytes& data) = 0;
+  // Every process's `values` (same length everywhere) added element-wise, modulo 2^64, into the
+  // server's `values`; the others' are left as they were.
+  virtual void sum_to_server(std::vector<uint64_t>& values) = 0;
+};
+
+}  // namespace candela

@@ -1,0 +1,99 @@
+// Plain-data messages: what a distributed render sends between processes (film tiles, the estimate's
+// per-tile parts, the light cache's credits, ray counters) and what a checkpoint stores. Little-endian
+// PODs in sequence, read back with bounds checks; the same bytes give the same values bit for bit.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "integrators/integrator.h"
+#include "lights/importance.h"
+#include "lights/lightcache.h"
+
+namespace candela {
+
+using Bytes = std::vector<std::byte>;
+
+class WireWriter {
+ public:
+  template <typename T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* p = reinterpret_cast<const std::byte*>(&v);
+    bytes_.insert(bytes_.end(), p, p + sizeof(T));
+  }
+  void put_bytes(std::span<const std::byte> b) {
+    put(uint64_t(b.size()));
+    bytes_.insert(bytes_.end(), b.begin(), b.end());
+  }
+  template <typename T>
+  void put_vector(const std::vector<T>& v) {
+    put_bytes(std::as_bytes(std::span<const T>(v)));
+  }
+  void put_string(const std::string& s) { put_bytes(std::as_bytes(std::span<const char>(s.data(), s.size()))); }
+  Bytes take() { return std::move(bytes_); }
+  const Bytes& bytes() const { return bytes_; }
+
+ private:
+  Bytes bytes_;
+};
+
+// Throws std::runtime_error("truncated ...") when the data end early.
+class WireReader {
+ public:
+  explicit WireReader(std::span<const std::byte> b) : bytes_(b) {}
+  template <typename T>
+  T get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    T v;
+    std::memcpy(&v, take(sizeof(T)).data(), sizeof(T));
+    return v;
+  }
+  std::span<const std::byte> get_bytes() {
+    const uint64_t n = get<uint64_t>();
+    if (n > bytes_.size() - pos_) throw std::runtime_error("truncated data");
+    return take(size_t(n));
+  }
+  template <typename T>
+  std::vector<T> get_vector() {
+    const std::span<const std::byte> b = get_bytes();
+    if (b.size() % sizeof(T) != 0) throw std::runtime_error("malformed array");
+    std::vector<T> v(b.size() / sizeof(T));
+    std::memcpy(v.data(), b.data(), b.size());
+    return v;
+  }
+  std::string get_string() {
+    const std::span<const std::byte> b = get_bytes();
+    return std::string(reinterpret_cast<const char*>(b.data()), b.size());
+  }
+  bool done() const { return pos_ == bytes_.size(); }
+
+ private:
+  std::span<const std::byte> take(size_t n) {
+    if (n > bytes_.size() - pos_) throw std::runtime_error("truncated data");
+    auto s = bytes_.subspan(pos_, n);
+    pos_ += n;
+    return s;
+  }
+  std::span<const std::byte> bytes_;
+  size_t pos_ = 0;
+};
+
+// Sparse: only the lights with any non-zero sum (an estimation tile touches few of thousands).
+void write_importance(WireWriter& w, const LightImportance& est);
+LightImportance read_importance(WireReader& r, size_t light_count);
+
+void write_cells(WireWriter& w, const CellCredit& cells);
+CellCredit read_cells(WireReader& r);
+
+// Every counter as one array of integers (they merge by adding).
+std::vector<uint64_t> flatten(const RayCounters& c);
+RayCounters unflatten(std::span<const uint64_t> v);
+
+}  // namespace candela
