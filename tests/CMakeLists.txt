@@ -31,6 +31,7 @@ candela_test_suite(integrators candela_render)
 candela_test_suite(render candela_app)
 candela_test_suite(cli candela_render)
 candela_test_suite(generate candela_app)
+candela_test_suite(dist candela_app)
 
 # The viewer under Xvfb with real input events (tests/viewer/test_viewer.sh).
 add_test(NAME viewer.xvfb_input_screenshot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer/test_viewer.sh ${CMAKE_BINARY_DIR}/candela)

@@ -62,8 +62,12 @@ size_t line_count(const std::string& s) {
 }
 
 RunResult run_candela(const std::string& args, const std::filesystem::path& dir) {
+  return run_command("'" CANDELA_BINARY "' " + args, dir);
+}
+
+RunResult run_command(const std::string& command, const std::filesystem::path& dir) {
   const std::filesystem::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = "cd '" + dir.string() + "' && '" CANDELA_BINARY "' " + args + " >'" + out.string() + "' 2>'" +
+  const std::string cmd = "cd '" + dir.string() + "' && " + command + " >'" + out.string() + "' 2>'" +
                           err.string() + "' </dev/null";
   const int status = std::system(cmd.c_str());
   RunResult r;

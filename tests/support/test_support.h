@@ -32,5 +32,7 @@ struct RunResult {
   std::string out, err;
 };
 RunResult run_candela(const std::string& args, const std::filesystem::path& dir);
+// Runs a shell command line in `dir` (stdin from /dev/null), capturing stdout and stderr.
+RunResult run_command(const std::string& command, const std::filesystem::path& dir);
 
 }  // namespace candela::test

@@ -174,6 +174,8 @@ int run_render(RenderArgs& a) {
               "peak memory %.0f MB\n",
               scene.triangle_count(), lc.total(), lc.area, lc.point, lc.spot, load_seconds, r.accel_seconds,
               double(peak_memory_bytes()) / 1e6);
+  if (r.processes > 1) std::printf("  rendered by %d processes (rank 0 the server)\n", r.processes);
+  if (r.resumed_spp > 0) std::printf("  resumed at %u spp from %s\n", r.resumed_spp, o.resume.c_str());
   std::printf("  %u spp (%s samples) in %.2f s: %s rays/s (%s camera, %s bounce, %s shadow)", r.spp_completed,
               human_count(double(c.samples)).c_str(), r.render_seconds, human_count(rays_per_s).c_str(),
               human_count(double(c.camera_rays)).c_str(), human_count(double(c.bounce_rays)).c_str(),
