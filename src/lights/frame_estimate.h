@@ -52,6 +52,9 @@ class TileCredit {
   void finish();
   std::span<const Entry> entries() const { return entries_; }
   uint64_t paths() const { return paths_; }
+  // A finished tile received from another process: its entries as they are, and its paths.
+  void append(const Entry& e) { entries_.push_back(e); }
+  void add_paths(uint64_t n) { paths_ += n; }
   void clear() {
     entries_.clear();
     cells.clear();

@@ -1,5 +1,7 @@
 #include "render/frame_renderer.h"
 
+#include "render/wire.h"
+
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
@@ -12,6 +14,7 @@
 #include "core/sampling.h"
 #include "integrators/estimate/estimate.h"
 #include "lights/lightsamplers.h"
+#include "render/wire.h"
 
 namespace candela {
 
@@ -283,18 +286,56 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
     double est_seconds = 0;
   };
   tbb::enumerable_thread_specific<Local> locals;
-  tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, tiles.size(), 1),
-      [&](const tbb::blocked_range<size_t>& range) {
-        enable_flush_to_zero();
-        Local& l = locals.local();
-        for (size_t i = range.begin(); i != range.end(); ++i) {
-          igi_shade_tile(ctx, vpls_, ss, tiles[i], gbuffer_, estimating ? &est_ctx : nullptr, &credits[i], l.rays,
-                         l.est_rays, l.est_seconds);
-          credits[i].finish();
-        }
-      },
-      tbb::simple_partitioner());
+  // Distributed (render/tile_farm.h): the workers shade the tiles and send back their G-buffer pixels,
+  // credits and counters; the server filters and merges. Every rank places the same VPLs and keeps the
+  // same frame state (the merged estimate is broadcast below), so the frame equals one process's.
+  TileFarm* farm = o.farm && o.farm->distributed() ? o.farm : nullptr;
+  if (farm) {
+    Local server_local;
+    farm->run(
+        tiles.size(), [](size_t) { return Bytes{}; },
+        [&](size_t i, std::span<const std::byte>) {
+          enable_flush_to_zero();
+          Local l;
+          TileCredit credit;
+          credit.grid = use_cache ? cache_grid_ : CellGrid{};
+          igi_shade_tile(ctx, vpls_, ss, tiles[i], gbuffer_, estimating ? &est_ctx : nullptr, &credit, l.rays, l.est_rays,
+                         l.est_seconds);
+          credit.finish();
+          WireWriter out;
+          write_gbuffer_tile(out, gbuffer_, tiles[i]);
+          write_tile_credit(out, credit);
+          out.put_vector(flatten(l.rays));
+          out.put_vector(flatten(l.est_rays));
+          out.put(l.est_seconds);
+          return out.take();
+        },
+        [&](size_t i, std::span<const std::byte> b) {
+          WireReader r(b);
+          read_gbuffer_tile(r, gbuffer_, tiles[i]);
+          credits[i] = read_tile_credit(r);
+          server_local.rays.merge(unflatten(r.get_vector<uint64_t>()));
+          server_local.est_rays.merge(unflatten(r.get_vector<uint64_t>()));
+          server_local.est_seconds += r.get<double>();
+        },
+        [] { return false; });
+    // The workers' estimation time, spread as if over the server's threads (for the stats)
+    locals.local() = server_local;
+  } else {
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, tiles.size(), 1),
+        [&](const tbb::blocked_range<size_t>& range) {
+          enable_flush_to_zero();
+          Local& l = locals.local();
+          for (size_t i = range.begin(); i != range.end(); ++i) {
+            igi_shade_tile(ctx, vpls_, ss, tiles[i], gbuffer_, estimating ? &est_ctx : nullptr, &credits[i], l.rays,
+                           l.est_rays, l.est_seconds);
+            credits[i].finish();
+          }
+        },
+        tbb::simple_partitioner());
+  }
+  const bool server = !farm || farm->server();
   const double shade_ms = ms_since(t);
   double est_thread_seconds = 0;
   size_t threads = 0;
@@ -313,25 +354,43 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   if (image_.width != w || image_.height != h) image_ = Image(w, h);
   FilterSettings fs;
   fs.n = s.filter ? K : 1;
-  tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {
-    enable_flush_to_zero();
-    discontinuity_filter(gbuffer_, fs, r.begin(), r.end(), image_);
-  });
+  if (server)
+    tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {
+      enable_flush_to_zero();
+      discontinuity_filter(gbuffer_, fs, r.begin(), r.end(), image_);
+    });
   stats_.ms_filter = ms_since(t);
 
   // 5. Merge the per-tile estimates in tile order, smooth into the PDF for the next frame
   t = Clock::now();
   estimate_ = FrameEstimate(scene_.lights.size());
   for (const TileCredit& c : credits) estimate_.merge(c);
-  if (estimating) stats_.pdf_change = pdf_.update(estimate_, s.alpha);
-  stats_.ms_cache = 0;
-  if (use_cache && cache_grid_.size > 0) {
-    const auto t_cache = Clock::now();
-    // The cells: this frame's tiles merged (fixed point: any order gives the same sums), smoothed into
-    // the cells' means with the PDF's alpha, and the sampler for the next frame built from them
-    CellCredit frame_cells;
+  const bool with_cells = use_cache && cache_grid_.size > 0;
+  CellCredit frame_cells;
+  if (with_cells) {
+    // The cells: this frame's tiles merged (fixed point: any order gives the same sums)
     for (const TileCredit& c : credits) frame_cells.merge(c.cells);
     frame_cells.finish();
+  }
+  if (farm) {
+    // The server's merged estimate (and cells) to every rank: the next frame's PDF and cache everywhere
+    WireWriter out;
+    if (server) {
+      write_frame_estimate(out, estimate_);
+      write_cells(out, frame_cells);
+    }
+    Bytes b = out.take();
+    farm->broadcast(b);
+    WireReader r(b);
+    estimate_ = read_frame_estimate(r, scene_.lights.size());
+    frame_cells = read_cells(r);
+    frame_cells.finish();
+  }
+  if (estimating) stats_.pdf_change = pdf_.update(estimate_, s.alpha);
+  stats_.ms_cache = 0;
+  if (with_cells) {
+    const auto t_cache = Clock::now();
+    // Smoothed into the cells' means with the PDF's alpha, and the sampler for the next frame built from them
     cache_cells_.blend(LearntCells::from_credits(frame_cells), s.alpha, 64);
     std::vector<float> g(scene_.lights.size(), 0.0f);
     const std::vector<float> base = base_weights();

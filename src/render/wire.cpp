@@ -48,6 +48,88 @@ CellCredit read_cells(WireReader& r) {
   return c;
 }
 
+namespace {
+
+template <typename T>
+void put_rows(WireWriter& w, const std::vector<T>& v, int width, const TileRect& t) {
+  for (int y = t.y0; y < t.y1; ++y)
+    w.put_bytes(std::as_bytes(std::span<const T>(v.data() + size_t(y) * size_t(width) + size_t(t.x0), size_t(t.width()))));
+}
+
+template <typename T>
+void get_rows(WireReader& r, std::vector<T>& v, int width, const TileRect& t) {
+  for (int y = t.y0; y < t.y1; ++y) {
+    const std::span<const std::byte> b = r.get_bytes();
+    if (b.size() != size_t(t.width()) * sizeof(T)) throw std::runtime_error("G-buffer row of another size");
+    std::memcpy(v.data() + size_t(y) * size_t(width) + size_t(t.x0), b.data(), b.size());
+  }
+}
+
+}  // namespace
+
+void write_gbuffer_tile(WireWriter& w, const GBuffer& g, const TileRect& t) {
+  put_rows(w, g.depth, g.width, t);
+  put_rows(w, g.position, g.width, t);
+  put_rows(w, g.normal, g.width, t);
+  put_rows(w, g.material, g.width, t);
+  put_rows(w, g.albedo, g.width, t);
+  put_rows(w, g.irradiance, g.width, t);
+  put_rows(w, g.emission, g.width, t);
+}
+
+void read_gbuffer_tile(WireReader& r, GBuffer& g, const TileRect& t) {
+  if (t.x0 < 0 || t.y0 < 0 || t.x1 > g.width || t.y1 > g.height) throw std::runtime_error("tile outside the G-buffer");
+  get_rows(r, g.depth, g.width, t);
+  get_rows(r, g.position, g.width, t);
+  get_rows(r, g.normal, g.width, t);
+  get_rows(r, g.material, g.width, t);
+  get_rows(r, g.albedo, g.width, t);
+  get_rows(r, g.irradiance, g.width, t);
+  get_rows(r, g.emission, g.width, t);
+}
+
+void write_tile_credit(WireWriter& w, const TileCredit& c) {
+  w.put(c.paths());
+  w.put_vector(std::vector<TileCredit::Entry>(c.entries().begin(), c.entries().end()));
+  write_cells(w, c.cells);
+}
+
+TileCredit read_tile_credit(WireReader& r) {
+  TileCredit c;
+  c.add_paths(r.get<uint64_t>());
+  for (const TileCredit::Entry& e : r.get_vector<TileCredit::Entry>()) c.append(e);
+  c.cells = read_cells(r);
+  return c;
+}
+
+void write_frame_estimate(WireWriter& w, const FrameEstimate& e) {
+  w.put(e.paths);
+  w.put(uint64_t(e.sum.size()));
+  std::vector<uint32_t> ids;
+  for (size_t l = 0; l < e.sum.size(); ++l)
+    if (e.sum[l] != 0 || e.samples[l] != 0) ids.push_back(uint32_t(l));
+  w.put(uint64_t(ids.size()));
+  for (uint32_t l : ids) {
+    w.put(l);
+    w.put(e.sum[l]);
+    w.put(e.samples[l]);
+  }
+}
+
+FrameEstimate read_frame_estimate(WireReader& r, size_t light_count) {
+  FrameEstimate e(light_count);
+  e.paths = r.get<uint64_t>();
+  if (r.get<uint64_t>() != light_count) throw std::runtime_error("frame estimate for another light count");
+  const uint64_t n = r.get<uint64_t>();
+  for (uint64_t k = 0; k < n; ++k) {
+    const uint32_t l = r.get<uint32_t>();
+    if (l >= light_count) throw std::runtime_error("light index out of range");
+    e.sum[l] = r.get<int64_t>();
+    e.samples[l] = r.get<uint64_t>();
+  }
+  return e;
+}
+
 std::vector<uint64_t> flatten(const RayCounters& c) {
   std::vector<uint64_t> v = {c.camera_rays, c.bounce_rays, c.shadow_rays, c.nee_rays, c.nee_rays_unoccluded, c.samples, c.nonfinite};
   v.insert(v.end(), c.light_selected.begin(), c.light_selected.end());

@@ -12,7 +12,9 @@
 #include <type_traits>
 #include <vector>
 
+#include "integrators/igi/igi.h"
 #include "integrators/integrator.h"
+#include "lights/frame_estimate.h"
 #include "lights/importance.h"
 #include "lights/lightcache.h"
 
@@ -91,6 +93,18 @@ LightImportance read_importance(WireReader& r, size_t light_count);
 
 void write_cells(WireWriter& w, const CellCredit& cells);
 CellCredit read_cells(WireReader& r);
+
+// The G-buffer's pixels of one tile (the frame loop's workers shade them; the server filters)
+void write_gbuffer_tile(WireWriter& w, const GBuffer& g, const TileRect& tile);
+void read_gbuffer_tile(WireReader& r, GBuffer& g, const TileRect& tile);
+
+// A finished tile's credits (sparse light entries, paths, and the cache's cells)
+void write_tile_credit(WireWriter& w, const TileCredit& c);
+TileCredit read_tile_credit(WireReader& r);
+
+// A frame's merged estimate (sparse: the lights that were credited)
+void write_frame_estimate(WireWriter& w, const FrameEstimate& e);
+FrameEstimate read_frame_estimate(WireReader& r, size_t light_count);
 
 // Every counter as one array of integers (they merge by adding).
 std::vector<uint64_t> flatten(const RayCounters& c);

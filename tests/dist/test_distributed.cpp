@@ -59,6 +59,33 @@ TEST(Distributed, ImagesAreBitIdenticalToOneProcess) {
   }
 }
 
+// IGI: a short walk (frames with the estimate, its light cache and the PDF carried from frame to frame)
+// and a single refined IGI frame, on 1, 2 and 3 ranks, equal to one process's frames
+TEST(Distributed, WalkAndIgiFramesAreBitIdenticalToOneProcess) {
+  const fs::path dir = test::temp_dir("dist-walk");
+  ASSERT_EQ(test::run_candela("generate building --preset small -o b.json", dir).code, 0);
+  const std::string walk = "walk b.json --camera-path tour --frames 0:5 --resolution 64x48 --tile-size 16 --threads 1";
+  const std::string igi = "render b.json --camera office --integrator igi --resolution 64x48 --spp 2 --tile-size 16 --threads 1";
+  fs::create_directories(dir / "one");
+  RunResult r = test::run_candela(walk + " -o one/%02d.exr", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_EQ(test::run_candela(igi + " -o igi.exr", dir).code, 0);
+  for (int ranks : {1, 2, 3}) {
+    SCOPED_TRACE(ranks);
+    std::string sub = "r";
+    sub += std::to_string(ranks);
+    std::string igi_out = "igi";
+    igi_out += sub + ".exr";
+    fs::create_directories(dir / sub);
+    r = mpirun(ranks, walk + " -o " + sub + "/%02d.exr", dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* f : {"00.exr", "02.exr", "04.exr"}) expect_identical(dir / sub / f, dir / "one" / f);
+    r = mpirun(ranks, igi + " -o " + igi_out, dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    expect_identical(dir / igi_out, dir / "igi.exr");
+  }
+}
+
 TEST(Distributed, MergedEstimateEqualsOneProcess) {
   const fs::path dir = test::temp_dir("dist-estimate");
   const std::string args = kScene + " --light-sampler importance-bvh --estimate-ppp 2";

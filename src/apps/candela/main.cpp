@@ -137,8 +137,6 @@ int run_render(RenderArgs& a) {
   // Distributed (mpirun): every rank must render the same thing; rank 0 alone writes and prints
   check_ranks_agree(scene, command_line());
   o.farm = distributed_farm();
-  if (o.farm && o.integrator == "igi")
-    throw_user_error("--integrator igi: a single IGI frame is not distributed yet (use candela walk, or run without mpirun)");
   if (!o.checkpoint.empty() || !o.resume.empty()) {
     if (o.integrator == "igi") throw_user_error("--checkpoint / --resume: only for the path tracer and BDPT");
     o.checkpoint_key = render_checkpoint_key(scene, command_line());
@@ -430,7 +428,10 @@ int run(int argc, char** argv) {
     if (*master) return run_master(master_args);
     if (*generate) return run_generate(generate_args);
     if (*walk) return run_walk(walk_args);
-    if (*view) return run_view(view_args);
+    if (*view) {
+      if (distributed_farm()) throw_user_error("view: the viewer does not run on several ranks yet (start it without mpirun)");
+      return run_view(view_args);
+    }
   } catch (const UserError& e) {
     fail(e.what());
     return 2;

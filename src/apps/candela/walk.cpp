@@ -14,6 +14,7 @@
 #include <tbb/global_control.h>
 
 #include "apps/candela/cli_common.h"
+#include "apps/candela/distributed.h"
 #include "core/error.h"
 #include "core/stats.h"
 #include "core/files.h"
@@ -199,12 +200,17 @@ int run_walk(WalkArgs& a) {
   };
   std::vector<SceneEdit> edits = a.edits.empty() ? std::vector<SceneEdit>{} : load_scene_edits(a.edits, scene);
 
+  // Distributed (mpirun): every rank renders the same walk; rank 0 alone writes and prints
+  check_ranks_agree(scene, command_line());
+  o.farm = distributed_farm();
+  const bool worker = is_worker();
+
   std::optional<tbb::global_control> limit;
   if (o.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
   FrameRenderer fr(scene, o);
 
   std::FILE* video = nullptr;
-  if (!a.video.empty()) {
+  if (!a.video.empty() && !worker) {
     const double fps = path ? double(path->fps) : 30.0;
     const std::string cmd =
         fmt::format("ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s {}x{} -r {} -i - -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p -c:v libx264 '{}'",
@@ -222,7 +228,13 @@ int run_walk(WalkArgs& a) {
   {
     SigintScope sigint;
     for (int f = first; f < last; ++f) {
-      if (g_cancel.load()) {
+      bool cancel = g_cancel.load();
+      if (o.farm) {  // the server's Ctrl-C stops every rank at the same frame
+        TileFarm::Bytes b{std::byte(cancel)};
+        o.farm->broadcast(b);
+        cancel = b.at(0) != std::byte(0);
+      }
+      if (cancel) {
         interrupted = true;
         break;
       }
@@ -239,6 +251,7 @@ int run_walk(WalkArgs& a) {
                          st.ms_shading, st.ms_filter, st.vpls, st.vpl_paths, st.active_lights, st.pdf_change,
                          st.vpls_kept, st.rays.total_rays(), st.rays.shadow_rays, st.estimate_rays.total_rays(),
                          st.accumulated);
+      if (worker) continue;
       if (!a.output.empty()) {
         ImageWriteOptions wo;
         wo.exposure = a.exposure;
@@ -253,6 +266,7 @@ int run_walk(WalkArgs& a) {
       }
     }
   }
+  if (worker) return 0;
   if (video && ::pclose(video) != 0) throw_user_error("--video: ffmpeg failed writing {}", a.video);
   if (!a.csv.empty()) write_file_atomic(a.csv, csv);
 
