@@ -72,11 +72,11 @@ class MpiFarm final : public TileFarm {
     return rank_ == 0 ? serve(count, input, collect, stop) : render(work);
   }
 
-  void broadcast(Bytes& data) override {
+  void broadcast(Bytes& data, bool idle) override {
     uint64_t n = data.size();
     MPI_Request r;
     MPI_Ibcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD, &r);
-    wait(r, "a broadcast");
+    wait(r, "a broadcast", idle);
     data.resize(size_t(n));
     if (n == 0) return;
     MPI_Ibcast(data.data(), checked_count(data.size()), MPI_BYTE, 0, MPI_COMM_WORLD, &r);
@@ -97,12 +97,16 @@ class MpiFarm final : public TileFarm {
 
  private:
   // Polls `r` to completion; past the timeout the job stops with a line naming what never came.
-  void wait(MPI_Request& r, const char* what) {
+  void wait(MPI_Request& r, const char* what, bool idle = false) {
     const auto t0 = Clock::now();
     for (int spins = 0;; ++spins) {
       int flag = 0;
       MPI_Test(&r, &flag, MPI_STATUS_IGNORE);
       if (flag) return;
+      if (idle && spins > 1000) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        continue;
+      }
       if (timeout > 0 && seconds_since(t0) > timeout)
         stop_job(fmt::format("{}: waited {:.0f} s for {} that another rank never joined (a rank hung or died); stopping",
                              who(rank_), timeout, what),
@@ -224,7 +228,8 @@ bool launched_by_mpi() {
 
 MpiSession::MpiSession(int& argc, char**& argv) {
   int provided = 0;
-  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  // Serialized: one thread at a time (the viewer's render thread, not the main thread, drives the farm)
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_SERIALIZED, &provided);
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
   char name[MPI_MAX_PROCESSOR_NAME] = {};

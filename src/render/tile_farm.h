@@ -33,8 +33,9 @@ class TileFarm {
                      const std::function<Bytes(size_t, std::span<const std::byte>)>& work,
                      const std::function<void(size_t, std::span<const std::byte>)>& collect,
                      const std::function<bool()>& stop) = 0;
-  // The server's `data` to every process.
-  virtual void broadcast(Bytes& data) = 0;
+  // The server's `data` to every process. `idle`: the workers may wait for it indefinitely (an
+  // interactive server waiting for its user), without the timeout that catches a hung rank.
+  virtual void broadcast(Bytes& data, bool idle = false) = 0;
   // Every process's `values` (same length everywhere) added element-wise, modulo 2^64, into the
   // server's `values`; the others' are left as they were.
   virtual void sum_to_server(std::vector<uint64_t>& values) = 0;

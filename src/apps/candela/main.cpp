@@ -428,10 +428,7 @@ int run(int argc, char** argv) {
     if (*master) return run_master(master_args);
     if (*generate) return run_generate(generate_args);
     if (*walk) return run_walk(walk_args);
-    if (*view) {
-      if (distributed_farm()) throw_user_error("view: the viewer does not run on several ranks yet (start it without mpirun)");
-      return run_view(view_args);
-    }
+    if (*view) return run_view(view_args);
   } catch (const UserError& e) {
     fail(e.what());
     return 2;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "apps/candela/cli_common.h"
+#include "apps/candela/distributed.h"
 #include "apps/candela/view_state.h"
 #include "apps/candela/walk.h"
 #include "core/error.h"
@@ -33,6 +34,7 @@
 #include "imgui_impl_sdlrenderer.h"
 #include "integrators/path/path.h"
 #include "lights/lightsamplers.h"
+#include "render/frame_mirror.h"
 #include "render/frame_renderer.h"
 #include "render/visibility.h"
 #include "scene/interaction.h"
@@ -121,12 +123,11 @@ struct Published {
 // The render thread's world: the scene, the frame renderer, the progressive path tracer.
 struct Session {
   Scene scene;
-  std::unique_ptr<FrameRenderer> fr;
+  std::unique_ptr<FrameMirror> fr;  // the frame renderer (mirrored on the other ranks under mpirun)
   std::vector<uint32_t> lights_off;
   std::vector<std::pair<uint32_t, Vec3f>> material_colors;
   std::vector<uint32_t> room_lights;  // the lights R switched off last
   // Path tracing mode
-  std::optional<LightSampler> bvh;
   std::optional<Film> film;
   uint32_t spp = 0;
   bool path_dirty = true;
@@ -166,7 +167,6 @@ void toggle_light(Session& s, uint32_t l, bool on) {
   auto it = std::find(s.lights_off.begin(), s.lights_off.end(), l);
   if (!on && it == s.lights_off.end()) s.lights_off.push_back(l);
   if (on && it != s.lights_off.end()) s.lights_off.erase(it);
-  s.bvh.reset();  // the path tracer's light BVH weighs lights by power
   s.path_dirty = true;
 }
 
@@ -209,6 +209,7 @@ void render_thread(Shared& sh, const ViewArgs& args) {
   Session s;
   try {
     s.scene = load_scene(args.scene);
+    check_ranks_agree(s.scene, command_line());  // under mpirun: every rank the same scene and options
     {
       std::lock_guard lock(sh.m);
       sh.status = "building the BVH";
@@ -220,7 +221,7 @@ void render_thread(Shared& sh, const ViewArgs& args) {
       std::lock_guard lock(sh.m);
       r = sh.req;
     }
-    s.fr = std::make_unique<FrameRenderer>(s.scene, r.options);
+    s.fr = std::make_unique<FrameMirror>(s.scene, r.options, distributed_farm());
     {
       std::lock_guard lock(sh.m);
       sh.status = "";
@@ -268,25 +269,12 @@ void render_thread(Shared& sh, const ViewArgs& args) {
       } else {
         // Progressive path tracing with the light BVH, one sample per pixel per pass
         const auto t0 = Clock::now();
-        if (!s.bvh) s.bvh.emplace(create_light_sampler("bvh", s.scene));
         if (s.path_dirty || !s.film || s.film->width() != r.options.width || s.film->height() != r.options.height) {
           s.film.emplace(r.options.width, r.options.height);
           s.spp = 0;
           s.path_dirty = false;
         }
-        Camera cam(r.pose, r.options.width, r.options.height);
-        IntegratorSettings is;
-        is.max_depth = r.options.max_depth;
-        is.seed = r.options.seed;
-        is.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
-        RenderContext ctx{s.scene, s.fr->accel(), cam, *s.bvh, is};
-        PathIntegrator path(ctx);
-        const auto tiles = make_tiles(r.options.width, r.options.height, r.options.tile_size);
-        tbb::parallel_for(size_t(0), tiles.size(), [&](size_t i) {
-          enable_flush_to_zero();
-          RayCounters rc(0);
-          path.render_tile(tiles[i], s.spp, s.spp + 1, *s.film, rc);
-        });
+        s.fr->path_pass(r.pose, r.options, s.spp, *s.film);
         ++s.spp;
         p.image = s.film->image();
         p.stats.ms_total = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -359,6 +347,13 @@ int run_view(ViewArgs& a) {
   o.integrator = "igi";
   o.spp = 1;
   o.tile_size = 16;
+  // Under mpirun the other ranks open no window: they follow rank 0's renderer and render its tiles
+  if (is_worker()) {
+    Scene scene = load_scene(a.scene);
+    check_ranks_agree(scene, command_line());
+    FrameMirror::follow(scene, *distributed_farm());
+    return 0;
+  }
 
   // The window first: without a display there is nothing to do (SDL would otherwise fall back to a
   // driver with no screen, such as KMSDRM or offscreen, and run unseen)

@@ -1,0 +1,269 @@
+#include "render/frame_mirror.h"
+
+#include <tbb/parallel_for.h>
+
+#include "core/error.h"
+#include "core/fpmode.h"
+#include "integrators/path/path.h"
+#include "render/wire.h"
+
+namespace candela {
+
+namespace {
+
+enum class Op : uint32_t { Init = 1, Frame, Light, Material, Options, Reset, PathPass, Quit };
+
+void put_pose(WireWriter& w, const CameraDesc& c) {
+  w.put_string(c.name);
+  w.put(c.eye);
+  w.put(c.target);
+  w.put(c.up);
+  w.put(c.vfov_degrees);
+}
+
+CameraDesc get_pose(WireReader& r) {
+  CameraDesc c;
+  c.name = r.get_string();
+  c.eye = r.get<Vec3f>();
+  c.target = r.get<Vec3f>();
+  c.up = r.get<Vec3f>();
+  c.vfov_degrees = r.get<float>();
+  return c;
+}
+
+// What the frame loop and the path passes read of the options, field by field
+void put_options(WireWriter& w, const RenderOptions& o) {
+  w.put(o.width);
+  w.put(o.height);
+  w.put(o.tile_size);
+  w.put(o.seed);
+  w.put(o.max_depth);
+  w.put(o.packet_width);
+  w.put(o.cache);
+  const IgiSettings& g = o.igi;
+  w.put(g.vpl_paths);
+  w.put_string(g.vpl_pdf);
+  w.put(g.interleave);
+  w.put(g.filter);
+  w.put(g.clamp_distance);
+  w.put(g.estimate_paths);
+  w.put(g.estimate_fraction);
+  w.put(g.alpha);
+  w.put(g.estimate_floor);
+  w.put(g.estimate_cache);
+  w.put(g.vpl_temper);
+  w.put(g.vpl_threshold);
+  w.put(g.vpl_floor);
+  w.put_string(g.vpl_counts);
+  w.put(g.clusters);
+  w.put(g.refine);
+  w.put(g.reseed_vpls);
+  w.put(g.warmup);
+}
+
+RenderOptions get_options(WireReader& r, TileFarm* farm) {
+  RenderOptions o;
+  o.width = r.get<int>();
+  o.height = r.get<int>();
+  o.tile_size = r.get<int>();
+  o.seed = r.get<uint64_t>();
+  o.max_depth = r.get<int>();
+  o.packet_width = r.get<int>();
+  o.cache = r.get<LightCacheSettings>();
+  IgiSettings& g = o.igi;
+  g.vpl_paths = r.get<uint32_t>();
+  g.vpl_pdf = r.get_string();
+  g.interleave = r.get<int>();
+  g.filter = r.get<bool>();
+  g.clamp_distance = r.get<float>();
+  g.estimate_paths = r.get<uint32_t>();
+  g.estimate_fraction = r.get<double>();
+  g.alpha = r.get<double>();
+  g.estimate_floor = r.get<double>();
+  g.estimate_cache = r.get<bool>();
+  g.vpl_temper = r.get<double>();
+  g.vpl_threshold = r.get<double>();
+  g.vpl_floor = r.get<double>();
+  g.vpl_counts = r.get_string();
+  g.clusters = r.get<uint32_t>();
+  g.refine = r.get<bool>();
+  g.reseed_vpls = r.get<bool>();
+  g.warmup = r.get<int>();
+  o.integrator = "igi";
+  o.farm = farm;
+  return o;
+}
+
+}  // namespace
+
+FrameMirror::FrameMirror(Scene& scene, const RenderOptions& options, TileFarm* farm)
+    : scene_(&scene), farm_(farm && farm->distributed() ? farm : nullptr) {
+  RenderOptions o = options;
+  o.farm = farm_;
+  if (farm_) {
+    WireWriter w;
+    w.put(Op::Init);
+    put_options(w, o);
+    send(w.take());
+  }
+  fr_ = std::make_unique<FrameRenderer>(scene, o);
+}
+
+FrameMirror::~FrameMirror() {
+  if (!farm_) return;
+  WireWriter w;
+  w.put(Op::Quit);
+  send(w.take());
+}
+
+void FrameMirror::send(TileFarm::Bytes op) {
+  if (farm_) farm_->broadcast(op, true);
+}
+
+const Image& FrameMirror::render_frame(const CameraDesc& pose) {
+  if (farm_) {
+    WireWriter w;
+    w.put(Op::Frame);
+    put_pose(w, pose);
+    send(w.take());
+  }
+  return fr_->render_frame(pose);
+}
+
+void FrameMirror::set_light_enabled(uint32_t light, bool on) {
+  if (farm_) {
+    WireWriter w;
+    w.put(Op::Light);
+    w.put(light);
+    w.put(on);
+    send(w.take());
+  }
+  fr_->set_light_enabled(light, on);
+  bvh_.reset();
+}
+
+void FrameMirror::set_material_color(uint32_t material, const Vec3f& color) {
+  if (farm_) {
+    WireWriter w;
+    w.put(Op::Material);
+    w.put(material);
+    w.put(color);
+    send(w.take());
+  }
+  fr_->set_material_color(material, color);
+}
+
+void FrameMirror::set_options(const RenderOptions& options) {
+  RenderOptions o = options;
+  o.farm = farm_;
+  if (farm_) {
+    WireWriter w;
+    w.put(Op::Options);
+    put_options(w, o);
+    send(w.take());
+  }
+  fr_->set_options(o);
+}
+
+void FrameMirror::reset() {
+  if (farm_) {
+    WireWriter w;
+    w.put(Op::Reset);
+    send(w.take());
+  }
+  fr_->reset();
+}
+
+void FrameMirror::path_pass(const CameraDesc& pose, const RenderOptions& options, uint32_t spp, Film& film) {
+  if (farm_) {
+    WireWriter w;
+    w.put(Op::PathPass);
+    put_pose(w, pose);
+    put_options(w, options);
+    w.put(spp);
+    send(w.take());
+  }
+  path_tiles(pose, options, spp, film);
+}
+
+void FrameMirror::path_tiles(const CameraDesc& pose, const RenderOptions& o, uint32_t spp, Film& film) {
+  if (!bvh_) bvh_.emplace(create_light_sampler("bvh", *scene_));
+  Camera cam(pose, o.width, o.height);
+  IntegratorSettings is;
+  is.max_depth = o.max_depth;
+  is.seed = o.seed;
+  is.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
+  RenderContext ctx{*scene_, fr_->accel(), cam, *bvh_, is};
+  PathIntegrator path(ctx);
+  const auto tiles = make_tiles(o.width, o.height, o.tile_size);
+  if (farm_) {
+    farm_->run(
+        tiles.size(), [&](size_t i) { return film.tile_bytes(tiles[i]); },
+        [&](size_t i, std::span<const std::byte> in) {
+          enable_flush_to_zero();
+          film.set_tile_bytes(tiles[i], in);
+          RayCounters rc(0);
+          path.render_tile(tiles[i], spp, spp + 1, film, rc);
+          return film.tile_bytes(tiles[i]);
+        },
+        [&](size_t i, std::span<const std::byte> out) { film.set_tile_bytes(tiles[i], out); }, [] { return false; });
+    return;
+  }
+  tbb::parallel_for(size_t(0), tiles.size(), [&](size_t i) {
+    enable_flush_to_zero();
+    RayCounters rc(0);
+    path.render_tile(tiles[i], spp, spp + 1, film, rc);
+  });
+}
+
+void FrameMirror::follow(Scene& scene, TileFarm& farm) {
+  FrameMirror m;
+  m.scene_ = &scene;
+  m.farm_ = nullptr;  // a worker only applies what it receives (its frames still use the farm below)
+  std::optional<Film> film;
+  while (true) {
+    TileFarm::Bytes b;
+    farm.broadcast(b, true);
+    WireReader r(b);
+    switch (r.get<Op>()) {
+      case Op::Init:
+        m.fr_ = std::make_unique<FrameRenderer>(scene, get_options(r, &farm));
+        break;
+      case Op::Frame:
+        CANDELA_CHECK(m.fr_);
+        m.fr_->render_frame(get_pose(r));
+        break;
+      case Op::Light: {
+        const uint32_t l = r.get<uint32_t>();
+        m.fr_->set_light_enabled(l, r.get<bool>());
+        m.bvh_.reset();
+        break;
+      }
+      case Op::Material: {
+        const uint32_t mat = r.get<uint32_t>();
+        m.fr_->set_material_color(mat, r.get<Vec3f>());
+        break;
+      }
+      case Op::Options:
+        m.fr_->set_options(get_options(r, &farm));
+        break;
+      case Op::Reset:
+        m.fr_->reset();
+        break;
+      case Op::PathPass: {
+        const CameraDesc pose = get_pose(r);
+        const RenderOptions o = get_options(r, &farm);
+        const uint32_t spp = r.get<uint32_t>();
+        if (!film || film->width() != o.width || film->height() != o.height) film.emplace(o.width, o.height);
+        m.farm_ = &farm;  // the pass's tiles run on the farm
+        m.path_tiles(pose, o, spp, *film);
+        m.farm_ = nullptr;
+        break;
+      }
+      case Op::Quit:
+        return;
+    }
+  }
+}
+
+}  // namespace candela
