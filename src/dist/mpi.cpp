@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <deque>
 #include <functional>
 #include <limits>
 #include <thread>
@@ -76,11 +77,11 @@ class MpiFarm final : public TileFarm {
     uint64_t n = data.size();
     MPI_Request r;
     MPI_Ibcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD, &r);
-    wait(r, "a broadcast", idle);
+    wait(r, "a broadcast every rank joins", idle);
     data.resize(size_t(n));
     if (n == 0) return;
     MPI_Ibcast(data.data(), checked_count(data.size()), MPI_BYTE, 0, MPI_COMM_WORLD, &r);
-    wait(r, "a broadcast");
+    wait(r, "a broadcast every rank joins");
   }
 
   void sum_to_server(std::vector<uint64_t>& values) override {
@@ -88,8 +89,12 @@ class MpiFarm final : public TileFarm {
     const int n = checked_count(values.size());
     if (rank_ == 0) MPI_Ireduce(MPI_IN_PLACE, values.data(), n, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD, &r);
     else MPI_Ireduce(values.data(), nullptr, n, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD, &r);
-    wait(r, "a sum over the ranks");
+    wait(r, "a sum every rank joins");
   }
+
+  // How long this rank waits for others: the server the timeout, a worker twice as long, so that a
+  // hung worker is named by the server first
+  double patience() const { return rank_ == 0 ? timeout : 2 * timeout; }
 
   std::string who(int rank) const {
     return fmt::format("rank {} ({})", rank, size_t(rank) < hosts_.size() ? hosts_[size_t(rank)] : "?");
@@ -107,9 +112,10 @@ class MpiFarm final : public TileFarm {
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
         continue;
       }
-      if (timeout > 0 && seconds_since(t0) > timeout)
-        stop_job(fmt::format("{}: waited {:.0f} s for {} that another rank never joined (a rank hung or died); stopping",
-                             who(rank_), timeout, what),
+      if (timeout > 0 && seconds_since(t0) > patience())
+        stop_job(fmt::format("{}: waited {:.0f} s for {}, which never came (a rank hung or died); stopping the distributed "
+                             "render (the last checkpoint, if any, is kept)",
+                             who(rank_), patience(), what),
                  3);
       if (spins > 100) std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
@@ -118,6 +124,7 @@ class MpiFarm final : public TileFarm {
   size_t serve(size_t count, const std::function<Bytes(size_t)>& input,
                const std::function<void(size_t, std::span<const std::byte>)>& collect, const std::function<bool()>& stop) {
     std::vector<size_t> outstanding(size_t(size_), 0);
+    std::deque<Send> sends;
     std::vector<Clock::time_point> since(size_t(size_), Clock::now());
     size_t next = 0, collected = 0;
     int finished = 0;
@@ -127,6 +134,7 @@ class MpiFarm final : public TileFarm {
       int flag = 0;
       MPI_Iprobe(MPI_ANY_SOURCE, kTagResult, MPI_COMM_WORLD, &flag, &st);
       if (!flag) {
+        reap(sends, false);
         for (int w = 1; w < size_; ++w)
           if (timeout > 0 && outstanding[size_t(w)] > 0 && seconds_since(since[size_t(w)]) > timeout)
             stop_job(fmt::format("{} has sent nothing for {:.0f} s while rendering {} tile(s) (it hung or died); stopping "
@@ -140,7 +148,12 @@ class MpiFarm final : public TileFarm {
       MPI_Get_count(&st, MPI_BYTE, &bytes);
       Bytes msg(size_t(std::max(bytes, 0)));
       const int w = st.MPI_SOURCE;
-      MPI_Recv(msg.data(), bytes, MPI_BYTE, w, kTagResult, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      // Not a blocking receive: a large message needs its sender's help, and a sender that stops
+      // half-way must not stall the server
+      MPI_Request rr;
+      MPI_Irecv(msg.data(), bytes, MPI_BYTE, w, kTagResult, MPI_COMM_WORLD, &rr);
+      const std::string sender = who(w);
+      wait(rr, fmt::format("the results of {}", sender).c_str());
       WireReader r(msg);
       const uint32_t want = r.get<uint32_t>(), results = r.get<uint32_t>();
       for (uint32_t k = 0; k < results; ++k) {
@@ -162,12 +175,41 @@ class MpiFarm final : public TileFarm {
       outstanding[size_t(w)] += give;
       since[size_t(w)] = Clock::now();
       if (give == 0) ++finished;
-      const Bytes& ob = out.bytes();
-      MPI_Request sr;
-      MPI_Isend(ob.data(), checked_count(ob.size()), MPI_BYTE, w, kTagWork, MPI_COMM_WORLD, &sr);
-      wait(sr, "a worker to take its tiles");
+      // Sent without waiting: a worker that stopped taking messages must not stall the others (it
+      // shows up above, holding tiles and silent)
+      sends.push_back({w, out.take(), MPI_REQUEST_NULL, Clock::now()});
+      Send& snd = sends.back();
+      MPI_Isend(snd.bytes.data(), checked_count(snd.bytes.size()), MPI_BYTE, w, kTagWork, MPI_COMM_WORLD, &snd.request);
+      reap(sends, false);
     }
+    reap(sends, true);
     return collected;
+  }
+
+  struct Send {
+    int worker;
+    Bytes bytes;
+    MPI_Request request;
+    Clock::time_point since;
+  };
+  // Drops the sends that completed; with `all`, waits for the rest (a worker that takes none within
+  // the timeout stops the job, named).
+  void reap(std::deque<Send>& sends, bool all) {
+    while (!sends.empty()) {
+      int flag = 0;
+      MPI_Test(&sends.front().request, &flag, MPI_STATUS_IGNORE);
+      if (flag) {
+        sends.pop_front();
+        continue;
+      }
+      if (!all) return;
+      if (timeout > 0 && seconds_since(sends.front().since) > timeout)
+        stop_job(fmt::format("{} has not taken its tiles for {:.0f} s (it hung or died); stopping the distributed render "
+                             "(the last checkpoint, if any, is kept)",
+                             who(sends.front().worker), timeout),
+                 3);
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
   }
 
   size_t render(const std::function<Bytes(size_t, std::span<const std::byte>)>& work) {
@@ -191,14 +233,16 @@ class MpiFarm final : public TileFarm {
       for (int flag = 0; !flag;) {
         MPI_Iprobe(0, kTagWork, MPI_COMM_WORLD, &flag, &st);
         if (flag) break;
-        if (timeout > 0 && seconds_since(t0) > timeout)
-          stop_job(fmt::format("{}: the server ({}) sent nothing for {:.0f} s (it hung or died); stopping", who(rank_), who(0), timeout), 3);
+        if (timeout > 0 && seconds_since(t0) > patience())
+          stop_job(fmt::format("{}: the server ({}) sent nothing for {:.0f} s (it hung or died); stopping", who(rank_), who(0), patience()), 3);
         std::this_thread::sleep_for(std::chrono::microseconds(100));
       }
       int bytes = 0;
       MPI_Get_count(&st, MPI_BYTE, &bytes);
       Bytes msg(size_t(std::max(bytes, 0)));
-      MPI_Recv(msg.data(), bytes, MPI_BYTE, 0, kTagWork, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      MPI_Request rr;
+      MPI_Irecv(msg.data(), bytes, MPI_BYTE, 0, kTagWork, MPI_COMM_WORLD, &rr);
+      wait(rr, "the server's tiles");
       WireReader r(msg);
       const uint32_t give = r.get<uint32_t>();
       if (give == 0) return 0;

@@ -183,8 +183,10 @@ TEST(Distributed, HungRankTimesOutWithAMessage) {
   Stopped s = disturb_rank(dir, "hangtest", "--mpi-timeout 2", 1, SIGSTOP);
   EXPECT_LT(s.seconds_after, 30.0);
   EXPECT_EQ(s.result.code, 3) << s.result.err;
-  EXPECT_NE(s.result.err.find("candela: rank 1"), std::string::npos) << s.result.err;
-  EXPECT_NE(s.result.err.find("has sent nothing for 2 s"), std::string::npos) << s.result.err;
+  // Rank 0 names the hung rank: silent while holding tiles, or stopped half-way through a message
+  EXPECT_NE(s.result.err.find("candela: rank"), std::string::npos) << s.result.err;
+  EXPECT_NE(s.result.err.find("rank 1 (") , std::string::npos) << s.result.err;
+  EXPECT_NE(s.result.err.find("stopping the distributed render"), std::string::npos) << s.result.err;
 }
 
 // kill -9 of a checkpointed render, then --resume: the image of the uninterrupted render with the same
