@@ -32,6 +32,14 @@ constexpr int kTagWork = 12;    // server -> worker: tiles with their inputs (no
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+// Between two polls of MPI: a large message moves in fragments, each needing a poll on both sides, so
+// the first 0.5 ms of a wait only yield; a longer wait (a tile being rendered, an idle user) sleeps a
+// little, leaving the cores to the renderers.
+void backoff(Clock::time_point since) {
+  if (seconds_since(since) < 0.0005) std::this_thread::yield();
+  else std::this_thread::sleep_for(std::chrono::microseconds(50));
+}
+
 int g_error_fd = STDERR_FILENO;  // workers: the original stderr (theirs goes to /dev/null)
 
 [[noreturn]] void stop_job(const std::string& message, int code) {
@@ -70,8 +78,12 @@ class MpiFarm final : public TileFarm {
              const std::function<Bytes(size_t, std::span<const std::byte>)>& work,
              const std::function<void(size_t, std::span<const std::byte>)>& collect,
              const std::function<bool()>& stop) override {
-    return rank_ == 0 ? serve(count, input, collect, stop) : render(work);
+    const auto t0 = Clock::now();
+    const size_t n = rank_ == 0 ? serve(count, input, collect, stop) : render(work);
+    stats_.run_seconds += seconds_since(t0);
+    return n;
   }
+  FarmStats stats() const override { return stats_; }
 
   void broadcast(Bytes& data, bool idle) override {
     uint64_t n = data.size();
@@ -82,6 +94,7 @@ class MpiFarm final : public TileFarm {
     if (n == 0) return;
     MPI_Ibcast(data.data(), checked_count(data.size()), MPI_BYTE, 0, MPI_COMM_WORLD, &r);
     wait(r, "a broadcast every rank joins");
+    stats_.bytes_to_workers += uint64_t(size_ - 1) * (n + 8);
   }
 
   void sum_to_server(std::vector<uint64_t>& values) override {
@@ -90,6 +103,7 @@ class MpiFarm final : public TileFarm {
     if (rank_ == 0) MPI_Ireduce(MPI_IN_PLACE, values.data(), n, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD, &r);
     else MPI_Ireduce(values.data(), nullptr, n, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD, &r);
     wait(r, "a sum every rank joins");
+    stats_.bytes_to_server += uint64_t(size_ - 1) * values.size() * 8;
   }
 
   // How long this rank waits for others: the server the timeout, a worker twice as long, so that a
@@ -104,11 +118,11 @@ class MpiFarm final : public TileFarm {
   // Polls `r` to completion; past the timeout the job stops with a line naming what never came.
   void wait(MPI_Request& r, const char* what, bool idle = false) {
     const auto t0 = Clock::now();
-    for (int spins = 0;; ++spins) {
+    for (;;) {
       int flag = 0;
       MPI_Test(&r, &flag, MPI_STATUS_IGNORE);
       if (flag) return;
-      if (idle && spins > 1000) {
+      if (idle && seconds_since(t0) > 0.1) {
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
         continue;
       }
@@ -117,7 +131,7 @@ class MpiFarm final : public TileFarm {
                              "render (the last checkpoint, if any, is kept)",
                              who(rank_), patience(), what),
                  3);
-      if (spins > 100) std::this_thread::sleep_for(std::chrono::microseconds(200));
+      backoff(t0);
     }
   }
 
@@ -129,6 +143,7 @@ class MpiFarm final : public TileFarm {
     size_t next = 0, collected = 0;
     int finished = 0;
     bool stopped = false;
+    auto idle_since = Clock::now();
     while (finished < size_ - 1) {
       MPI_Status st;
       int flag = 0;
@@ -141,9 +156,10 @@ class MpiFarm final : public TileFarm {
                                  "the distributed render (the last checkpoint, if any, is kept)",
                                  who(w), timeout, outstanding[size_t(w)]),
                      3);
-        std::this_thread::sleep_for(std::chrono::microseconds(100));
+        backoff(idle_since);
         continue;
       }
+      idle_since = Clock::now();
       int bytes = 0;
       MPI_Get_count(&st, MPI_BYTE, &bytes);
       Bytes msg(size_t(std::max(bytes, 0)));
@@ -154,6 +170,8 @@ class MpiFarm final : public TileFarm {
       MPI_Irecv(msg.data(), bytes, MPI_BYTE, w, kTagResult, MPI_COMM_WORLD, &rr);
       const std::string sender = who(w);
       wait(rr, fmt::format("the results of {}", sender).c_str());
+      const auto t_busy = Clock::now();
+      stats_.bytes_to_server += msg.size();
       WireReader r(msg);
       const uint32_t want = r.get<uint32_t>(), results = r.get<uint32_t>();
       for (uint32_t k = 0; k < results; ++k) {
@@ -163,6 +181,7 @@ class MpiFarm final : public TileFarm {
         collect(size_t(t), b);
         --outstanding[size_t(w)];
         ++collected;
+        ++stats_.tiles;
       }
       if (!stopped) stopped = stop();
       const uint32_t give = !stopped && next < count ? uint32_t(std::min<size_t>(std::max(want, 1u), count - next)) : 0;
@@ -179,7 +198,9 @@ class MpiFarm final : public TileFarm {
       // shows up above, holding tiles and silent)
       sends.push_back({w, out.take(), MPI_REQUEST_NULL, Clock::now()});
       Send& snd = sends.back();
+      stats_.bytes_to_workers += snd.bytes.size();
       MPI_Isend(snd.bytes.data(), checked_count(snd.bytes.size()), MPI_BYTE, w, kTagWork, MPI_COMM_WORLD, &snd.request);
+      stats_.server_busy_seconds += seconds_since(t_busy);
       reap(sends, false);
     }
     reap(sends, true);
@@ -208,7 +229,7 @@ class MpiFarm final : public TileFarm {
                              "(the last checkpoint, if any, is kept)",
                              who(sends.front().worker), timeout),
                  3);
-      std::this_thread::sleep_for(std::chrono::microseconds(100));
+      backoff(sends.front().since);
     }
   }
 
@@ -235,7 +256,7 @@ class MpiFarm final : public TileFarm {
         if (flag) break;
         if (timeout > 0 && seconds_since(t0) > patience())
           stop_job(fmt::format("{}: the server ({}) sent nothing for {:.0f} s (it hung or died); stopping", who(rank_), who(0), patience()), 3);
-        std::this_thread::sleep_for(std::chrono::microseconds(100));
+        backoff(t0);
       }
       int bytes = 0;
       MPI_Get_count(&st, MPI_BYTE, &bytes);
@@ -260,6 +281,7 @@ class MpiFarm final : public TileFarm {
 
   int rank_, size_;
   std::vector<std::string> hosts_;
+  FarmStats stats_;
 };
 
 }  // namespace

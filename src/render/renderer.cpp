@@ -212,6 +212,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   const bool server = !farm || farm->server();
   RenderResult result;
   result.processes = farm ? farm->size() : 1;
+  const FarmStats farm_before = farm ? farm->stats() : FarmStats{};
   const CameraDesc& cam_desc = options.camera.empty() ? scene.cameras.at(0) : scene.cameras[scene.find_camera(options.camera)];
   result.camera = cam_desc.name;
   if (!light_sampler_needs_estimate(options.light_sampler)) create_light_sampler(options.light_sampler, scene);  // name check
@@ -373,8 +374,6 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     const bool learning_pass = refine && done < options.cache.refine_spp;
     if (learning_pass) pass_cells.assign(tiles.size(), CellCredit{});
     if (farm) {
-      const TileRect whole{0, 0, options.width, options.height};
-      (void)whole;
       tiles_done = farm->run(
           tiles.size(), [&](size_t t) { return result.film.tile_bytes(tiles[t]); },
           [&](size_t t, std::span<const std::byte> in) {
@@ -465,6 +464,14 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   result.interrupted = cancelled();
   result.counters = gather_counters();
   result.counters.merge(resumed_counters);
+  if (farm) {
+    const FarmStats now = farm->stats();
+    result.farm.tiles = now.tiles - farm_before.tiles;
+    result.farm.bytes_to_workers = now.bytes_to_workers - farm_before.bytes_to_workers;
+    result.farm.bytes_to_server = now.bytes_to_server - farm_before.bytes_to_server;
+    result.farm.run_seconds = now.run_seconds - farm_before.run_seconds;
+    result.farm.server_busy_seconds = now.server_busy_seconds - farm_before.server_busy_seconds;
+  }
   return result;
 }
 
@@ -504,6 +511,15 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
                   {"bytes_per_cell", r.cache.cells > 0 ? double(r.cache.bytes) / double(r.cache.cells) : 0.0},
                   {"cell_size", r.cache.cell_size},
                   {"build_seconds", r.cache_build_seconds}};
+  if (r.processes > 1)
+    j["distributed"] = {{"processes", r.processes},
+                        {"tiles", r.farm.tiles},
+                        {"bytes_to_workers", r.farm.bytes_to_workers},
+                        {"bytes_to_server", r.farm.bytes_to_server},
+                        {"bytes_per_tile", r.farm.tiles ? double(r.farm.bytes_to_workers + r.farm.bytes_to_server) / double(r.farm.tiles) : 0.0},
+                        {"farm_seconds", r.farm.run_seconds},
+                        {"server_busy_seconds", r.farm.server_busy_seconds},
+                        {"server_busy_share", r.farm.run_seconds > 0 ? r.farm.server_busy_seconds / r.farm.run_seconds : 0.0}};
   // Over the whole render time, the estimation pass's rays included.
   j["rays_per_second"] =
       r.render_seconds > 0 ? double(c.total_rays() + r.estimate_counters.total_rays()) / r.render_seconds : 0.0;

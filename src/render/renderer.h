@@ -97,6 +97,7 @@ struct RenderResult {
   bool interrupted = false;      // stopped by cancel
   uint32_t resumed_spp = 0;      // samples per pixel the --resume checkpoint already had
   int processes = 1;             // processes that rendered (the farm's size)
+  FarmStats farm;                // distributed: what the farm sent and how busy the server was (this render's share)
   std::string camera;
   std::string light_sampler, integrator;
 };

@@ -15,6 +15,15 @@
 
 namespace candela {
 
+// What a farm did, for the stats and the benchmarks (counted on the server).
+struct FarmStats {
+  uint64_t tiles = 0;             // tiles collected
+  uint64_t bytes_to_workers = 0;  // tile messages sent (inputs), plus broadcasts once per worker
+  uint64_t bytes_to_server = 0;   // tile messages received (results), plus sums
+  double run_seconds = 0;         // wall time inside run()
+  double server_busy_seconds = 0; // of that, the server handling messages (not waiting for them)
+};
+
 class TileFarm {
  public:
   using Bytes = std::vector<std::byte>;
@@ -39,6 +48,7 @@ class TileFarm {
   // Every process's `values` (same length everywhere) added element-wise, modulo 2^64, into the
   // server's `values`; the others' are left as they were.
   virtual void sum_to_server(std::vector<uint64_t>& values) = 0;
+  virtual FarmStats stats() const = 0;
 };
 
 }  // namespace candela

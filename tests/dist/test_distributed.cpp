@@ -24,7 +24,7 @@ using test::RunResult;
 
 // mpirun as root needs Open MPI's two confirmations; more ranks than cores need --oversubscribe
 const std::string kMpirun =
-    "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout 120 mpirun --oversubscribe "
+    "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout 120 mpirun --oversubscribe --bind-to none "
     "--mca btl_vader_single_copy_mechanism none";
 
 RunResult mpirun(int ranks, const std::string& args, const fs::path& dir) {

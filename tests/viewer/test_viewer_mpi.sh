@@ -21,7 +21,7 @@ XPID=$!
 export DISPLAY=:$DNUM XDG_RUNTIME_DIR=$T OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 for i in $(seq 50); do xdotool getmouselocation > /dev/null 2>&1 && break; sleep 0.1; done
 
-timeout 240 mpirun --oversubscribe --mca btl_vader_single_copy_mechanism none -n 3 "$BIN" view builtin:default \
+timeout 240 mpirun --oversubscribe --bind-to none --mca btl_vader_single_copy_mechanism none -n 3 "$BIN" view builtin:default \
   --camera corridor --window 800x600 --resolution-scale 0.5 --screenshot-dir "$T" --threads 1 \
   > "$T/view.out" 2> "$T/view.err" &
 VPID=$!

@@ -172,7 +172,12 @@ int run_render(RenderArgs& a) {
               "peak memory %.0f MB\n",
               scene.triangle_count(), lc.total(), lc.area, lc.point, lc.spot, load_seconds, r.accel_seconds,
               double(peak_memory_bytes()) / 1e6);
-  if (r.processes > 1) std::printf("  rendered by %d processes (rank 0 the server)\n", r.processes);
+  if (r.processes > 1)
+    std::printf("  rendered by %d processes (rank 0 the server): %llu tiles, %.1f MB to the workers, %.1f MB back, "
+                "server busy %.1f%% of the farm's %.2f s\n",
+                r.processes, static_cast<unsigned long long>(r.farm.tiles), double(r.farm.bytes_to_workers) / 1e6,
+                double(r.farm.bytes_to_server) / 1e6,
+                r.farm.run_seconds > 0 ? 100 * r.farm.server_busy_seconds / r.farm.run_seconds : 0.0, r.farm.run_seconds);
   if (r.resumed_spp > 0) std::printf("  resumed at %u spp from %s\n", r.resumed_spp, o.resume.c_str());
   std::printf("  %u spp (%s samples) in %.2f s: %s rays/s (%s camera, %s bounce, %s shadow)", r.spp_completed,
               human_count(double(c.samples)).c_str(), r.render_seconds, human_count(rays_per_s).c_str(),

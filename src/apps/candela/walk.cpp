@@ -278,6 +278,15 @@ int run_walk(WalkArgs& a) {
               o.igi.vpl_paths, o.igi.vpl_pdf.c_str(), o.igi.interleave, o.igi.interleave, o.igi.filter ? " + filter" : "");
   std::printf("  BVH built in %.2f s; frame time median %.1f ms, 95th percentile %.1f ms; fps median %.2f, 5th percentile %.2f\n",
               fr.accel_seconds(), percentile(ms, 0.5), percentile(ms, 0.95), percentile(fps, 0.5), percentile(fps, 0.05));
+  if (o.farm && !ms.empty()) {
+    const FarmStats fs = o.farm->stats();
+    const double frames = double(ms.size());
+    std::printf("  distributed over %d processes: per frame %.1f KB to the workers, %.1f KB back (%.1f KB per tile); server "
+                "busy %.1f%% of the tile phase\n",
+                o.farm->size(), double(fs.bytes_to_workers) / 1e3 / frames, double(fs.bytes_to_server) / 1e3 / frames,
+                fs.tiles ? double(fs.bytes_to_workers + fs.bytes_to_server) / 1e3 / double(fs.tiles) : 0.0,
+                fs.run_seconds > 0 ? 100 * fs.server_busy_seconds / fs.run_seconds : 0.0);
+  }
   if (!a.output.empty()) std::printf("  wrote %s", frame_path(a.output, first).c_str());
   if (!a.output.empty() && ms.size() > 1) std::printf(" .. %s", frame_path(a.output, first + int(ms.size()) - 1).c_str());
   if (!a.csv.empty()) std::printf("%s%s", a.output.empty() ? "  wrote " : ", ", a.csv.c_str());
