@@ -235,6 +235,11 @@ TEST(Checkpoint, ACheckpointOfAnotherRenderIsRefused) {
   r = test::run_candela(args + " -o b.exr --resume missing.bin", dir);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("missing.bin: --resume: no such checkpoint file"), std::string::npos) << r.err;
+  // A checkpoint that could not be written is found before rendering
+  r = test::run_candela(args + " -o c.exr --checkpoint nowhere/ck.bin", dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--checkpoint: nowhere/ck.bin: directory 'nowhere' does not exist"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "c.exr"));
 }
 
 }  // namespace

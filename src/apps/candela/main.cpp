@@ -66,8 +66,11 @@ struct RenderArgs {
 int run_render(RenderArgs& a) {
   RenderOptions& o = a.options;
   if (a.outputs.empty()) a.outputs = {"candela.exr", "candela.png"};
-  for (const auto& out : a.outputs) check_output_file("-o", out, {".exr", ".pfm", ".png"});
-  if (!a.stats.empty()) check_output_file("--stats", a.stats, {".json"});
+  // Only rank 0 writes (MPI): the workers' machines need not have the output folders
+  if (!is_worker()) {
+    for (const auto& out : a.outputs) check_output_file("-o", out, {".exr", ".pfm", ".png"});
+    if (!a.stats.empty()) check_output_file("--stats", a.stats, {".json"});
+  }
   if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_size(a.resolution);
 
   std::optional<ViewState> view;
@@ -139,6 +142,12 @@ int run_render(RenderArgs& a) {
   o.farm = distributed_farm();
   if (!o.checkpoint.empty() || !o.resume.empty()) {
     if (o.integrator == "igi") throw_user_error("--checkpoint / --resume: only for the path tracer and BDPT");
+    if (!o.checkpoint.empty() && !is_worker()) {
+      const std::filesystem::path p(o.checkpoint), dir = p.parent_path().empty() ? "." : p.parent_path();
+      if (!std::filesystem::is_directory(dir) || ::access(dir.c_str(), W_OK) != 0)
+        throw_user_error("--checkpoint: {}: directory '{}' does not exist or is not writable", o.checkpoint, dir.string());
+      if (std::filesystem::is_directory(p)) throw_user_error("--checkpoint: {}: is a directory", o.checkpoint);
+    }
     o.checkpoint_key = render_checkpoint_key(scene, command_line());
   }
 

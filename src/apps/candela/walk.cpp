@@ -156,17 +156,18 @@ int run_walk(WalkArgs& a) {
     static const std::regex one_int("^([^%]|%%)*%0?[0-9]*d([^%]|%%)*$");
     if (!std::regex_match(a.output, one_int))
       throw_user_error("-o: '{}' must hold exactly one integer conversion such as %04d (e.g. out/%04d.png)", a.output);
-    // The frames' folder is made when missing (its parent must exist)
+    // The frames' folder is made when missing (its parent must exist); only rank 0 writes (MPI)
     const std::filesystem::path dir = std::filesystem::path(frame_path(a.output, 0)).parent_path();
-    if (!dir.empty() && !std::filesystem::exists(dir) && std::filesystem::is_directory(dir.parent_path().empty() ? "." : dir.parent_path())) {
+    if (!is_worker() && !dir.empty() && !std::filesystem::exists(dir) &&
+        std::filesystem::is_directory(dir.parent_path().empty() ? "." : dir.parent_path())) {
       std::error_code ec;
       std::filesystem::create_directory(dir, ec);
     }
-    check_output_file("-o", frame_path(a.output, 0), {".png", ".exr", ".pfm"});
+    if (!is_worker()) check_output_file("-o", frame_path(a.output, 0), {".png", ".exr", ".pfm"});
     if (a.csv.empty()) a.csv = (dir.empty() ? std::filesystem::path("frames.csv") : dir / "frames.csv").string();
   }
-  if (!a.csv.empty()) check_output_file("--csv", a.csv, {".csv"});
-  if (!a.video.empty()) {
+  if (!a.csv.empty() && !is_worker()) check_output_file("--csv", a.csv, {".csv"});
+  if (!a.video.empty() && !is_worker()) {
     check_output_file("--video", a.video, {".mp4"});
     if (a.video.find('\'') != std::string::npos) throw_user_error("--video: {}: the path must not contain a quote", a.video);
     if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0)

@@ -340,9 +340,9 @@ int run_view(ViewArgs& a) {
   auto [win_w, win_h] = window_size(a.window);
   if (!(a.resolution_scale >= 0.1f && a.resolution_scale <= 1.0f))
     throw_user_error("--resolution-scale: {} must be between 0.1 and 1", a.resolution_scale);
-  if (!std::filesystem::is_directory(a.screenshot_dir))
+  if (!is_worker() && !std::filesystem::is_directory(a.screenshot_dir))
     throw_user_error("--screenshot-dir: '{}' is not a directory", a.screenshot_dir);
-  if (!a.log.empty()) check_output_file("--log", a.log, {".json"});
+  if (!a.log.empty() && !is_worker()) check_output_file("--log", a.log, {".json"});
   validate_igi_settings(o.igi);
   o.integrator = "igi";
   o.spp = 1;
