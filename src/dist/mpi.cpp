@@ -138,6 +138,8 @@ class MpiFarm final : public TileFarm {
   size_t serve(size_t count, const std::function<Bytes(size_t)>& input,
                const std::function<void(size_t, std::span<const std::byte>)>& collect, const std::function<bool()>& stop) {
     std::vector<size_t> outstanding(size_t(size_), 0);
+    std::vector<uint8_t> done(size_t(size_), 0);
+    std::vector<int> owner(count, 0);  // the worker each tile was handed to (0: none, or collected)
     std::deque<Send> sends;
     std::vector<Clock::time_point> since(size_t(size_), Clock::now());
     size_t next = 0, collected = 0;
@@ -150,11 +152,17 @@ class MpiFarm final : public TileFarm {
       MPI_Iprobe(MPI_ANY_SOURCE, kTagResult, MPI_COMM_WORLD, &flag, &st);
       if (!flag) {
         reap(sends, false);
+        // A worker not done with this run that has been silent too long: rendering tiles it never
+        // returns, or never asking at all
         for (int w = 1; w < size_; ++w)
-          if (timeout > 0 && outstanding[size_t(w)] > 0 && seconds_since(since[size_t(w)]) > timeout)
-            stop_job(fmt::format("{} has sent nothing for {:.0f} s while rendering {} tile(s) (it hung or died); stopping "
-                                 "the distributed render (the last checkpoint, if any, is kept)",
-                                 who(w), timeout, outstanding[size_t(w)]),
+          if (timeout > 0 && !done[size_t(w)] && seconds_since(since[size_t(w)]) > timeout)
+            stop_job(outstanding[size_t(w)] > 0
+                         ? fmt::format("{} has sent nothing for {:.0f} s while rendering {} tile(s) (it hung or died); "
+                                       "stopping the distributed render (the last checkpoint, if any, is kept)",
+                                       who(w), timeout, outstanding[size_t(w)])
+                         : fmt::format("{} has not asked for tiles for {:.0f} s (it hung, died or is doing something "
+                                       "else); stopping the distributed render (the last checkpoint, if any, is kept)",
+                                       who(w), timeout),
                      3);
         backoff(idle_since);
         continue;
@@ -177,7 +185,9 @@ class MpiFarm final : public TileFarm {
       for (uint32_t k = 0; k < results; ++k) {
         const uint64_t t = r.get<uint64_t>();
         const std::span<const std::byte> b = r.get_bytes();
-        if (t >= count) stop_job(fmt::format("{} returned tile {} of {}", who(w), t, count), 3);
+        if (t >= count || owner[size_t(t)] != w)
+          stop_job(fmt::format("{} returned tile {} of {}, which it was not rendering", who(w), t, count), 3);
+        owner[size_t(t)] = 0;
         collect(size_t(t), b);
         --outstanding[size_t(w)];
         ++collected;
@@ -188,12 +198,16 @@ class MpiFarm final : public TileFarm {
       WireWriter out;
       out.put(give);
       for (uint32_t k = 0; k < give; ++k, ++next) {
+        owner[next] = w;
         out.put(uint64_t(next));
         out.put_bytes(input(next));
       }
       outstanding[size_t(w)] += give;
       since[size_t(w)] = Clock::now();
-      if (give == 0) ++finished;
+      if (give == 0) {
+        ++finished;
+        done[size_t(w)] = 1;
+      }
       // Sent without waiting: a worker that stopped taking messages must not stall the others (it
       // shows up above, holding tiles and silent)
       sends.push_back({w, out.take(), MPI_REQUEST_NULL, Clock::now()});
@@ -267,6 +281,7 @@ class MpiFarm final : public TileFarm {
       WireReader r(msg);
       const uint32_t give = r.get<uint32_t>();
       if (give == 0) return 0;
+      if (give > want) stop_job(fmt::format("{}: the server sent {} tiles, {} were asked for", who(rank_), give, want), 3);
       std::vector<std::pair<uint64_t, std::span<const std::byte>>> items(give);
       for (auto& [t, in] : items) {
         t = r.get<uint64_t>();
@@ -298,6 +313,8 @@ MpiSession::MpiSession(int& argc, char**& argv) {
   MPI_Init_thread(&argc, &argv, MPI_THREAD_SERIALIZED, &provided);
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  if (provided < MPI_THREAD_SERIALIZED)
+    stop_job("this MPI library does not allow MPI calls from a thread other than the main one (MPI_THREAD_SERIALIZED)", 2);
   char name[MPI_MAX_PROCESSOR_NAME] = {};
   int len = 0;
   MPI_Get_processor_name(name, &len);

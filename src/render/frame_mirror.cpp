@@ -130,7 +130,9 @@ const Image& FrameMirror::render_frame(const CameraDesc& pose) {
   return fr_->render_frame(pose);
 }
 
+// Each call is checked before it is sent: what fails here must not fail on the workers after them.
 void FrameMirror::set_light_enabled(uint32_t light, bool on) {
+  if (light >= scene_->lights.size()) throw_user_error("light {}: the scene has {} lights", light, scene_->lights.size());
   if (farm_) {
     WireWriter w;
     w.put(Op::Light);
@@ -143,6 +145,8 @@ void FrameMirror::set_light_enabled(uint32_t light, bool on) {
 }
 
 void FrameMirror::set_material_color(uint32_t material, const Vec3f& color) {
+  if (material >= scene_->materials.size())
+    throw_user_error("material {}: the scene has {} materials", material, scene_->materials.size());
   if (farm_) {
     WireWriter w;
     w.put(Op::Material);
@@ -154,6 +158,7 @@ void FrameMirror::set_material_color(uint32_t material, const Vec3f& color) {
 }
 
 void FrameMirror::set_options(const RenderOptions& options) {
+  validate_igi_settings(options.igi);
   RenderOptions o = options;
   o.farm = farm_;
   if (farm_) {
@@ -262,6 +267,8 @@ void FrameMirror::follow(Scene& scene, TileFarm& farm) {
       }
       case Op::Quit:
         return;
+      default:
+        throw std::runtime_error("FrameMirror: an unknown call from the server");
     }
   }
 }

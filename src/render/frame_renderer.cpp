@@ -454,7 +454,16 @@ RenderResult render_igi(Scene& scene, const RenderOptions& options, const std::f
     result.estimate_seconds += fr.stats().ms_estimate / 1000;
     result.active_lights = fr.stats().active_lights;
   };
-  auto cancelled = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
+  // Distributed: rank 0 decides whether to go on (its Ctrl-C, its clock) and every rank follows
+  TileFarm* farm = options.farm && options.farm->distributed() ? options.farm : nullptr;
+  auto agreed = [&](bool go) {
+    if (!farm) return go;
+    TileFarm::Bytes b{std::byte(go)};
+    farm->broadcast(b);
+    return b.at(0) != std::byte(0);
+  };
+  auto cancelled_here = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
+  auto cancelled = [&] { return !agreed(!cancelled_here()); };
   for (int i = 0; i < o.igi.warmup && !cancelled(); ++i) {
     fr.render_frame(pose);
     account();
@@ -470,10 +479,10 @@ RenderResult render_igi(Scene& scene, const RenderOptions& options, const std::f
     account();
     result.spp_completed = fr.stats().accumulated;
     ++result.passes;
-    if (options.time_seconds > 0 && std::chrono::duration<double>(Clock::now() - t0).count() >= options.time_seconds) break;
+    if (!agreed(!(options.time_seconds > 0 && std::chrono::duration<double>(Clock::now() - t0).count() >= options.time_seconds))) break;
   }
   result.render_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  result.interrupted = cancelled();
+  result.interrupted = cancelled_here();
   result.film = Film(img->width, img->height);
   for (int y = 0; y < img->height; ++y)
     for (int x = 0; x < img->width; ++x) result.film.add_sample(x, y, img->at(x, y));

@@ -84,6 +84,10 @@ TEST(Distributed, WalkAndIgiFramesAreBitIdenticalToOneProcess) {
     ASSERT_EQ(r.code, 0) << r.err;
     expect_identical(dir / igi_out, dir / "igi.exr");
   }
+  // A time limit is rank 0's: every rank stops at the same frame (mpirun's own timeout: 120 s)
+  r = mpirun(3, "render b.json --camera office --integrator igi --resolution 64x48 --spp 0 --time 1 --threads 1 -o timed.exr", dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "timed.exr"));
 }
 
 TEST(Distributed, MergedEstimateEqualsOneProcess) {

@@ -1,5 +1,6 @@
 #include "apps/candela/distributed.h"
 
+#include <filesystem>
 #include <fstream>
 #include <set>
 
@@ -81,11 +82,27 @@ const std::vector<std::string>& command_line() { return g_args; }
 
 void check_ranks_agree(const Scene& scene, const std::vector<std::string>& args) {
   if (!distributed_farm()) return;
+  // The command line, and the contents of every file it names (the scene, --edits, --view,
+  // --importance-in ...): each rank reads its own copy
   std::string key;
-  for (const std::string& a : args) key += a + '\x1f';
+  uint64_t files = 0xf11e5;
+  for (const std::string& a : args) {
+    key += a + '\x1f';
+    const std::string path = a.find('=') != std::string::npos && a.rfind("--", 0) == 0 ? a.substr(a.find('=') + 1) : a;
+    std::error_code ec;
+    if (!path.empty() && std::filesystem::is_regular_file(path, ec)) {
+      std::ifstream in(path, std::ios::binary);
+      std::vector<char> buf(1 << 20);
+      while (in) {
+        in.read(buf.data(), std::streamsize(buf.size()));
+        files = hash_bytes(files, buf.data(), size_t(in.gcount()));
+      }
+    }
+  }
   for (const auto& [what, k] : {std::pair<const char*, std::string>{"the candela binary", build_fingerprint()},
                                 {"the scene's contents", scene_fingerprint(scene)},
-                                {"the command line", key}}) {
+                                {"the command line", key},
+                                {"the contents of the files the command line names", fmt::format("{:016x}", files)}}) {
     const std::string m = g_session->mismatch(what, k);
     if (!m.empty()) throw UserError(m);
   }
@@ -94,7 +111,7 @@ void check_ranks_agree(const Scene& scene, const std::vector<std::string>& args)
 std::string render_checkpoint_key(const Scene& scene, const std::vector<std::string>& args) {
   // Options that take a value and do not change the image (where outputs go, how long, how many threads)
   static const std::set<std::string> skip_value = {"-o", "--output", "--stats", "--time", "--spp", "--threads",
-                                                   "--tile-size", "--checkpoint", "--checkpoint-every", "--resume",
+                                                   "--checkpoint", "--checkpoint-every", "--resume",
                                                    "--mpi-timeout", "--exposure"};
   static const std::set<std::string> skip_flag = {"--no-progress"};
   std::string key;

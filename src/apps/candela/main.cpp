@@ -449,6 +449,9 @@ int run(int argc, char** argv) {
   } catch (const std::bad_alloc&) {
     fail("out of memory");
     return 2;
+  } catch (const std::exception& e) {
+    fail(fmt::format("internal error: {}", e.what()));
+    return 2;
   }
   return 0;
 }

@@ -8,6 +8,7 @@
 
 #include "accel/accel.h"
 #include "core/error.h"
+#include "core/fpmode.h"
 #include "core/sampling.h"
 #include "lights/emission.h"
 #include "lights/lightbvh.h"
@@ -295,6 +296,7 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
   std::vector<uint64_t> rays(keys.size(), 0);
   const double B = double(s.paths), K = double(s.sets);
   tbb::parallel_for(size_t(0), keys.size(), [&](size_t i) {
+    enable_flush_to_zero();
     const uint32_t c = keys[i].cluster, k = keys[i].index;
     Sampler rng(hash_values(s.seed, 0x1671ull, c, k, s.refinement), 0, 0, 0);
     // The light inside the cluster, in proportion to `within` (or p), among the lights with p > 0
