@@ -101,7 +101,8 @@ struct FileDescriptor {
 
 // The whole content of a regular file.
 Bytes read_file(const fs::path& path) {
-  FileDescriptor file{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
+  // O_NONBLOCK: opening a FIFO must not wait for a writer (it is refused below as not a regular file)
+  FileDescriptor file{::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK)};
   if (file.fd < 0) fail_errno(errno);
   struct stat st {};
   if (::fstat(file.fd, &st) != 0) fail_errno(errno);

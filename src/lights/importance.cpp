@@ -1,5 +1,6 @@
 #include "lights/importance.h"
 
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -52,8 +53,12 @@ void LightImportance::save(const std::string& path) const {
 }
 
 LightImportance LightImportance::load(const std::string& path, size_t expected_lights) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw_user_error("{}: cannot read the importance estimate: no such file", path);
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw_user_error("{}: cannot read the importance estimate: not a regular file", path);
   std::ifstream in(path);
-  if (!in) throw_user_error("{}: cannot read the importance estimate (no such file?)", path);
+  if (!in) throw_user_error("{}: cannot read the importance estimate", path);
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);

@@ -221,6 +221,9 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     throw_user_error("--cache-refine: not available in a distributed render yet");
   if (!options.resume.empty() && options.cache.refine_spp > 0 && options.light_sampler == "cache")
     throw_user_error("--resume: cannot continue a render with --cache-refine (its cells are not in the checkpoint)");
+  if (options.light_sampler == "cache" && !options.importance_in.empty())
+    throw_user_error("--importance-in: the light sampler 'cache' learns its cells in its own pass and cannot use a saved "
+                     "estimate (use --light-sampler importance-bvh)");
   std::optional<Checkpoint> resumed;
   if (!options.resume.empty() && server)
     resumed = read_checkpoint(options.resume, options.checkpoint_key, options.width, options.height);

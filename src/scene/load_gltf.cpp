@@ -132,9 +132,28 @@ class GltfImporter {
   std::set<std::string> ignored_features_;
 
   // ---- Reading the file ----
+  // tinygltf's own FileExists opens the file, which blocks on a FIFO; stat does not
+  static bool file_exists(const std::string& path, void*) {
+    std::error_code ec;
+    return fs::exists(path, ec);
+  }
+  static bool read_regular_file(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) {
+      if (err) *err += "'" + path + "' is not a regular file\n";
+      return false;
+    }
+    return tinygltf::ReadWholeFile(out, err, path, user);
+  }
+
   void load_model() {
     importers::require_regular_file(path_);
     tinygltf::TinyGLTF loader;
+    // Buffers and images a file names are read only when they are regular files: a FIFO would block
+    // forever, a directory reads as garbage ("out of memory")
+    tinygltf::FsCallbacks fs_callbacks{&file_exists, &tinygltf::ExpandFilePath, &read_regular_file,
+                                       &tinygltf::WriteWholeFile, nullptr};
+    loader.SetFsCallbacks(fs_callbacks);
     std::string err, warn_text;
     const bool binary = importers::lower_extension(path_) == ".glb";
     bool ok = binary ? loader.LoadBinaryFromFile(&model_, &err, &warn_text, file_)
@@ -437,6 +456,9 @@ class GltfImporter {
     if (li < 0 || size_t(li) >= model_.lights.size())
       throw_user_error("{}: node {}: light {} does not exist", file_, node_index, li);
     const tinygltf::Light& gl = model_.lights[size_t(li)];
+    const std::string what = fmt::format("{}: light {}{}", file_, li, gl.name.empty() ? "" : " ('" + gl.name + "')");
+    if (!(gl.intensity >= 0) || std::any_of(gl.color.begin(), gl.color.end(), [](double c) { return !(c >= 0); }))
+      throw_user_error("{}: negative or non-finite intensity or colour", what);
     Vec3f color(1.0f);
     if (gl.color.size() >= 3) color = Vec3f(float(gl.color[0]), float(gl.color[1]), float(gl.color[2]));
     const Vec3f intensity = color * float(gl.intensity);
@@ -449,8 +471,12 @@ class GltfImporter {
       s.position = position;
       s.direction = normalize(world.vector(Vec3f(0, 0, -1)));  // spots shine along local -Z
       s.intensity = intensity;
-      double outer = std::clamp(gl.spot.outerConeAngle, 0.0, 3.14159265358979323846 / 2);
-      double inner = std::clamp(gl.spot.innerConeAngle, 0.0, outer);
+      // KHR_lights_punctual: 0 <= innerConeAngle < outerConeAngle <= pi/2 (equal angles accepted: a hard edge)
+      const double outer = gl.spot.outerConeAngle, inner = gl.spot.innerConeAngle;
+      if (!(outer > 0 && outer <= 3.14159265358979323846 / 2 + 1e-6))
+        throw_user_error("{}: spot outerConeAngle {} is outside (0, pi/2]", what, outer);
+      if (!(inner >= 0 && inner <= outer))
+        throw_user_error("{}: spot innerConeAngle {} is not between 0 and outerConeAngle {}", what, inner, outer);
       s.cos_inner = float(std::cos(inner));
       s.cos_outer = float(std::cos(outer));
       scene_.lights.emplace_back(s);

@@ -195,6 +195,15 @@ namespace {
 
 bool finite3(const Vec3f& v) { return is_finite(v); }
 
+// The farthest a point may lie from the origin: the ray tracer works in float, and Embree's BVH stops
+// with an error on coordinates near 1e18; a billion metres is far beyond any building.
+constexpr float kMaxCoordinate = 1e9f;
+bool within_limit(const Vec3f& v) {
+  return std::abs(v.x) <= kMaxCoordinate && std::abs(v.y) <= kMaxCoordinate && std::abs(v.z) <= kMaxCoordinate;
+}
+// The most power one light may emit (W): sums of many lights' powers must stay finite in float
+constexpr float kMaxLightPower = 1e30f;
+
 // Removes zero-area triangles (real game levels have a few); returns how many were removed.
 size_t drop_degenerate_triangles(Mesh& m) {
   size_t kept = 0, nt = m.triangle_count();
@@ -219,6 +228,9 @@ void finalize_scene(Scene& scene, bool one_light_per_mesh) {
     if (m.indices.size() % 3 != 0) throw_user_error("{}: {}: index count {} is not a multiple of 3", src, label, m.indices.size());
     for (size_t i = 0; i < m.positions.size(); ++i)
       if (!finite3(m.positions[i])) throw_user_error("{}: {}: vertex {} has a non-finite position", src, label, i);
+      else if (!within_limit(m.positions[i]))
+        throw_user_error("{}: {}: vertex {} lies beyond {:g} m from the origin, the most Candela can trace", src, label, i,
+                         kMaxCoordinate);
     for (size_t i = 0; i < m.normals.size(); ++i)
       if (!finite3(m.normals[i])) throw_user_error("{}: {}: vertex {} has a non-finite normal", src, label, i);
     for (size_t i = 0; i < m.uvs.size(); ++i)
@@ -273,8 +285,29 @@ void finalize_scene(Scene& scene, bool one_light_per_mesh) {
           else return is_finite(x.position) && is_finite(x.intensity);
         },
         l);
-    if (!ok) throw_user_error("{}: light {} has a non-finite or empty definition", src, &l - scene.lights.data());
-    if (light_power(scene, l) > 0) ++emitting;
+    const size_t li = size_t(&l - scene.lights.data());
+    if (!ok) throw_user_error("{}: light {} has a non-finite or empty definition", src, li);
+    const std::string problem = std::visit(
+        [](const auto& x) -> std::string {
+          using T = std::decay_t<decltype(x)>;
+          if constexpr (std::is_same_v<T, AreaLight>) {
+            if (x.radiance.x < 0 || x.radiance.y < 0 || x.radiance.z < 0) return "has negative radiance";
+          } else {
+            if (x.intensity.x < 0 || x.intensity.y < 0 || x.intensity.z < 0) return "has a negative intensity or colour";
+            if (!within_limit(x.position)) return fmt::format("lies beyond {:g} m from the origin", kMaxCoordinate);
+            if constexpr (std::is_same_v<T, SpotLight>) {
+              if (!(x.cos_outer < 1)) return "has an outer cone angle of 0";
+              if (x.cos_inner < x.cos_outer) return "has an inner cone angle wider than its outer one";
+            }
+          }
+          return "";
+        },
+        l);
+    if (!problem.empty()) throw_user_error("{}: light {} {}", src, li, problem);
+    const float power = light_power(scene, l);
+    if (!(power <= kMaxLightPower))
+      throw_user_error("{}: light {} emits {:g} W, more than the {:g} W Candela can represent", src, li, power, kMaxLightPower);
+    if (power > 0) ++emitting;
   }
   if (scene.lights.empty()) throw_user_error("{}: the scene has no lights (no emissive material, point or spot light)", src);
   if (emitting == 0) throw_user_error("{}: all {} lights have zero power", src, scene.lights.size());
@@ -282,6 +315,8 @@ void finalize_scene(Scene& scene, bool one_light_per_mesh) {
   for (const CameraDesc& c : scene.cameras) {
     if (!finite3(c.eye) || !finite3(c.target) || !finite3(c.up))
       throw_user_error("{}: camera '{}' has a non-finite position or direction", src, c.name);
+    if (!within_limit(c.eye) || !within_limit(c.target))
+      throw_user_error("{}: camera '{}' lies beyond {:g} m from the origin, the most Candela can trace", src, c.name, kMaxCoordinate);
     if (length_squared(c.target - c.eye) == 0 || length_squared(cross(c.target - c.eye, c.up)) == 0)
       throw_user_error("{}: camera '{}' has no valid viewing direction (eye, target and up are degenerate)", src, c.name);
     if (!(c.vfov_degrees > 0 && c.vfov_degrees < 180))

@@ -2,6 +2,7 @@
 // (one line on stderr, exit code 2, no output file), and Ctrl-C writing what was rendered.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -94,19 +95,19 @@ TEST(Cli, CompareAndInfo) {
 }
 
 struct BadInput {
-  const char* name;
-  const char* setup_file;     // file to create in the working directory (name=content), or nullptr
-  const char* setup_content;
-  const char* args;
-  const char* must_mention;   // the message must name this (file or option)
+  std::string name;
+  std::string setup_file;     // file to create in the working directory (name=content), or ""
+  std::string setup_content;
+  std::string args;
+  std::string must_mention;   // the message must name this (file, element or option)
 };
 
 class CliBadInput : public ::testing::TestWithParam<BadInput> {};
 
 TEST_P(CliBadInput, OneLineExitTwoNoOutput) {
   const BadInput& c = GetParam();
-  fs::path dir = test::temp_dir(std::string("cli-bad-") + c.name);
-  if (c.setup_file) std::ofstream(dir / c.setup_file) << c.setup_content;
+  fs::path dir = test::temp_dir("cli-bad-" + c.name);
+  if (!c.setup_file.empty()) std::ofstream(dir / c.setup_file) << c.setup_content;
   auto before = files_in(dir);
   RunResult r = run(c.args, dir);
   EXPECT_EQ(r.code, 2) << c.args << "\nstderr: " << r.err;
@@ -118,32 +119,107 @@ TEST_P(CliBadInput, OneLineExitTwoNoOutput) {
 constexpr const char* kCube =
     "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
 
+// A one-triangle glTF lit by the punctual light `light` (KHR_lights_punctual JSON)
+std::string gltf_with_light(const std::string& light) {
+  std::string g = R"GLTF({"asset":{"version":"2.0"},"extensionsUsed":["KHR_lights_punctual"],"buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}],"bufferViews":[{"buffer":0,"byteLength":36}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0},{"translation":[0.3,0.3,1],"extensions":{"KHR_lights_punctual":{"light":0}}}],"scenes":[{"nodes":[0,1]}],"scene":0,"extensions":{"KHR_lights_punctual":{"lights":[LIGHT]}}})GLTF";
+  return g.replace(g.find("LIGHT"), 5, light);
+}
+
+// A quick render of the built-in scene with one more option
+BadInput option_case(const std::string& name, const std::string& option, const std::string& mention) {
+  return BadInput{name, "", "", "render builtin:default --spp 1 --resolution 16x16 -o o.png " + option, mention};
+}
+
+BadInput gltf_case(const std::string& name, const std::string& light, const std::string& mention) {
+  return BadInput{name, "l.gltf", gltf_with_light(light), "render l.gltf -o o.exr --spp 1 --resolution 8x8", mention};
+}
+
 INSTANTIATE_TEST_SUITE_P(
     All, CliBadInput,
     ::testing::Values(
-        BadInput{"missing_file", nullptr, nullptr, "render nothere.gltf -o o.exr --spp 1", "nothere.gltf"},
+        BadInput{"missing_file", "", "", "render nothere.gltf -o o.exr --spp 1", "nothere.gltf"},
         BadInput{"malformed_json", "bad.json", "{ \"cameras\": [ ", "render bad.json -o o.exr --spp 1", "bad.json"},
         BadInput{"malformed_gltf", "bad.gltf", "{ not gltf", "render bad.gltf -o o.exr --spp 1", "bad.gltf"},
         BadInput{"nan_vertex", "nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "render nan.obj -o o.exr --spp 1",
                  "nan.obj"},
+        BadInput{"far_vertex", "far.obj", "v 1e20 1.9 0.2\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "render far.obj -o o.exr --spp 1",
+                 "beyond 1e+09 m"},
+        BadInput{"huge_face_index", "idx.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999\n",
+                 "render idx.obj -o o.exr --spp 1", "idx.obj"},
         BadInput{"no_lights", "dark.obj", kCube, "render dark.obj -o o.exr --spp 1", "dark.obj"},
         BadInput{"degenerate", "flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "render flat.obj -o o.exr --spp 1",
                  "flat.obj"},
-        BadInput{"unknown_option", nullptr, nullptr, "render builtin:default --frobnicate 3", "--frobnicate"},
-        BadInput{"bad_option_value", nullptr, nullptr, "render builtin:default --spp many", "--spp"},
-        BadInput{"negative_spp", nullptr, nullptr, "render builtin:default --spp -3 -o o.exr", "--spp"},
-        BadInput{"bad_resolution", nullptr, nullptr, "render builtin:default --resolution 12by3 -o o.exr", "--resolution"},
-        BadInput{"bad_tile", nullptr, nullptr, "render builtin:default --tile-size 7 -o o.exr", "--tile-size"},
-        BadInput{"unknown_camera", nullptr, nullptr, "render builtin:default --camera attic -o o.exr --spp 1", "attic"},
-        BadInput{"unknown_sampler", nullptr, nullptr, "render builtin:default --light-sampler magic -o o.exr", "magic"},
-        BadInput{"unknown_integrator", nullptr, nullptr, "render builtin:default --integrator magic -o o.exr", "magic"},
-        BadInput{"bad_output_format", nullptr, nullptr, "render builtin:default -o o.tiff --spp 1", "o.tiff"},
-        BadInput{"output_dir_missing", nullptr, nullptr, "render builtin:default -o no/such/dir/o.exr --spp 1", "no/such/dir"},
-        BadInput{"unknown_builtin", nullptr, nullptr, "render builtin:castle -o o.exr --spp 1", "castle"},
-        BadInput{"compare_missing", nullptr, nullptr, "compare a.exr b.exr", "a.exr"},
+        gltf_case("gltf_negative_intensity", R"({"type":"point","intensity":-5})", "l.gltf: light 0"),
+        gltf_case("gltf_negative_colour", R"({"type":"point","color":[1,-1,1],"intensity":5})", "l.gltf: light 0"),
+        gltf_case("gltf_spot_outer_zero", R"({"type":"spot","intensity":5,"spot":{"outerConeAngle":0}})", "outerConeAngle"),
+        gltf_case("gltf_spot_outer_wide", R"({"type":"spot","intensity":5,"spot":{"outerConeAngle":2.0}})", "outerConeAngle"),
+        gltf_case("gltf_spot_inner_wide",
+                  R"({"type":"spot","intensity":5,"spot":{"innerConeAngle":0.7,"outerConeAngle":0.5}})", "innerConeAngle"),
+        gltf_case("gltf_power_overflow", R"({"type":"point","intensity":3e38})", "more than the"),
+        gltf_case("gltf_unknown_light", R"({"type":"laser","intensity":1})", "laser"),
+        BadInput{"unknown_option", "", "", "render builtin:default --frobnicate 3", "--frobnicate"},
+        BadInput{"bad_option_value", "", "", "render builtin:default --spp many", "--spp"},
+        BadInput{"negative_spp", "", "", "render builtin:default --spp -3 -o o.exr", "--spp"},
+        BadInput{"bad_resolution", "", "", "render builtin:default --resolution 12by3 -o o.exr", "--resolution"},
+        BadInput{"huge_resolution", "", "", "render builtin:default --spp 1 -o o.png --resolution 99999999999x24", "99999999999x24"},
+        BadInput{"zero_resolution", "", "", "render builtin:default --spp 1 -o o.png --resolution 0x10", "--resolution"},
+        BadInput{"bad_tile", "", "", "render builtin:default --tile-size 7 -o o.exr", "--tile-size"},
+        option_case("nan_exposure", "--exposure nan", "--exposure"),
+        option_case("nan_importance_floor", "--light-sampler importance-bvh --importance-floor nan", "--importance-floor"),
+        option_case("nan_importance_threshold", "--importance-threshold NaN", "--importance-threshold"),
+        option_case("nan_estimate_ppp", "--estimate-ppp nan", "--estimate-ppp"),
+        option_case("nan_cache_floor", "--cache-floor nan", "--cache-floor"),
+        option_case("infinite_time", "--time inf", "--time"),
+        option_case("negative_seed", "--seed -1", "--seed"),
+        option_case("negative_threads", "--threads -2", "--threads"),
+        option_case("negative_depth", "--max-depth -1", "--max-depth"),
+        option_case("bad_packet", "--packet 7", "--packet"),
+        option_case("checkpoint_dir_missing", "--checkpoint no/dir/x.ckpt", "no/dir"),
+        option_case("resume_missing", "--resume gone.ckpt", "gone.ckpt"),
+        BadInput{"resume_garbage", "junk.ckpt", "junk", "render builtin:default --spp 1 -o o.png --resume junk.ckpt", "junk.ckpt"},
+        option_case("importance_in_missing", "--light-sampler importance-bvh --importance-in gone.json", "gone.json"),
+        BadInput{"importance_in_garbage", "e.json", "{}",
+                 "render builtin:default --spp 1 -o o.png --light-sampler importance-bvh --importance-in e.json", "e.json"},
+        BadInput{"importance_in_for_cache", "e.json", "{}", "render builtin:default --spp 1 -o o.png --importance-in e.json",
+                 "--importance-in"},
+        option_case("importance_in_directory", "--light-sampler importance-bvh --importance-in .", "not a regular file"),
+        option_case("stats_format", "--stats s.txt", "s.txt"),
+        BadInput{"unknown_camera", "", "", "render builtin:default --camera attic -o o.exr --spp 1", "attic"},
+        BadInput{"unknown_sampler", "", "", "render builtin:default --light-sampler magic -o o.exr", "magic"},
+        BadInput{"unknown_integrator", "", "", "render builtin:default --integrator magic -o o.exr", "magic"},
+        BadInput{"bad_output_format", "", "", "render builtin:default -o o.tiff --spp 1", "o.tiff"},
+        BadInput{"output_dir_missing", "", "", "render builtin:default -o no/such/dir/o.exr --spp 1", "no/such/dir"},
+        BadInput{"unknown_builtin", "", "", "render builtin:castle -o o.exr --spp 1", "castle"},
+        BadInput{"generate_nan_share", "", "", "generate building --preset small --lights-off nan -o b.json", "--lights-off"},
+        BadInput{"walk_bad_frames", "", "", "walk builtin:default --camera corridor --frames 5:2 -o %02d.png", "--frames"},
+        BadInput{"info_missing", "", "", "info gone.obj", "gone.obj"},
+        BadInput{"converge_no_reference", "", "", "converge builtin:default --time 1", "--reference"},
+        BadInput{"compare_missing", "", "", "compare a.exr b.exr", "a.exr"},
+        BadInput{"compare_format", "a.bmp", "BM", "compare a.bmp a.bmp", "a.bmp"},
         BadInput{"compare_garbage", "g.exr", "garbage", "compare g.exr g.exr", "g.exr"},
-        BadInput{"no_subcommand", nullptr, nullptr, "", "subcommand"}),
-    [](const auto& param_info) { return std::string(param_info.param.name); });
+        BadInput{"no_subcommand", "", "", "", "subcommand"}),
+    [](const auto& param_info) { return param_info.param.name; });
+
+// Names that are not regular files (a FIFO, a directory) are refused at once, naming them: a glTF
+// buffer or an image that is a FIFO would otherwise block forever.
+TEST(Cli, FifosAndDirectoriesAreRefusedWithoutWaiting) {
+  const fs::path dir = test::temp_dir("cli-fifo");
+  std::string g = gltf_with_light(R"({"type":"point","intensity":5})");
+  g.replace(g.find("data:application/octet-stream;base64,"), std::string("data:application/octet-stream;base64,").size() + 48,
+            "buf.bin");
+  std::ofstream(dir / "f.gltf") << g;
+  ASSERT_EQ(::mkfifo((dir / "buf.bin").c_str(), 0600), 0);
+  ASSERT_EQ(::mkfifo((dir / "i.png").c_str(), 0600), 0);
+  fs::create_directories(dir / "d.exr");
+  for (const std::string args : {"render f.gltf -o o.exr --spp 1", "compare i.png i.png", "compare d.exr d.exr"}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    RunResult r = test::run_command("timeout 30 '" CANDELA_BINARY "' " + args, dir);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 20.0) << args;
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+    EXPECT_EQ(line_count(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find("not a regular file"), std::string::npos) << args << ": " << r.err;
+  }
+}
 
 // Ctrl-C during a time-limited render: the images are written with what was rendered, exit code 130.
 TEST(Cli, InterruptWritesWhatWasRendered) {

@@ -1,5 +1,9 @@
 #include "apps/candela/cli_common.h"
 
+#include <CLI/CLI.hpp>
+#include <cctype>
+#include <string_view>
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <unistd.h>
@@ -45,11 +49,35 @@ void check_output_file(const std::string& option, const std::string& path, std::
 }
 
 std::pair<int, int> parse_size(const std::string& s) {
+  // Digits only, each side at most 16384 (no sign, no wrap-around of a huge number)
+  const size_t x = s.find_first_of("xX");
+  auto side = [&](std::string_view v, int& out) {
+    if (v.empty() || v.size() > 5 || v.find_first_not_of("0123456789") != std::string_view::npos) return false;
+    out = std::stoi(std::string(v));
+    return out > 0 && out <= 16384;
+  };
   int w = 0, h = 0;
-  char x = 0, extra = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w <= 0 || h <= 0)
-    throw_user_error("--resolution: '{}' is not WIDTHxHEIGHT (for example 640x480)", s);
+  if (x == std::string::npos || !side(std::string_view(s).substr(0, x), w) || !side(std::string_view(s).substr(x + 1), h))
+    throw_user_error("--resolution: '{}' is not WIDTHxHEIGHT with sides from 1 to 16384 (for example 640x480)", s);
   return {w, h};
+}
+
+void reject_non_finite_options(const CLI::App& app) {
+  for (const CLI::App* sub : app.get_subcommands()) reject_non_finite_options(*sub);
+  for (const CLI::Option* opt : app.get_options()) {
+    for (const std::string& r : opt->results()) {
+      std::string v;
+      for (char c : r) v += char(std::tolower(static_cast<unsigned char>(c)));
+      const size_t start = v.find_first_not_of("+-");
+      if (start == std::string::npos) continue;
+      const std::string_view body = std::string_view(v).substr(start);
+      if (body.rfind("nan", 0) == 0 || body.rfind("inf", 0) == 0)
+        throw_user_error("{}: '{}' is not a finite number", opt->get_name(), r);
+      // CLI11 reads "-1" into an unsigned option as 2^64 - 1
+      if (opt->get_type_name().rfind("UINT", 0) == 0 && v.find('-') != std::string::npos)
+        throw_user_error("{}: '{}' must not be negative", opt->get_name(), r);
+    }
+  }
 }
 
 }  // namespace candela

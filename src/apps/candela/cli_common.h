@@ -7,6 +7,10 @@
 #include <string>
 #include <utility>
 
+namespace CLI {
+class App;
+}
+
 namespace candela {
 
 // Set by Ctrl-C while a SigintScope is alive: commands pass it as RenderOptions::cancel, so the render
@@ -28,5 +32,10 @@ void check_output_file(const std::string& option, const std::string& path, std::
 
 // "WIDTHxHEIGHT" (both positive); UserError naming --resolution otherwise.
 std::pair<int, int> parse_size(const std::string& s);
+
+// Every option value given to `app` or its subcommands that is NaN or infinite, or negative for an
+// unsigned option: UserError naming the option (CLI11's range checks let NaN through, since every
+// comparison with it is false, and it reads "-1" into an unsigned option as 2^64 - 1).
+void reject_non_finite_options(const CLI::App& app);
 
 }  // namespace candela

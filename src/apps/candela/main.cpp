@@ -431,6 +431,7 @@ int run(int argc, char** argv) {
   }
 
   try {
+    reject_non_finite_options(app);
     if (mpi_session()) mpi_session()->set(mpi_settings);
     if (*render) {
       o.progress = !no_progress;
