@@ -64,7 +64,17 @@ std::string one_line(const std::string& text) {
   return out;
 }
 
-void warn(const std::string& what) { std::fprintf(stderr, "candela: warning: %s\n", what.c_str()); }
+// Warnings of a load in progress wait until it succeeds: when it fails, its one error line is all the
+// user sees (a warning printed first would push the cause off that line).
+namespace {
+thread_local int g_loading = 0;
+thread_local std::vector<std::string> g_pending;
+}  // namespace
+
+void warn(const std::string& what) {
+  if (g_loading > 0) g_pending.push_back(what);
+  else std::fprintf(stderr, "candela: warning: %s\n", what.c_str());
+}
 
 void transform_mesh(Mesh& mesh, const Transform& xf, const std::string& file) {
   const bool flip = xf.det3() < 0;
@@ -88,7 +98,28 @@ void transform_mesh(Mesh& mesh, const Transform& xf, const std::string& file) {
 
 }  // namespace importers
 
+namespace {
+Scene load_scene_file(const std::string& path);
+}  // namespace
+
 Scene load_scene(const std::string& path) {
+  struct Loading {
+    Loading() { ++importers::g_loading; }
+    ~Loading() {
+      if (--importers::g_loading == 0) importers::g_pending.clear();
+    }
+  } loading;
+  Scene scene = load_scene_file(path);
+  if (importers::g_loading == 1) {
+    for (const std::string& w : importers::g_pending) std::fprintf(stderr, "candela: warning: %s\n", w.c_str());
+    importers::g_pending.clear();
+  }
+  return scene;
+}
+
+namespace {
+
+Scene load_scene_file(const std::string& path) {
   static constexpr std::string_view kBuiltin = "builtin:";
   if (path.compare(0, kBuiltin.size(), kBuiltin) == 0) return builtin_scene(path.substr(kBuiltin.size()));
 
@@ -101,5 +132,7 @@ Scene load_scene(const std::string& path) {
   if (ext.empty()) throw_user_error("{}: no file extension (expected .obj, .gltf, .glb or .json)", path);
   throw_user_error("{}: unknown scene format '{}' (expected .obj, .gltf, .glb or .json)", path, ext);
 }
+
+}  // namespace
 
 }  // namespace candela

@@ -197,8 +197,24 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"compare_missing", "", "", "compare a.exr b.exr", "a.exr"},
         BadInput{"compare_format", "a.bmp", "BM", "compare a.bmp a.bmp", "a.bmp"},
         BadInput{"compare_garbage", "g.exr", "garbage", "compare g.exr g.exr", "g.exr"},
+        BadInput{"output_in_proc", "", "", "render builtin:default --spp 1 --resolution 8x8 -o /proc/o.png", "cannot write"},
+        BadInput{"compare_nan_pixels", "n.pfm", std::string("PF\n1 1\n-1\n") + std::string("\x00\x00\xc0\x7f\x00\x00\x80\x3f\x00\x00\x80\x3f", 12),
+                 "compare n.pfm n.pfm", "NaN or infinite"},
         BadInput{"no_subcommand", "", "", "", "subcommand"}),
     [](const auto& param_info) { return param_info.param.name; });
+
+// A load that fails says only why: the warnings it gathered first (a missing material library) are
+// dropped with it, so the error stays the one line
+TEST(Cli, WarningsOfAFailedLoadDoNotHideTheError) {
+  const fs::path dir = test::temp_dir("cli-warn-then-fail");
+  // tinyobjloader warns about the unknown material; then the scene has no lights
+  std::ofstream(dir / "w.obj") << "usemtl gone\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  RunResult r = run("render w.obj -o o.png --spp 1", dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(line_count(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("w.obj: the scene has no lights"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+}
 
 // Names that are not regular files (a FIFO, a directory) are refused at once, naming them: a glTF
 // buffer or an image that is a FIFO would otherwise block forever.
@@ -211,6 +227,10 @@ TEST(Cli, FifosAndDirectoriesAreRefusedWithoutWaiting) {
   ASSERT_EQ(::mkfifo((dir / "buf.bin").c_str(), 0600), 0);
   ASSERT_EQ(::mkfifo((dir / "i.png").c_str(), 0600), 0);
   fs::create_directories(dir / "d.exr");
+  fs::create_directories(dir / "out.png");
+  RunResult o = run("render builtin:default --spp 1 --resolution 8x8 -o out.png", dir);
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("out.png: is a directory"), std::string::npos) << o.err;
   for (const std::string args : {"render f.gltf -o o.exr --spp 1", "compare i.png i.png", "compare d.exr d.exr"}) {
     const auto t0 = std::chrono::steady_clock::now();
     RunResult r = test::run_command("timeout 30 '" CANDELA_BINARY "' " + args, dir);

@@ -1,16 +1,18 @@
 #include "apps/candela/cli_common.h"
 
 #include <CLI/CLI.hpp>
-#include <cctype>
-#include <string_view>
-
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
+#include <string_view>
 
 #include "core/error.h"
 
@@ -46,6 +48,22 @@ void check_output_file(const std::string& option, const std::string& path, std::
   std::filesystem::path dir = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
   if (!std::filesystem::is_directory(dir)) throw_user_error("{}: directory '{}' does not exist", path, dir.string());
   if (::access(dir.c_str(), W_OK) != 0) throw_user_error("{}: directory '{}' is not writable", path, dir.string());
+  std::error_code ec;
+  if (std::filesystem::is_directory(p, ec)) throw_user_error("{}: {}: is a directory", option, path);
+  // Before rendering, not after: a file can really be made there (root passes access() on /proc)
+  const std::filesystem::path probe = dir / fmt::format(".candela-probe-{}", ::getpid());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0) throw_user_error("{}: cannot write in directory '{}': {}", path, dir.string(), std::strerror(errno));
+  ::close(fd);
+  std::filesystem::remove(probe, ec);
+  // Temporaries of this output left by a process that was killed while writing it (core/files.h)
+  const std::string prefix = "." + p.filename().string() + ".tmp-";
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const long pid = std::strtol(name.c_str() + prefix.size(), nullptr, 10);
+    if (pid > 0 && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH) std::filesystem::remove(e.path(), ec);
+  }
 }
 
 std::pair<int, int> parse_size(const std::string& s) {

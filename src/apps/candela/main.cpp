@@ -216,6 +216,12 @@ int run_compare(const std::string& a_path, const std::string& b_path, const std:
   Image a = read_image(a_path), b = read_image(b_path);
   if (a.width != b.width || a.height != b.height)
     throw_user_error("{}: size {}x{} differs from {} ({}x{})", a_path, a.width, a.height, b_path, b.width, b.height);
+  // An error measure over NaN or infinite pixels means nothing: say which image has them
+  for (const auto& [path, img] : {std::pair<const std::string&, const Image&>{a_path, a}, {b_path, b}}) {
+    size_t bad = 0;
+    for (const Vec3f& p : img.pixels) bad += is_finite(p) ? 0 : 1;
+    if (bad) throw_user_error("{}: {} of {} pixels are NaN or infinite", path, bad, img.pixels.size());
+  }
   ImageComparison c = compare_images(a, b);
   std::printf("rmse %.6g\nrelmse %.6g\nmean %.6g %.6g\nmax_abs_error %.6g\n", c.rmse, c.relmse, c.mean_a, c.mean_b,
               c.max_abs_error);
