@@ -1,5 +1,7 @@
 #include "lights/importance.h"
 
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -73,16 +75,30 @@ LightImportance LightImportance::load(const std::string& path, size_t expected_l
       throw_user_error("{}: estimate has {} lights, the scene has {}", path, per.is_array() ? per.size() : 0,
                        expected_lights);
     LightImportance est(expected_lights);
-    est.paths = j.at("paths").get<uint64_t>();
+    // Counts must be non-negative integers (nlohmann would wrap -1 into 2^64 - 1)
+    auto count = [&](const nlohmann::json& v, const char* field, size_t light) {
+      if (!v.is_number_unsigned())
+        throw_user_error("{}: {}{} must be a non-negative integer", path,
+                         light == size_t(-1) ? std::string() : fmt::format("per_light[{}].", light), field);
+      return v.get<uint64_t>();
+    };
+    est.paths = count(j.at("paths"), "paths", size_t(-1));
     for (size_t i = 0; i < expected_lights; ++i) {
       const auto& l = per[i];
+      est.samples[i] = count(l.at("samples"), "samples", i);
       est.sum[i] = l.at("sum").get<double>();
       est.sum_sq[i] = l.at("sum_sq").get<double>();
-      est.samples[i] = l.at("samples").get<uint64_t>();
       est.nee_visible[i] = l.at("nee_visible").get<double>();
       est.nee_unoccluded[i] = l.at("nee_unoccluded").get<double>();
-      if (!(est.sum[i] >= 0) || !(est.nee_visible[i] >= 0) || !(est.nee_unoccluded[i] >= 0) || !std::isfinite(est.sum[i]))
-        throw_user_error("{}: per_light[{}] has a negative or non-finite value", path, i);
+      // Sums the light sampler's float weights can hold, and a visible credit that is part of the
+      // unoccluded one (a visibility above 1 is not an estimate)
+      constexpr double kMax = 1e30;
+      for (double v : {est.sum[i], est.sum_sq[i], est.nee_visible[i], est.nee_unoccluded[i]})
+        if (!(v >= 0 && v <= kMax))
+          throw_user_error("{}: per_light[{}] has a negative, non-finite or too large value (the limit is {:g})", path, i, kMax);
+      if (est.nee_visible[i] > est.nee_unoccluded[i] * (1 + 1e-6) + 1e-12)
+        throw_user_error("{}: per_light[{}]: nee_visible {:g} exceeds nee_unoccluded {:g}", path, i, est.nee_visible[i],
+                         est.nee_unoccluded[i]);
     }
     return est;
   } catch (const nlohmann::json::exception& e) {

@@ -130,6 +130,34 @@ BadInput option_case(const std::string& name, const std::string& option, const s
   return BadInput{name, "", "", "render builtin:default --spp 1 --resolution 16x16 -o o.png " + option, mention};
 }
 
+// The built-in scene's estimate (15 lights) with light 0's `field` set to `value`
+std::string estimate_with(const std::string& field, const std::string& value) {
+  std::string per;
+  for (int i = 0; i < 15; ++i) {
+    std::string e = R"({"sum": 1, "sum_sq": 1, "samples": 4, "nee_visible": 0.5, "nee_unoccluded": 1})";
+    if (i == 0) {
+      const size_t at = e.find("\"" + field + "\": ") + field.size() + 4;
+      e.replace(at, e.find_first_of(",}", at) - at, value);
+    }
+    per += (i ? ", " : "") + e;
+  }
+  return R"({"format": "candela-light-importance-1", "paths": 100, "per_light": [)" + per + "]}";
+}
+
+BadInput estimate_case(const std::string& name, const std::string& field, const std::string& value, const std::string& mention) {
+  return BadInput{name, "e.json", estimate_with(field, value),
+                  "render builtin:default --spp 1 --resolution 8x8 -o o.png --light-sampler importance-bvh --importance-in e.json",
+                  mention};
+}
+
+// A JSON scene of the Cornell box whose render section has `key` = `value`
+BadInput render_section_case(const std::string& name, const std::string& key, const std::string& value) {
+  return BadInput{name, "r.json",
+                  R"({"include": [{"file": ")" CANDELA_SHARED_DIR R"(/scenes/cornell-box/CornellBox-Original.obj"}], "render": {")" +
+                      key + "\": " + value + "}}",
+                  "render r.json -o o.png --spp 1 --resolution 8x8", "r.json: render." + key};
+}
+
 BadInput gltf_case(const std::string& name, const std::string& light, const std::string& mention) {
   return BadInput{name, "l.gltf", gltf_with_light(light), "render l.gltf -o o.exr --spp 1 --resolution 8x8", mention};
 }
@@ -200,8 +228,38 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"output_in_proc", "", "", "render builtin:default --spp 1 --resolution 8x8 -o /proc/o.png", "cannot write"},
         BadInput{"compare_nan_pixels", "n.pfm", std::string("PF\n1 1\n-1\n") + std::string("\x00\x00\xc0\x7f\x00\x00\x80\x3f\x00\x00\x80\x3f", 12),
                  "compare n.pfm n.pfm", "NaN or infinite"},
+        estimate_case("estimate_negative_samples", "samples", "-3", "per_light[0].samples"),
+        estimate_case("estimate_huge_visibility", "nee_visible", "1e308", "per_light[0]"),
+        estimate_case("estimate_visible_above_unoccluded", "nee_visible", "5", "exceeds nee_unoccluded"),
+        estimate_case("estimate_negative_sum", "sum", "-1", "per_light[0]"),
+        estimate_case("estimate_string", "sum", "\"x\"", "e.json"),
+        render_section_case("render_section_integrator", "integrator", "\"magic\""),
+        render_section_case("render_section_sampler", "light_sampler", "\"magic\""),
+        render_section_case("render_section_depth", "max_depth", "100000"),
         BadInput{"no_subcommand", "", "", "", "subcommand"}),
     [](const auto& param_info) { return param_info.param.name; });
+
+// The JSON scene's render section applies where the command line is silent, and the command line
+// overrides it (docs/SCENE_FORMAT.md)
+TEST(Cli, JsonRenderSectionAppliesUnlessTheCommandLineSaysOtherwise) {
+  const fs::path dir = test::temp_dir("cli-render-section");
+  std::ofstream(dir / "r.json") << R"({"include": [{"file": ")" CANDELA_SHARED_DIR
+                                   R"(/scenes/cornell-box/CornellBox-Original.obj"}], "render": {"width": 12, "height": 8, "spp": 2, "max_depth": 1, "integrator": "bdpt", "light_sampler": "power"}})";
+  RunResult r = run("render r.json -o a.png --stats a.json", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  nlohmann::json a = nlohmann::json::parse(slurp(dir / "a.json"));
+  EXPECT_EQ(a["integrator"], "bdpt");
+  EXPECT_EQ(a["light_sampler"], "power");
+  EXPECT_EQ(a["max_depth"], 1);
+  EXPECT_EQ(a["spp"], 2);
+  EXPECT_EQ(a["resolution"][0], 12);
+  r = run("render r.json -o b.png --stats b.json --integrator path --light-sampler uniform --max-depth 3", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  nlohmann::json b = nlohmann::json::parse(slurp(dir / "b.json"));
+  EXPECT_EQ(b["integrator"], "path");
+  EXPECT_EQ(b["light_sampler"], "uniform");
+  EXPECT_EQ(b["max_depth"], 3);
+}
 
 // A load that fails says only why: the warnings it gathered first (a missing material library) are
 // dropped with it, so the error stays the one line

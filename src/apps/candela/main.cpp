@@ -51,6 +51,7 @@ std::string human_count(double v) {
 struct RenderArgs {
   std::string scene = "builtin:default";
   bool scene_given = false;
+  bool integrator_given = false, light_sampler_given = false, max_depth_given = false;  // else the scene's render section
   std::string view;  // a view file (viewer screenshots): pose, settings and edits
   std::string camera_path;
   std::optional<float> path_time;
@@ -134,6 +135,24 @@ int run_render(RenderArgs& a) {
   if (a.spp) o.spp = *a.spp;
   else if (o.time_seconds > 0) o.spp = 0;
   else o.spp = scene.settings.spp.value_or(o.spp);
+  // ... and so do its integrator, light sampler and depth (docs/SCENE_FORMAT.md), checked like options
+  const RenderSettings& rs = scene.settings;
+  if (!view && !a.integrator_given && rs.integrator) {
+    const auto names = integrator_names();
+    if (std::find(names.begin(), names.end(), *rs.integrator) == names.end())
+      throw_user_error("{}: render.integrator '{}' is not one of {}", scene.source, *rs.integrator, fmt::join(names, ", "));
+    o.integrator = *rs.integrator;
+  }
+  if (!view && !a.light_sampler_given && rs.light_sampler) {
+    const auto names = light_sampler_names();
+    if (std::find(names.begin(), names.end(), *rs.light_sampler) == names.end())
+      throw_user_error("{}: render.light_sampler '{}' is not one of {}", scene.source, *rs.light_sampler, fmt::join(names, ", "));
+    o.light_sampler = *rs.light_sampler;
+  }
+  if (!view && !a.max_depth_given && rs.max_depth) {
+    if (*rs.max_depth > 1000) throw_user_error("{}: render.max_depth {} is more than 1000", scene.source, *rs.max_depth);
+    o.max_depth = *rs.max_depth;
+  }
   validate_options(o);
   if (!o.camera.empty()) scene.find_camera(o.camera);  // fail before building anything
   o.progress = o.progress && ::isatty(STDERR_FILENO);
@@ -441,6 +460,9 @@ int run(int argc, char** argv) {
     if (mpi_session()) mpi_session()->set(mpi_settings);
     if (*render) {
       o.progress = !no_progress;
+      ra.integrator_given = render->count("--integrator") > 0;
+      ra.light_sampler_given = render->count("--light-sampler") > 0;
+      ra.max_depth_given = render->count("--max-depth") > 0;
       return run_render(ra);
     }
     if (*compare) return run_compare(cmp_a, cmp_b, error_png, max_error);
