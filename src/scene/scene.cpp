@@ -196,8 +196,8 @@ namespace {
 bool finite3(const Vec3f& v) { return is_finite(v); }
 
 // The farthest a point may lie from the origin: the ray tracer works in float, and Embree's BVH stops
-// with an error on coordinates near 1e18; a billion metres is far beyond any building.
-constexpr float kMaxCoordinate = 1e9f;
+// with an error on coordinates near 1e18; 1e15 m keeps a margin and is far beyond any scene.
+constexpr float kMaxCoordinate = 1e15f;
 bool within_limit(const Vec3f& v) {
   return std::abs(v.x) <= kMaxCoordinate && std::abs(v.y) <= kMaxCoordinate && std::abs(v.z) <= kMaxCoordinate;
 }

@@ -171,7 +171,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"nan_vertex", "nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "render nan.obj -o o.exr --spp 1",
                  "nan.obj"},
         BadInput{"far_vertex", "far.obj", "v 1e20 1.9 0.2\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "render far.obj -o o.exr --spp 1",
-                 "beyond 1e+09 m"},
+                 "beyond 1e+15 m"},
         BadInput{"huge_face_index", "idx.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999\n",
                  "render idx.obj -o o.exr --spp 1", "idx.obj"},
         BadInput{"no_lights", "dark.obj", kCube, "render dark.obj -o o.exr --spp 1", "dark.obj"},
