@@ -1,7 +1,8 @@
 // The film: per-pixel accumulation of radiance samples, in tiles.
 //
 // Each pixel keeps the sum of its samples (double, so long progressive renders stay exact enough), the
-// sum of squares (for per-pixel variance, used by statistical render tests) and its sample count, so an
+// sum of squares (float: it only feeds per-pixel variance for the statistical render tests and
+// masters, where 7 digits suffice) and its sample count, so an
 // interrupted pass still gives a correct mean. Tiles cover disjoint pixels: threads rendering different
 // tiles never touch the same pixel, and the result does not depend on tile order.
 #pragma once
@@ -40,8 +41,9 @@ class Film {
     p.sum_sq[2] += L.z * L.z;
     ++p.count;
   }
-  // Counts a sample that was dropped because it was not finite (the pixel's count still grows, so the
-  // estimate stays unbiased where such samples are rare).
+  // Counts a sample that was dropped because it was not finite: the pixel's count still grows, so the
+  // sample counts as zero. That biases the pixel towards black by the dropped share (counted in the
+  // stats as nonfinite_samples_dropped, normally 0); NaN and Inf never reach the film.
   void add_dropped_sample(int x, int y) { ++pixels_[size_t(y) * size_t(width_) + size_t(x)].count; }
 
   // Mean of each pixel's samples (black where there are none).

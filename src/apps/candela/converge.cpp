@@ -399,6 +399,7 @@ int run_converge(ConvergeArgs& a) {
 
 CLI::App* add_master_command(CLI::App& app, MasterArgs& a) {
   auto* c = app.add_subcommand("master", "Render a high-sample reference image, after estimating how long it takes");
+  a.options.light_sampler = "cache";  // render's default too (any unbiased sampler converges to the same image)
   c->add_option("scene", a.scene, "Scene file (.obj, .gltf, .glb, .json) or builtin:NAME")->required();
   c->add_option("-o,--output", a.output, "Reference image to write (.exr or .pfm)")->required();
   c->add_option("--spp", a.spp, "Samples per pixel")->capture_default_str();

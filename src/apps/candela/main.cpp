@@ -286,7 +286,7 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
                  "threshold share get zero, as in the paper)")
       ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case))
       ->capture_default_str();
-  cmd.add_option("--importance-floor", o.importance.floor, "unbiased mode: weight of the power distribution")
+  cmd.add_option("--importance-floor", o.importance.floor, "unbiased mode: weight of the base distribution (half power, half uniform) mixed into the estimate's")
       ->check(CLI::Range(0.0f, 1.0f))
       ->capture_default_str();
   cmd.add_option("--importance-threshold", o.importance.threshold, "threshold mode: minimum share of the image")
