@@ -236,6 +236,7 @@ INSTANTIATE_TEST_SUITE_P(
         render_section_case("render_section_integrator", "integrator", "\"magic\""),
         render_section_case("render_section_sampler", "light_sampler", "\"magic\""),
         render_section_case("render_section_depth", "max_depth", "100000"),
+        BadInput{"mistyped_command", "", "", "renderr builtin:default", "unknown command 'renderr'"},
         BadInput{"no_subcommand", "", "", "", "subcommand"}),
     [](const auto& param_info) { return param_info.param.name; });
 

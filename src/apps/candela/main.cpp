@@ -451,6 +451,16 @@ int run(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    // A mistyped command ("renderr"): say so, rather than CLI11's "A subcommand is required"
+    if (argc > 1 && argv[1][0] != '-') {
+      std::vector<std::string> names;
+      for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(sub->get_name());
+      if (std::find(names.begin(), names.end(), std::string(argv[1])) == names.end()) {
+        std::fprintf(stderr, "candela: unknown command '%s' (commands: %s; see candela --help)\n", argv[1],
+                     fmt::format("{}", fmt::join(names, ", ")).c_str());
+        return 2;
+      }
+    }
     std::fprintf(stderr, "candela: %s (see candela --help)\n", e.what());
     return 2;
   }
