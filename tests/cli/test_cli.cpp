@@ -236,6 +236,90 @@ INSTANTIATE_TEST_SUITE_P(
         render_section_case("render_section_integrator", "integrator", "\"magic\""),
         render_section_case("render_section_sampler", "light_sampler", "\"magic\""),
         render_section_case("render_section_depth", "max_depth", "100000"),
+        // Every reader and command (each row's phrase is the start of its message)
+        BadInput{"obj_two_vertex_face", "t.obj", R"X(v 0 0 0
+v 1 0 0
+v 0 1 0
+f 1 2
+)X", R"X(render t.obj -o o.png --spp 1)X", R"X(t.obj: the scene has no triangles)X"},
+        BadInput{"obj_two_coord_vertex", "t.obj", R"X(v 1 2
+v 1 0 0
+v 0 1 0
+f 1 2 3
+)X", R"X(render t.obj -o o.png --spp 1)X", R"X(t.obj:1: 'v' statement with 2 numbers (needs at)X"},
+        BadInput{"obj_index_zero", "t.obj", R"X(v 0 0 0
+v 1 0 0
+v 0 1 0
+f 0 1 2
+)X", R"X(render t.obj -o o.png --spp 1)X", R"X(t.obj: Failed parse `f' line(e.g. zero value for)X"},
+        BadInput{"obj_negative_index", "t.obj", R"X(v 0 0 0
+v 1 0 0
+v 0 1 0
+f -5 1 2
+)X", R"X(render t.obj -o o.png --spp 1)X", R"X(t.obj: shape '': a face refers to vertex -1 of 3)X"},
+        BadInput{"obj_nan_normal", "t.obj", R"X(v 0 0 0
+v 1 0 0
+v 0 1 0
+vn nan 0 1
+f 1//1 2//1 3//1
+)X", R"X(render t.obj -o o.png --spp 1)X", R"X(t.obj:4: 'nan' in a 'vn' statement is not a fini)X"},
+        BadInput{"obj_inf_uv", "t.obj", R"X(v 0 0 0
+v 1 0 0
+v 0 1 0
+vt inf 0
+f 1/1 2/1 3/1
+)X", R"X(render t.obj -o o.png --spp 1)X", R"X(t.obj:4: 'inf' in a 'vt' statement is not a fini)X"},
+        BadInput{"obj_empty", "t.obj", "", R"X(render t.obj -o o.png --spp 1)X", R"X(t.obj: the scene has no triangles)X"},
+        BadInput{"obj_mtl_is_dir", "t.obj", R"X(mtllib .
+v 0 0 0
+v 1 0 0
+v 0 1 0
+f 1 2 3
+)X", R"X(render t.obj -o o.png --spp 1)X", R"X(t.obj: material library not found: .)X"},
+        BadInput{"gltf_empty_object", "g.gltf", R"X({})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: JSON string too short.)X"},
+        BadInput{"gltf_accessor_missing", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 7}}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: mesh 'node0' POSITION: accessor 7 does n)X"},
+        BadInput{"gltf_view_past_buffer", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 360}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: mesh 'node0' POSITION: accessor 0 reache)X"},
+        BadInput{"gltf_bad_component", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5130, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: mesh 'node0' POSITION: accessor 0 has an)X"},
+        BadInput{"gltf_lines_only", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "mode": 1}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: the scene has no triangles)X"},
+        BadInput{"gltf_huge_scale", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0, "scale": [1e+30, 1e+30, 1e+30]}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: mesh 'node0': vertex 1 lies beyond 1e+15)X"},
+        BadInput{"gltf_buffer_missing", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "none.bin"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: File not found : none.bin)X"},
+        BadInput{"gltf_bad_base64", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,!!!!"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: Failed to decode 'uri' : data:applicatio)X"},
+        BadInput{"gltf_required_extension", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}, "extensionsRequired": ["KHR_draco_mesh_compression"]})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: requires the glTF extension KHR_draco_me)X"},
+        BadInput{"gltf_light_index", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 4}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: node 1: light 4 does not exist)X"},
+        BadInput{"gltf_camera_zero_fov", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}, {"camera": 0, "translation": [0, 0, 3]}], "scenes": [{"nodes": [0, 1, 2]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}, "cameras": [{"type": "perspective", "perspective": {"yfov": 0, "znear": 0.1}}]})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: camera 'camera0' has field of view 0 deg)X"},
+        BadInput{"glb_garbage", "g.glb", R"X(glTFxxxxgarbage)X", R"X(render g.glb -o o.png --spp 1)X", R"X(g.glb: Too short data size for glTF Binary.)X"},
+        BadInput{"json_include_missing", "s.json", R"X({"include":[{"file":"none.obj"}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: include[0]: none.obj: no such file)X"},
+        BadInput{"json_matrix_15", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj","matrix":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0]}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: include[0].matrix: expected 16 numbers ()X"},
+        BadInput{"json_camera_fov_zero", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"cameras":[{"eye":[0,1,3],"target":[0,1,0],"fov":0}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: cameras[0].fov: must be in (0, 180) degr)X"},
+        BadInput{"json_camera_eye_is_target", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"cameras":[{"eye":[0,1,0],"target":[0,1,0]}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: cameras[0]: eye and target are the same)X"},
+        BadInput{"json_camera_far", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"cameras":[{"eye":[2e18,1,0],"target":[0,1,0]}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: camera 'camera0' lies beyond 1e+15 m fro)X"},
+        BadInput{"json_point_negative", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"lights":[{"type":"point","position":[0,1,0],"intensity":-2}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: lights[0].intensity: must not be negativ)X"},
+        BadInput{"json_point_overflow", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"lights":[{"type":"point","position":[0,1,0],"intensity":3e38}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: light 0 emits inf W, more than the 1e+30)X"},
+        BadInput{"json_quad_zero_edge", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"lights":[{"type":"quad","corner":[0,1,0],"edge1":[0,0,0],"edge2":[0,0,1],"radiance":1}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: lights[0]: edge1 and edge2 span no area)X"},
+        BadInput{"json_unknown_key", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"camras":[]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: unknown top-level key 'camras' (expected)X"},
+        BadInput{"json_include_scale_huge", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj","transform":{"scale":1e30}}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: mesh 'floor': vertex 0 lies beyond 1e+15)X"},
+        BadInput{"json_path_keys_decreasing", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"camera_paths":[{"name":"p","keys":[{"time":1,"eye":[0,1,3],"target":[0,1,0]},{"time":0,"eye":[0,1,2],"target":[0,1,0]}]}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: camera_paths[0].keys[1].time: times must)X"},
+        BadInput{"walk_unknown_path", "", "", R"X(walk builtin:default --camera-path nope -o %02d.png)X", R"X(builtin:default: no camera path named 'nope' (pa)X"},
+        BadInput{"walk_edits_missing", "", "", R"X(walk builtin:default --camera corridor --frames 0:2 --edits none.json -o %02d.png)X", R"X(none.json: cannot read the edits file)X"},
+        BadInput{"walk_pattern_without_int", "", "", R"X(walk builtin:default --camera corridor --frames 0:2 -o frame.png)X", R"X(-o: 'frame.png' must hold exactly one integer co)X"},
+        BadInput{"converge_reference_missing", "", "", R"X(converge builtin:default --reference none.exr --time 1)X", R"X(none.exr: cannot read image: No such file or dir)X"},
+        BadInput{"master_bad_format", "", "", R"X(master builtin:default -o m.png --spp 4 --yes)X", R"X(-o: m.png: unknown output format '.png' (use .ex)X"},
+        BadInput{"generate_unknown_preset", "", "", R"X(generate building --preset castle -o b.json)X", R"X(--preset: castle not in {small,erw10,ellipse,con)X"},
+        BadInput{"info_unknown_camera", "", "", R"X(info builtin:default --camera attic)X", R"X(builtin:default: no camera named 'attic' (camera)X"},
+        BadInput{"render_view_missing", "", "", R"X(render --view none.json -o o.png)X", R"X(none.json: cannot read the view (no such file))X"},
+        BadInput{"render_path_time_outside", "", "", R"X(render builtin:default --camera-path tour --path-time 1e9 -o o.png --spp 1)X", R"X(builtin:default: no camera path named 'tour' (pa)X"},
+        BadInput{"render_path_time_without_path", "", "", R"X(render builtin:default --path-time 1 -o o.png --spp 1)X", R"X(--path-time and --path-frame need --camera-path)X"},
+        BadInput{"render_path_time_nan", "", "", R"X(render builtin:default --camera-path tour --path-time nan -o o.png --spp 1)X", R"X(--path-time: 'nan' is not a finite number)X"},
+        BadInput{"render_spp_zero_no_time", "", "", R"X(render builtin:default --spp 0 -o o.png)X", R"X(--spp 0 needs a --time limit)X"},
+        BadInput{"render_scene_no_extension", "t", R"X(v 0 0 0
+)X", R"X(render t -o o.png --spp 1)X", R"X(t: no file extension (expected .obj, .gltf, .glb)X"},
+        BadInput{"render_scene_unknown_ext", "t.ply", R"X(ply
+)X", R"X(render t.ply -o o.png --spp 1)X", R"X(t.ply: unknown scene format '.ply' (expected .ob)X"},
+        BadInput{"render_igi_checkpoint", "", "", R"X(render builtin:default --integrator igi --checkpoint c.ckpt -o o.png --spp 1)X", R"X(--checkpoint / --resume: only for the path trace)X"},
+        BadInput{"render_mpi_timeout_nan", "", "", R"X(render builtin:default --mpi-timeout nan -o o.png --spp 1)X", R"X(--mpi-timeout: 'nan' is not a finite number)X"},
+        BadInput{"view_bad_window", "", "", R"X(view builtin:default --window 10x10)X", R"X(--window: 10x10 must be between 64x64 and 8192x8)X"},
+        BadInput{"walk_vpl_paths_negative", "", "", R"X(walk builtin:default --camera corridor --frames 0:1 --vpl-paths -3 -o %02d.png)X", R"X(Could not convert: --vpl-paths = -3 (see candela)X"},
+        BadInput{"walk_interleave_bad", "", "", R"X(walk builtin:default --camera corridor --frames 0:1 --interleave 4 -o %02d.png)X", R"X(--interleave: 4 must be 1, 3 or 5)X"},
         BadInput{"mistyped_command", "", "", "renderr builtin:default", "unknown command 'renderr'"},
         BadInput{"no_subcommand", "", "", "", "subcommand"}),
     [](const auto& param_info) { return param_info.param.name; });
