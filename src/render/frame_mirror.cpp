@@ -2,6 +2,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include <functional>
+
 #include "core/error.h"
 #include "core/fpmode.h"
 #include "integrators/path/path.h"
@@ -94,52 +96,42 @@ RenderOptions get_options(WireReader& r, TileFarm* farm) {
   return o;
 }
 
+// A call of the server's mirror to the workers (nothing without a farm): the operation, then its arguments
+void mirror(TileFarm* farm, Op op, const std::function<void(WireWriter&)>& args = {}) {
+  if (!farm) return;
+  WireWriter w;
+  w.put(op);
+  if (args) args(w);
+  TileFarm::Bytes b = w.take();
+  farm->broadcast(b, true);
+}
+
 }  // namespace
 
 FrameMirror::FrameMirror(Scene& scene, const RenderOptions& options, TileFarm* farm)
     : scene_(&scene), farm_(farm && farm->distributed() ? farm : nullptr) {
   RenderOptions o = options;
   o.farm = farm_;
-  if (farm_) {
-    WireWriter w;
-    w.put(Op::Init);
-    put_options(w, o);
-    send(w.take());
-  }
+  mirror(farm_, Op::Init, [&](WireWriter& w) { put_options(w, o); });
   fr_ = std::make_unique<FrameRenderer>(scene, o);
 }
 
 FrameMirror::~FrameMirror() {
-  if (!farm_) return;
-  WireWriter w;
-  w.put(Op::Quit);
-  send(w.take());
-}
-
-void FrameMirror::send(TileFarm::Bytes op) {
-  if (farm_) farm_->broadcast(op, true);
+  mirror(farm_, Op::Quit);
 }
 
 const Image& FrameMirror::render_frame(const CameraDesc& pose) {
-  if (farm_) {
-    WireWriter w;
-    w.put(Op::Frame);
-    put_pose(w, pose);
-    send(w.take());
-  }
+  mirror(farm_, Op::Frame, [&](WireWriter& w) { put_pose(w, pose); });
   return fr_->render_frame(pose);
 }
 
 // Each call is checked before it is sent: what fails here must not fail on the workers after them.
 void FrameMirror::set_light_enabled(uint32_t light, bool on) {
   if (light >= scene_->lights.size()) throw_user_error("light {}: the scene has {} lights", light, scene_->lights.size());
-  if (farm_) {
-    WireWriter w;
-    w.put(Op::Light);
+  mirror(farm_, Op::Light, [&](WireWriter& w) {
     w.put(light);
     w.put(on);
-    send(w.take());
-  }
+  });
   fr_->set_light_enabled(light, on);
   bvh_.reset();
 }
@@ -147,13 +139,10 @@ void FrameMirror::set_light_enabled(uint32_t light, bool on) {
 void FrameMirror::set_material_color(uint32_t material, const Vec3f& color) {
   if (material >= scene_->materials.size())
     throw_user_error("material {}: the scene has {} materials", material, scene_->materials.size());
-  if (farm_) {
-    WireWriter w;
-    w.put(Op::Material);
+  mirror(farm_, Op::Material, [&](WireWriter& w) {
     w.put(material);
     w.put(color);
-    send(w.take());
-  }
+  });
   fr_->set_material_color(material, color);
 }
 
@@ -161,33 +150,21 @@ void FrameMirror::set_options(const RenderOptions& options) {
   validate_igi_settings(options.igi);
   RenderOptions o = options;
   o.farm = farm_;
-  if (farm_) {
-    WireWriter w;
-    w.put(Op::Options);
-    put_options(w, o);
-    send(w.take());
-  }
+  mirror(farm_, Op::Options, [&](WireWriter& w) { put_options(w, o); });
   fr_->set_options(o);
 }
 
 void FrameMirror::reset() {
-  if (farm_) {
-    WireWriter w;
-    w.put(Op::Reset);
-    send(w.take());
-  }
+  mirror(farm_, Op::Reset);
   fr_->reset();
 }
 
 void FrameMirror::path_pass(const CameraDesc& pose, const RenderOptions& options, uint32_t spp, Film& film) {
-  if (farm_) {
-    WireWriter w;
-    w.put(Op::PathPass);
+  mirror(farm_, Op::PathPass, [&](WireWriter& w) {
     put_pose(w, pose);
     put_options(w, options);
     w.put(spp);
-    send(w.take());
-  }
+  });
   path_tiles(pose, options, spp, film);
 }
 

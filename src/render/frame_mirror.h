@@ -41,7 +41,6 @@ class FrameMirror {
 
  private:
   FrameMirror() = default;
-  void send(TileFarm::Bytes op);
   void path_tiles(const CameraDesc& pose, const RenderOptions& options, uint32_t spp, Film& film);
 
   Scene* scene_ = nullptr;

@@ -457,10 +457,8 @@ RenderResult render_igi(Scene& scene, const RenderOptions& options, const std::f
   // Distributed: rank 0 decides whether to go on (its Ctrl-C, its clock) and every rank follows
   TileFarm* farm = options.farm && options.farm->distributed() ? options.farm : nullptr;
   auto agreed = [&](bool go) {
-    if (!farm) return go;
-    TileFarm::Bytes b{std::byte(go)};
-    farm->broadcast(b);
-    return b.at(0) != std::byte(0);
+    if (farm) farm->broadcast_value(go);
+    return go;
   };
   auto cancelled_here = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
   auto cancelled = [&] { return !agreed(!cancelled_here()); };

@@ -6,7 +6,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -363,10 +362,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     // The pass plan, decided by the server: go on?, the samples, the pass size
     uint32_t plan[3] = {(options.spp == 0 || done < uint32_t(options.spp)) && !stop && !cancelled() && !out_of_time(), done, pass_size};
     if (farm) {
-      Bytes b(sizeof(plan));
-      std::memcpy(b.data(), plan, sizeof(plan));
-      farm->broadcast(b);
-      std::memcpy(plan, b.data(), sizeof(plan));
+      farm->broadcast_value(plan);
       done = plan[1];
       pass_size = plan[2];
     }
@@ -429,12 +425,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     const bool checkpoint_due = !options.checkpoint.empty() && whole_pass &&
                                 seconds_since(last_checkpoint) >= options.checkpoint_seconds;
     uint32_t after[2] = {options.on_pass != nullptr, checkpoint_due};
-    if (farm) {
-      Bytes b(sizeof(after));
-      std::memcpy(b.data(), after, sizeof(after));
-      farm->broadcast(b);
-      std::memcpy(after, b.data(), sizeof(after));
-    }
+    if (farm) farm->broadcast_value(after);
     if (after[0] || after[1]) {
       auto t_cb = Clock::now();
       gather_splats();

@@ -10,7 +10,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <cstring>
 #include <span>
+#include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 namespace candela {
@@ -45,6 +48,16 @@ class TileFarm {
   // The server's `data` to every process. `idle`: the workers may wait for it indefinitely (an
   // interactive server waiting for its user), without the timeout that catches a hung rank.
   virtual void broadcast(Bytes& data, bool idle = false) = 0;
+  // The server's value of `v` (plain data: a flag, a small array) to every process.
+  template <typename T>
+  void broadcast_value(T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    Bytes b(sizeof(T));
+    std::memcpy(b.data(), &v, sizeof(T));
+    broadcast(b);
+    if (b.size() != sizeof(T)) throw std::runtime_error("a broadcast value of another size");
+    std::memcpy(&v, b.data(), sizeof(T));
+  }
   // Every process's `values` (same length everywhere) added element-wise, modulo 2^64, into the
   // server's `values`; the others' are left as they were.
   virtual void sum_to_server(std::vector<uint64_t>& values) = 0;

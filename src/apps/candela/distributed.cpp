@@ -58,17 +58,19 @@ std::string scene_fingerprint(const Scene& scene) {
   return fmt::format("{:016x}:{}:{}", h, scene.meshes.size(), scene.lights.size());
 }
 
-// This very executable's bytes: "the same build" means the same binary.
-std::string build_fingerprint() {
-  std::ifstream in("/proc/self/exe", std::ios::binary);
+// A file's bytes folded into h, read in 1 MB pieces
+uint64_t hash_file(uint64_t h, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
   std::vector<char> buf(1 << 20);
-  uint64_t h = 0xb11d;
   while (in) {
     in.read(buf.data(), std::streamsize(buf.size()));
     h = hash_bytes(h, buf.data(), size_t(in.gcount()));
   }
-  return fmt::format("{:016x}", h);
+  return h;
 }
+
+// This very executable's bytes: "the same build" means the same binary.
+std::string build_fingerprint() { return fmt::format("{:016x}", hash_file(0xb11d, "/proc/self/exe")); }
 
 }  // namespace
 
@@ -90,14 +92,7 @@ void check_ranks_agree(const Scene& scene, const std::vector<std::string>& args)
     key += a + '\x1f';
     const std::string path = a.find('=') != std::string::npos && a.rfind("--", 0) == 0 ? a.substr(a.find('=') + 1) : a;
     std::error_code ec;
-    if (!path.empty() && std::filesystem::is_regular_file(path, ec)) {
-      std::ifstream in(path, std::ios::binary);
-      std::vector<char> buf(1 << 20);
-      while (in) {
-        in.read(buf.data(), std::streamsize(buf.size()));
-        files = hash_bytes(files, buf.data(), size_t(in.gcount()));
-      }
-    }
+    if (!path.empty() && std::filesystem::is_regular_file(path, ec)) files = hash_file(files, path);
   }
   for (const auto& [what, k] : {std::pair<const char*, std::string>{"the candela binary", build_fingerprint()},
                                 {"the scene's contents", scene_fingerprint(scene)},

@@ -230,11 +230,7 @@ int run_walk(WalkArgs& a) {
     SigintScope sigint;
     for (int f = first; f < last; ++f) {
       bool cancel = g_cancel.load();
-      if (o.farm) {  // the server's Ctrl-C stops every rank at the same frame
-        TileFarm::Bytes b{std::byte(cancel)};
-        o.farm->broadcast(b);
-        cancel = b.at(0) != std::byte(0);
-      }
+      if (o.farm) o.farm->broadcast_value(cancel);  // the server's Ctrl-C stops every rank at the same frame
       if (cancel) {
         interrupted = true;
         break;
