@@ -25,6 +25,7 @@ find_package(fmt REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 set(CANDELA_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
     -Wcast-align -Wunused -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2
@@ -57,7 +58,7 @@ candela_module(accel DEPS candela_scene embree)
 candela_module(lights DEPS candela_scene nlohmann_json::nlohmann_json)
 candela_module(materials DEPS candela_scene)
 candela_module(film DEPS candela_core OpenEXR::OpenEXR PkgConfig::STB)
-candela_module(plot DEPS candela_film)
+candela_module(plot DEPS candela_film PkgConfig::CAIRO)
 candela_module(integrators DEPS candela_accel candela_lights candela_materials candela_film TBB::tbb)
 candela_module(render DEPS candela_integrators TBB::tbb nlohmann_json::nlohmann_json)
 candela_module(dist DEPS candela_render MPI::MPI_CXX)

@@ -11,7 +11,9 @@ packages=(
   libcli11-dev libfmt-dev
   libsdl2-dev libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev libbenchmark-dev
-  libimgui-dev ffmpeg xvfb xdotool python3
+  libimgui-dev libcairo2-dev fonts-dejavu-core
+  ffmpeg xvfb xdotool python3
+  clang libclang-rt-dev
 )
 
 missing=()
