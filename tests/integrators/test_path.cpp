@@ -1,12 +1,14 @@
 // Scene-level tests of the path tracer: the analytic furnace with every light sampler and depth limit,
-// a many-light scene whose mean cannot depend on the light sampler, and determinism across threads,
-// tile sizes and packet widths.
+// a many-light scene whose mean cannot depend on the light sampler (every sampler against a uniform
+// reference, whole image and per region), and determinism across threads, tile sizes and packet widths.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "render/renderer.h"
 #include "scene/loaders.h"
+#include "scene/scene.h"
+#include "support/chi2.h"
 
 namespace candela {
 namespace {
@@ -100,6 +102,142 @@ TEST(ManyLights, MeanDoesNotDependOnLightSampler) {
   EXPECT_GT(ma.mean, 0.01) << "the view should be lit";
   EXPECT_NEAR(d.mean, 0.0, 4.5 * d.stderr_mean) << "uniform mean " << ma.mean << " power mean " << image_mean(b).mean;
 }
+
+// Two rooms side by side, each a closed box of diffuse walls, 0.2 m apart. The camera's room holds a
+// large ceiling panel (area light), a small bright wall panel, a dim point light and a spot light; the
+// sealed room next door holds the two brightest lights (a point light and an area light), which no
+// point of the camera's room can see. Light powers span two orders of magnitude, so uniform, power,
+// bvh (which ignores walls and favours the bright lights next door), the importance samplers and the
+// cache (which learn that the next room is dark) choose lights with very different distributions. The
+// large panel close to the walls makes BSDF-sampled emission matter: its MIS weight reads the sampler's
+// pmf() twin.
+Scene two_rooms() {
+  Scene s;
+  s.source = "test:two-rooms";
+  auto material = [&](Vec3f albedo, Vec3f emission) {
+    Material m;
+    m.name = "m" + std::to_string(s.materials.size());
+    m.base_color = albedo;
+    m.emission = emission;
+    s.materials.push_back(m);
+    return uint32_t(s.materials.size() - 1);
+  };
+  auto mesh = [&](uint32_t mat) -> Mesh& {
+    s.meshes.emplace_back();
+    s.meshes.back().name = "mesh" + std::to_string(s.meshes.size() - 1);
+    s.meshes.back().material = mat;
+    return s.meshes.back();
+  };
+  // The quad p0, p0 + e1, p0 + e1 + e2, p0 + e2, front face along cross(e1, e2).
+  auto quad = [](Mesh& m, Vec3f p0, Vec3f e1, Vec3f e2) {
+    const uint32_t b = uint32_t(m.positions.size());
+    m.positions.insert(m.positions.end(), {p0, p0 + e1, p0 + e1 + e2, p0 + e2});
+    m.indices.insert(m.indices.end(), {b, b + 1, b + 2, b, b + 2, b + 3});
+  };
+  // A closed room with inward-facing walls.
+  auto room = [&](Mesh& m, Vec3f lo, Vec3f hi) {
+    const Vec3f d = hi - lo, ex(d.x, 0, 0), ey(0, d.y, 0), ez(0, 0, d.z);
+    quad(m, lo, ex, ey);       // z = lo, normal +z
+    quad(m, lo + ez, ey, ex);  // z = hi, normal -z
+    quad(m, lo, ey, ez);       // x = lo, normal +x
+    quad(m, lo + ex, ez, ey);  // x = hi, normal -x
+    quad(m, lo, ez, ex);       // y = lo, normal +y
+    quad(m, lo + ey, ex, ez);  // y = hi, normal -y
+  };
+  const uint32_t wall = material(Vec3f(0.6f), Vec3f(0.0f));
+  room(mesh(wall), {0, 0, 0}, {4, 3, 4});
+  room(mesh(wall), {4.2f, 0, 0}, {8.2f, 3, 4});
+  // Camera's room: ceiling panel facing down, small bright panel on the x = 0 wall facing +x
+  quad(mesh(material(Vec3f(0.0f), Vec3f(2.0f, 1.8f, 1.5f))), {1.25f, 2.98f, 1.25f}, {1.5f, 0, 0}, {0, 0, 1.5f});
+  quad(mesh(material(Vec3f(0.0f), Vec3f(20.0f, 30.0f, 40.0f))), {0.02f, 1.0f, 2.0f}, {0, 0.3f, 0}, {0, 0, 0.3f});
+  s.lights.emplace_back(PointLight{{3.0f, 0.8f, 1.0f}, Vec3f(0.3f, 0.5f, 0.4f)});
+  s.lights.emplace_back(SpotLight{{1.0f, 2.5f, 3.0f}, {0, -1, 0}, Vec3f(6.0f), std::cos(0.3f), std::cos(0.5f)});
+  // Sealed room: the brightest lights, right behind the shared wall
+  s.lights.emplace_back(PointLight{{4.5f, 1.5f, 2.0f}, Vec3f(60.0f)});
+  quad(mesh(material(Vec3f(0.0f), Vec3f(10.0f))), {4.3f, 2.98f, 0.5f}, {3.0f, 0, 0}, {0, 0, 3.0f});
+  s.cameras.push_back({"inside", {3.6f, 1.6f, 3.6f}, {0.5f, 1.0f, 0.8f}, {0, 1, 0}, 75.0f});
+  finalize_scene(s, false);
+  return s;
+}
+
+// Every light sampler against a uniform reference on two_rooms(). An error in a sampler's sample / pmf
+// pair (a pmf twin that disagrees with the pmf a sample carries, which skews the MIS weights of
+// emission hit by BSDF rays; a light that can never be drawn; a wrong pmf in the estimator) biases
+// the image; uniform selection is trivially correct.
+//
+// Statistics: the reference is uniform at 1024 spp (seed 1), each sampler renders 256 spp (seeds
+// 2..6): independent renders, paired per-pixel differences, so that the standard error of a mean of
+// differences comes from the spread of the differences between pixels (pixels are independent).
+// Checked: the whole image and the 16 regions of a 4x4 grid, two-sided z-tests with Bonferroni over the
+// 17 tests x 5 samplers for a family-wise false-positive rate of 1e-3 (z about 4.4, normal
+// approximation). Fixed seeds make the outcome deterministic; the rate is the chance that a correct
+// sampler fails for some seed.
+struct SamplerCase {
+  const char* sampler;
+  uint64_t seed;
+};
+void PrintTo(const SamplerCase& c, std::ostream* os) { *os << c.sampler << " seed " << c.seed; }
+
+class SamplerVsUniform : public ::testing::TestWithParam<SamplerCase> {
+ protected:
+  static constexpr int kWidth = 64, kHeight = 48;
+  static const Scene& scene() {
+    static const Scene s = two_rooms();
+    return s;
+  }
+  static const Image& reference() {
+    static const Image ref = [] {
+      RenderOptions o = small_options(kWidth, kHeight, 1024);
+      o.light_sampler = "uniform";
+      o.seed = 1;
+      return render(scene(), o).image();
+    }();
+    return ref;
+  }
+};
+
+TEST_P(SamplerVsUniform, ImageAndRegionMeansMatchTheUniformReference) {
+  const std::string name = GetParam().sampler;
+  const Image& ref = reference();
+  RenderOptions o = small_options(kWidth, kHeight, 256);
+  o.light_sampler = name;
+  o.seed = GetParam().seed;
+  RenderResult r = render(scene(), o);
+  EXPECT_EQ(r.counters.nonfinite, 0u);
+  const Image img = r.image();
+  ASSERT_EQ(img.pixels.size(), ref.pixels.size());
+  const double z = test::normal_two_sided_quantile(1e-3 / (17.0 * 5.0));
+  Image d = ref;
+  for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = img.pixels[i] - ref.pixels[i];
+  const PixelStats whole = image_mean(d), mref = image_mean(ref);
+  ASSERT_GT(mref.mean, 0.01) << "the view should be lit";
+  EXPECT_NEAR(whole.mean, 0.0, z * whole.stderr_mean)
+      << name << ": mean " << image_mean(img).mean << " against uniform " << mref.mean << " (z = " << z << ")";
+  // The test has power: its tolerance is a small share of the image's brightness.
+  EXPECT_LT(z * whole.stderr_mean, 0.05 * mref.mean) << name;
+  for (int ry = 0; ry < 4; ++ry)
+    for (int rx = 0; rx < 4; ++rx) {
+      Image block(16, 12), ref_block(16, 12);
+      for (int y = 0; y < 12; ++y)
+        for (int x = 0; x < 16; ++x) {
+          block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
+          ref_block.at(x, y) = ref.at(rx * 16 + x, ry * 12 + y);
+        }
+      const PixelStats b = image_mean(block);
+      EXPECT_NEAR(b.mean, 0.0, z * b.stderr_mean + 1e-7)
+          << name << ": region " << rx << "," << ry << " uniform mean " << image_mean(ref_block).mean;
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Samplers, SamplerVsUniform,
+                         ::testing::Values(SamplerCase{"power", 2}, SamplerCase{"bvh", 3}, SamplerCase{"importance", 4},
+                                           SamplerCase{"importance-bvh", 5}, SamplerCase{"cache", 6}),
+                         [](const auto& param_info) {
+                           std::string n = param_info.param.sampler;
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
 
 // Same seed: bit-identical images whatever the thread count and tile size.
 TEST(Determinism, ThreadsAndTileSizesGiveIdenticalImages) {
