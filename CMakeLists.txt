@@ -12,6 +12,24 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(CANDELA_WERROR "Treat warnings as errors" ON)
 option(CANDELA_BUILD_TESTS "Build the tests" ON)
 option(CANDELA_BUILD_BENCH "Build the benchmarks" ON)
+# scripts/test.sh --sanitize: everything built with AddressSanitizer + UndefinedBehaviorSanitizer.
+option(CANDELA_SANITIZE "Build with ASan + UBSan (any UB report is an error)" OFF)
+# scripts/fuzz.sh: the libFuzzer targets of fuzz/ (needs clang); builds the reader modules and the
+# fuzzers only.
+option(CANDELA_FUZZ "Build the libFuzzer targets (clang, with ASan + UBSan)" OFF)
+
+if(CANDELA_SANITIZE OR CANDELA_FUZZ)
+  set(CANDELA_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_compile_options(${CANDELA_SANITIZER_FLAGS})
+  add_link_options(${CANDELA_SANITIZER_FLAGS})
+endif()
+if(CANDELA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CANDELA_FUZZ needs clang (configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang)")
+  endif()
+  # Coverage instrumentation for the code under test; the fuzz targets link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Dependencies: Debian packages only (scripts/setup.sh installs them).
 find_package(embree 3.13 REQUIRED)
@@ -30,6 +48,11 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 set(CANDELA_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
     -Wcast-align -Wunused -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2
     -Wimplicit-fallthrough)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # Clang (the fuzz build) also flags `double d = some_float;`, which the code writes on purpose; GCC's
+  # -Wdouble-promotion keeps catching the accidental promotions in arithmetic and calls.
+  list(APPEND CANDELA_WARNINGS -Wno-double-promotion)
+endif()
 if(CANDELA_WERROR)
   list(APPEND CANDELA_WARNINGS -Werror)
 endif()
@@ -62,6 +85,11 @@ candela_module(plot DEPS candela_film PkgConfig::CAIRO)
 candela_module(integrators DEPS candela_accel candela_lights candela_materials candela_film TBB::tbb)
 candela_module(render DEPS candela_integrators TBB::tbb nlohmann_json::nlohmann_json)
 candela_module(dist DEPS candela_render MPI::MPI_CXX)
+
+if(CANDELA_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 # The CLI: commands in a library (so the tests can call them), main.cpp in the executable.
 file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/apps/candela/*.cpp)
