@@ -17,6 +17,9 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <optional>
+#include <random>
+#include <string>
 
 #include "accel/accel.h"
 #include "camera/importance.h"
@@ -26,7 +29,10 @@
 #include "integrators/integrator.h"
 #include "lights/emission.h"
 #include "lights/lightsamplers.h"
+#include "scene/interaction.h"
 #include "scene/loaders.h"
+#include "support/chi2.h"
+#include "two_rooms.h"
 
 namespace candela {
 namespace {
@@ -539,6 +545,106 @@ TEST(BDPTDeterminism, ThreadsAndTilesGiveIdenticalImagesWithSplats) {
   for (size_t i = 0; i < film1.pixels.size(); ++i)
     if (!(film1.pixels[i] == film3.pixels[i])) ++differing;
   EXPECT_GT(differing, film1.pixels.size() / 2);
+}
+
+// ---- MIS weights of one fixed path ----
+
+// A random full path x_0 .. x_{n-1} of two_rooms(glossy rug) with n vertices, made geometrically (not
+// by BDPT): a camera ray through a random pixel, cosine-distributed bounces off the surfaces hit, and a
+// point on a light (sample_li from x_1) that x_1 sees. Empty when the walk leaves the camera's room,
+// hits an emitter before the end, or the light is blocked. points[0] is x_0, then x_1 .. x_{n-2}.
+struct FixedPath {
+  uint32_t light = 0;
+  std::vector<SurfacePoint> points;
+};
+
+std::optional<FixedPath> random_fixed_path(const Rig& rig, int n, std::mt19937_64& rng) {
+  const Scene& scene = rig.scene;
+  auto u = [&] { return test::uniform_float(rng); };
+  Ray ray = rig.camera.generate_ray(u() * float(rig.camera.width()), u() * float(rig.camera.height()));
+  std::vector<SurfacePoint> eye_side;  // x_{n-2}, x_{n-3}, ..., x_1
+  for (int k = 0; k < n - 2; ++k) {
+    const Hit hit = rig.accel.intersect(ray);
+    if (!hit.valid()) return std::nullopt;
+    const SurfacePoint sp = surface_point(scene, hit.mesh, hit.triangle, hit.u, hit.v);
+    if (sp.is_emitter() || !(dot(sp.ng, ray.d) < 0)) return std::nullopt;  // front faces of plain surfaces only
+    eye_side.push_back(sp);
+    const Vec3f w = Frame(sp.ng).to_world(sample_cosine_hemisphere({u(), u()}));
+    ray = Ray{offset_ray_origin(sp.p, sp.ng), w};
+  }
+  const SurfacePoint& x1 = eye_side.back();
+  FixedPath path;
+  path.light = std::min(uint32_t(u() * float(scene.lights.size())), uint32_t(scene.lights.size() - 1));
+  auto ls = sample_li(scene, path.light, LightSampleContext{x1.p, x1.ng}, {u(), u()});
+  if (!ls || !(dot(ls->wi, x1.ng) > 0.05f)) return std::nullopt;
+  if (rig.accel.occluded(segment_ray(x1.p, x1.ng, ls->p_light, ls->n_light))) return std::nullopt;
+  SurfacePoint x0;
+  if (ls->delta) {
+    x0.p = ls->p_light;
+  } else {
+    // The light's own surface point there (its normals, material and light index)
+    const Hit hit = rig.accel.intersect(Ray{offset_ray_origin(x1.p, x1.ng), ls->p_light - x1.p, 0.0f, 1.01f});
+    if (!hit.valid()) return std::nullopt;
+    x0 = surface_point(scene, hit.mesh, hit.triangle, hit.u, hit.v);
+    if (x0.light != path.light || !(dot(x0.ng, x1.p - x0.p) > 0)) return std::nullopt;
+  }
+  path.points.push_back(x0);
+  path.points.insert(path.points.end(), eye_side.rbegin(), eye_side.rend());
+  return path;
+}
+
+// For fixed full paths of 3 to 7 vertices (depth 1 to 5) ending on area and point lights, the MIS
+// weights that the renderer's weight function (PathBuilder::mis_weight, through
+// BDPTIntegrator::path_mis_weights) gives every strategy (s, t) that could have made the path sum to
+// one, each in [0, 1]; s = 0 gets weight 0 on a point light. With both heuristics, and with a light
+// sampler whose s = 1 pmf depends on the shading point (bvh: pmf(ctx) differs from pmf_emitter, so
+// the light end's densities differ between s = 1 and s >= 2) and one whose pmf does not (power).
+// Deterministic (fixed seed), float tolerance 1e-4 on a sum of at most 7 terms.
+TEST(BDPTMISWeights, StrategiesOfOneFixedPathSumToOne) {
+  static const Scene scene = test::two_rooms(true);
+  for (const char* sampler : {"bvh", "power"})
+    for (MISHeuristic heuristic : {MISHeuristic::Power, MISHeuristic::Balance}) {
+      SCOPED_TRACE(::testing::Message() << sampler << (heuristic == MISHeuristic::Power ? " power" : " balance")
+                                        << " heuristic");
+      Rig rig(scene, "inside", 64, 48, sampler, 8, 1);
+      BDPTSettings settings;
+      settings.heuristic = heuristic;
+      BDPTIntegrator bdpt(rig.ctx, settings);
+      std::mt19937_64 rng(2024);
+      int checked = 0, point_light_paths = 0, glossy_vertices = 0, spread = 0;
+      for (int attempt = 0; attempt < 20000 && checked < 400; ++attempt) {
+        const int n = 3 + attempt % 5;
+        auto path = random_fixed_path(rig, n, rng);
+        if (!path) continue;
+        const std::vector<float> w = bdpt.path_mis_weights(path->light, path->points);
+        ASSERT_EQ(w.size(), size_t(n));
+        const bool delta = !std::holds_alternative<AreaLight>(scene.lights[path->light]);
+        double sum = 0;
+        float largest = 0;
+        for (int s = 0; s < n; ++s) {
+          EXPECT_GE(w[size_t(s)], 0.0f) << "s " << s;
+          EXPECT_LE(w[size_t(s)], 1.0f + 1e-6f) << "s " << s;
+          sum += double(w[size_t(s)]);
+          largest = std::max(largest, w[size_t(s)]);
+        }
+        if (delta) {
+          EXPECT_EQ(w[0], 0.0f) << "s = 0 cannot hit a point light";
+        }
+        ::testing::Message weights;
+        for (float x : w) weights << " " << x;
+        EXPECT_NEAR(sum, 1.0, 1e-4) << "path of " << n << " vertices, light " << path->light << ", weights" << weights;
+        if (HasFailure()) return;
+        ++checked;
+        point_light_paths += delta;
+        for (size_t j = 1; j < path->points.size(); ++j)
+          glossy_vertices += scene.materials[path->points[j].material].type == MaterialType::Glossy;
+        spread += largest < 0.9f;  // no single strategy dominates: the sum is not trivially one term
+      }
+      EXPECT_EQ(checked, 400);
+      EXPECT_GT(point_light_paths, 20);
+      EXPECT_GT(glossy_vertices, 20);
+      EXPECT_GT(spread, 100);
+    }
 }
 
 }  // namespace

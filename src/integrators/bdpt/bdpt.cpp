@@ -229,6 +229,54 @@ class PathBuilder {
     return contrib;
   }
 
+  // The subpaths that strategy (s, n - s) would have sampled for the fixed full path `full` (x_0 ..
+  // x_{n-1}, light to eye; x_0 a Light vertex with pdf_fwd = pmf_emitter * pdf_pos, the others surface
+  // vertices with their BSDFs, x_{n-1} the eye), with the densities the walks set: pdf_fwd from the
+  // subpath's predecessor, pdf_rev from the successor (random_walk's prev.pdf_rev), and the sampled
+  // end point of s = 1 (the light sampler's point) or t = 1 (the eye). Then mis_weight(s, t).
+  float fixed_path_weight(const std::vector<Vertex>& full, int s, Vertex& sampled) {
+    const int n = int(full.size()), t = n - s;
+    std::vector<Vertex>& L = ws_.light;
+    std::vector<Vertex>& C = ws_.camera;
+    L.clear();
+    C.clear();
+    // Light subpath x_0 .. x_{s-1}
+    for (int j = 0; j < s; ++j) {
+      Vertex v = full[size_t(j)];
+      if (j > 0) {
+        v.wo = normalize(full[size_t(j - 1)].p - v.p);
+        v.pdf_fwd = j == 1 ? pdf_light(L[0], v) : pdf(L[size_t(j - 1)], &L[size_t(j - 2)], v);
+      }
+      L.push_back(std::move(v));
+    }
+    // pdf_rev of x_j from x_{j+1} (which came from x_{j+2}), set once x_{j+1} sampled a direction
+    for (int j = 0; j + 2 < s; ++j) L[size_t(j)].pdf_rev = pdf(L[size_t(j + 1)], &L[size_t(j + 2)], L[size_t(j)]);
+    // Camera subpath x_{n-1} (the eye) .. x_s
+    for (int k = 0; k < t; ++k) {
+      Vertex v = full[size_t(n - 1 - k)];
+      if (k > 0) {
+        if (n - 1 - k == 0) {
+          // the camera subpath hits the light (s = 0): an emissive surface vertex
+          v.type = VertexType::Surface;
+        }
+        v.wo = normalize(C[size_t(k - 1)].p - v.p);
+        v.pdf_fwd = k == 1 ? pdf(C[0], nullptr, v) : pdf(C[size_t(k - 1)], &C[size_t(k - 2)], v);
+      }
+      C.push_back(std::move(v));
+    }
+    for (int k = 0; k + 2 < t; ++k) C[size_t(k)].pdf_rev = pdf(C[size_t(k + 1)], &C[size_t(k + 2)], C[size_t(k)]);
+    // The sampled end points
+    sampled = Vertex();
+    if (s == 1) {
+      sampled = full[0];
+      sampled.pdf_fwd = sampled.pdf_rev = 0;
+    } else if (t == 1) {
+      sampled = full[size_t(n - 1)];
+      sampled.pdf_fwd = sampled.pdf_rev = 0;
+    }
+    return mis_weight(s, t, sampled);
+  }
+
   // MIS weight of strategy (s, t) for the path it made (pbrt-v4's MISWeight, Veach 1997 sec. 10.2),
   // with the balance or power heuristic over every strategy that could have sampled the same path.
   //
@@ -489,6 +537,51 @@ void BDPTIntegrator::sample(const CameraSample& cs, uint32_t sample_index, Works
       else out.L += L;
     }
   }
+}
+
+std::vector<float> BDPTIntegrator::path_mis_weights(uint32_t light, std::span<const SurfacePoint> points) const {
+  Sampler sampler(ctx_.settings.seed, 0, 0, 0, 1);
+  RayCounters counters(ctx_.scene.lights.size());
+  Workspace ws;
+  PathBuilder builder(ctx_, camera_, bdpt_.heuristic, *ws.impl_, sampler, counters);
+  // The full path as vertices: x_0 on the light (as light_subpath makes it), the surfaces, the eye
+  std::vector<Vertex> full;
+  const int n = int(points.size()) + 1;
+  for (int j = 0; j < n; ++j) {
+    Vertex v;
+    if (j == 0) {
+      const SurfacePoint& sp = points[0];
+      const bool delta = !std::holds_alternative<AreaLight>(ctx_.scene.lights[light]);
+      v.type = VertexType::Light;
+      v.p = sp.p;
+      v.ng = delta ? Vec3f(0.0f) : sp.ng;
+      v.ns = delta ? Vec3f(0.0f) : sp.ns;
+      v.light = light;
+      v.delta_light = delta;
+      v.pdf_fwd = ctx_.light_sampler.pmf_emitter(light) * pdf_le(ctx_.scene, light, v.p, v.ng, Vec3f(0.0f)).pdf_pos;
+      // For s = 0 the camera subpath reaches x_0 as an emissive surface, with its BSDF
+      if (!delta) v.bsdf.emplace(ctx_.scene, sp);
+    } else if (j == n - 1) {
+      v.type = VertexType::Camera;
+      v.p = camera_.eye;
+    } else {
+      const SurfacePoint& sp = points[size_t(j)];
+      v.type = VertexType::Surface;
+      v.p = sp.p;
+      v.ng = sp.ng;
+      v.ns = sp.ns;
+      v.light = sp.light;
+      v.bsdf.emplace(ctx_.scene, sp);
+    }
+    full.push_back(std::move(v));
+  }
+  std::vector<float> w(size_t(n), 0.0f);
+  Vertex sampled;
+  for (int s = 0; s < n; ++s) {
+    if (s == 0 && full[0].delta_light) continue;
+    w[size_t(s)] = builder.fixed_path_weight(full, s, sampled);
+  }
+  return w;
 }
 
 void BDPTIntegrator::render_tile(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,

@@ -20,11 +20,13 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "camera/importance.h"
 #include "film/splat.h"
 #include "integrators/integrator.h"
+#include "scene/interaction.h"
 
 namespace candela {
 
@@ -104,6 +106,18 @@ class BDPTIntegrator final : public Integrator {
               RayCounters& counters, bool record_strategies = false) const;
 
   const BDPTSettings& bdpt_settings() const { return bdpt_; }
+
+  // For tests (tests/integrators/test_bdpt.cpp): the MIS weight the renderer's weight function gives
+  // each strategy (s, n - s), s = 0 .. n - 1, when that strategy made the full path x_0 .. x_{n-1}.
+  // points[0] is x_0 on light `light`: an area light's surface point, or for a point or spot light its
+  // position (only p is read); points[1 ..] are the surface vertices x_1 .. x_{n-2} (not specular), in
+  // order from the light; x_{n-1} is the camera's eye. For each s the subpaths get the densities
+  // camera_subpath, light_subpath and the random walk would have given them had they sampled these
+  // vertices (pdf_fwd from the predecessor, pdf_rev from the successor), and the connection vertex the
+  // light sampler's or the camera's; then the same weight function render_tile uses runs. Weights of
+  // strategies that cannot make the path (s = 0 for a delta light) are 0. The geometry must be
+  // sampleable by every strategy (each vertex in front of its neighbours, x_{n-2} inside the image).
+  std::vector<float> path_mis_weights(uint32_t light, std::span<const SurfacePoint> points) const;
 
  private:
   RenderContext ctx_;
