@@ -12,6 +12,7 @@
 #include <memory>
 #include <queue>
 #include <set>
+#include <utility>
 #include <sstream>
 #include <string>
 #include <variant>
@@ -20,6 +21,7 @@
 #include <fmt/format.h>
 
 #include "accel/accel.h"
+#include "apps/candela/cli_common.h"
 #include "core/error.h"
 #include "generate/building.h"
 #include "render/renderer.h"
@@ -304,25 +306,60 @@ void check_paths(const Generated& g, const Accel& accel) {
   }
 }
 
+// Mean of the pixels' channel averages and its standard error (pixels are independent).
+std::pair<double, double> mean_and_stderr(const Image& img) {
+  double s = 0, s2 = 0;
+  for (const Vec3f& p : img.pixels) {
+    const double v = double(average(p));
+    s += v;
+    s2 += v * v;
+  }
+  const double n = double(img.pixels.size()), m = s / n;
+  return {m, std::sqrt(std::max(0.0, s2 / n - m * m) / n)};
+}
+
+// The preset's first camera (a lit room, check_cameras_inside) rendered as `candela render` renders it
+// by default: the CLI's light sampler (the light cache, kCliLightSampler, with its learning pass).
+// Every pixel finite and none dropped, most pixels lit, and the image mean agrees with the power
+// sampler's (an independent estimator of the same image: independent seeds, paired per-pixel
+// differences, two-sided z-test at 4.5 sigma: false-positive rate about 7e-6 per preset, normal
+// approximation).
 void check_renders(const Scene& scene) {
   RenderOptions o;
-  o.width = 32;
-  o.height = 24;
-  o.spp = 2;
+  o.width = 48;
+  o.height = 36;
+  o.spp = 32;
   o.max_depth = 3;
   o.seed = 1;
+  o.threads = 2;
+  o.light_sampler = kCliLightSampler;
   const RenderResult r = render(scene, o);
+  EXPECT_EQ(r.light_sampler, "cache");
   const Image img = r.image();
-  ASSERT_EQ(img.width, 32);
-  ASSERT_EQ(img.height, 24);
-  size_t bad = 0;
-  double sum = 0;
+  ASSERT_EQ(img.width, 48);
+  ASSERT_EQ(img.height, 36);
+  size_t bad = 0, lit = 0;
   for (const Vec3f& p : img.pixels) {
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) ++bad;
-    else sum += double(average(p));
+    else if (average(p) > 1e-4f) ++lit;
   }
   EXPECT_EQ(bad, 0u) << "non-finite pixels from camera '" << r.camera << "'";
-  EXPECT_GT(sum / double(img.pixels.size()), 0.0) << "black image from camera '" << r.camera << "'";
+  EXPECT_EQ(r.counters.nonfinite, 0u) << "dropped samples from camera '" << r.camera << "'";
+  EXPECT_GT(lit, img.pixels.size() / 2) << "camera '" << r.camera << "' should look into a lit room";
+
+  o.light_sampler = "power";
+  o.seed = 2;
+  o.spp = 96;  // power sampling wastes most shadow rays on lights behind walls: more samples, similar noise
+  const Image other = render(scene, o).image();
+  Image d = img;
+  for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = img.pixels[i] - other.pixels[i];
+  const auto [mean, se] = mean_and_stderr(img);
+  const auto [diff, se_diff] = mean_and_stderr(d);
+  EXPECT_GT(mean, 0.01) << "camera '" << r.camera << "'";
+  EXPECT_NEAR(diff, 0.0, 4.5 * se_diff) << "camera '" << r.camera << "': cache mean " << mean << " +- " << se
+                                        << ", power mean " << mean_and_stderr(other).first;
+  // The comparison has power: a bias of 15% of the image would fail it.
+  EXPECT_LT(4.5 * se_diff, 0.15 * mean) << "camera '" << r.camera << "'";
 }
 
 std::string preset_name(const ::testing::TestParamInfo<std::string>& p) { return p.param; }

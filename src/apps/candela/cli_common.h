@@ -13,6 +13,12 @@ class App;
 
 namespace candela {
 
+// The light sampler `candela render` uses unless told otherwise: the light cache, which measured best on
+// 8 of the 10 suite scenes at equal time (3.5x importance-bvh on soda's office) and within 1.25x of the
+// best on the other two (oacmpdm2, conference; docs/BENCHMARKS.md, docs/LIGHT_CACHE.md). The library's
+// RenderOptions default is "power" (no estimation pass).
+inline constexpr const char* kCliLightSampler = "cache";
+
 // Set by Ctrl-C while a SigintScope is alive: commands pass it as RenderOptions::cancel, so the render
 // finishes its running tiles and the command writes what it has. A second Ctrl-C ends the process.
 extern std::atomic<bool> g_cancel;

@@ -369,10 +369,8 @@ int run(int argc, char** argv) {
   RenderArgs ra;
   RenderOptions& o = ra.options;
   MpiSettings mpi_settings;
-  // The CLI's default: the light cache, which measured best on 8 of the 10 suite scenes at equal time
-  // (3.5x importance-bvh on soda's office) and within 1.25x of the best on the other two (oacmpdm2,
-  // conference; docs/BENCHMARKS.md, docs/LIGHT_CACHE.md).
-  o.light_sampler = "cache";
+  // The CLI's default (cli_common.h): the light cache.
+  o.light_sampler = kCliLightSampler;
   auto* render = app.add_subcommand("render", "Render a scene to EXR/PFM/PNG images");
   render->add_option("scene", ra.scene, "Scene file (.obj, .gltf, .glb, .json) or builtin:NAME (default, furnace)")
       ->capture_default_str()
