@@ -1,11 +1,16 @@
 #include "plot/plot.h"
 
+#include <cairo.h>
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <memory>
+#include <numbers>
 #include <optional>
+#include <stdexcept>
 
 #include "core/error.h"
 
@@ -13,186 +18,121 @@ namespace candela {
 
 namespace {
 
-// A 5x7 pixel font for printable ASCII (32 ' ' to 126 '~'), drawn for Candela and dedicated to the
-// public domain. Seven rows per glyph, top to bottom; in each row bit 4 is the leftmost pixel.
-constexpr int kGlyphW = 5, kGlyphH = 7, kAdvance = kGlyphW + 1;
-constexpr uint8_t kFont5x7[95][kGlyphH] = {
-    {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00},  // space
-    {0x04, 0x04, 0x04, 0x04, 0x04, 0x00, 0x04},  // !
-    {0x0A, 0x0A, 0x0A, 0x00, 0x00, 0x00, 0x00},  // "
-    {0x0A, 0x0A, 0x1F, 0x0A, 0x1F, 0x0A, 0x0A},  // #
-    {0x04, 0x0F, 0x14, 0x0E, 0x05, 0x1E, 0x04},  // $
-    {0x18, 0x19, 0x02, 0x04, 0x08, 0x13, 0x03},  // %
-    {0x0C, 0x12, 0x14, 0x08, 0x15, 0x12, 0x0D},  // &
-    {0x04, 0x04, 0x04, 0x00, 0x00, 0x00, 0x00},  // '
-    {0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02},  // (
-    {0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08},  // )
-    {0x00, 0x04, 0x15, 0x0E, 0x15, 0x04, 0x00},  // *
-    {0x00, 0x04, 0x04, 0x1F, 0x04, 0x04, 0x00},  // +
-    {0x00, 0x00, 0x00, 0x00, 0x0C, 0x04, 0x08},  // ,
-    {0x00, 0x00, 0x00, 0x1F, 0x00, 0x00, 0x00},  // -
-    {0x00, 0x00, 0x00, 0x00, 0x00, 0x0C, 0x0C},  // .
-    {0x00, 0x01, 0x02, 0x04, 0x08, 0x10, 0x00},  // /
-    {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E},  // 0
-    {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E},  // 1
-    {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F},  // 2
-    {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E},  // 3
-    {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02},  // 4
-    {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E},  // 5
-    {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E},  // 6
-    {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08},  // 7
-    {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E},  // 8
-    {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C},  // 9
-    {0x00, 0x0C, 0x0C, 0x00, 0x0C, 0x0C, 0x00},  // :
-    {0x00, 0x0C, 0x0C, 0x00, 0x0C, 0x04, 0x08},  // ;
-    {0x02, 0x04, 0x08, 0x10, 0x08, 0x04, 0x02},  // <
-    {0x00, 0x00, 0x1F, 0x00, 0x1F, 0x00, 0x00},  // =
-    {0x08, 0x04, 0x02, 0x01, 0x02, 0x04, 0x08},  // >
-    {0x0E, 0x11, 0x01, 0x02, 0x04, 0x00, 0x04},  // ?
-    {0x0E, 0x11, 0x01, 0x0D, 0x15, 0x15, 0x0E},  // @
-    {0x0E, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11},  // A
-    {0x1E, 0x11, 0x11, 0x1E, 0x11, 0x11, 0x1E},  // B
-    {0x0E, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0E},  // C
-    {0x1C, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1C},  // D
-    {0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x1F},  // E
-    {0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x10},  // F
-    {0x0E, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0F},  // G
-    {0x11, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11},  // H
-    {0x0E, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E},  // I
-    {0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0C},  // J
-    {0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11},  // K
-    {0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1F},  // L
-    {0x11, 0x1B, 0x15, 0x15, 0x11, 0x11, 0x11},  // M
-    {0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11},  // N
-    {0x0E, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E},  // O
-    {0x1E, 0x11, 0x11, 0x1E, 0x10, 0x10, 0x10},  // P
-    {0x0E, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0D},  // Q
-    {0x1E, 0x11, 0x11, 0x1E, 0x14, 0x12, 0x11},  // R
-    {0x0F, 0x10, 0x10, 0x0E, 0x01, 0x01, 0x1E},  // S
-    {0x1F, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04},  // T
-    {0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E},  // U
-    {0x11, 0x11, 0x11, 0x11, 0x11, 0x0A, 0x04},  // V
-    {0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0A},  // W
-    {0x11, 0x11, 0x0A, 0x04, 0x0A, 0x11, 0x11},  // X
-    {0x11, 0x11, 0x11, 0x0A, 0x04, 0x04, 0x04},  // Y
-    {0x1F, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1F},  // Z
-    {0x0E, 0x08, 0x08, 0x08, 0x08, 0x08, 0x0E},  // [
-    {0x00, 0x10, 0x08, 0x04, 0x02, 0x01, 0x00},  // backslash
-    {0x0E, 0x02, 0x02, 0x02, 0x02, 0x02, 0x0E},  // ]
-    {0x04, 0x0A, 0x11, 0x00, 0x00, 0x00, 0x00},  // ^
-    {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x1F},  // _
-    {0x08, 0x04, 0x02, 0x00, 0x00, 0x00, 0x00},  // `
-    {0x00, 0x00, 0x0E, 0x01, 0x0F, 0x11, 0x0F},  // a
-    {0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x1E},  // b
-    {0x00, 0x00, 0x0E, 0x10, 0x10, 0x11, 0x0E},  // c
-    {0x01, 0x01, 0x0D, 0x13, 0x11, 0x11, 0x0F},  // d
-    {0x00, 0x00, 0x0E, 0x11, 0x1F, 0x10, 0x0E},  // e
-    {0x06, 0x09, 0x08, 0x1C, 0x08, 0x08, 0x08},  // f
-    {0x00, 0x0F, 0x11, 0x11, 0x0F, 0x01, 0x0E},  // g
-    {0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x11},  // h
-    {0x04, 0x00, 0x0C, 0x04, 0x04, 0x04, 0x0E},  // i
-    {0x02, 0x00, 0x06, 0x02, 0x02, 0x12, 0x0C},  // j
-    {0x10, 0x10, 0x12, 0x14, 0x18, 0x14, 0x12},  // k
-    {0x0C, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E},  // l
-    {0x00, 0x00, 0x1A, 0x15, 0x15, 0x11, 0x11},  // m
-    {0x00, 0x00, 0x16, 0x19, 0x11, 0x11, 0x11},  // n
-    {0x00, 0x00, 0x0E, 0x11, 0x11, 0x11, 0x0E},  // o
-    {0x00, 0x00, 0x1E, 0x11, 0x1E, 0x10, 0x10},  // p
-    {0x00, 0x00, 0x0D, 0x13, 0x0F, 0x01, 0x01},  // q
-    {0x00, 0x00, 0x16, 0x19, 0x10, 0x10, 0x10},  // r
-    {0x00, 0x00, 0x0E, 0x10, 0x0E, 0x01, 0x1E},  // s
-    {0x08, 0x08, 0x1C, 0x08, 0x08, 0x09, 0x06},  // t
-    {0x00, 0x00, 0x11, 0x11, 0x11, 0x13, 0x0D},  // u
-    {0x00, 0x00, 0x11, 0x11, 0x11, 0x0A, 0x04},  // v
-    {0x00, 0x00, 0x11, 0x11, 0x15, 0x15, 0x0A},  // w
-    {0x00, 0x00, 0x11, 0x0A, 0x04, 0x0A, 0x11},  // x
-    {0x00, 0x00, 0x11, 0x11, 0x0F, 0x01, 0x0E},  // y
-    {0x00, 0x00, 0x1F, 0x02, 0x04, 0x08, 0x1F},  // z
-    {0x02, 0x04, 0x04, 0x08, 0x04, 0x04, 0x02},  // {
-    {0x04, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04},  // |
-    {0x08, 0x04, 0x04, 0x02, 0x04, 0x04, 0x08},  // }
-    {0x00, 0x00, 0x08, 0x15, 0x02, 0x00, 0x00},  // ~
+// Colours as 8-bit sRGB, the values cairo draws with and the PNG shows.
+struct Srgb8 {
+  int r = 0, g = 0, b = 0;
 };
 
-const uint8_t* glyph(char c) {
-  unsigned char u = static_cast<unsigned char>(c);
-  if (u < 32 || u > 126) u = '?';
-  return kFont5x7[u - 32];
+constexpr Srgb8 kTableau10[10] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},  {148, 103, 189},
+                                  {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
+constexpr Srgb8 kBlack{0, 0, 0}, kWhite{255, 255, 255}, kGrid{225, 225, 225};
+
+Vec3f from_srgb8(Srgb8 c) {
+  return {srgb_to_linear(float(c.r) / 255.0f), srgb_to_linear(float(c.g) / 255.0f), srgb_to_linear(float(c.b) / 255.0f)};
 }
 
-Vec3f from_srgb8(int r, int g, int b) {
-  return {srgb_to_linear(float(r) / 255.0f), srgb_to_linear(float(g) / 255.0f), srgb_to_linear(float(b) / 255.0f)};
+// cairo's colour channels are doubles in [0, 1]; c / 255 comes back as the byte c on an 8-bit surface
+// (cairo scales by 65535 = 255 * 257 and keeps the high byte).
+void set_colour(cairo_t* cr, Srgb8 c) { cairo_set_source_rgb(cr, c.r / 255.0, c.g / 255.0, c.b / 255.0); }
+
+// Printable ASCII, other bytes as '?': cairo_show_text wants valid UTF-8 and puts the context into an
+// error state (drawing nothing more) on anything else.
+std::string printable(const std::string& s) {
+  std::string out = s;
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '?';
+  return out;
 }
 
-const Vec3f kBlack{0.0f};
-const Vec3f kWhite{1.0f};
-
-// Pixel rectangle [x0, x1) x [y0, y1).
+// Pixel rectangle [x0, x1) x [y0, y1); pixel (x, y) covers [x, x + 1] x [y, y + 1] in cairo's space.
 struct PixelRect {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-  bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
 };
 
-void fill_rect(Image& img, PixelRect r, Vec3f c) {
-  r.x0 = std::max(r.x0, 0);
-  r.y0 = std::max(r.y0, 0);
-  r.x1 = std::min(r.x1, img.width);
-  r.y1 = std::min(r.y1, img.height);
-  for (int y = r.y0; y < r.y1; ++y)
-    for (int x = r.x0; x < r.x1; ++x) img.at(x, y) = c;
+// A rectangle of whole pixels: with cairo's anti-aliasing its pixels are covered fully, so they get the
+// source colour exactly.
+void fill_rect(cairo_t* cr, const PixelRect& r, Srgb8 c) {
+  if (r.x1 <= r.x0 || r.y1 <= r.y0) return;
+  set_colour(cr, c);
+  cairo_rectangle(cr, r.x0, r.y0, r.width(), r.height());
+  cairo_fill(cr);
 }
 
-void outline_rect(Image& img, const PixelRect& r, Vec3f c) {
-  fill_rect(img, {r.x0, r.y0, r.x1, r.y0 + 1}, c);
-  fill_rect(img, {r.x0, r.y1 - 1, r.x1, r.y1}, c);
-  fill_rect(img, {r.x0, r.y0, r.x0 + 1, r.y1}, c);
-  fill_rect(img, {r.x1 - 1, r.y0, r.x1, r.y1}, c);
+// A one-pixel outline on the border pixels of r.
+void outline_rect(cairo_t* cr, const PixelRect& r, Srgb8 c) {
+  set_colour(cr, c);
+  cairo_set_line_width(cr, 1.0);
+  cairo_rectangle(cr, r.x0 + 0.5, r.y0 + 0.5, r.width() - 1, r.height() - 1);
+  cairo_stroke(cr);
 }
 
-// Text reading upwards (rotated 90 degrees counter-clockwise), its bounding box's top-left at (x, y):
-// the box is 7 * scale wide and text_width(text, scale) tall.
-void draw_text_up(Image& img, int x, int y, const std::string& text, Vec3f colour, int scale) {
-  const int tw = text_width(text, scale);
-  for (size_t i = 0; i < text.size(); ++i) {
-    const uint8_t* g = glyph(text[i]);
-    for (int row = 0; row < kGlyphH; ++row)
-      for (int col = 0; col < kGlyphW; ++col) {
-        if (!(g[row] & (0x10 >> col))) continue;
-        const int u0 = (int(i) * kAdvance + col) * scale, v0 = row * scale;  // in unrotated text space
-        fill_rect(img, {x + v0, y + tw - u0 - scale, x + v0 + scale, y + tw - u0}, colour);
-      }
+// Text in the current font of cr, positioned by its baseline.
+struct TextPen {
+  cairo_t* cr = nullptr;
+  double ascent = 0, descent = 0;  // of the font, in pixels
+  double digit_mid = 0;            // middle of the digits' ink, relative to the baseline (negative: above)
+
+  explicit TextPen(cairo_t* context) : cr(context) {
+    cairo_font_extents_t f;
+    cairo_font_extents(cr, &f);
+    ascent = f.ascent;
+    descent = f.descent;
+    cairo_text_extents_t d;
+    cairo_text_extents(cr, "0123456789", &d);
+    digit_mid = d.y_bearing + d.height / 2;
   }
-}
+  int height() const { return int(std::ceil(ascent + descent)); }
+  int width(const std::string& text) const {
+    if (text.empty()) return 0;
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, printable(text).c_str(), &e);
+    return int(std::ceil(e.x_advance));
+  }
+  // The left end of the baseline at (x, baseline), both rounded to whole pixels for crisp hinted glyphs.
+  void draw(double x, double baseline, const std::string& text, Srgb8 c) const {
+    if (text.empty()) return;
+    set_colour(cr, c);
+    cairo_move_to(cr, std::round(x), std::round(baseline));
+    cairo_show_text(cr, printable(text).c_str());
+  }
+  // Reading upwards (rotated 90 degrees counter-clockwise), the ink's box centred on y, its left edge at x.
+  void draw_up(double x, double y_centre, const std::string& text, Srgb8 c) const {
+    if (text.empty()) return;
+    cairo_save(cr);
+    cairo_translate(cr, std::round(x + ascent), std::round(y_centre + width(text) / 2.0));
+    cairo_rotate(cr, -std::numbers::pi / 2);
+    draw(0, 0, text, c);
+    cairo_restore(cr);
+  }
+};
 
-// Line from (ax, ay) to (bx, by) in pixel coordinates, `width` pixels wide, drawing only inside `clip`.
-// Liang-Barsky clipping first, so a segment from a point far outside the axes costs no more than one
-// inside.
-void draw_line(Image& img, double ax, double ay, double bx, double by, int width, Vec3f c, const PixelRect& clip) {
-  const double pad = width;
-  const double xmin = clip.x0 - pad, xmax = clip.x1 + pad, ymin = clip.y0 - pad, ymax = clip.y1 + pad;
+struct Point {
+  double x = 0, y = 0;
+  bool operator==(const Point&) const = default;
+};
+
+// Liang-Barsky: the part of segment a-b inside [xmin, xmax] x [ymin, ymax], if any. Clipping in double
+// precision before cairo sees the path keeps far-away points from overflowing cairo's 24.8 fixed point,
+// and a segment from a point far outside the axes costs no more than one inside.
+std::optional<std::pair<Point, Point>> clip_segment(Point a, Point b, double xmin, double xmax, double ymin, double ymax) {
   double t0 = 0, t1 = 1;
-  const double dx = bx - ax, dy = by - ay;
-  const double p[4] = {-dx, dx, -dy, dy}, q[4] = {ax - xmin, xmax - ax, ay - ymin, ymax - ay};
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  const double p[4] = {-dx, dx, -dy, dy}, q[4] = {a.x - xmin, xmax - a.x, a.y - ymin, ymax - a.y};
   for (int i = 0; i < 4; ++i) {
     if (p[i] == 0) {
-      if (q[i] < 0) return;
+      if (q[i] < 0) return std::nullopt;
       continue;
     }
     const double t = q[i] / p[i];
     if (p[i] < 0) t0 = std::max(t0, t);
     else t1 = std::min(t1, t);
   }
-  if (t0 > t1) return;
-  const double x0 = ax + t0 * dx, y0 = ay + t0 * dy, x1 = ax + t1 * dx, y1 = ay + t1 * dy;
-  const int steps = std::max(1, int(std::ceil(std::max(std::abs(x1 - x0), std::abs(y1 - y0)))));
-  const int lo = -(width - 1) / 2, hi = width / 2;
-  for (int s = 0; s <= steps; ++s) {
-    const double t = double(s) / double(steps);
-    const int px = int(std::lround(x0 + t * (x1 - x0))), py = int(std::lround(y0 + t * (y1 - y0)));
-    for (int oy = lo; oy <= hi; ++oy)
-      for (int ox = lo; ox <= hi; ++ox)
-        if (clip.contains(px + ox, py + oy)) img.at(px + ox, py + oy) = c;
-  }
+  if (t0 > t1) return std::nullopt;
+  const Point c = t0 > 0 ? Point{a.x + t0 * dx, a.y + t0 * dy} : a;
+  const Point d = t1 < 1 ? Point{a.x + t1 * dx, a.y + t1 * dy} : b;
+  return std::pair{c, d};
 }
 
 // One axis: data values to pixels through log10 or the identity.
@@ -332,47 +272,44 @@ struct LabelSpacer {
 
 }  // namespace
 
-Vec3f plot_series_colour(size_t i) {
-  static const int kTableau10[10][3] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},
-                                        {148, 103, 189}, {140, 86, 75}, {227, 119, 194}, {127, 127, 127},
-                                        {188, 189, 34}, {23, 190, 207}};
-  const int* c = kTableau10[i % 10];
-  return from_srgb8(c[0], c[1], c[2]);
-}
-
-int text_width(const std::string& text, int scale) {
-  if (text.empty()) return 0;
-  return (int(text.size()) * kAdvance - 1) * scale;
-}
-
-void draw_text(Image& img, int x, int y, const std::string& text, Vec3f colour, int scale) {
-  for (size_t i = 0; i < text.size(); ++i) {
-    const uint8_t* g = glyph(text[i]);
-    const int gx = x + int(i) * kAdvance * scale;
-    for (int row = 0; row < kGlyphH; ++row)
-      for (int col = 0; col < kGlyphW; ++col)
-        if (g[row] & (0x10 >> col))
-          fill_rect(img, {gx + col * scale, y + row * scale, gx + (col + 1) * scale, y + (row + 1) * scale}, colour);
-  }
-}
+Vec3f plot_series_colour(size_t i) { return from_srgb8(kTableau10[i % 10]); }
 
 Image plot_lines(const std::vector<PlotSeries>& series, const PlotOptions& o) {
   if (o.width < 64 || o.height < 48 || o.width > 16384 || o.height > 16384)
     throw_user_error("plot: {}x{} is not a valid plot size (64x48 to 16384x16384)", o.width, o.height);
+  if (!(o.font_size >= 0) || o.font_size > 1000) throw_user_error("plot: font size {} is not in [0, 1000]", o.font_size);
   for (const PlotSeries& s : series)
     if (s.x.size() != s.y.size())
       throw_user_error("plot series '{}': {} x values but {} y values", s.name, s.x.size(), s.y.size());
-
-  const int s = o.text_scale > 0 ? o.text_scale : std::max(1, std::min(o.width / 400, o.height / 300));
-  const int lw = std::max(1, o.line_width);
-  const int text_h = kGlyphH * s, gap = 3 * s, tick_major = 5 * s, tick_minor = 3 * s;
-  const Vec3f grid = from_srgb8(225, 225, 225);
 
   AxisMap xm, ym;
   xm.log = o.x.log;
   ym.log = o.y.log;
   fit_range(xm, o.x, series, true);
   fit_range(ym, o.y, series, false);
+
+  // An RGB24 surface: 32 bits a pixel, 0x00RRGGBB in native byte order.
+  std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> surface(
+      cairo_image_surface_create(CAIRO_FORMAT_RGB24, o.width, o.height), &cairo_surface_destroy);
+  std::unique_ptr<cairo_t, decltype(&cairo_destroy)> context(cairo_create(surface.get()), &cairo_destroy);
+  cairo_t* cr = context.get();
+
+  // Font: grey-scale anti-aliasing (sub-pixel rendering would put coloured fringes on black text)
+  const double font_size = o.font_size > 0 ? o.font_size : std::max(9.0, 14.0 * std::min(o.width / 800.0, o.height / 600.0));
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, font_size);
+  {
+    std::unique_ptr<cairo_font_options_t, decltype(&cairo_font_options_destroy)> fo(cairo_font_options_create(),
+                                                                                     &cairo_font_options_destroy);
+    cairo_font_options_set_antialias(fo.get(), CAIRO_ANTIALIAS_GRAY);
+    cairo_font_options_set_hint_metrics(fo.get(), CAIRO_HINT_METRICS_ON);
+    cairo_set_font_options(cr, fo.get());
+  }
+  const TextPen text(cr);
+  const int text_h = text.height();
+  const int gap = std::max(2, int(std::lround(0.35 * font_size)));
+  const int tick_major = std::max(3, int(std::lround(0.4 * font_size))), tick_minor = std::max(2, tick_major * 3 / 5);
+  const int lw = std::max(1, o.line_width);
 
   // Layout: the y tick labels decide the left margin, so make the y ticks from a first guess of the
   // plot height, then the x ticks from the width that is left.
@@ -381,98 +318,139 @@ Image plot_lines(const std::vector<PlotSeries>& series, const PlotOptions& o) {
   const int plot_h = std::max(1, o.height - top - bottom);
   std::vector<Tick> yticks = make_ticks(ym, plot_h, 3 * text_h);
   int ylabel_w = 0;
-  for (const Tick& t : yticks) ylabel_w = std::max(ylabel_w, text_width(t.label, s));
+  for (const Tick& t : yticks) ylabel_w = std::max(ylabel_w, text.width(t.label));
   const int left = gap + (o.y.title.empty() ? 0 : text_h + gap) + ylabel_w + gap + tick_major;
-  const int right = std::max(2 * gap, text_width("0.0001", s) / 2 + gap);
+  const int right = std::max(2 * gap, text.width("0.0001") / 2 + gap);
   const PixelRect area{left, top, std::max(left + 1, o.width - right), top + plot_h};
+  // Pixel indices: the range runs from the centre of the first pixel inside the frame to the last's.
   xm.p0 = area.x0;
   xm.p1 = area.x1 - 1;
   ym.p0 = area.y1 - 1;  // y grows upwards
   ym.p1 = area.y0;
-  std::vector<Tick> xticks = make_ticks(xm, area.x1 - area.x0, text_width("0.0001", s) + 4 * gap);
+  std::vector<Tick> xticks = make_ticks(xm, area.width(), text.width("0.0001") + 4 * gap);
+  auto column = [&](double t) { return int(std::lround(xm.to_pixel(t))); };
+  auto row = [&](double t) { return int(std::lround(ym.to_pixel(t))); };
 
-  Image img(o.width, o.height, kWhite);
+  fill_rect(cr, {0, 0, o.width, o.height}, kWhite);
 
   // Grid lines at the major ticks
   for (const Tick& t : xticks)
-    if (t.major) fill_rect(img, {int(std::lround(xm.to_pixel(t.t))), area.y0, int(std::lround(xm.to_pixel(t.t))) + 1, area.y1}, grid);
+    if (t.major) fill_rect(cr, {std::max(column(t.t), area.x0), area.y0, std::min(column(t.t) + 1, area.x1), area.y1}, kGrid);
   for (const Tick& t : yticks)
-    if (t.major) fill_rect(img, {area.x0, int(std::lround(ym.to_pixel(t.t))), area.x1, int(std::lround(ym.to_pixel(t.t))) + 1}, grid);
+    if (t.major) fill_rect(cr, {area.x0, std::max(row(t.t), area.y0), area.x1, std::min(row(t.t) + 1, area.y1)}, kGrid);
 
-  // Series: lines between consecutive drawable points, then markers
+  // Series, clipped to the inside of the frame: lines between consecutive drawable points, then markers
+  cairo_save(cr);
+  cairo_rectangle(cr, area.x0, area.y0, area.width(), area.height());
+  cairo_clip(cr);
+  cairo_set_line_width(cr, lw);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  const double pad = lw + 2;  // segments are cut a little outside the frame, so their ends stay hidden
   for (size_t i = 0; i < series.size(); ++i) {
-    const Vec3f c = plot_series_colour(i);
     const PlotSeries& ser = series[i];
-    bool have_prev = false;
-    double prev_x = 0, prev_y = 0;
-    for (size_t j = 0; j < ser.x.size(); ++j) {
+    // The pixel position of point j, when it can be drawn.
+    auto position = [&](size_t j) -> std::optional<Point> {
       auto tx = xm.transform(ser.x[j]), ty = ym.transform(ser.y[j]);
-      if (!tx || !ty) {
-        have_prev = false;  // the line breaks at a point that cannot be shown
+      if (!tx || !ty) return std::nullopt;
+      const Point p{xm.to_pixel(*tx), ym.to_pixel(*ty)};
+      if (!std::isfinite(p.x) || !std::isfinite(p.y)) return std::nullopt;
+      return p;
+    };
+    std::optional<Point> prev;  // the last drawable point, while the line is unbroken
+    bool continues = false;     // whether the path's current point is `pen`, so the next segment joins it
+    Point pen;
+    for (size_t j = 0; j < ser.x.size(); ++j) {
+      const std::optional<Point> p = position(j);
+      if (!p) {
+        prev.reset();  // the line breaks at a point that cannot be shown
+        continues = false;
         continue;
       }
-      const double px = xm.to_pixel(*tx), py = ym.to_pixel(*ty);
-      // From the previous point; a lone point is a segment of length 0, so it still shows.
-      draw_line(img, have_prev ? prev_x : px, have_prev ? prev_y : py, px, py, lw, c, area);
-      have_prev = true;
-      prev_x = px;
-      prev_y = py;
+      // From the previous point; a lone point is a segment of length 0, drawn as a dot by the round cap.
+      const Point a{(prev ? *prev : *p).x + 0.5, (prev ? *prev : *p).y + 0.5}, b{p->x + 0.5, p->y + 0.5};
+      prev = p;
+      auto seg = clip_segment(a, b, area.x0 - pad, area.x1 + pad, area.y0 - pad, area.y1 + pad);
+      if (!seg) {
+        continues = false;
+        continue;
+      }
+      if (!continues || !(seg->first == pen)) cairo_move_to(cr, seg->first.x, seg->first.y);
+      cairo_line_to(cr, seg->second.x, seg->second.y);
+      continues = true;
+      pen = seg->second;
     }
+    set_colour(cr, kTableau10[i % 10]);
+    cairo_stroke(cr);
     if (!o.markers) continue;
-    const int r = lw;
     for (size_t j = 0; j < ser.x.size(); ++j) {
-      auto tx = xm.transform(ser.x[j]), ty = ym.transform(ser.y[j]);
-      if (!tx || !ty) continue;
-      const double px = xm.to_pixel(*tx), py = ym.to_pixel(*ty);
-      if (std::abs(px) > 1e6 || std::abs(py) > 1e6) continue;
-      const int cx = int(std::lround(px)), cy = int(std::lround(py));
-      for (int y = cy - r; y <= cy + r; ++y)
-        for (int x = cx - r; x <= cx + r; ++x)
-          if (area.contains(x, y)) img.at(x, y) = c;
+      const std::optional<Point> p = position(j);
+      if (!p || std::abs(p->x) > 1e6 || std::abs(p->y) > 1e6) continue;
+      const double cx = std::round(p->x), cy = std::round(p->y);  // whole pixels: an exact-colour square
+      cairo_rectangle(cr, cx - lw, cy - lw, 2 * lw + 1, 2 * lw + 1);
     }
+    cairo_fill(cr);
   }
+  cairo_restore(cr);
 
   // Frame, ticks and tick labels (ticks point outwards, so they never hide data)
-  outline_rect(img, {area.x0 - 1, area.y0 - 1, area.x1 + 1, area.y1 + 1}, kBlack);
-  LabelSpacer xspace{2 * gap, {}}, yspace{s, {}};
+  outline_rect(cr, {area.x0 - 1, area.y0 - 1, area.x1 + 1, area.y1 + 1}, kBlack);
+  LabelSpacer xspace{2 * gap, {}}, yspace{std::max(1, gap / 2), {}};
   for (const Tick& t : xticks) {
-    const int px = int(std::lround(xm.to_pixel(t.t)));
-    fill_rect(img, {px, area.y1, px + 1, area.y1 + (t.major ? tick_major : tick_minor)}, kBlack);
-    const int x0 = px - text_width(t.label, s) / 2;
-    if (!t.label.empty() && xspace.admit(x0, x0 + text_width(t.label, s)))
-      draw_text(img, x0, area.y1 + tick_major + gap, t.label, kBlack, s);
+    const int px = column(t.t);
+    fill_rect(cr, {px, area.y1, px + 1, area.y1 + (t.major ? tick_major : tick_minor)}, kBlack);
+    const int w = text.width(t.label), x0 = int(std::lround(px + 0.5 - w / 2.0));
+    if (!t.label.empty() && xspace.admit(x0, x0 + w))
+      text.draw(x0, area.y1 + tick_major + gap + text.ascent, t.label, kBlack);
   }
   for (const Tick& t : yticks) {  // upwards: from the bottom of the axis
-    const int py = int(std::lround(ym.to_pixel(t.t)));
-    fill_rect(img, {area.x0 - (t.major ? tick_major : tick_minor), py, area.x0, py + 1}, kBlack);
+    const int py = row(t.t);
+    fill_rect(cr, {area.x0 - (t.major ? tick_major : tick_minor), py, area.x0, py + 1}, kBlack);
     const int y0 = py - text_h / 2;
     if (!t.label.empty() && yspace.admit(-(y0 + text_h), -y0))
-      draw_text(img, area.x0 - tick_major - gap - text_width(t.label, s), y0, t.label, kBlack, s);
+      text.draw(area.x0 - tick_major - gap - text.width(t.label), py + 0.5 - text.digit_mid, t.label, kBlack);
   }
 
   // Titles
-  if (!o.title.empty()) draw_text(img, (o.width - text_width(o.title, s)) / 2, gap, o.title, kBlack, s);
+  if (!o.title.empty()) text.draw((o.width - text.width(o.title)) / 2.0, gap + text.ascent, o.title, kBlack);
   if (!o.x.title.empty())
-    draw_text(img, (area.x0 + area.x1 - text_width(o.x.title, s)) / 2, o.height - gap - text_h, o.x.title, kBlack, s);
-  if (!o.y.title.empty())
-    draw_text_up(img, gap, (area.y0 + area.y1 - text_width(o.y.title, s)) / 2, o.y.title, kBlack, s);
+    text.draw((area.x0 + area.x1 - text.width(o.x.title)) / 2.0, o.height - gap - text.descent, o.x.title, kBlack);
+  if (!o.y.title.empty()) text.draw_up(gap, (area.y0 + area.y1) / 2.0, o.y.title, kBlack);
 
   // Legend: top right inside the axes, a swatch and the name per series
   if (o.legend && !series.empty()) {
-    const int swatch = 8 * s * std::max(1, lw / 2), row_h = text_h + 2 * s;
+    const int swatch = int(std::lround(2 * font_size)) * std::max(1, lw / 2), row_h = text_h + gap / 2;
     int name_w = 0;
-    for (const PlotSeries& ser : series) name_w = std::max(name_w, text_width(ser.name, s));
-    const int box_w = gap + swatch + gap + name_w + gap, box_h = gap + int(series.size()) * row_h - 2 * s + gap;
+    for (const PlotSeries& ser : series) name_w = std::max(name_w, text.width(ser.name));
+    const int box_w = gap + swatch + gap + name_w + gap, box_h = gap + int(series.size()) * row_h - (row_h - text_h) + gap;
     const PixelRect box{area.x1 - gap - box_w, area.y0 + gap, area.x1 - gap, area.y0 + gap + box_h};
-    fill_rect(img, box, kWhite);
-    outline_rect(img, box, kBlack);
+    fill_rect(cr, box, kWhite);
+    outline_rect(cr, box, kBlack);
     for (size_t i = 0; i < series.size(); ++i) {
       const int y = box.y0 + gap + int(i) * row_h;
-      const int ly = y + text_h / 2 - (lw - 1) / 2;
-      fill_rect(img, {box.x0 + gap, ly, box.x0 + gap + swatch, ly + lw}, plot_series_colour(i));
-      draw_text(img, box.x0 + gap + swatch + gap, y, series[i].name, kBlack, s);
+      const double baseline = std::round(y + text.ascent);
+      const int ly = int(std::lround(baseline + text.digit_mid)) - (lw - 1) / 2;  // level with the digits' middle
+      fill_rect(cr, {box.x0 + gap, ly, box.x0 + gap + swatch, ly + lw}, kTableau10[i % 10]);
+      text.draw(box.x0 + gap + swatch + gap, baseline, series[i].name, kBlack);
     }
   }
+
+  // To the Image: 8-bit sRGB to linear, through the same conversion as plot_series_colour, so a pixel
+  // drawn fully in a palette colour equals that colour exactly.
+  if (cairo_status(cr) != CAIRO_STATUS_SUCCESS)
+    throw std::runtime_error(fmt::format("plot: cairo: {}", cairo_status_to_string(cairo_status(cr))));
+  cairo_surface_flush(surface.get());
+  float to_linear[256];
+  for (int v = 0; v < 256; ++v) to_linear[v] = srgb_to_linear(float(v) / 255.0f);
+  const unsigned char* data = cairo_image_surface_get_data(surface.get());
+  const int stride = cairo_image_surface_get_stride(surface.get());
+  Image img(o.width, o.height);
+  for (int y = 0; y < o.height; ++y)
+    for (int x = 0; x < o.width; ++x) {
+      uint32_t v;
+      std::memcpy(&v, data + std::size_t(y) * std::size_t(stride) + 4 * std::size_t(x), 4);
+      img.at(x, y) = {to_linear[(v >> 16) & 0xFF], to_linear[(v >> 8) & 0xFF], to_linear[v & 0xFF]};
+    }
   return img;
 }
 

@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
+#include <tuple>
 
 #include "apps/candela/converge.h"
 #include "core/error.h"
@@ -216,19 +219,79 @@ size_t count_colour(const Image& img, Vec3f c, float tolerance = 0.0f) {
   return n;
 }
 
-// Columns in which colour c appears.
-std::pair<int, int> column_span(const Image& img, Vec3f c) {
-  int lo = img.width, hi = -1;
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x)
-      if (img.at(x, y) == c) {
-        lo = std::min(lo, x);
-        hi = std::max(hi, x);
+bool near_colour(Vec3f p, Vec3f c, float tolerance) {
+  return std::abs(p.x - c.x) <= tolerance && std::abs(p.y - c.y) <= tolerance && std::abs(p.z - c.z) <= tolerance;
+}
+
+// Text and the frame are black with anti-aliased edges: ink is anything darker than a mid grey (the grid
+// is sRGB 225, linear 0.75).
+bool ink(Vec3f p) { return std::max({p.x, p.y, p.z}) < 0.3f; }
+
+// Pixels [x0, x1) x [y0, y1).
+struct Box {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
+};
+
+// The inside of the axes: the frame is a one-pixel black rectangle, the only black line longer than half
+// the image in either direction.
+std::optional<Box> find_frame(const Image& img) {
+  const Vec3f black(0.0f);
+  int top = -1, bottom = -1, left = -1, right = -1;
+  for (int y = 0; y < img.height; ++y) {
+    int n = 0;
+    for (int x = 0; x < img.width; ++x) n += img.at(x, y) == black;
+    if (n > img.width / 2) {
+      if (top < 0) top = y;
+      bottom = y;
+    }
+  }
+  for (int x = 0; x < img.width; ++x) {
+    int n = 0;
+    for (int y = 0; y < img.height; ++y) n += img.at(x, y) == black;
+    if (n > img.height / 2) {
+      if (left < 0) left = x;
+      right = x;
+    }
+  }
+  if (top < 0 || left < 0 || bottom - top < 2 || right - left < 2) return std::nullopt;
+  return Box{left + 1, top + 1, right, bottom};
+}
+
+// The bounding box of the pixels in `region` that satisfy `pred`; empty (x1 <= x0) when there are none.
+template <typename Pred>
+Box bounding_box(const Image& img, const Box& region, Pred pred) {
+  Box b{region.x1, region.y1, region.x0, region.y0};
+  for (int y = std::max(region.y0, 0); y < std::min(region.y1, img.height); ++y)
+    for (int x = std::max(region.x0, 0); x < std::min(region.x1, img.width); ++x)
+      if (pred(img.at(x, y))) {
+        b.x0 = std::min(b.x0, x);
+        b.y0 = std::min(b.y0, y);
+        b.x1 = std::max(b.x1, x + 1);
+        b.y1 = std::max(b.y1, y + 1);
       }
-  return {lo, hi};
+  return b;
+}
+
+// Runs of consecutive rows (or columns) of `region` holding ink, as [begin, end) pairs, top to bottom
+// (left to right).
+std::vector<std::pair<int, int>> ink_bands(const Image& img, const Box& region, bool rows) {
+  std::vector<std::pair<int, int>> bands;
+  const int n0 = rows ? region.y0 : region.x0, n1 = rows ? region.y1 : region.x1;
+  for (int i = n0; i < n1; ++i) {
+    bool any = false;
+    for (int j = rows ? region.x0 : region.y0; j < (rows ? region.x1 : region.y1) && !any; ++j)
+      any = ink(rows ? img.at(j, i) : img.at(i, j));
+    if (!any) continue;
+    if (!bands.empty() && bands.back().second == i) bands.back().second = i + 1;
+    else bands.push_back({i, i + 1});
+  }
+  return bands;
 }
 
 TEST(Plot, DrawsSeriesInTheirColours) {
+  // Two power laws y = c / sqrt(x), straight lines of slope -1/2 on log-log axes.
+  const double c[2] = {0.5, 0.1 * std::sqrt(1.1)};
   std::vector<PlotSeries> series(2);
   series[0].name = "uniform";
   series[1].name = "power";
@@ -242,91 +305,310 @@ TEST(Plot, DrawsSeriesInTheirColours) {
   o.width = 480;
   o.height = 320;
   o.title = "RMSE over time";
+  o.x.min = 0.02;  // the first two points of each series lie left of the axes: their lines are clipped
+  o.x.max = 200;
+  o.y.min = 0.005;
+  o.y.max = 10;
   Image img = plot_lines(series, o);
   ASSERT_EQ(img.width, 480);
   ASSERT_EQ(img.height, 320);
-  const size_t white = count_colour(img, Vec3f(1.0f)), black = count_colour(img, Vec3f(0.0f));
-  EXPECT_LT(white, img.pixels.size() * 99 / 100) << "blank plot";
-  EXPECT_GT(black, 500u) << "axes, ticks and text are black";
+  const std::optional<Box> frame = find_frame(img);
+  ASSERT_TRUE(frame);
+  const Box a = *frame;
+  EXPECT_GT(a.x1 - a.x0, img.width * 3 / 4);
+  EXPECT_GT(a.y1 - a.y0, img.height * 2 / 3);
+  // Pixel centres of data (plot.h): the ranges span from the first pixel inside the frame to the last.
+  const double xdec = std::log10(200 / 0.02), ydec = std::log10(10 / 0.005);
+  auto col = [&](double x) { return a.x0 + std::log10(x / 0.02) / xdec * (a.x1 - 1 - a.x0); };
+  auto x_at = [&](int px) { return 0.02 * std::pow(10.0, (px - a.x0) / double(a.x1 - 1 - a.x0) * xdec); };
+  auto row = [&](double y) { return a.y1 - 1 - std::log10(y / 0.005) / ydec * (a.y1 - 1 - a.y0); };
+  // The legend sits in the top right corner of the axes, where neither curve goes.
+  const Box legend{a.x1 - 160, a.y0, a.x1, a.y0 + 60};
+  EXPECT_GT(row(c[0] / std::sqrt(x_at(legend.x0))), legend.y1 + 10);
+
   for (size_t i = 0; i < 2; ++i) {
     SCOPED_TRACE(i);
-    const Vec3f c = plot_series_colour(i);
-    EXPECT_GT(count_colour(img, c), 400u);
-    // The curve crosses most of the width (four decades of data over the whole x range).
-    auto [lo, hi] = column_span(img, c);
-    EXPECT_LT(lo, img.width / 4);
-    EXPECT_GT(hi, img.width * 3 / 4);
+    const Vec3f colour = plot_series_colour(i);
+    size_t on_curve = 0, in_legend = 0, off_curve = 0, outside = 0;
+    int lo = img.width, hi = -1;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) {
+        if (!near_colour(img.at(x, y), colour, 0.01f)) continue;
+        if (!a.contains(x, y)) ++outside;
+        else if (legend.contains(x, y)) ++in_legend;
+        else if (std::abs(y - row(c[i] / std::sqrt(x_at(x)))) <= 4.0) {
+          ++on_curve;
+          lo = std::min(lo, x);
+          hi = std::max(hi, x);
+        } else {
+          ++off_curve;
+        }
+      }
+    EXPECT_EQ(outside, 0u) << "clipped to the axes";
+    EXPECT_EQ(off_curve, 0u) << "only where the data lie";
+    EXPECT_GT(on_curve, 400u);
+    EXPECT_GT(in_legend, 20u) << "the legend's swatch";
+    // From the left edge of the axes (the clipped segment) to the last point and its marker.
+    EXPECT_LE(lo, a.x0 + 1);
+    EXPECT_NEAR(hi, col(series[i].x.back()), 3.5);
   }
   EXPECT_NE(plot_series_colour(0), plot_series_colour(1));
-  // The second curve is below the first (less error): compare the rows where each crosses the middle.
-  const int mid = img.width / 2;
-  int row0 = -1, row1 = -1;
-  for (int y = 0; y < img.height; ++y) {
-    if (row0 < 0 && img.at(mid, y) == plot_series_colour(0)) row0 = y;
-    if (row1 < 0 && img.at(mid, y) == plot_series_colour(1)) row1 = y;
-  }
-  ASSERT_GE(row0, 0);
-  ASSERT_GE(row1, 0);
-  EXPECT_LT(row0, row1);  // rows grow downwards
 
   // Through a PNG file the 8-bit sRGB palette colours survive.
   fs::path dir = test::temp_dir("plot");
   write_image(dir / "plot.png", img);
   Image back = read_image(dir / "plot.png");
   EXPECT_EQ(back.width, 480);
-  EXPECT_GT(count_colour(back, plot_series_colour(1), 1e-3f), 400u);
+  EXPECT_GT(count_colour(back, plot_series_colour(1), 1e-3f), 200u);
+}
+
+TEST(Plot, LogAxisPutsDecadesWhereExpected) {
+  // One point per series at 1, 10, 100 and 1000 on an x axis from 0.1 to 10^4: the markers fall at 1/5,
+  // 2/5, 3/5 and 4/5 of the axes' width; grid lines and labels are at the six decades and nowhere else.
+  std::vector<PlotSeries> series;
+  for (int k = 0; k < 4; ++k) series.push_back({fmt::format("1e{}", k), {std::pow(10.0, k)}, {0.5}});
+  PlotOptions o;
+  o.width = 600;
+  o.height = 300;
+  o.font_size = 12;
+  o.x = {"", true, 0.1, 1e4};  // no axis title: nothing but the tick labels below the axes
+  o.y = {"y", false, 0.25, 1.25};  // no y tick label near the bottom, where it could reach below the axes
+  o.legend = false;
+  Image img = plot_lines(series, o);
+  const std::optional<Box> frame = find_frame(img);
+  ASSERT_TRUE(frame);
+  const Box a = *frame;
+  auto col = [&](double e) { return a.x0 + (e + 1) / 5 * (a.x1 - 1 - a.x0); };  // e = log10 x
+
+  for (int k = 0; k < 4; ++k) {
+    SCOPED_TRACE(k);
+    const Box marker = bounding_box(img, a, [&](Vec3f p) { return p == plot_series_colour(size_t(k)); });
+    EXPECT_EQ(marker.x1 - marker.x0, 5) << "a 5 x 5 square for line width 2";
+    EXPECT_EQ(marker.y1 - marker.y0, 5);
+    EXPECT_NEAR((marker.x0 + marker.x1 - 1) / 2.0, col(k), 0.51);
+    EXPECT_NEAR((marker.y0 + marker.y1 - 1) / 2.0, a.y1 - 1 - 0.25 * (a.y1 - 1 - a.y0), 0.51);  // y = 0.5
+  }
+
+  // Grid: in a row near the top of the axes (above the y grid line at 1.2), the grid grey is in the six
+  // decade columns only; the minor ticks (2 to 9 x 10^k) have no grid line.
+  const Vec3f grid(srgb_to_linear(225.0f / 255.0f));
+  std::vector<int> grid_cols;
+  for (int x = a.x0; x < a.x1; ++x)
+    if (img.at(x, a.y0 + 3) == grid) grid_cols.push_back(x);
+  ASSERT_EQ(grid_cols.size(), 6u);
+  for (int e = -1; e <= 4; ++e) EXPECT_NEAR(grid_cols[size_t(e + 1)], col(e), 0.51) << e;
+
+  // Labels: below the ticks, one centred under every decade and none half-way between decades. The
+  // tick marks (black columns from the frame down) are skipped.
+  auto label_box = [&](double from, double to) {
+    Box b{img.width, img.height, 0, 0};
+    for (int y = a.y1 + 1; y < img.height; ++y)
+      for (int x = std::max(0, int(std::ceil(from))); x <= std::min(img.width - 1, int(std::floor(to))); ++x)
+        if (img.at(x, a.y1 + 1) != Vec3f(0.0f) && ink(img.at(x, y))) b = {std::min(b.x0, x), 0, std::max(b.x1, x + 1), 0};
+    return b;
+  };
+  for (int e = -1; e <= 4; ++e) {
+    const Box b = label_box(col(e - 0.5), col(e + 0.5));
+    ASSERT_GT(b.x1, b.x0) << "no label at 1e" << e;
+    EXPECT_NEAR((b.x0 + b.x1) / 2.0, col(e) + 0.5, 2.0) << "label of 1e" << e;
+  }
+  for (int e = -1; e < 4; ++e) {
+    const Box b = label_box(col(e + 0.5) - 8, col(e + 0.5) + 8);
+    EXPECT_LE(b.x1, b.x0) << "ink between 1e" << e << " and 1e" << e + 1;
+  }
 }
 
 TEST(Plot, LinearAxesAndDegenerateData) {
   std::vector<PlotSeries> series(3);
-  series[0] = {"line", {-1, 0, 1, 2}, {-5, 0, 5, 10}};
-  series[1] = {"one point", {0.5}, {2.5}};
-  series[2] = {"gaps", {0, 1, NAN, 2}, {1, INFINITY, 2, 3}};
+  series[0] = {"line", {-1, 0, 1, 2}, {-5, 0, 5, 10}};  // y = 5x
+  series[1] = {"one point", {0.5}, {2.5}};                // on that line
+  // y = x + 1, broken by the non-finite points between x = 0.5 and x = 1.5
+  series[2] = {"gaps", {0, 0.5, NAN, 1, 1.5, 2}, {1, 1.5, 9, INFINITY, 2.5, 3}};
   PlotOptions o;
-  o.width = 200;
-  o.height = 150;
-  o.x = {"x", false};
-  o.y = {"y", false};
+  o.width = 300;
+  o.height = 200;
+  o.x = {"x", false, -1.5, 2.5};
+  o.y = {"y", false, -6, 11};
+  o.legend = false;
   Image img = plot_lines(series, o);
-  EXPECT_EQ(img.width, 200);
-  for (size_t i = 0; i < 3; ++i) EXPECT_GT(count_colour(img, plot_series_colour(i)), 4u) << i;
+  EXPECT_EQ(img.width, 300);
+  const std::optional<Box> frame = find_frame(img);
+  ASSERT_TRUE(frame);
+  const Box a = *frame;
+  auto col = [&](double x) { return a.x0 + (x + 1.5) / 4 * (a.x1 - 1 - a.x0); };
+  auto row = [&](double y) { return a.y1 - 1 - (y + 6) / 17 * (a.y1 - 1 - a.y0); };
 
-  // Log axes drop what they cannot show; an empty plot still draws its frame.
+  // The line: its colour only within 3 pixels of y = 5x, from x = -1 to x = 2.
+  {
+    const double ax = col(-1), ay = row(-5), bx = col(2), by = row(10);
+    const double len = std::hypot(bx - ax, by - ay);
+    size_t on = 0, off = 0;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) {
+        if (!near_colour(img.at(x, y), plot_series_colour(0), 0.01f)) continue;
+        const double dist = std::abs((bx - ax) * (ay - y) - (ax - x) * (by - ay)) / len;
+        const bool within = dist <= 3.0 && x >= ax - 3 && x <= bx + 3;
+        ++(within ? on : off);
+      }
+    EXPECT_GT(on, 100u);
+    EXPECT_EQ(off, 0u);
+  }
+  // The lone point: a 5 x 5 marker centred on the line at x = 0.5.
+  {
+    const Box marker = bounding_box(img, a, [&](Vec3f p) { return p == plot_series_colour(1); });
+    EXPECT_EQ(marker.x1 - marker.x0, 5);
+    EXPECT_EQ(marker.y1 - marker.y0, 5);
+    EXPECT_NEAR((marker.x0 + marker.x1 - 1) / 2.0, col(0.5), 0.51);
+    EXPECT_NEAR((marker.y0 + marker.y1 - 1) / 2.0, row(2.5), 0.51);
+  }
+  // The broken series: green along the segments 0 - 0.5 and 1.5 - 2, and nothing greenish (not even an
+  // anti-aliased edge) in the columns between them.
+  {
+    auto greenish = [](Vec3f p) {
+      return linear_to_srgb(p.y) - std::max(linear_to_srgb(p.x), linear_to_srgb(p.z)) > 0.08f;
+    };
+    auto count = [&](double from, double to) {
+      const Box cols{int(std::ceil(from)), a.y0, int(std::floor(to)) + 1, a.y1};
+      size_t n = 0;
+      for (int y = cols.y0; y < cols.y1; ++y)
+        for (int x = cols.x0; x < cols.x1; ++x) n += greenish(img.at(x, y));
+      return n;
+    };
+    EXPECT_GT(count(col(0) + 4, col(0.5) - 4), 10u);
+    EXPECT_EQ(count(col(0.5) + 4, col(1.5) - 4), 0u) << "the line breaks at the non-finite points";
+    EXPECT_GT(count(col(1.5) + 4, col(2) - 4), 10u);
+  }
+
+  // Log axes drop what they cannot show; an empty plot still draws its frame and lists the series in
+  // the legend (its top right corner), with no other pixel in their colours.
   PlotOptions l;
   Image empty = plot_lines({{"none", {}, {}}, {"negative", {-1, 0}, {1, 2}}}, l);
   EXPECT_EQ(empty.width, 800);
-  EXPECT_GT(count_colour(empty, Vec3f(0.0f)), 100u);
-  // A flat series over less than a decade still gets a range and labels.
+  const std::optional<Box> empty_frame = find_frame(empty);
+  ASSERT_TRUE(empty_frame);
+  for (size_t i = 0; i < 2; ++i) {
+    const Box swatch = bounding_box(empty, {0, 0, empty.width, empty.height},
+                                    [&](Vec3f p) { return near_colour(p, plot_series_colour(i), 0.01f); });
+    ASSERT_GT(swatch.x1, swatch.x0) << i;
+    EXPECT_GT(swatch.x0, empty_frame->x1 - 200) << i;
+    EXPECT_LT(swatch.y1, empty_frame->y0 + 60) << i;
+  }
+  // A flat series over less than a decade gets a range around it: a horizontal line across the middle.
+  l.legend = false;
   Image flat = plot_lines({{"flat", {1, 2, 3}, {0.5, 0.5, 0.5}}}, l);
-  EXPECT_GT(count_colour(flat, plot_series_colour(0)), 100u);
+  const std::optional<Box> flat_frame = find_frame(flat);
+  ASSERT_TRUE(flat_frame);
+  const Box line = bounding_box(flat, {0, 0, flat.width, flat.height},
+                                [&](Vec3f p) { return near_colour(p, plot_series_colour(0), 0.01f); });
+  EXPECT_GT(line.x1 - line.x0, (flat_frame->x1 - flat_frame->x0) * 4 / 5);
+  EXPECT_LE(line.y1 - line.y0, 5);
+  EXPECT_NEAR((line.y0 + line.y1) / 2.0, (flat_frame->y0 + flat_frame->y1) / 2.0, 2.0);
 
+  // The UserErrors of plot.h
   PlotOptions tiny;
   tiny.width = tiny.height = 32;
   EXPECT_THROW(plot_lines(series, tiny), UserError);
+  PlotOptions huge;
+  huge.width = 20000;
+  EXPECT_THROW(plot_lines(series, huge), UserError);
   EXPECT_THROW(plot_lines({{"bad", {1, 2}, {1}}}, l), UserError);
-  PlotOptions bad_range;
-  bad_range.y.min = -1;
-  bad_range.y.max = 1;
-  EXPECT_THROW(plot_lines(series, bad_range), UserError);
+  const std::tuple<double, double, bool> bad_ranges[] = {{-1.0, 1.0, true},  {0.0, 1.0, true},      {2.0, 2.0, false},
+                                                         {3.0, 1.0, false}, {0.0, INFINITY, false}, {NAN, 1.0, false}};
+  for (const auto& [lo, hi, is_log] : bad_ranges) {
+    PlotOptions bad_range;
+    bad_range.y = {"y", is_log, lo, hi};
+    EXPECT_THROW(plot_lines(series, bad_range), UserError) << lo << " " << hi << " " << is_log;
+  }
+  PlotOptions bad_font;
+  bad_font.font_size = -1;
+  EXPECT_THROW(plot_lines(series, bad_font), UserError);
 }
 
 TEST(Plot, Text) {
-  EXPECT_EQ(text_width("", 1), 0);
-  EXPECT_EQ(text_width("ab", 1), 11);
-  EXPECT_EQ(text_width("ab", 2), 22);
-  Image img(40, 20, Vec3f(1.0f));
-  draw_text(img, 2, 3, "E1", Vec3f(0.0f), 2);
-  size_t inside = 0, outside = 0;
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) {
-      if (img.at(x, y) != Vec3f(0.0f)) continue;
-      const bool in_box = x >= 2 && x < 2 + text_width("E1", 2) && y >= 3 && y < 3 + 14;
-      ++(in_box ? inside : outside);
-    }
-  EXPECT_GT(inside, 40u);
-  EXPECT_EQ(outside, 0u);
-  EXPECT_EQ(img.at(2, 3), Vec3f(0.0f));  // 'E' has its top-left pixel set
-  draw_text(img, -100, -100, "clipped \x01", Vec3f(0.0f), 3);  // off the image, unprintable: no crash
+  const std::vector<PlotSeries> series{{"uniform", {1, 10}, {1, 0.1}}};  // top left to bottom right
+  PlotOptions o;
+  o.width = 400;
+  o.height = 300;
+  o.font_size = 14;
+  o.x = {"", true};
+  o.y = {"", true};
+  o.legend = false;
+  struct Drawn {
+    Image img;
+    Box frame;
+  };
+  auto draw = [&](const PlotOptions& options) {
+    Image img = plot_lines(series, options);
+    const std::optional<Box> frame = find_frame(img);
+    EXPECT_TRUE(frame);
+    return Drawn{img, frame.value_or(Box{})};
+  };
+  const Drawn bare = draw(o);
+
+  // The title: nothing above the frame without one; centred, one line high, wider for a longer text.
+  auto title_box = [](const Drawn& d) {
+    return bounding_box(d.img, {d.frame.x0, 0, d.frame.x1, d.frame.y0 - 1}, ink);
+  };
+  EXPECT_LE(title_box(bare).x1, title_box(bare).x0) << "no title, no ink above the axes";
+  o.title = "A";
+  const Drawn short_title = draw(o);
+  o.title = "A much longer title";
+  const Drawn long_title = draw(o);
+  EXPECT_GT(long_title.frame.y0, bare.frame.y0) << "the axes make room for the title";
+  for (const Drawn* d : {&short_title, &long_title}) {
+    const Box b = title_box(*d);
+    ASSERT_GT(b.x1, b.x0);
+    EXPECT_NEAR((b.x0 + b.x1) / 2.0, o.width / 2.0, 2.0);
+    EXPECT_GE(b.y1 - b.y0, 8);  // cap height of a 14-pixel font: about 10; with the descender of 'g': 13
+    EXPECT_LE(b.y1 - b.y0, 18);
+  }
+  const int short_w = title_box(short_title).x1 - title_box(short_title).x0;
+  const int long_w = title_box(long_title).x1 - title_box(long_title).x0;
+  EXPECT_GE(short_w, 6);
+  EXPECT_GT(long_w, 8 * short_w);
+  EXPECT_LT(long_w, 19 * 14);
+
+  // Axis titles: one more band of ink below the axes (x) and left of them (y), the outermost one,
+  // centred on the axes; the y title reads upwards, so its ink is taller than wide.
+  o.title.clear();
+  o.x.title = "seconds";
+  o.y.title = "RMSE";
+  const Drawn titled = draw(o);
+  auto below = [](const Drawn& d) { return ink_bands(d.img, {d.frame.x0, d.frame.y1 + 1, d.img.width, d.img.height}, true); };
+  auto left = [](const Drawn& d) { return ink_bands(d.img, {0, d.frame.y0 - 1, d.frame.x0 - 1, d.frame.y1 + 1}, false); };
+  const std::vector<std::pair<int, int>> below_titled = below(titled), left_titled = left(titled);
+  ASSERT_EQ(below_titled.size(), below(bare).size() + 1);
+  ASSERT_EQ(left_titled.size(), left(bare).size() + 1);
+  const Box f = titled.frame;
+  const auto [x_top, x_bottom] = below_titled[below_titled.size() - 1];
+  const Box x_title = bounding_box(titled.img, {f.x0, x_top, f.x1, x_bottom}, ink);
+  EXPECT_NEAR((x_title.x0 + x_title.x1) / 2.0, (f.x0 + f.x1) / 2.0, 2.0);
+  EXPECT_GT(x_title.x1 - x_title.x0, 3 * (x_title.y1 - x_title.y0));
+  const auto [y_left, y_right] = left_titled[0];
+  const Box y_title = bounding_box(titled.img, {y_left, f.y0, y_right, f.y1}, ink);
+  EXPECT_NEAR((y_title.y0 + y_title.y1) / 2.0, (f.y0 + f.y1) / 2.0, 2.0);
+  EXPECT_GT(y_title.y1 - y_title.y0, 2 * (y_title.x1 - y_title.x0));
+
+  // The legend's name: anti-aliased text (grey pixels; the legend's box and the frame are pure black on
+  // white) in the top right corner of the axes, where the data do not go. Bytes that are not printable
+  // ASCII are drawn as '?': left as they are, the invalid UTF-8 would put cairo's context into an error
+  // state and plot_lines would throw.
+  o.legend = true;
+  const std::vector<PlotSeries> odd{{"bad \x01\xff\xc3(", {1, 10}, {1, 0.1}}};
+  Image with_legend;
+  ASSERT_NO_THROW(with_legend = plot_lines(odd, o));
+  auto grey_text = [](const Image& img, const Box& region) {
+    size_t n = 0;
+    for (int y = region.y0; y < region.y1; ++y)
+      for (int x = region.x0; x < region.x1; ++x) {
+        const Vec3f p = img.at(x, y);
+        n += ink(p) && p != Vec3f(0.0f);
+      }
+    return n;
+  };
+  const Box corner{f.x1 - 100, f.y0, f.x1, f.y0 + 40};
+  EXPECT_GT(grey_text(with_legend, corner), 20u) << "the legend";
+  EXPECT_EQ(bounding_box(titled.img, corner, ink).x1, corner.x0) << "no legend, no ink";
 }
 
 // The command line
