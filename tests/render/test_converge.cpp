@@ -107,37 +107,57 @@ TEST(Converge, FormatDuration) {
   EXPECT_EQ(format_duration(2 * 3600 + 5 * 60 + 10), "2 h 05 min");
 }
 
-// Measuring on the furnace
+// Measuring against a reference
 
-Image furnace_reference(int size, uint32_t spp) {
-  Scene scene = load_scene("builtin:furnace");
+// The built-in building's doorway view, where light samplers differ (most lights behind walls, two in a
+// sealed room): a uniform reference of 1024 spp.
+Image doorway_reference(uint32_t spp) {
+  Scene scene = load_scene("builtin:default");
   RenderOptions o;
-  o.width = o.height = size;
+  o.width = 32;
+  o.height = 24;
+  o.camera = "doorway";
+  o.light_sampler = "uniform";
   o.spp = int(spp);
   o.seed = 12345;
+  o.threads = 2;
   return render(scene, o).image();
 }
 
-TEST(Converge, ErrorFallsOverTimeOnTheFurnace) {
-  const Image reference = furnace_reference(16, 1024);
-  Scene scene = load_scene("builtin:furnace");
+// measure_convergence on a scene where the strategies differ: uniform selection and the light BVH on the
+// doorway view (not the cache: its learning pass, a quarter second at this size, would make the sample
+// counts reached in the time depend on the machine). Checked in samples, which for fixed seeds is
+// deterministic, rather than in seconds: each curve's error falls as Monte Carlo error does (16 spp at
+// most half the error of 1 spp, where 1/sqrt(N) gives a quarter), and at the sample counts 8 to 64 that
+// both curves reached the BVH's error is well below uniform's (measured 1.7x to 2.2x, required 1.4x;
+// past 64 spp the reference's own noise, 1024 spp, narrows the gap): the curves measure the named
+// strategies, not one image twice. Then the bookkeeping: the pass schedule, times that increase and
+// stop at the first pass past the limit, the images and the CSV.
+TEST(Converge, ErrorFallsOverTimeAndSeparatesTheSamplers) {
+  const Image reference = doorway_reference(1024);
+  Scene scene = load_scene("builtin:default");
   fs::path dir = test::temp_dir("converge-measure");
   ConvergeSettings s;
-  s.render.width = s.render.height = 16;
+  s.render.width = 32;
+  s.render.height = 24;
+  s.render.camera = "doorway";
   s.render.seed = 1;
-  s.light_samplers = {"uniform", "power"};
-  s.seconds = 0.15;
+  s.render.threads = 2;
+  s.light_samplers = {"uniform", "bvh"};
+  s.seconds = 0.3;
   s.images_dir = dir;
   size_t reported = 0;
   s.on_point = [&](const std::string&, const ConvergePoint&) { ++reported; };
   ConvergeResult r = measure_convergence(scene, reference, s);
   EXPECT_FALSE(r.interrupted);
   ASSERT_EQ(r.curves.size(), 2u);
+  EXPECT_EQ(r.curves[0].light_sampler, "uniform");
+  EXPECT_EQ(r.curves[1].light_sampler, "bvh");
   size_t points = 0;
   for (const ConvergeCurve& c : r.curves) {
     SCOPED_TRACE(c.light_sampler);
     EXPECT_EQ(c.integrator, "path");
-    ASSERT_GE(c.points.size(), 2u);
+    ASSERT_GE(c.points.size(), 5u) << "0.3 s should reach 16 spp at 32x24";
     points += c.points.size();
     for (size_t i = 0; i < c.points.size(); ++i) {
       EXPECT_EQ(c.points[i].spp, spp_after_pass(i)) << i;
@@ -147,15 +167,23 @@ TEST(Converge, ErrorFallsOverTimeOnTheFurnace) {
         EXPECT_GE(c.points[i].seconds, c.points[i - 1].seconds);
       }
     }
+    // The error falls with the samples, at about the Monte Carlo rate (spp 1 -> 16 at point 4)
+    EXPECT_EQ(c.points[4].spp, 16u);
+    EXPECT_LT(c.points[4].rmse, 0.5 * c.points[0].rmse) << "rmse at 1 spp " << c.points[0].rmse << ", at 16 spp "
+                                                          << c.points[4].rmse;
+    EXPECT_LT(c.points.back().rmse, c.points[4].rmse * (c.points.back().spp > 64 ? 0.75 : 1.0));
     EXPECT_GE(c.points.back().seconds, s.seconds);
-    EXPECT_LT(c.points.back().rmse, c.points.front().rmse);
-    EXPECT_LT(c.points.back().rmse, 0.5 * c.points.front().rmse);  // many times the samples
     // Only the last pass reaches the time: whole passes, stopped at the first one past it.
     for (size_t i = 0; i + 1 < c.points.size(); ++i) EXPECT_LT(c.points[i].seconds, s.seconds);
     Image final_image = read_image(dir / (c.light_sampler + ".exr"));
-    EXPECT_EQ(final_image.width, 16);
+    EXPECT_EQ(final_image.width, 32);
     EXPECT_TRUE(fs::exists(dir / (c.light_sampler + ".png")));
   }
+  // At equal samples the BVH beats uniform selection clearly (points 3 .. 7 are 8 .. 64 spp)
+  const ConvergeCurve &uni = r.curves[0], &bvh = r.curves[1];
+  for (size_t i = 3; i < std::min({uni.points.size(), bvh.points.size(), size_t(8)}); ++i)
+    EXPECT_GT(uni.points[i].rmse, 1.4 * bvh.points[i].rmse)
+        << "at " << uni.points[i].spp << " spp: uniform " << uni.points[i].rmse << ", bvh " << bvh.points[i].rmse;
   EXPECT_EQ(reported, points);
   std::vector<EqualTimeRatio> ratios = equal_time_ratios(r.curves);
   ASSERT_EQ(ratios.size(), 1u);
