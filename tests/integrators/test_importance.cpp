@@ -191,26 +191,65 @@ TEST(Importance, UnbiasedModeConvergesToTheUniformImage) {
     }
 }
 
-// Threshold mode loses at most what it cut: every cut light carries less than the threshold, so the
-// image mean may drop by at most (cut lights x threshold) of the unbiased mean, plus noise (4.5 sigma).
+// Threshold mode turns off the lights whose estimated share of the image is below the threshold, and
+// loses the light they carry: no more, no less. Per threshold (0.01: ten lights, nearly all unseen from
+// the doorway; 0.1: thirteen, carrying a tenth of the image):
+//  - what the render reports against the estimate it used (saved with importance_out, the shares
+//    recomputed here from the per-light sums): exactly the lights with share >= threshold stay on, and
+//    cut_share is the sum of the others' shares;
+//  - the energy, two-sided: the measured loss L (the drop of the image mean against an unbiased render,
+//    as a share of it) is not negative (cutting lights cannot add light) and at most cut_share;
+//  - with the larger threshold, where the cut lights carry real light, L is at least half of cut_share
+//    (measured 0.8 of it: the estimate overstates a little), so a mode that cut nothing, or cut the
+//    wrong lights, or reported a share unrelated to what it cut, fails.
+// Noise: independent renders (seeds 7 and 8), paired per-pixel differences, z = 4.5 on each of the 5
+// one-sided comparisons (false-positive rate about 2e-5 in all, normal approximation).
 TEST(Importance, ThresholdModeLosesLessEnergyThanTheThresholdAllows) {
   static const Scene scene = builtin_scene("default");
-  RenderOptions o = doorway_options("importance", 256, 7);
-  Image unbiased = render(scene, o).film.image();
-  o.seed = 8;
-  o.importance.mode = ImportanceMode::Threshold;
-  o.importance.threshold = 0.01f;
-  RenderResult r = render(scene, o);
-  Image thr = r.film.image();
-  const size_t cut = scene.lights.size() - r.active_lights;
-  EXPECT_GE(cut, 2u) << "the sealed room at least";
-  Image d = unbiased;
-  for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = unbiased.pixels[i] - thr.pixels[i];
-  double se = 0, se_u = 0;
-  double loss = image_mean(d, &se);
-  double mean_u = image_mean(unbiased, &se_u);
-  EXPECT_LE(loss, double(cut) * 0.01 * mean_u + 4.5 * se) << "cut " << cut << " lights, reported share " << r.cut_share;
-  EXPECT_LE(r.cut_share, double(cut) * 0.01);
+  RenderOptions o = doorway_options("importance", 128, 7);
+  const Image unbiased = render(scene, o).film.image();
+  double se_u = 0;
+  const double mean_u = image_mean(unbiased, &se_u);
+  ASSERT_GT(mean_u, 0.01);
+  const auto dir = test::temp_dir("importance-threshold");
+  const double z = 4.5;
+  for (float threshold : {0.01f, 0.1f}) {
+    SCOPED_TRACE(::testing::Message() << "threshold " << threshold);
+    o.seed = 8;
+    o.importance.mode = ImportanceMode::Threshold;
+    o.importance.threshold = threshold;
+    o.importance_out = (dir / "estimate.json").string();
+    const RenderResult r = render(scene, o);
+
+    // The cut against the estimate's own shares
+    const LightImportance est = LightImportance::load(o.importance_out, scene.lights.size());
+    double total = 0;
+    for (double x : est.sum) total += x;
+    ASSERT_GT(total, 0.0);
+    size_t kept = 0;
+    double cut_share = 0;
+    for (double x : est.sum) {
+      const double share = x / total;
+      if (share >= double(threshold) && share > 0) ++kept;
+      else cut_share += share;
+    }
+    EXPECT_EQ(r.active_lights, kept);
+    EXPECT_NEAR(r.cut_share, cut_share, 1e-9);
+    EXPECT_GE(scene.lights.size() - r.active_lights, 2u) << "the sealed room at least";
+
+    // The energy lost
+    const Image thr = r.film.image();
+    Image d = unbiased;
+    for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = unbiased.pixels[i] - thr.pixels[i];
+    double se = 0;
+    const double loss = image_mean(d, &se) / mean_u, se_loss = se / mean_u;
+    EXPECT_GE(loss, -z * se_loss) << "cutting lights added light";
+    EXPECT_LE(loss, r.cut_share + z * se_loss) << "lost more than the share cut, " << r.cut_share;
+    if (threshold >= 0.1f) {
+      EXPECT_GT(r.cut_share, 0.05) << "the larger threshold should cut lights that matter";
+      EXPECT_GE(loss, 0.5 * r.cut_share - z * se_loss) << "lost much less than the share cut, " << r.cut_share;
+    }
+  }
 }
 
 TEST(Importance, SaveAndLoadRoundTrip) {
