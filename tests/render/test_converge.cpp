@@ -226,16 +226,51 @@ TEST(Converge, BadInputThrowsBeforeRendering) {
   EXPECT_THROW(measure_convergence(scene, reference, s), UserError);
 }
 
-TEST(Converge, TrialEstimatesTheRenderTime) {
-  Scene scene = load_scene("builtin:furnace");
+// What `master` promises with its trial: that a render of N spp will take about e.seconds(N). Checked
+// in samples against a real render: the render gets the time the trial predicts for N spp
+// (e.seconds(N) less the BVH build, which the renderer's time limit does not count) as its time limit,
+// and must reach N within a factor of two (passes are whole, up to 16 spp). With master's default light
+// sampler, the cache, the learning pass is a fixed setup cost; N is chosen where the trial says setup
+// and passes take equal time (about 100 spp on the doorway view at 32x24), so both halves of the model
+// matter: a setup left out would let the render stop about when its passes begin (far fewer than N/2
+// spp), and a slope that absorbed the setup (setup / 4 per spp) would give it tens of times N.
+// Wall-clock time underlies both, so a change of machine load between trial and render could mislead
+// one attempt: the test passes when one of three (trial, render) attempts agrees.
+TEST(Converge, TrialPredictsTheSamplesARenderReaches) {
+  Scene scene = load_scene("builtin:default");
   RenderOptions o;
-  o.width = o.height = 16;
-  RenderTimeEstimate e = estimate_render_time(scene, o, 4);
-  EXPECT_FALSE(e.interrupted);
-  EXPECT_EQ(e.trial_spp, 4u);
-  EXPECT_GT(e.seconds_per_spp, 0.0);
-  EXPECT_GE(e.setup_seconds, 0.0);
-  EXPECT_NEAR(e.seconds(1000) - e.seconds(0), 1000 * e.seconds_per_spp, 1e-9);
+  o.width = 32;
+  o.height = 24;
+  o.camera = "doorway";
+  o.light_sampler = "cache";
+  o.threads = 2;
+  {
+    RenderOptions warm = o;  // thread pool and caches warm before the first trial
+    warm.spp = 1;
+    render(scene, warm);
+  }
+  std::ostringstream attempts;
+  bool agreed = false;
+  for (int attempt = 0; attempt < 3 && !agreed; ++attempt) {
+    RenderTimeEstimate e = estimate_render_time(scene, o, 4);
+    ASSERT_FALSE(e.interrupted);
+    EXPECT_EQ(e.trial_spp, 4u);
+    ASSERT_GT(e.seconds_per_spp, 0.0);
+    EXPECT_GE(e.setup_seconds, 0.0);
+    EXPECT_NEAR(e.seconds(1000) - e.seconds(0), 1000 * e.seconds_per_spp, 1e-9);
+    const uint32_t target =
+        uint32_t(std::clamp(std::lround(e.setup_seconds / e.seconds_per_spp), long(16), long(4096)));
+    RenderOptions timed = o;
+    timed.spp = 0;  // the time decides
+    timed.time_seconds = e.seconds(target) - e.accel_seconds;
+    timed.seed = uint64_t(attempt) + 1;
+    const RenderResult r = render(scene, timed);
+    attempts << "\n  setup " << e.setup_seconds << " s, " << e.seconds_per_spp << " s per spp: " << target << " spp in "
+             << timed.time_seconds << " s; the render reached " << r.spp_completed << " spp in " << r.render_seconds
+             << " s";
+    agreed = r.spp_completed >= target / 2 && r.spp_completed <= 2 * target + 16;
+  }
+  EXPECT_TRUE(agreed) << "the trial's prediction missed the real render by more than 2x:" << attempts.str();
 }
 
 // The plot
