@@ -18,7 +18,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -705,7 +704,9 @@ TEST(LightBVHQuality, BeatsUniformOnClusteredLights) {
 // ---------------------------------------------------------------------------------------------------
 // LightBVHBuild: large and pathological inputs
 
-TEST(LightBVHBuild, TwentyFourThousandLightsInWellUnderASecond) {
+// 24,000 lights build into a full binary tree whose pmfs sum to one (less the dead-end probability);
+// how long the build and a light choice take is bench/bench_build.cpp's business, not a test's.
+TEST(LightBVHBuild, TwentyFourThousandLights) {
   static_assert(sizeof(LightBVHNode) <= 64, "a few tens of bytes per node");
   Scene s;
   s.source = "test:large";
@@ -721,28 +722,22 @@ TEST(LightBVHBuild, TwentyFourThousandLightsInWellUnderASecond) {
   finalize_scene(s, false);
   ASSERT_EQ(s.lights.size(), 24000u);
 
-  auto t0 = std::chrono::steady_clock::now();
   BVHLightSampler sampler(s);
-  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(sampler.node_count(), 2 * s.lights.size() - 1);
-  EXPECT_LT(seconds, 1.0);
 
-  // Sampling cost and consistency at a few points.
+  // Consistency at a point: the pmfs sum to one, samples carry positive pmfs.
   LightSampleContext ctx{{1, 0, 2}, {0, 1, 0}};
   Reference ref = reference_pmfs(sampler, s.lights.size(), ctx);
   double sum = 0;
   for (uint32_t l = 0; l < s.lights.size(); ++l) sum += double(sampler.pmf(ctx, l));
   EXPECT_NEAR(sum + ref.dead, 1.0, 1e-4);
   const int n = 100000;
-  auto t1 = std::chrono::steady_clock::now();
   double check = 0;
   for (int i = 0; i < n; ++i)
     if (auto smp = sampler.sample(uniform_float(rng), ctx)) check += double(smp->pmf);
-  double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t1).count() / n;
   EXPECT_GT(check, 0.0);
-  std::printf("[ LightBVH ] 24000 lights: build %.1f ms, %zu nodes x %zu bytes, depth %zu, sample %.0f ns, "
-              "sum pmf %.6f, P(dead end) %.2e\n",
-              seconds * 1e3, sampler.node_count(), sizeof(LightBVHNode), max_leaf_depth(sampler), ns, sum, ref.dead);
+  std::printf("[ LightBVH ] 24000 lights: %zu nodes x %zu bytes, depth %zu, sum pmf %.6f, P(dead end) %.2e\n",
+              sampler.node_count(), sizeof(LightBVHNode), max_leaf_depth(sampler), sum, ref.dead);
 }
 
 TEST(LightBVHBuild, DeepTreesStayWithinSixtyFourLevels) {

@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <array>
-#include <chrono>
 #include <cstdio>
 #include <cmath>
 #include <cstring>
@@ -363,11 +362,9 @@ TEST_P(SharedLevels, LoadsEveryLightAndCamera) {
   EXPECT_EQ(f.spot, lc.readme_spot);
   EXPECT_EQ(f.emissive_primitives, lc.readme_emissive);
 
-  auto start = std::chrono::steady_clock::now();
+  // (How long the load takes: bench/bench_build.cpp.)
   Scene s = load_scene(path.string());
-  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("%s: %zu triangles, %zu lights, loaded in %.3f s\n", lc.file, s.triangle_count(), s.lights.size(), seconds);
-  EXPECT_LT(seconds, 1.0);
+  std::printf("%s: %zu triangles, %zu lights\n", lc.file, s.triangle_count(), s.lights.size());
 
   EXPECT_EQ(s.source, path.string());
   EXPECT_EQ(s.triangle_count(), f.nondegenerate);
