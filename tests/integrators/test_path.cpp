@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 
 #include "render/renderer.h"
 #include "scene/loaders.h"
@@ -116,72 +117,50 @@ TEST(ManyLights, MeanDoesNotDependOnLightSampler) {
 // 17 tests x 5 samplers for a family-wise false-positive rate of 1e-3 (z about 4.4, normal
 // approximation). Fixed seeds make the outcome deterministic; the rate is the chance that a correct
 // sampler fails for some seed.
-struct SamplerCase {
-  const char* sampler;
-  uint64_t seed;
-};
-void PrintTo(const SamplerCase& c, std::ostream* os) { *os << c.sampler << " seed " << c.seed; }
-
-class SamplerVsUniform : public ::testing::TestWithParam<SamplerCase> {
- protected:
-  static constexpr int kWidth = 64, kHeight = 48;
-  static const Scene& scene() {
-    static const Scene s = test::two_rooms();
-    return s;
-  }
-  static const Image& reference() {
-    static const Image ref = [] {
-      RenderOptions o = small_options(kWidth, kHeight, 1024);
-      o.light_sampler = "uniform";
-      o.seed = 1;
-      return render(scene(), o).image();
-    }();
-    return ref;
-  }
-};
-
-TEST_P(SamplerVsUniform, ImageAndRegionMeansMatchTheUniformReference) {
-  const std::string name = GetParam().sampler;
-  const Image& ref = reference();
-  RenderOptions o = small_options(kWidth, kHeight, 256);
-  o.light_sampler = name;
-  o.seed = GetParam().seed;
-  RenderResult r = render(scene(), o);
-  EXPECT_EQ(r.counters.nonfinite, 0u);
-  const Image img = r.image();
-  ASSERT_EQ(img.pixels.size(), ref.pixels.size());
-  const double z = test::normal_two_sided_quantile(1e-3 / (17.0 * 5.0));
-  Image d = ref;
-  for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = img.pixels[i] - ref.pixels[i];
-  const PixelStats whole = image_mean(d), mref = image_mean(ref);
+// (One test rather than one per sampler: CTest runs every test in its own process, which would render
+// the reference five times.)
+TEST(SamplerVsUniform, ImageAndRegionMeansMatchTheUniformReference) {
+  static const Scene scene = test::two_rooms();
+  constexpr int kWidth = 64, kHeight = 48;
+  RenderOptions ro = small_options(kWidth, kHeight, 1024);
+  ro.light_sampler = "uniform";
+  ro.seed = 1;
+  const Image ref = render(scene, ro).image();
+  const PixelStats mref = image_mean(ref);
   ASSERT_GT(mref.mean, 0.01) << "the view should be lit";
-  EXPECT_NEAR(whole.mean, 0.0, z * whole.stderr_mean)
-      << name << ": mean " << image_mean(img).mean << " against uniform " << mref.mean << " (z = " << z << ")";
-  // The test has power: its tolerance is a small share of the image's brightness.
-  EXPECT_LT(z * whole.stderr_mean, 0.05 * mref.mean) << name;
-  for (int ry = 0; ry < 4; ++ry)
-    for (int rx = 0; rx < 4; ++rx) {
-      Image block(16, 12), ref_block(16, 12);
-      for (int y = 0; y < 12; ++y)
-        for (int x = 0; x < 16; ++x) {
-          block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
-          ref_block.at(x, y) = ref.at(rx * 16 + x, ry * 12 + y);
-        }
-      const PixelStats b = image_mean(block);
-      EXPECT_NEAR(b.mean, 0.0, z * b.stderr_mean + 1e-7)
-          << name << ": region " << rx << "," << ry << " uniform mean " << image_mean(ref_block).mean;
-    }
+  const double z = test::normal_two_sided_quantile(1e-3 / (17.0 * 5.0));
+  const std::pair<const char*, uint64_t> cases[] = {
+      {"power", 2}, {"bvh", 3}, {"importance", 4}, {"importance-bvh", 5}, {"cache", 6}};
+  for (const auto& [name, seed] : cases) {
+    SCOPED_TRACE(name);
+    RenderOptions o = small_options(kWidth, kHeight, 256);
+    o.light_sampler = name;
+    o.seed = seed;
+    RenderResult r = render(scene, o);
+    EXPECT_EQ(r.counters.nonfinite, 0u);
+    const Image img = r.image();
+    ASSERT_EQ(img.pixels.size(), ref.pixels.size());
+    Image d = ref;
+    for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = img.pixels[i] - ref.pixels[i];
+    const PixelStats whole = image_mean(d);
+    EXPECT_NEAR(whole.mean, 0.0, z * whole.stderr_mean)
+        << name << ": mean " << image_mean(img).mean << " against uniform " << mref.mean << " (z = " << z << ")";
+    // The test has power: its tolerance is a small share of the image's brightness.
+    EXPECT_LT(z * whole.stderr_mean, 0.05 * mref.mean) << name;
+    for (int ry = 0; ry < 4; ++ry)
+      for (int rx = 0; rx < 4; ++rx) {
+        Image block(16, 12), ref_block(16, 12);
+        for (int y = 0; y < 12; ++y)
+          for (int x = 0; x < 16; ++x) {
+            block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
+            ref_block.at(x, y) = ref.at(rx * 16 + x, ry * 12 + y);
+          }
+        const PixelStats b = image_mean(block);
+        EXPECT_NEAR(b.mean, 0.0, z * b.stderr_mean + 1e-7)
+            << name << ": region " << rx << "," << ry << " uniform mean " << image_mean(ref_block).mean;
+      }
+  }
 }
-
-INSTANTIATE_TEST_SUITE_P(Samplers, SamplerVsUniform,
-                         ::testing::Values(SamplerCase{"power", 2}, SamplerCase{"bvh", 3}, SamplerCase{"importance", 4},
-                                           SamplerCase{"importance-bvh", 5}, SamplerCase{"cache", 6}),
-                         [](const auto& param_info) {
-                           std::string n = param_info.param.sampler;
-                           for (char& c : n)
-                             if (c == '-') c = '_';
-                           return n;
-                         });
 
 // Same seed: bit-identical images whatever the thread count and tile size.
 TEST(Determinism, ThreadsAndTileSizesGiveIdenticalImages) {
