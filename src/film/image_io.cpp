@@ -63,7 +63,7 @@ using Bytes = std::vector<char>;
 
 // Limits that keep a garbage header from requesting gigabytes.
 constexpr int kMaxDimension = 1 << 16;
-constexpr std::int64_t kMaxPixels = std::int64_t(1) << 28;
+constexpr std::int64_t kMaxPixels = std::int64_t(1) << 26;  // 8192 x 8192: 768 MB of float RGB
 
 // Failures inside this file throw std::runtime_error (or OpenEXR's exceptions, which derive from
 // std::exception); the two public functions turn them into one UserError line naming the file.
@@ -305,6 +305,9 @@ Image decode_stb(const Bytes& data) {
   if (data.size() > std::size_t(std::numeric_limits<int>::max())) fail("file too large");
   stbi_set_flip_vertically_on_load_thread(0);  // whatever another module chose globally: row 0 = top
   int w = 0, h = 0, n = 0;
+  // The size first, so that a header claiming a huge image is refused before stb allocates it.
+  if (stbi_info_from_memory(reinterpret_cast<const stbi_uc*>(data.data()), int(data.size()), &w, &h, &n))
+    check_size(w, h);
   std::unique_ptr<stbi_uc, decltype(&stbi_image_free)> px(
       stbi_load_from_memory(reinterpret_cast<const stbi_uc*>(data.data()), int(data.size()), &w, &h, &n, 3),
       &stbi_image_free);

@@ -304,9 +304,22 @@ class GltfImporter {
   }
 
   // ---- Node hierarchy ----
-  static Transform local_transform(const tinygltf::Node& node) {
+  // A node's transform. tinygltf stops reading a number array at its first non-number and leaves what
+  // it read, so a wrong length here is also how an array holding strings or nulls shows up.
+  Transform local_transform(const tinygltf::Node& node, int index) const {
+    auto check_length = [&](const std::vector<double>& v, size_t want, const char* what) {
+      if (!v.empty() && v.size() != want)
+        throw_user_error("{}: node {}: '{}' must be {} numbers (found {} usable)", file_, index, what, want, v.size());
+    };
+    check_length(node.matrix, 16, "matrix");
+    check_length(node.translation, 3, "translation");
+    check_length(node.rotation, 4, "rotation");
+    check_length(node.scale, 3, "scale");
     Transform t;
     if (node.matrix.size() == 16) {
+      // glTF requires a matrix that decomposes into translation, rotation and scale: affine.
+      if (node.matrix[3] != 0 || node.matrix[7] != 0 || node.matrix[11] != 0 || node.matrix[15] != 1)
+        throw_user_error("{}: node {}: 'matrix' is not affine (its last row must be 0 0 0 1)", file_, index);
       // Column-major 4x4 (glTF 2.0, 3.5.2).
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 4; ++c) t.m[r][c] = float(node.matrix[size_t(4 * c + r)]);
@@ -351,7 +364,7 @@ class GltfImporter {
       if (visited[size_t(index)]) throw_user_error("{}: node {} is reached twice (the node hierarchy must be a forest)", file_, index);
       visited[size_t(index)] = 1;
       const tinygltf::Node& node = model_.nodes[size_t(index)];
-      const Transform world = parent * local_transform(node);
+      const Transform world = parent * local_transform(node, index);
       if (node.mesh >= 0) add_mesh_instance(node, index, world);
       if (node.camera >= 0) add_camera(node, world);
       add_light(node, index, world);
