@@ -4,7 +4,11 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 get_filename_component(CANDELA_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
 
+# LABELS no-lsan: tests whose processes run Open MPI or SDL/X11. Those libraries keep allocations
+# until exit in code without frame pointers (and unload plugins), so LeakSanitizer cannot tell their
+# leaks from Candela's; scripts/test.sh --sanitize runs these with ASan and UBSan but without LSan.
 function(candela_test_suite dir lib)
+  cmake_parse_arguments(S "" "" "LABELS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
   if(NOT srcs)
     return()
@@ -18,7 +22,11 @@ function(candela_test_suite dir lib)
     CANDELA_SHARED_DIR="${CANDELA_SHARED_DIR}"
     CANDELA_BINARY="${CMAKE_BINARY_DIR}/candela"
     CANDELA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-  gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+  if(S_LABELS)
+    gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900 LABELS ${S_LABELS})
+  else()
+    gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+  endif()
 endfunction()
 
 candela_test_suite(core candela_core)
@@ -31,11 +39,11 @@ candela_test_suite(integrators candela_render)
 candela_test_suite(render candela_app)
 candela_test_suite(cli candela_render)
 candela_test_suite(generate candela_app)
-candela_test_suite(dist candela_app)
+candela_test_suite(dist candela_app LABELS no-lsan)
 
 # The viewer under Xvfb with real input events (tests/viewer/test_viewer.sh).
 add_test(NAME viewer.xvfb_input_screenshot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer/test_viewer.sh ${CMAKE_BINARY_DIR}/candela)
-set_tests_properties(viewer.xvfb_input_screenshot PROPERTIES TIMEOUT 300)
+set_tests_properties(viewer.xvfb_input_screenshot PROPERTIES TIMEOUT 300 LABELS no-lsan)
 # The same viewer on three ranks (tests/viewer/test_viewer_mpi.sh).
 add_test(NAME viewer.mpi_xvfb_screenshots COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer/test_viewer_mpi.sh ${CMAKE_BINARY_DIR}/candela)
-set_tests_properties(viewer.mpi_xvfb_screenshots PROPERTIES TIMEOUT 300)
+set_tests_properties(viewer.mpi_xvfb_screenshots PROPERTIES TIMEOUT 300 LABELS no-lsan)

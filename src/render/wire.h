@@ -68,7 +68,7 @@ class WireReader {
     const std::span<const std::byte> b = get_bytes();
     if (b.size() % sizeof(T) != 0) throw std::runtime_error("malformed array");
     std::vector<T> v(b.size() / sizeof(T));
-    std::memcpy(v.data(), b.data(), b.size());
+    if (!b.empty()) std::memcpy(v.data(), b.data(), b.size());  // an empty vector's data() may be null
     return v;
   }
   std::string get_string() {

@@ -129,8 +129,8 @@ pid_t find_rank(int rank, const std::string& marker) {
   return 0;
 }
 
-// Starts a long distributed render in the background, does `act` to rank `rank`'s process once it
-// renders, and waits (at most 60 s) for the job to end. Returns its result and how long it took after the act.
+// Starts a long distributed render in the background (`extra` must ask for checkpoints), sends `sig` to
+// rank `rank`'s process once the first pass is done, and waits (at most 60 s) for the job to end. Returns its result and how long it took after the act.
 struct Stopped {
   RunResult result;
   double seconds_after = 0;
@@ -156,7 +156,15 @@ Stopped disturb_rank(const fs::path& dir, const std::string& marker, const std::
     ADD_FAILURE() << "rank " << rank << " never started";
     return s;
   }
-  std::this_thread::sleep_for(std::chrono::seconds(2));  // well into the passes
+  // Well into the passes: the first checkpoint is written after the first whole pass (a fixed delay
+  // is not enough under the sanitizers, where start-up takes several times longer).
+  for (int i = 0; i < 600 && !fs::exists(dir / "ck.bin"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  if (!fs::exists(dir / "ck.bin")) {
+    kill(child, SIGKILL);
+    ADD_FAILURE() << "no pass finished within 60 s";
+    return s;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const auto t0 = std::chrono::steady_clock::now();
   kill(target, sig);
   int status = 0;
@@ -184,7 +192,7 @@ TEST(Distributed, KilledRankStopsTheJobWithAMessageAndKeepsTheCheckpoint) {
 
 TEST(Distributed, HungRankTimesOutWithAMessage) {
   const fs::path dir = test::temp_dir("dist-hang");
-  Stopped s = disturb_rank(dir, "hangtest", "--mpi-timeout 2", 1, SIGSTOP);
+  Stopped s = disturb_rank(dir, "hangtest", "--mpi-timeout 2 --checkpoint ck.bin --checkpoint-every 0", 1, SIGSTOP);
   EXPECT_LT(s.seconds_after, 30.0);
   EXPECT_EQ(s.result.code, 3) << s.result.err;
   // Rank 0 names the hung rank: silent while holding tiles, or stopped half-way through a message

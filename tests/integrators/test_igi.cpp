@@ -406,7 +406,8 @@ TEST(VplStability, SeedAndRefinementChangeThePaths) {
     VplSettings vb = vs;
     if (change == 0) vb.seed = 1;
     else vb.refinement = 1;
-    const auto ib = index_vpls(generate_vpls(scene, accel, clusters, p, vb));
+    const VplFrame b = generate_vpls(scene, accel, clusters, p, vb);  // ib points into b
+    const auto ib = index_vpls(b);
     size_t same = 0, compared = 0;
     for (const auto& [key, v] : ia)
       if (ib.count(key) && std::get<2>(key) == 0) {
