@@ -16,9 +16,11 @@ if [ "${1:-}" = "--sanitize" ]; then
   cmake --build build-asan -j"$(nproc)" >> build-asan.log 2>&1 || { tail -n 60 build-asan.log; exit 1; }
   echo "build: sanitized build ok (log in build-asan.log)"
   # Any report fails its test: ASan aborts, UBSan halts (and -fno-sanitize-recover makes every UB
-  # check fatal), LeakSanitizer fails a process that leaks.
+  # check fatal), LeakSanitizer fails a process that leaks
+  # (tests/sanitizer.supp: fontconfig's caches).
   export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1:strict_string_checks=1:check_initialization_order=1:detect_stack_use_after_return=0"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+  export LSAN_OPTIONS="suppressions=$PWD/tests/sanitizer.supp:print_suppressions=0"
   cd build-asan
   status=0
   ctest --output-on-failure -j2 --timeout 1500 -LE no-lsan "$@" || status=$?
