@@ -29,6 +29,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr int kTagResult = 11;  // worker -> server: results of the last tiles, and how many more it wants
 constexpr int kTagWork = 12;    // server -> worker: tiles with their inputs (none: this run is over)
+constexpr int kTagSum = 13;     // worker -> server: its part of sum_to_server
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -97,12 +98,45 @@ class MpiFarm final : public TileFarm {
     stats_.bytes_to_workers += uint64_t(size_ - 1) * (n + 8);
   }
 
+  // One message per worker rather than MPI_Ireduce, so that a timeout can name the ranks whose part
+  // never came. Integer sums: the order of arrival does not matter.
   void sum_to_server(std::vector<uint64_t>& values) override {
-    MPI_Request r;
     const int n = checked_count(values.size());
-    if (rank_ == 0) MPI_Ireduce(MPI_IN_PLACE, values.data(), n, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD, &r);
-    else MPI_Ireduce(values.data(), nullptr, n, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD, &r);
-    wait(r, "a sum every rank joins");
+    if (rank_ != 0) {
+      MPI_Request r;
+      MPI_Isend(values.data(), n, MPI_UINT64_T, 0, kTagSum, MPI_COMM_WORLD, &r);
+      wait(r, "the server to take this rank's part of a sum");
+      return;
+    }
+    std::vector<std::vector<uint64_t>> parts(size_t(size_), std::vector<uint64_t>(values.size()));
+    std::vector<MPI_Request> requests(size_t(size_), MPI_REQUEST_NULL);
+    for (int w = 1; w < size_; ++w)
+      MPI_Irecv(parts[size_t(w)].data(), n, MPI_UINT64_T, w, kTagSum, MPI_COMM_WORLD, &requests[size_t(w)]);
+    const auto t0 = Clock::now();
+    for (int pending = size_ - 1; pending > 0;) {
+      for (int w = 1; w < size_; ++w) {
+        if (requests[size_t(w)] == MPI_REQUEST_NULL) continue;
+        int flag = 0;
+        MPI_Test(&requests[size_t(w)], &flag, MPI_STATUS_IGNORE);  // sets the request to MPI_REQUEST_NULL when done
+        if (!flag) continue;
+        for (size_t i = 0; i < values.size(); ++i) values[i] += parts[size_t(w)][i];
+        --pending;
+      }
+      if (pending == 0) break;
+      if (timeout > 0 && seconds_since(t0) > patience()) {
+        std::string missing;
+        for (int w = 1; w < size_; ++w)
+          if (requests[size_t(w)] != MPI_REQUEST_NULL) {
+            if (!missing.empty()) missing += ", ";
+            missing += who(w);
+          }
+        stop_job(fmt::format("{}: waited {:.0f} s for the part of a sum that {} never sent (hung or died); stopping the "
+                             "distributed render (the last checkpoint, if any, is kept)",
+                             who(rank_), patience(), missing),
+                 3);
+      }
+      backoff(t0);
+    }
     stats_.bytes_to_server += uint64_t(size_ - 1) * values.size() * 8;
   }
 
