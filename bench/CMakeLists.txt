@@ -4,6 +4,7 @@ foreach(src ${bench_srcs})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_compile_options(${name} PRIVATE ${CANDELA_WARNINGS} -Wno-old-style-cast)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)  # support/scene_builder.h
   target_link_libraries(${name} PRIVATE candela_render candela_generate benchmark::benchmark embree)
   get_filename_component(CANDELA_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
   target_compile_definitions(${name} PRIVATE CANDELA_SHARED_DIR="${CANDELA_SHARED_DIR}")

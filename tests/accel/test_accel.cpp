@@ -12,6 +12,7 @@
 
 #include "accel/accel.h"
 #include "scene/scene.h"
+#include "support/chi2.h"
 
 namespace candela {
 namespace {
@@ -88,14 +89,14 @@ Reference reference_hit(const Scene& scene, const Ray& ray) {
   return best;
 }
 
-float uniform(std::mt19937_64& rng) { return float(rng() >> 40) * 0x1p-24f; }
+using test::uniform_float;
 
 // Rays from around the origin into the -z half-space (most hit something, some miss), with directions
 // of varying length: t is measured in units of |d|.
 Ray random_ray(std::mt19937_64& rng) {
   Ray r;
-  r.o = {uniform(rng) - 0.5f, uniform(rng) - 0.5f, uniform(rng) * 0.5f};
-  r.d = Vec3f(2.5f * (uniform(rng) - 0.3f), 2 * (uniform(rng) - 0.5f), -1.0f) * (0.5f + 2 * uniform(rng));
+  r.o = {uniform_float(rng) - 0.5f, uniform_float(rng) - 0.5f, uniform_float(rng) * 0.5f};
+  r.d = Vec3f(2.5f * (uniform_float(rng) - 0.3f), 2 * (uniform_float(rng) - 0.5f), -1.0f) * (0.5f + 2 * uniform_float(rng));
   return r;
 }
 
@@ -182,8 +183,8 @@ TEST(Accel, RandomRaysMatchTheReference) {
   int hits = 0, misses = 0, per_mesh[4] = {};
   for (int i = 0; i < 20000; ++i) {
     Ray r = random_ray(rng);
-    if (i % 3 == 1) r.tmin = 2.5f * uniform(rng);
-    if (i % 3 == 2) r.tmax = 1 + 4 * uniform(rng);
+    if (i % 3 == 1) r.tmin = 2.5f * uniform_float(rng);
+    if (i % 3 == 2) r.tmax = 1 + 4 * uniform_float(rng);
     const Reference ref = reference_hit(scene, r);
     if (ref.mesh != kInvalidId && near_edge(ref)) continue;
     expect_matches(accel.intersect(r), ref, "single ray");
@@ -223,8 +224,8 @@ TEST(Accel, OcclusionOfOpenSegments) {
   int blocked = 0, clear = 0;
   for (int i = 0; i < 20000; ++i) {
     Ray r = random_ray(rng);
-    r.tmin = uniform(rng);
-    r.tmax = r.tmin + 4 * uniform(rng);
+    r.tmin = uniform_float(rng);
+    r.tmax = r.tmin + 4 * uniform_float(rng);
     const Reference ref = reference_hit(scene, r);
     if (ref.mesh != kInvalidId && near_edge(ref)) continue;
     if (ref.mesh != kInvalidId && (std::abs(ref.t - double(r.tmax)) < 1e-4 || std::abs(ref.t - double(r.tmin)) < 1e-4)) continue;
@@ -244,7 +245,7 @@ void check_packets(const Scene& scene, const Accel& accel, uint64_t seed) {
     RayPacket<N> packet;
     for (int i = 0; i < N; ++i) {
       packet.rays[i] = random_ray(rng);
-      if (i % 4 == 3) packet.rays[i].tmax = 1 + 4 * uniform(rng);
+      if (i % 4 == 3) packet.rays[i].tmax = 1 + 4 * uniform_float(rng);
       packet.active[i] = (rng() % 5) != 0;
     }
     Hit hits[N];
@@ -322,13 +323,13 @@ TEST(Accel, OffsetOriginsDoNotReHitTheirSurface) {
     std::mt19937_64 rng(9);
     int self_hits = 0;
     for (int i = 0; i < 2000; ++i) {
-      const float b1 = uniform(rng), b2 = uniform(rng);
+      const float b1 = uniform_float(rng), b2 = uniform_float(rng);
       const Vec3f p = m.positions[0] + b1 * (m.positions[1] - m.positions[0]) + b2 * (m.positions[3] - m.positions[0]);
       const Vec3f side = (i % 2) ? n : -n;
       const Vec3f o = offset_ray_origin(p, side);
       EXPECT_GT(dot(o - p, side), 0.0f) << "scale " << scale;
       // A direction in the hemisphere of `side`, down to grazing
-      Vec3f d = normalize(Vec3f(uniform(rng) - 0.5f, uniform(rng) - 0.5f, uniform(rng) - 0.5f));
+      Vec3f d = normalize(Vec3f(uniform_float(rng) - 0.5f, uniform_float(rng) - 0.5f, uniform_float(rng) - 0.5f));
       if (dot(d, side) < 0) d = d - 2 * dot(d, side) * side;
       if (!(dot(d, side) > 1e-3f)) continue;
       self_hits += accel.intersect(Ray{o, d}).valid();

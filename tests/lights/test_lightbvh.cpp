@@ -27,10 +27,19 @@
 #include "lights/lightsamplers.h"
 #include "scene/loaders.h"
 #include "support/chi2.h"
+#include "support/scene_builder.h"
 
 namespace candela {
 namespace {
 
+using test::add_box;
+using test::add_material;
+using test::add_mesh;
+using test::add_quad;
+using test::add_random_lights;
+using test::add_triangle;
+using test::random_direction;
+using test::random_in;
 using test::uniform_float;
 
 // Chi-square tests in this file: light selection at 6 + 4 + 5 contexts (default, furnace, synthetic)
@@ -41,71 +50,6 @@ constexpr int kSamples = 200000;
 
 // ---------------------------------------------------------------------------------------------------
 // Scenes
-
-uint32_t add_material(Scene& s, Vec3f emission) {
-  Material m;
-  m.name = "m" + std::to_string(s.materials.size());
-  m.base_color = Vec3f(0.5f);
-  m.emission = emission;
-  s.materials.push_back(m);
-  return uint32_t(s.materials.size() - 1);
-}
-
-Mesh& add_mesh(Scene& s, uint32_t material) {
-  s.meshes.emplace_back();
-  s.meshes.back().name = "mesh" + std::to_string(s.meshes.size() - 1);
-  s.meshes.back().material = material;
-  return s.meshes.back();
-}
-
-// The quad p0, p0 + e1, p0 + e1 + e2, p0 + e2 with front normal along cross(e1, e2).
-void add_quad(Mesh& m, const Vec3f& p0, const Vec3f& e1, const Vec3f& e2) {
-  uint32_t b = uint32_t(m.positions.size());
-  m.positions.insert(m.positions.end(), {p0, p0 + e1, p0 + e1 + e2, p0 + e2});
-  m.indices.insert(m.indices.end(), {b, b + 1, b + 2, b, b + 2, b + 3});
-}
-
-void add_triangle(Mesh& m, const Vec3f& a, const Vec3f& b, const Vec3f& c) {
-  uint32_t i = uint32_t(m.positions.size());
-  m.positions.insert(m.positions.end(), {a, b, c});
-  m.indices.insert(m.indices.end(), {i, i + 1, i + 2});
-}
-
-// Axis-aligned box with outward faces; its faces share corner positions, so it is one light.
-void add_box(Mesh& m, const Vec3f& lo, const Vec3f& hi) {
-  Vec3f d = hi - lo;
-  Vec3f ex(d.x, 0, 0), ey(0, d.y, 0), ez(0, 0, d.z);
-  add_quad(m, lo, ey, ex);
-  add_quad(m, lo + ez, ex, ey);
-  add_quad(m, lo, ez, ey);
-  add_quad(m, lo + ex, ey, ez);
-  add_quad(m, lo, ex, ez);
-  add_quad(m, lo + ey, ez, ex);
-}
-
-Vec3f random_direction(std::mt19937_64& rng) {
-  return sample_uniform_sphere({uniform_float(rng), uniform_float(rng)});
-}
-
-Vec3f random_in(std::mt19937_64& rng, const Vec3f& lo, const Vec3f& hi) {
-  return {lo.x + (hi.x - lo.x) * uniform_float(rng), lo.y + (hi.y - lo.y) * uniform_float(rng),
-          lo.z + (hi.z - lo.z) * uniform_float(rng)};
-}
-
-void add_random_lights(Scene& s, std::mt19937_64& rng, int points, int spots, const Vec3f& lo, const Vec3f& hi) {
-  for (int i = 0; i < points + spots; ++i) {
-    Vec3f p = random_in(rng, lo, hi);
-    float scale = 0.05f + 5.0f * uniform_float(rng);
-    Vec3f intensity = Vec3f(0.5f + uniform_float(rng), 0.5f + uniform_float(rng), 0.5f + uniform_float(rng)) * scale;
-    if (i < points) {
-      s.lights.emplace_back(PointLight{p, intensity});
-    } else {
-      float outer = (10.0f + 70.0f * uniform_float(rng)) * kPi / 180;
-      float inner = outer * (0.1f + 0.8f * uniform_float(rng));
-      s.lights.emplace_back(SpotLight{p, random_direction(rng), intensity, std::cos(inner), std::cos(outer)});
-    }
-  }
-}
 
 // About 2000 random point and spot lights over a floor, and a few area lights: a ceiling panel facing
 // down, a floor panel facing up, a tilted quad, a folded two-triangle light and a closed box light.
@@ -708,18 +652,8 @@ TEST(LightBVHQuality, BeatsUniformOnClusteredLights) {
 // how long the build and a light choice take is bench/bench_build.cpp's business, not a test's.
 TEST(LightBVHBuild, TwentyFourThousandLights) {
   static_assert(sizeof(LightBVHNode) <= 64, "a few tens of bytes per node");
-  Scene s;
-  s.source = "test:large";
-  const uint32_t emit = add_material(s, Vec3f(3.0f));
-  add_quad(add_mesh(s, add_material(s, Vec3f(0.0f))), {-60, 0, -60}, {0, 0, 120}, {120, 0, 0});
-  // 12,000 separate ceiling tiles (one light each) facing down, and 12,000 point and spot lights.
-  Mesh& tiles = add_mesh(s, emit);
-  for (int i = 0; i < 120; ++i)
-    for (int j = 0; j < 100; ++j)
-      add_quad(tiles, {-60 + float(i), 8, -50 + float(j)}, {0.5f, 0, 0}, {0, 0, 0.5f});
   std::mt19937_64 rng(31);
-  add_random_lights(s, rng, 6000, 6000, {-60, 0.2f, -60}, {60, 7.5f, 60});
-  finalize_scene(s, false);
+  const Scene s = test::large_light_scene(rng);
   ASSERT_EQ(s.lights.size(), 24000u);
 
   BVHLightSampler sampler(s);
