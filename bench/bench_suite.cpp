@@ -39,8 +39,26 @@ struct Options {
   fs::path candela = "build/candela";
   fs::path doc = "docs/BENCHMARKS.md";
   std::vector<std::string> only;
-  bool quality = true, quick = false, update = true, reuse_masters = false;
+  bool quality = true, quick = false, update = true, reuse_masters = false, quality_only = false;
+  int seeds = 0;         // equal-time runs per scene, seeds seed, seed + 1, ... (0: the suite's setting, else 1)
+  double seconds = 0;    // per sampler and seed (0: the suite's setting)
+  std::string light_samplers, integrators;  // comma-separated overrides of the suite's lists
 };
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string v; std::getline(ss, v, ',');)
+    if (!v.empty()) out.push_back(v);
+  return out;
+}
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -125,13 +143,21 @@ int main(int argc, char** argv) {
     else if (a == "--quick") o.quick = true;
     else if (a == "--no-update") o.update = false;
     else if (a == "--reuse-masters") o.reuse_masters = true;
+    else if (a == "--quality-only") o.quality_only = true;
+    else if (a == "--seeds") o.seeds = std::atoi(value().c_str());
+    else if (a == "--seconds") o.seconds = std::atof(value().c_str());
+    else if (a == "--light-samplers") o.light_samplers = value();
+    else if (a == "--integrators") o.integrators = value();
     else if (a == "--help" || a == "-h") {
       std::puts("bench_suite [--suite bench/suite.json] [--out bench-out/suite] [--candela build/candela] [--doc docs/BENCHMARKS.md]\n"
-                "            [--only NAME,NAME] [--no-quality] [--quick] [--no-update] [--reuse-masters]\n"
+                "            [--only NAME,NAME] [--no-quality] [--quick] [--no-update] [--reuse-masters] [--quality-only]\n"
+                "            [--seeds N] [--seconds T] [--light-samplers A,B] [--integrators path,bdpt]\n"
                 "Run from the repository root. --quick: masters at 1/16 of their spp, 1 s per sampler, 2 s speed runs\n"
                 "(a smoke test; the tables it writes say so). --no-update: leave docs/BENCHMARKS.md alone.\n"
                 "--reuse-masters: keep master images already in the output directory (after a change that\n"
-                "cannot change the converged image, such as a new light sampler).");
+                "cannot change the converged image, such as a new light sampler). --quality-only: only the masters\n"
+                "and the equal-time runs. --seeds N: N equal-time runs per scene (seeds S, S + 1, ...), tabled as the\n"
+                "median and worst RMSE per sampler with the worst pixel's share of the squared error.");
       return 0;
     } else {
       fmt::print(stderr, "bench_suite: unknown option '{}' (see --help)\n", a);
@@ -184,6 +210,7 @@ int main(int argc, char** argv) {
     }
     // First image: load, BVH, peak memory
     const std::string common = fmt::format("--camera {} --max-depth {} --no-progress", camera, depth);
+    if (!o.quality_only) {
     run(fmt::format("{} render {} {} --spp 1 --resolution {} --stats {} -o {}", candela, scene, common, res,
                     (o.out / (name + "-first.json")).string(), (o.out / (name + "-first.exr")).string()),
         o.out / (name + "-first.txt"));
@@ -230,6 +257,7 @@ int main(int argc, char** argv) {
       r["samples_per_second"] = speed["samples"].get<double>() / speed["wall_seconds"]["render"].get<double>();
       r["light_sampler"] = speed["light_sampler"];
     }
+    }  // !quality_only
     if (o.quality && !sc.value("scale_only", false)) {
       const json ms = merged(d, sc, "master");
       const json et = merged(d, sc, "equal_time");
@@ -243,6 +271,7 @@ int main(int argc, char** argv) {
       r["master_spp"] = spp;
       // Per sampler: samples per second and the share of its shadow rays that reach the chosen light
       for (const char* ls : {"uniform", "bvh", "importance-bvh", "cache"}) {
+        if (o.quality_only) break;
         const fs::path stats = o.out / fmt::format("{}-reach-{}.json", name, ls);
         run(fmt::format("{} render {} {} --time {} --spp 0 --resolution {} --light-sampler {} --stats {} -o {}", candela,
                         scene, common, o.quick ? 1.0 : 3.0, res, ls, stats.string(),
@@ -253,34 +282,54 @@ int main(int argc, char** argv) {
         r["sampler_speed"][ls] = st["samples"].get<double>() / st["wall_seconds"]["render"].get<double>();
         if (st.contains("cache")) r["cache"] = st["cache"];
       }
-      const double secs = o.quick ? 1.0 : et.value("seconds", 6.0);
-      for (const std::string integrator : et.value("integrators", json::array({"path"}))) {
-        const fs::path csv = o.out / fmt::format("{}-{}.csv", name, integrator);
-        run(fmt::format("{} converge {} --camera {} --max-depth {} --reference {} --integrator {} --light-samplers {} --time {} "
-                        "--seed {} --csv {} --plot {}",
-                        candela, scene, camera, depth, master.string(), integrator, et.value("light_samplers", std::string()),
-                        secs, et.value("seed", 7), csv.string(), (o.out / fmt::format("{}-{}.png", name, integrator)).string()),
-            o.out / fmt::format("{}-{}.txt", name, integrator));
-        // Each sampler's RMSE at the latest time every sampler reached
-        std::map<std::string, std::vector<std::pair<double, double>>> curves;
-        std::ifstream in(csv);
-        std::string line;
-        std::getline(in, line);
-        std::vector<std::string> order;
-        while (std::getline(in, line)) {
-          std::stringstream ls(line);
-          std::vector<std::string> f;
-          for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
-          if (f.size() < 5) continue;
-          if (!curves.count(f[0])) order.push_back(f[0]);
-          curves[f[0]].emplace_back(std::stod(f[2]), std::stod(f[4]));
+      const double secs = o.quick ? 1.0 : o.seconds > 0 ? o.seconds : et.value("seconds", 6.0);
+      const int seeds = std::max(1, o.seeds > 0 ? o.seeds : et.value("seeds", 1));
+      const std::string samplers = !o.light_samplers.empty() ? o.light_samplers : et.value("light_samplers", std::string());
+      std::vector<std::string> integrators = split_list(o.integrators);
+      if (integrators.empty())
+        for (const std::string i : et.value("integrators", json::array({"path"}))) integrators.push_back(i);
+      for (const std::string& integrator : integrators) {
+        json per_seed = json::object();  // sampler -> {"rmse": [...], "worst_share": [...], "mae": [...]}
+        double seconds_min = kInf;
+        for (int k = 0; k < seeds; ++k) {
+          const int seed = et.value("seed", 7) + k;
+          const std::string tag = seeds > 1 ? fmt::format("{}-{}-s{}", name, integrator, seed) : fmt::format("{}-{}", name, integrator);
+          const fs::path csv = o.out / (tag + ".csv");
+          run(fmt::format("{} converge {} --camera {} --max-depth {} --reference {} --integrator {} --light-samplers {} --time {} "
+                          "--seed {} --csv {} --plot {}",
+                          candela, scene, camera, depth, master.string(), integrator, samplers, secs, seed, csv.string(),
+                          (o.out / (tag + ".png")).string()),
+              o.out / (tag + ".txt"));
+          // Each sampler's RMSE at the latest time every sampler reached, and its last pass's tail
+          std::map<std::string, std::vector<std::pair<double, double>>> curves;
+          std::map<std::string, std::pair<double, double>> tail;  // worst pixel's share, mean absolute error
+          std::ifstream in(csv);
+          std::string line;
+          std::getline(in, line);
+          std::vector<std::string> order;
+          while (std::getline(in, line)) {
+            std::stringstream ls(line);
+            std::vector<std::string> f;
+            for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+            if (f.size() < 5) continue;
+            if (!curves.count(f[0])) order.push_back(f[0]);
+            curves[f[0]].emplace_back(std::stod(f[2]), std::stod(f[4]));
+            if (f.size() >= 9) tail[f[0]] = {std::stod(f[7]), std::stod(f[8])};
+          }
+          double t = kInf;
+          for (const auto& [s, c] : curves) t = std::min(t, c.back().first);
+          seconds_min = std::min(seconds_min, t);
+          json q;
+          q["seconds"] = t;
+          for (const std::string& s : order) {
+            q["rmse"][s] = rmse_at(curves[s], t);
+            per_seed[s]["rmse"].push_back(rmse_at(curves[s], t));
+            per_seed[s]["worst_share"].push_back(tail.count(s) ? tail[s].first : kNaN);
+            per_seed[s]["mae"].push_back(tail.count(s) ? tail[s].second : kNaN);
+          }
+          if (k == 0) r["equal_time"][integrator] = q;
         }
-        double t = kInf;
-        for (const auto& [s, c] : curves) t = std::min(t, c.back().first);
-        json q;
-        q["seconds"] = t;
-        for (const std::string& s : order) q["rmse"][s] = rmse_at(curves[s], t);
-        r["equal_time"][integrator] = q;
+        r["seeds"][integrator] = {{"count", seeds}, {"seconds", seconds_min}, {"samplers", per_seed}};
       }
     }
     r["quick"] = o.quick;
@@ -348,6 +397,54 @@ int main(int argc, char** argv) {
       quality[integrator] += row;
     }
   }
+  // Several seeds: per sampler the median and worst RMSE at equal time and the worst pixel's share
+  std::map<std::string, std::string> seeded;  // per integrator
+  for (const json& sc : suite["scenes"]) {
+    const std::string name = sc["name"];
+    if (!results.contains(name) || !results[name].contains("seeds")) continue;
+    const json& r = results[name];
+    for (const auto& [integrator, q] : r["seeds"].items()) {
+      if (q["count"].get<int>() < 2) continue;
+      const json& per = q["samplers"];
+      std::vector<std::string> names;
+      for (const char* s : {"uniform", "power", "bvh", "importance", "importance-bvh", "cache"})
+        if (per.contains(s)) names.push_back(s);
+      if (!seeded.count(integrator)) {
+        std::string head = fmt::format(
+            "RMSE against the master at equal time over several seeds, {}: per sampler the median and the worst RMSE "
+            "of the seeds, and in brackets the median over the seeds of the worst pixel's share of the squared error "
+            "(of the last pass); the ratios are of the medians, and `cache max / min` is the spread of the cache's "
+            "RMSE over the seeds.\n\n| scene | seeds | time (s) |",
+            integrator == "path" ? "path tracer" : integrator == "bdpt" ? "bidirectional path tracer" : integrator);
+        for (const std::string& s : names) head += fmt::format(" {} |", s);
+        head += " uniform / cache | bvh / cache | best other / cache | cache max / min |\n|---|---|---|";
+        for (size_t i = 0; i < names.size() + 4; ++i) head += "---|";
+        seeded[integrator] = head + "\n";
+      }
+      std::string row = fmt::format("| {} | {} | {:.1f} |", name, q["count"].get<int>(), q["seconds"].get<double>());
+      std::map<std::string, double> med;
+      for (const std::string& s : names) {
+        const std::vector<double> v = per[s]["rmse"].get<std::vector<double>>();
+        std::vector<double> share;
+        for (const json& x : per[s]["worst_share"])
+          if (x.is_number()) share.push_back(x.get<double>());
+        med[s] = median_of(v);
+        row += fmt::format(" {} / {} ({:.1f}%) |", sig(med[s]), sig(*std::max_element(v.begin(), v.end())), 100 * median_of(share));
+      }
+      auto m = [&](const char* s) { return med.count(s) ? med[s] : kNaN; };
+      double best_other = kInf;
+      for (const auto& [s, v] : med)
+        if (s != "cache" && std::isfinite(v)) best_other = std::min(best_other, v);
+      double spread = kNaN;
+      if (per.contains("cache")) {
+        const std::vector<double> v = per["cache"]["rmse"].get<std::vector<double>>();
+        spread = *std::max_element(v.begin(), v.end()) / *std::min_element(v.begin(), v.end());
+      }
+      row += fmt::format(" {} | {} | {} | {} |\n", sig(m("uniform") / m("cache")), sig(m("bvh") / m("cache")),
+                         sig(best_other / m("cache")), sig(spread));
+      seeded[integrator] += row;
+    }
+  }
   std::string reach =
       "Light-sampler shadow rays that reach the light they were aimed at, samples per second at 160x120 (3 s "
       "path-tracer runs, the cache's learning pass and build included), and the cache itself.\n\n"
@@ -379,11 +476,13 @@ int main(int argc, char** argv) {
     doc = replace_block(doc, "scale", scale);
     doc = replace_block(doc, "reach", reach);
     for (const auto& [integrator, table] : quality) doc = replace_block(doc, "quality-" + integrator, table);
+    for (const auto& [integrator, table] : seeded) doc = replace_block(doc, "seeds-" + integrator, table);
     std::ofstream(o.doc) << doc;
     fmt::print("rewrote the suite tables of {}\n", o.doc.string());
   }
   std::fputs(scale.c_str(), stdout);
   std::fputs(reach.c_str(), stdout);
   for (const auto& [integrator, table] : quality) std::fputs(table.c_str(), stdout);
+  for (const auto& [integrator, table] : seeded) std::fputs(table.c_str(), stdout);
   return 0;
 }

@@ -77,12 +77,14 @@ AliasTable::AliasTable(std::span<const float> weights) {
   for (uint32_t i : large) { bins_[i].q = 1; bins_[i].alias = i; }
 }
 
-std::optional<AliasTable::Sample> AliasTable::sample(float u) const {
+std::optional<AliasTable::Sample> AliasTable::sample(float u, float* u_remapped) const {
   if (bins_.empty()) return std::nullopt;
   const size_t n = bins_.size();
   size_t offset = std::min<size_t>(size_t(u * float(n)), n - 1);
   float up = std::min(u * float(n) - float(offset), kOneMinusEpsilon);
-  uint32_t index = up < bins_[offset].q ? uint32_t(offset) : bins_[offset].alias;
+  const float q = bins_[offset].q;
+  uint32_t index = up < q ? uint32_t(offset) : bins_[offset].alias;
+  if (u_remapped) *u_remapped = std::min(up < q ? up / q : (up - q) / (1 - q), kOneMinusEpsilon);
   // An index of zero probability can only come back through rounding in q; never return it.
   if (bins_[index].p == 0) index = uint32_t(offset);
   if (bins_[index].p == 0) return std::nullopt;

@@ -148,8 +148,9 @@ class AliasTable {
     uint32_t index;
     float pmf;
   };
-  // u in [0, 1). Empty when the table is empty.
-  std::optional<Sample> sample(float u) const;
+  // u in [0, 1). Empty when the table is empty. `u_remapped`, when given, receives a value uniform in
+  // [0, 1) given the index returned (what u had left after choosing it), as pbrt-v4's AliasTable does.
+  std::optional<Sample> sample(float u, float* u_remapped = nullptr) const;
   float pmf(uint32_t index) const { return index < bins_.size() ? bins_[index].p : 0.0f; }
   size_t size() const { return bins_.size(); }
 

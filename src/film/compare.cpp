@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <vector>
 
 namespace candela {
@@ -25,17 +26,33 @@ ImageComparison compare_images(const Image& a, const Image& b) {
   const std::size_t n = a.pixels.size() * 3;
   if (n == 0) return r;
 
-  double sq = 0, rel = 0, sum_a = 0, sum_b = 0, max_abs = 0;
+  double sq = 0, rel = 0, sum_a = 0, sum_b = 0, max_abs = 0, abs_sum = 0;
+  std::vector<double> pixel_sq(a.pixels.size(), 0.0);
   for (std::size_t i = 0; i < a.pixels.size(); ++i)
     for (int c = 0; c < 3; ++c) {
       const double va = a.pixels[i][c], vb = b.pixels[i][c], d = va - vb;
       sq += d * d;
+      pixel_sq[i] += d * d;
       rel += d * d / (vb * vb + 1e-2);
       sum_a += va;
       sum_b += vb;
+      abs_sum += std::abs(d);
       if (std::abs(d) > max_abs || std::isnan(d)) max_abs = std::abs(d);  // a NaN sticks
     }
   const double inv_n = 1.0 / double(n);
+  // The tail: the worst pixels' share of the squared error
+  const auto worst = std::max_element(pixel_sq.begin(), pixel_sq.end());
+  r.worst_x = int(size_t(worst - pixel_sq.begin()) % size_t(a.width));
+  r.worst_y = int(size_t(worst - pixel_sq.begin()) / size_t(a.width));
+  if (sq > 0) {
+    const size_t k = std::min<size_t>(10, pixel_sq.size());
+    std::partial_sort(pixel_sq.begin(), pixel_sq.begin() + std::ptrdiff_t(k), pixel_sq.end(), std::greater<>());
+    double top = 0;
+    for (size_t i = 0; i < k; ++i) top += pixel_sq[i];
+    r.worst_pixel_share = pixel_sq[0] / sq;
+    r.worst_10_share = top / sq;
+  }
+  r.mean_abs_error = abs_sum * inv_n;
   r.rmse = std::sqrt(sq * inv_n);
   r.relmse = rel * inv_n;
   r.mean_a = sum_a * inv_n;

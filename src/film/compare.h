@@ -11,10 +11,16 @@ namespace candela {
 //   relmse        = sum_i (a_i - b_i)^2 / (b_i^2 + 1e-2) / N     (b = the reference, the second argument)
 //   mean_a/mean_b = sum_i a_i / N,  sum_i b_i / N
 //   max_abs_error = max_i |a_i - b_i|
+//   mean_abs_error = sum_i |a_i - b_i| / N
+//   worst_pixel_share = the largest pixel's share of the squared error (a pixel's squared error is the sum
+//     over its three channels), and worst_10_share the ten largest pixels' together (0 when there is no
+//     error): fireflies hold much of the error in few pixels, Monte Carlo noise spreads it thinly.
 // Non-finite values are not filtered: a NaN or Inf in either image makes the metrics NaN or Inf.
 // Images with no pixels give all-zero metrics.
 struct ImageComparison {
-  double rmse = 0, relmse = 0, mean_a = 0, mean_b = 0, max_abs_error = 0;
+  double rmse = 0, relmse = 0, mean_a = 0, mean_b = 0, max_abs_error = 0, mean_abs_error = 0;
+  double worst_pixel_share = 0, worst_10_share = 0;
+  int worst_x = 0, worst_y = 0;  // the worst pixel
   int width = 0, height = 0;
 };
 

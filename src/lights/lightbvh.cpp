@@ -137,6 +137,36 @@ float LightBounds::importance(const Vec3f& p, const Vec3f& n) const {
   return result > 0 ? std::min(result, std::numeric_limits<float>::max()) : 0.0f;
 }
 
+float LightBounds::importance_bound(const Vec3f& c, float r) const {
+  if (!(phi > 0)) return 0.0f;
+  const Vec3f pc = centroid();
+  const float dist = length(c - pc);
+  r = std::max(r, 0.0f);
+  // The nearest squared distance over the ball, clamped as importance() clamps it, and by (r / 2)^2
+  const float near = std::max(dist - r, 0.0f);
+  const float d2 = std::max({sqr(near), 0.5f * length(bounds.diagonal()), sqr(r / 2)});
+  if (!(d2 > 0) || !std::isfinite(dist)) return 0.0f;
+
+  // theta' bounded from below: theta_w at the centre, less the angle the ball subtends from the box
+  // centre, less theta_o and the widest theta_b over the ball (seen from its nearest point)
+  const float radius_b = bounds.contains(pc) ? length(bounds.hi - pc) : 0.0f;
+  float theta_p = 0;
+  if (dist > r + radius_b) {
+    const Vec3f wi = (c - pc) / dist;
+    float cos_w = dot(w, wi);
+    if (two_sided) cos_w = std::abs(cos_w);
+    const float theta_w = safe_acos(cos_w);
+    const float theta_ball = safe_asin(r / dist);
+    const float theta_b = safe_asin(radius_b / (dist - r));
+    theta_p = std::max(0.0f, theta_w - theta_ball - safe_acos(cos_theta_o) - theta_b);
+  }
+  const float cos_p = std::cos(theta_p);
+  // The same test as importance(), on the smallest angle: if it fails here it fails everywhere
+  if (cos_p < cos_theta_e) return 0.0f;
+  const float result = phi * cos_p / d2;
+  return result > 0 ? std::min(result, std::numeric_limits<float>::max()) : 0.0f;
+}
+
 LightBounds light_bounds_union(const LightBounds& a, const LightBounds& b) {
   if (a.phi == 0) return b;
   if (b.phi == 0) return a;
@@ -383,14 +413,27 @@ BVHLightSampler::BVHLightSampler(const Scene& scene, std::span<const float> weig
   }
   nodes_.reserve(2 * items.size() - 1);
   TreeBuilder(items, nodes_, leaf_, trail_).build(0, items.size(), 0, 0);
+
+  // Subtree ends and depths (depth first: a subtree is the index range [node, end))
+  end_.assign(nodes_.size(), 0);
+  depth_.assign(nodes_.size(), 0);
+  for (size_t i = nodes_.size(); i-- > 0;)
+    end_[i] = nodes_[i].is_leaf() ? uint32_t(i + 1) : end_[nodes_[i].second_child()];
+  for (size_t i = 0; i < nodes_.size(); ++i)
+    if (!nodes_[i].is_leaf()) depth_[i + 1] = depth_[nodes_[i].second_child()] = uint8_t(depth_[i] + 1);
 }
 
 std::optional<SampledLight> BVHLightSampler::sample(float u, const LightSampleContext& ctx) const {
-  if (nodes_.empty() || !(nodes_[0].bounds.importance(ctx.p, ctx.n) > 0)) return std::nullopt;
+  return sample_below(0, u, ctx);
+}
 
-  // Descend from the root, choosing each child in proportion to its importance and remapping u to
-  // [0, 1) within the chosen child's share (pbrt-v4 BVHLightSampler::Sample).
-  uint32_t index = 0;
+float BVHLightSampler::pmf(const LightSampleContext& ctx, uint32_t light) const { return pmf_below(0, ctx, light); }
+
+std::optional<SampledLight> BVHLightSampler::sample_below(uint32_t index, float u, const LightSampleContext& ctx) const {
+  if (index >= nodes_.size() || !(nodes_[index].bounds.importance(ctx.p, ctx.n) > 0)) return std::nullopt;
+
+  // Descend, choosing each child in proportion to its importance and remapping u to [0, 1) within the
+  // chosen child's share (pbrt-v4 BVHLightSampler::Sample).
   float pmf = 1;
   for (;;) {
     const LightBVHNode& node = nodes_[index];
@@ -412,14 +455,15 @@ std::optional<SampledLight> BVHLightSampler::sample(float u, const LightSampleCo
   }
 }
 
-float BVHLightSampler::pmf(const LightSampleContext& ctx, uint32_t light) const {
-  if (light >= leaf_.size() || leaf_[light] == kNoNode) return 0.0f;
-  if (!(nodes_[leaf_[light]].bounds.importance(ctx.p, ctx.n) > 0)) return 0.0f;
-  if (!(nodes_[0].bounds.importance(ctx.p, ctx.n) > 0)) return 0.0f;
+float BVHLightSampler::pmf_below(uint32_t index, const LightSampleContext& ctx, uint32_t light) const {
+  if (light >= leaf_.size() || leaf_[light] == kNoNode || index >= nodes_.size()) return 0.0f;
+  const uint32_t leaf = leaf_[light];
+  if (leaf < index || leaf >= end_[index]) return 0.0f;  // not below this node
+  if (!(nodes_[leaf].bounds.importance(ctx.p, ctx.n) > 0)) return 0.0f;
+  if (!(nodes_[index].bounds.importance(ctx.p, ctx.n) > 0)) return 0.0f;
 
-  // Replay the descent along the light's bit trail (pbrt-v4 BVHLightSampler::PMF)
-  uint64_t trail = trail_[light];
-  uint32_t index = 0;
+  // Replay the descent along the light's bit trail (pbrt-v4 BVHLightSampler::PMF), from this node's depth
+  uint64_t trail = trail_[light] >> depth_[index];
   float pmf = 1;
   while (!nodes_[index].is_leaf()) {
     const uint32_t c0 = index + 1, c1 = nodes_[index].second_child();
@@ -434,6 +478,43 @@ float BVHLightSampler::pmf(const LightSampleContext& ctx, uint32_t light) const 
   }
   CANDELA_DCHECK(nodes_[index].light() == light);
   return pmf;
+}
+
+std::vector<BVHLightSampler::CutNode> BVHLightSampler::cut(const Vec3f& c, float r, uint32_t max_nodes) const {
+  std::vector<CutNode> out;
+  if (nodes_.empty() || max_nodes == 0) return out;
+  // A max-heap of nodes by weight: split the heaviest interior node while the cut has room
+  auto lighter = [](const CutNode& a, const CutNode& b) { return a.weight != b.weight ? a.weight < b.weight : a.node > b.node; };
+  std::vector<CutNode> heap, leaves;
+  if (const float w0 = nodes_[0].bounds.importance_bound(c, r); w0 > 0) heap.push_back({0, w0});
+  while (!heap.empty() && heap.size() + leaves.size() < max_nodes) {
+    std::pop_heap(heap.begin(), heap.end(), lighter);
+    const CutNode top = heap.back();
+    heap.pop_back();
+    if (nodes_[top.node].is_leaf()) {
+      leaves.push_back(top);
+      continue;
+    }
+    for (const uint32_t child : {top.node + 1, nodes_[top.node].second_child()})
+      if (const float w = nodes_[child].bounds.importance_bound(c, r); w > 0) {
+        heap.push_back({child, w});
+        std::push_heap(heap.begin(), heap.end(), lighter);
+      }
+  }
+  out = std::move(leaves);
+  out.insert(out.end(), heap.begin(), heap.end());
+  std::sort(out.begin(), out.end(), [](const CutNode& a, const CutNode& b) { return a.node < b.node; });
+  return out;
+}
+
+int64_t BVHLightSampler::cut_position(std::span<const uint32_t> cut_nodes, uint32_t light) const {
+  if (light >= leaf_.size() || leaf_[light] == kNoNode) return -1;
+  const uint32_t leaf = leaf_[light];
+  // The last cut node at or before the leaf in depth-first order holds it, if its subtree reaches it
+  auto it = std::upper_bound(cut_nodes.begin(), cut_nodes.end(), leaf);
+  if (it == cut_nodes.begin()) return -1;
+  --it;
+  return leaf < end_[*it] ? int64_t(it - cut_nodes.begin()) : -1;
 }
 
 std::optional<SampledLight> BVHLightSampler::sample_emitter(float u) const {

@@ -86,6 +86,13 @@ struct LightBounds {
   // n is unit or zero. Returns a finite value >= 0; 0 when no light in the bounds can reach p, and for
   // a point-like box located at p itself.
   float importance(const Vec3f& p, const Vec3f& n) const;
+
+  // An upper bound of importance(p, n) over every point p of the ball (c, r) and every receiver normal
+  // n: the distance is the ball's nearest (clamped below as importance clamps it, and by (r / 2)^2,
+  // without which a light inside the ball would have no finite bound), the angles widened by the
+  // directions the ball subtends, the receiver cosine 1. Zero only when no point of the ball can
+  // receive light from these bounds (importance is 0 there for every n).
+  float importance_bound(const Vec3f& c, float r) const;
 };
 
 // Bounds of both (pbrt-v4 Union(LightBounds, LightBounds)): box union, cone_union of the normal cones,
@@ -138,6 +145,27 @@ class BVHLightSampler {
   std::optional<SampledLight> sample_emitter(float u) const;
   float pmf_emitter(uint32_t light) const;
 
+  // ---- Below a node (the light cache's per-cell cuts) ----
+  // sample() and pmf() as if `node` were the root: the descent starts there, and the pmf is the
+  // probability of the light given that node (pmf_below: 0 for lights outside its subtree).
+  // sample(u, ctx) is sample_below(0, u, ctx), and pmf(ctx, l) is pmf_below(0, ctx, l), bit for bit.
+  std::optional<SampledLight> sample_below(uint32_t node, float u, const LightSampleContext& ctx) const;
+  float pmf_below(uint32_t node, const LightSampleContext& ctx, uint32_t light) const;
+
+  // A cut of the tree for the region of the ball (c, r): at most max_nodes nodes, ascending by index,
+  // whose subtrees hold between them every light that can reach the region, each weighted by its
+  // importance_bound over the ball. Built by splitting the node of the largest weight first (Walter et
+  // al. 2005, lightcuts, with the bound as the error), so that lights near the region end up alone and
+  // far clusters stay whole. Subtrees whose bound is 0 are left out.
+  struct CutNode {
+    uint32_t node;
+    float weight;
+  };
+  std::vector<CutNode> cut(const Vec3f& c, float r, uint32_t max_nodes) const;
+  // Position in `cut_nodes` (ascending node indices of a cut) of the node whose subtree holds `light`,
+  // or -1 when none does.
+  int64_t cut_position(std::span<const uint32_t> cut_nodes, uint32_t light) const;
+
   // 2 * (lights in the tree) - 1, or 0.
   size_t node_count() const { return nodes_.size(); }
   // The tree, root first (for tests and debugging).
@@ -147,6 +175,8 @@ class BVHLightSampler {
   static constexpr uint32_t kNoNode = 0xffffffffu;
 
   std::vector<LightBVHNode> nodes_;
+  std::vector<uint32_t> end_;    // per node: one past the last node of its subtree (depth-first layout)
+  std::vector<uint8_t> depth_;   // per node: its depth (the bit of the trails it decides)
   std::vector<uint32_t> leaf_;   // per light: its leaf's node index, or kNoNode
   std::vector<uint64_t> trail_;  // per light: bit d set = take the second child at depth d
   AliasTable emitters_;

@@ -46,6 +46,13 @@ uint64_t CellGrid::key(const Vec3f& p, const Vec3f& n) const {
   return pack(axis_cell(p.x, size), axis_cell(p.y, size), axis_cell(p.z, size), normal_class(n));
 }
 
+Vec3f CellGrid::center(uint64_t key) const {
+  auto coord = [&](int shift) {
+    return (float(int64_t((key >> shift) & kAxisMask) - kAxisOffset) + 0.5f) * size;
+  };
+  return {coord(3 + 2 * kAxisBits), coord(3 + kAxisBits), coord(3)};
+}
+
 uint64_t CellGrid::neighbour(uint64_t key, int dx, int dy, int dz) {
   const int64_t x = int64_t((key >> (3 + 2 * kAxisBits)) & kAxisMask) + dx;
   const int64_t y = int64_t((key >> (3 + kAxisBits)) & kAxisMask) + dy;
@@ -195,7 +202,8 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
 LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, const LearntCells& cells,
                                      std::span<const float> global, std::shared_ptr<const BVHLightSampler> bvh,
                                      const LightCacheSettings& settings)
-    : grid_(grid), global_w_(global.begin(), global.end()), global_(global), bvh_(std::move(bvh)), floor_bvh_(std::clamp(settings.floor_bvh, 0.0f, 1.0f)) {
+    : grid_(grid), global_w_(global.begin(), global.end()), global_(global), bvh_(std::move(bvh)),
+      floor_global_(std::clamp(settings.floor_global, 0.0f, 1.0f)) {
   CANDELA_CHECK(global.size() == scene.lights.size() && bvh_);
   // `cells` holds per cell its shadow rays and each light's mean credit per shadow ray aimed at it (what one ray
   // towards the light gives there on average, visibility included), ascending by key
@@ -241,21 +249,20 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
   std::vector<float> w;
   const double nw = std::max(0.0f, settings.neighbour_weight);
   std::vector<const LearntCells::Cell*> neighbours;
-  // Chooses cell c's distribution among the global-table floor at c's floor, the BVH floor at several
-  // weights, and the BVH alone, by the second moment each would give the cell's learning rays: for a
-  // light l with per-ray moments m1 = E[C^2 / p], m2 = E[C^2 / p^2] (p the learning BVH's pmf) and
-  // in-cell probability t, a constant distribution q gives sum m1 / q, the BVH floor at weight f about
+  // Chooses cell c's floor weight among its rule's and 0.25, 0.5, 0.75 and 1 (the floor alone), by the
+  // second moment each would give the cell's learning rays: for a light l with per-ray moments
+  // m1 = E[C^2 / p], m2 = E[C^2 / p^2] (p the learning BVH's pmf, standing in for the floor's, which
+  // follows the same tree) and in-cell probability t, the floor at weight f gives about
   // sum m1 / ((1 - f) t + f p~) with p~ = m1 / m2 (exact when p is constant over the cell). A light the
   // cell saw on one ray only is scored as if it had not seen it (its table weight without its own mean):
-  // it stands in for the lights the cell never saw (Good-Turing), so the tables are not trusted for
-  // knowing what they could not know.
+  // it stands in for the lights the cell never saw (Good-Turing), so the table is not trusted for
+  // knowing what it could not know.
   auto select = [&](Cell& c, const LearntCells::Cell& own, const std::vector<float>& kept, double kept_weight) {
     const uint32_t* cl = lights_.data() + c.first;
     constexpr float kFloors[] = {0.25f, 0.5f, 0.75f, 1.0f};
-    double best_global = 0, best[5] = {0, 0, 0, 0, 0};
+    double score[5] = {0, 0, 0, 0, 0};
     float floors[5] = {c.floor, 0, 0, 0, 0};
     for (int k = 0; k < 4; ++k) floors[k + 1] = std::max(c.floor, kFloors[k]);
-    const double fg = double(c.floor);
     for (uint32_t k = 0; k < own.count; ++k) {
       const uint32_t light = cells.means[own.first + k].first;
       const LearntCells::Moments& m = cells.moments[own.first + k];
@@ -263,22 +270,20 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
       const uint32_t* it = std::lower_bound(cl, cl + c.count, light);
       double t = it != cl + c.count && *it == light ? double(kept[size_t(it - cl)]) / kept_weight : 0.0;
       if (m.samples < 1.5 && t > 0) t = std::max(0.0, t - cells.means[own.first + k].second / kept_weight);
-      best_global += m.m1 / ((1 - fg) * t + fg * double(global_.pmf(light)));
       const double p = m.m1 / m.m2;
-      for (int f = 0; f < 5; ++f) best[f] += m.m1 / ((1 - double(floors[f])) * t + double(floors[f]) * p);
+      for (int f = 0; f < 5; ++f) score[f] += m.m1 / ((1 - double(floors[f])) * t + double(floors[f]) * p);
     }
-    double least = c.bvh_floor ? std::numeric_limits<double>::infinity() : best_global;
-    int pick = -1;
-    for (int f = 0; f < 5; ++f)
-      if (best[f] < least) {
-        least = best[f];
-        pick = f;
-      }
-    if (pick >= 0) {
-      c.bvh_floor = true;
+    int pick = 0;
+    for (int f = 1; f < 5; ++f)
+      if (score[f] < score[pick]) pick = f;
+    if (floors[pick] > c.floor) {
+      c.raised = true;
       c.floor = floors[pick];
     }
   };
+  // The cell's cut of the light BVH: the floor, by each subtree's bound over the cell's ball
+  const float cell_radius = 0.5f * std::sqrt(3.0f) * grid_.size;
+  std::vector<float> cut_w;
   for (uint64_t key : order) {
     const LearntCells::Cell* own = learnt(key);
     acc.clear();
@@ -330,23 +335,36 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
       lights_.resize(c.first);
       c.count = 0;
     }
+    c.cut_first = uint32_t(cut_nodes_.size());
+    cut_w.clear();
+    for (const BVHLightSampler::CutNode& n : bvh_->cut(grid_.center(key), cell_radius, std::max(1u, settings.cut_nodes))) {
+      cut_nodes_.push_back(n.node);
+      cut_w.push_back(n.weight);
+    }
+    c.cut_count = uint32_t(cut_nodes_.size() - c.cut_first);
+    AliasTable cut_table(cut_w);
+    if (cut_table.size() == 0) {
+      cut_nodes_.resize(c.cut_first);
+      c.cut_count = 0;
+    }
     // How much the cell knows: its own rays and (weighted) its neighbours' mean
     const double known = (own ? own->rays : 0.0) + (present > 0 ? nw * neighbour_rays / double(present) : 0.0);
     const double conf = std::max(0.0f, settings.confidence);
     c.floor = c.count == 0 ? 1.0f
                            : float(std::clamp(std::max(double(settings.floor), conf / (conf + known)), 1e-4, 1.0));
     // What the cell has not seen: the Good-Turing share of lights its rays never reached (lights aimed
-    // at once over all its rays) plus the weight max_lights cut. Above `unseen`, that share comes from
-    // the light BVH, which knows every light's distance and orientation at the point.
+    // at once over all its rays) plus the weight max_lights cut. Above `unseen`, the floor is at least
+    // that share.
     const double unseen = (own && own->rays > 0 ? own->singletons / own->rays : 0.0) +
                           (all_weight > 0 ? std::max(0.0, 1.0 - kept_weight / all_weight) : 0.0);
-    if (c.count > 0 && unseen > double(settings.unseen)) {
-      c.bvh_floor = true;
-      c.floor = float(std::clamp(std::max(double(c.floor), unseen), 1e-4, 1.0));
+    if (c.count > 0 && unseen > double(settings.unseen) && unseen > double(c.floor)) {
+      c.raised = true;
+      c.floor = float(std::clamp(unseen, 1e-4, 1.0));
     }
     if (settings.select && c.count > 0 && own && own->rays >= kSelectRays && !cells.moments.empty()) select(c, *own, w, kept_weight);
     cells_.push_back(c);
     tables_.push_back(std::move(table));
+    cut_tables_.push_back(std::move(cut_table));
   }
 
   // The hash: open addressing with linear probing, at most half full
@@ -385,19 +403,29 @@ float LightCacheSampler::in_cell_pmf(const Cell& c, uint32_t light) const {
   return tables_[&c - cells_.data()].pmf(uint32_t(it - begin));
 }
 
-float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light, float bvh_pmf) const {
+float LightCacheSampler::cut_pmf(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below) const {
+  const Cell& c = cells_[size_t(ci)];
+  const std::span<const uint32_t> cut(cut_nodes_.data() + c.cut_first, c.cut_count);
+  const int64_t k = bvh_->cut_position(cut, light);
+  if (k < 0) return 0.0f;
+  if (below < 0) below = bvh_->pmf_below(cut[size_t(k)], ctx, light);
+  return cut_tables_[size_t(ci)].pmf(uint32_t(k)) * below;
+}
+
+float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below) const {
   const Cell& c = cells_[size_t(ci)];
   const float f = c.floor;
-  // The BVH's pmf of `light` at ctx, unless the caller has it already (a BVH sample carries pmf()'s own value)
-  auto bvh = [&] { return bvh_pmf >= 0 ? bvh_pmf : bvh_->pmf(ctx, light); };
-  float floor_pmf;
-  if (c.bvh_floor) {
-    floor_pmf = bvh();
-  } else {
-    floor_pmf = global_.pmf(light);
-    if (floor_bvh_ > 0) floor_pmf = floor_bvh_ * bvh() + (1 - floor_bvh_) * floor_pmf;
-  }
+  float floor_pmf = cut_pmf(ci, ctx, light, below);
+  if (floor_global_ > 0) floor_pmf = (1 - floor_global_) * floor_pmf + floor_global_ * global_.pmf(light);
   return (1 - f) * in_cell_pmf(c, light) + f * floor_pmf;
+}
+
+float LightCacheSampler::floor_pmf(const LightSampleContext& ctx, uint32_t light) const {
+  const int64_t ci = find(grid_.key(ctx.p, ctx.n));
+  if (ci < 0) return 0.0f;
+  float q = cut_pmf(ci, ctx, light);
+  if (floor_global_ > 0) q = (1 - floor_global_) * q + floor_global_ * global_.pmf(light);
+  return q;
 }
 
 std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSampleContext& ctx) const {
@@ -406,30 +434,28 @@ std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSample
   const Cell& c = cells_[size_t(ci)];
   const float f = c.floor;
   std::optional<uint32_t> light;
-  float bvh_pmf = -1;
-  auto from_bvh = [&](float v) {
-    if (auto b = bvh_->sample(v, ctx)) {
-      light = b->light;
-      bvh_pmf = b->pmf;
-    }
-  };
+  float below = -1;  // the tree's pmf below the cut node, when the floor's cut chose
   if (u >= f) {
     if (auto t = tables_[size_t(ci)].sample(std::min((u - f) / (1 - f), kOneMinusEpsilon))) light = lights_[c.first + t->index];
   } else {
     float v = std::min(u / f, kOneMinusEpsilon);
-    if (c.bvh_floor) {
-      from_bvh(v);
-    } else if (v < floor_bvh_) {
-      from_bvh(std::min(v / floor_bvh_, kOneMinusEpsilon));
+    if (v < floor_global_) {
+      if (auto g = global_.sample(std::min(v / floor_global_, kOneMinusEpsilon))) light = g->index;
     } else {
-      v = floor_bvh_ > 0 ? std::min((v - floor_bvh_) / (1 - floor_bvh_), kOneMinusEpsilon) : v;
-      if (auto g = global_.sample(v)) light = g->index;
+      v = floor_global_ > 0 ? std::min((v - floor_global_) / (1 - floor_global_), kOneMinusEpsilon) : v;
+      // The floor: a subtree of the cell's cut by its bound, then the tree's descent below it at ctx
+      float v_below = 0;
+      if (auto k = cut_tables_[size_t(ci)].sample(v, &v_below))
+        if (auto b = bvh_->sample_below(cut_nodes_[c.cut_first + k->index], v_below, ctx)) {
+          light = b->light;
+          below = b->pmf;
+        }
     }
   }
   if (!light) return std::nullopt;
-  // The pmf is pmf()'s own expression (and the BVH's pmf its sample's, equal to its pmf() bit for bit),
-  // so the twins agree bit for bit
-  const float pmf = pmf_in(ci, ctx, *light, bvh_pmf);
+  // The pmf is pmf()'s own expression (and the descent's pmf pmf_below's, bit for bit), so the twins
+  // agree bit for bit
+  const float pmf = pmf_in(ci, ctx, *light, below);
   if (!(pmf > 0)) return std::nullopt;
   return SampledLight{*light, pmf};
 }
@@ -450,13 +476,15 @@ LightCacheStats LightCacheSampler::stats() const {
   LightCacheStats s;
   s.cells = cells_.size();
   s.entries = lights_.size();
+  s.cut_nodes = cut_nodes_.size();
   for (const Cell& c : cells_) {
-    s.bvh_floor_cells += c.bvh_floor;
-    s.bvh_only_cells += c.bvh_floor && c.floor >= 1;
+    s.raised_floor_cells += c.raised;
+    s.floor_only_cells += c.floor >= 1;
   }
   s.cell_size = grid_.size;
-  s.bytes = keys_.size() * (sizeof(uint64_t) + sizeof(uint32_t)) + cells_.size() * (sizeof(Cell) + sizeof(AliasTable)) +
-            lights_.size() * (sizeof(uint32_t) + 3 * sizeof(float));  // an alias bin is 12 bytes
+  // An alias bin is 12 bytes; a cut node 4 more (its index)
+  s.bytes = keys_.size() * (sizeof(uint64_t) + sizeof(uint32_t)) + cells_.size() * (sizeof(Cell) + 2 * sizeof(AliasTable)) +
+            lights_.size() * (sizeof(uint32_t) + 3 * sizeof(float)) + cut_nodes_.size() * (sizeof(uint32_t) + 3 * sizeof(float));
   return s;
 }
 

@@ -7,10 +7,12 @@
 // cells. They exist only where the estimation paths landed: only where this view touches the scene.
 // Each cell's distribution is learnt from the estimation pass's shadow rays (credit: what the chosen
 // light gives at the vertex, f L V / pdf, without the selection pmf, the path's throughput or the MIS
-// weight; a cell keeps each light's mean over the rays aimed at it, visibility included), blended with its neighbours, and mixed with the global
-// view-importance table (the floor, which keeps every light that can reach the point at a non-zero
-// probability). Points outside every cell use the light BVH over the view's visibility weights, as
-// importance-bvh does.
+// weight; a cell keeps each light's mean over the rays aimed at it, visibility included), blended with
+// its neighbours, and mixed with a floor: the cell's own cut of the light BVH (lights near the cell
+// alone, far ones in clusters, each weighted by its bound over the cell), which keeps every light that
+// can reach the point at a probability near what the tree gives it there, so that no light the cell
+// never learnt can make a firefly. Points outside every cell use the light BVH over the view's
+// visibility weights, as importance-bvh does.
 //
 // The learnt data (CellCredit) are fixed-point sums keyed by (cell, light): parts of tiles, frames or
 // processes merge by adding, in any order, to the same result.
@@ -20,6 +22,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/math.h"
@@ -42,6 +45,8 @@ struct CellGrid {
   uint64_t key(const Vec3f& p, const Vec3f& n) const;
   // The key of the cell offset by (dx, dy, dz) cells with the same normal class (kNoCell at the edge).
   static uint64_t neighbour(uint64_t key, int dx, int dy, int dz);
+  // The centre of cell `key`'s cube.
+  Vec3f center(uint64_t key) const;
 };
 
 // Sparse learnt credits of one tile (or frame, or process): (cell, light) -> fixed-point sum of
@@ -141,20 +146,21 @@ struct CellLearningSink {
 struct LightCacheSettings {
   float cell_size = 0;            // metres; 0: cell_factor x the median distance of the camera's first hits
   float cell_factor = 0.2f;       // auto cell size, relative to that median distance (docs/BENCHMARKS.md)
-  float floor = 0.1f;             // weight of the global table in a well-learnt cell
+  float floor = 0.1f;             // weight of the floor (the cell's cut of the light BVH) in a well-learnt cell
   float global_floor = 0.1f;      // weight of the base (half power, half uniform) inside the global table and
                                   // of power inside the fallback BVH's visibility weights
   uint32_t min_paths = 65536;     // learning paths at least (more than one per pixel on small images)
-  float confidence = 16;          // a cell with N shadow rays gives the global table max(floor, c / (c + N))
+  float confidence = 16;          // a cell with N shadow rays gives the floor max(floor, c / (c + N))
   float neighbour_weight = 0.5f;  // weight of the mean of the 26 neighbouring cells against the cell's own
   uint32_t max_lights = 64;       // per cell, the strongest kept (the rest fall to the floor)
-  float floor_bvh = 0;            // share of the fallback BVH inside the floor (the rest: the global table); the
-                                  // frame loop's estimate uses it so that lights a cell never saw are found
+  uint32_t cut_nodes = 32;        // per cell, the nodes of its cut of the light BVH (the floor)
+  float floor_global = 0;         // share of the global table inside the floor (the rest: the cell's cut); the
+                                  // frame loop's estimate mixes its PDF in, so that lights the view needs are found
   float unseen = 0.02f;           // a cell whose unseen share (Good-Turing, plus the weight cut by max_lights)
-                                  // exceeds this takes that share as its floor, from the light BVH
+                                  // exceeds this takes at least that share as its floor
   bool dilate = true;             // add one ring of cells around the learnt ones, in the plane of their surface
-  bool select = true;             // per learnt cell, the candidate distribution (global or BVH floor, or the BVH
-                                  // alone) with the least estimated second moment on the learning rays
+  bool select = true;             // per learnt cell, the floor weight with the least estimated second moment on
+                                  // the learning rays
   uint32_t refine_spp = 0;        // path tracer: the render's shadow rays of its first samples per pixel refine the
                                   // cells after every pass (0: off, the default: it made soda worse, LIGHT_CACHE.md)
 };
@@ -163,16 +169,19 @@ struct LightCacheSettings {
 struct LightCacheStats {
   size_t cells = 0;
   size_t entries = 0;      // (cell, light) pairs kept
-  size_t bvh_floor_cells = 0;  // cells whose floor is the light BVH (the rest: the global table)
-  size_t bvh_only_cells = 0;   // of those, cells that use the BVH alone (floor 1)
-  size_t bytes = 0;        // the cells' memory (tables and hash), without the fallback BVH
+  size_t cut_nodes = 0;    // the cells' cut nodes, in all
+  size_t raised_floor_cells = 0;  // cells whose floor the second moments or the unseen share raised above the rule's
+  size_t floor_only_cells = 0;    // cells that use the floor alone (weight 1)
+  size_t bytes = 0;        // the cells' memory (tables, cuts and hash), without the fallback BVH
   float cell_size = 0;
 };
 
 class LightCacheSampler {
  public:
-  // `credits` finished; `global` the view-importance table weights (every light that can reach a point
-  // must have a positive weight, which keeps the sampler unbiased); `bvh_weights` the fallback BVH's.
+  // `credits` finished; `global` the view-importance table weights (the context-free twins and, with
+  // floor_global, part of every floor); `bvh_weights` the fallback BVH's, whose tree also gives each cell
+  // its cut (every light that can reach a point must have a positive weight there, which keeps the
+  // sampler unbiased).
   LightCacheSampler(const Scene& scene, const CellGrid& grid, const CellCredit& credits,
                     std::span<const float> global, std::span<const float> bvh_weights,
                     const LightCacheSettings& settings);
@@ -182,6 +191,11 @@ class LightCacheSampler {
                     std::span<const float> global, std::shared_ptr<const BVHLightSampler> bvh,
                     const LightCacheSettings& settings);
 
+  // In a cell: p(l | x) = (1 - f) t(l) + f q(l | x), with t the cell's table, f its floor weight and q
+  // the floor: the cell's cut of the light BVH, a subtree chosen by its bound over the cell, then the
+  // tree's descent below it at x (mixed with the global table when floor_global > 0). Every light that
+  // can reach x keeps q(l | x) > 0, at most a few levels of the tree from what the whole tree gives
+  // it, so no sample weighs more than about 1 / f times the tree's. Outside every cell: the tree.
   std::optional<SampledLight> sample(float u, const LightSampleContext& ctx) const;
   float pmf(const LightSampleContext& ctx, uint32_t light) const;
   // Context-free twins (light path starts): the global table.
@@ -199,16 +213,24 @@ class LightCacheSampler {
   int64_t cell_of(const Vec3f& p, const Vec3f& n) const;
   // The lights a cell holds and their in-cell probabilities (for tests).
   std::span<const uint32_t> cell_lights(int64_t cell) const;
+  // A cell's floor weight f (for tests).
+  float cell_floor(int64_t cell) const { return cell >= 0 && size_t(cell) < cells_.size() ? cells_[size_t(cell)].floor : 1.0f; }
+  // The floor's pmf q(l | x) in the cell holding ctx (for tests; 0 outside every cell).
+  float floor_pmf(const LightSampleContext& ctx, uint32_t light) const;
 
  private:
   struct Cell {
-    uint32_t first = 0, count = 0;
-    float floor = 1;  // weight of the floor distribution in this cell
-    bool bvh_floor = false;  // the floor is the light BVH (the cell has not seen all its lights), else the global table
+    uint32_t first = 0, count = 0;          // into lights_
+    uint32_t cut_first = 0, cut_count = 0;  // into cut_nodes_
+    float floor = 1;                        // weight of the floor distribution in this cell
+    bool raised = false;                    // the second moments or the unseen share raised the floor
   };
   int64_t find(uint64_t key) const;
   float in_cell_pmf(const Cell& c, uint32_t light) const;
-  float pmf_in(int64_t cell, const LightSampleContext& ctx, uint32_t light, float bvh_pmf = -1) const;
+  // The cut's part of the floor: q_cut(l | x); `below` is the tree's pmf below the cut node when the
+  // caller has it (a descent returns it), else it is computed.
+  float cut_pmf(int64_t cell, const LightSampleContext& ctx, uint32_t light, float below = -1) const;
+  float pmf_in(int64_t cell, const LightSampleContext& ctx, uint32_t light, float below = -1) const;
 
   CellGrid grid_;
   std::vector<uint64_t> keys_;   // open addressing, power-of-two size; kNoCell = empty slot
@@ -216,10 +238,12 @@ class LightCacheSampler {
   std::vector<Cell> cells_;
   std::vector<uint32_t> lights_;   // per entry, ascending within a cell
   std::vector<AliasTable> tables_; // per cell, over its entries
+  std::vector<uint32_t> cut_nodes_;     // per cell, its cut's tree nodes, ascending
+  std::vector<AliasTable> cut_tables_;  // per cell, over its cut nodes (by their bounds over the cell)
   std::vector<float> global_w_;
   AliasTable global_;
   std::shared_ptr<const BVHLightSampler> bvh_;
-  float floor_bvh_ = 0;
+  float floor_global_ = 0;
 };
 
 }  // namespace candela

@@ -401,7 +401,8 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
       if (enabled_[i])
         g[i] = float((1 - s.estimate_floor) * P[i] + s.estimate_floor * (base_total > 0 ? double(base[i]) / base_total : 0.0));
     LightCacheSettings cs = o.cache;
-    cs.floor_bvh = 0.5f;  // lights a cell has not seen yet (a light switched on, a door) are found by the BVH
+    cs.floor_global = 0.5f;  // half the floor from the PDF: the lights the view needs (the other half, the cell's cut,
+                             // finds those a cell has not seen yet: a light switched on, a door)
     cs.dilate = false;    // only the estimation paths use it, and they are where the cells are
     cs.floor = std::max(cs.floor, float(s.estimate_floor));
     cache_sampler_.emplace("cache", LightCacheSampler(scene_, cache_grid_, cache_cells_, g, light_bvh_, cs));

@@ -498,8 +498,9 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
                             {"unoccluded_share", c.nee_rays > 0 ? double(c.nee_rays_unoccluded) / double(c.nee_rays) : 0.0}};
   if (r.light_sampler == "cache")
     j["cache"] = {{"cells", r.cache.cells},
-                  {"bvh_floor_cells", r.cache.bvh_floor_cells},
-                  {"bvh_only_cells", r.cache.bvh_only_cells},
+                  {"raised_floor_cells", r.cache.raised_floor_cells},
+                  {"floor_only_cells", r.cache.floor_only_cells},
+                  {"cut_nodes", r.cache.cut_nodes},
                   {"entries", r.cache.entries},
                   {"bytes", r.cache.bytes},
                   {"bytes_per_cell", r.cache.cells > 0 ? double(r.cache.bytes) / double(r.cache.cells) : 0.0},

@@ -13,6 +13,7 @@
 #include "scene/interaction.h"
 #include "scene/loaders.h"
 #include "support/chi2.h"
+#include "support/scene_builder.h"
 #include "integrators/default_scene.h"
 #include "support/test_support.h"
 
@@ -148,9 +149,18 @@ TEST(LightCache, SamplerMatchesItsPmf) {
     for (uint32_t l = 0; l < n; ++l) sum += expected[l] = double(ls.pmf(ctx, l));
     ASSERT_LE(sum, 1.0 + 1e-5);
     if (in_cell) {
-      ASSERT_NEAR(sum, 1.0, 1e-5);
-      // Unbiased: every light that emits keeps a positive probability in a cell (the global floor)
-      for (uint32_t l = 0; l < n; ++l) EXPECT_GT(expected[l], 0.0) << "light " << l;
+      // Unbiased: every light that can reach the point keeps a positive probability in a cell (the
+      // floor: the cell's cut of the tree); the pmfs sum to one but for the tree's dead ends
+      ASSERT_LE(sum, 1.0 + 1e-5);
+      ASSERT_GT(sum, 0.9);
+      for (uint32_t l = 0; l < n; ++l) {
+        bool reaches = false;
+        for (int j = 0; j < 16 && !reaches; ++j)
+          if (auto li = sample_li(scene, l, ctx, {(float(j) + 0.5f) / 16, 0.37f})) reaches = !is_black(li->L) && (is_black(ctx.n) || absdot(li->wi, ctx.n) > 1e-3f);
+        if (reaches) {
+          EXPECT_GT(expected[l], 0.0) << "light " << l;
+        }
+      }
     }
     const int draws = 200000;
     std::mt19937_64 rng(77);
@@ -181,11 +191,14 @@ TEST(LightCache, SamplerMatchesItsPmf) {
     if (face < 6) nrm[int(face / 2)] = face % 2 ? -1.0f : 1.0f;
     const LightSampleContext ctx{{coord(43), coord(23), coord(3)}, nrm};
     ASSERT_GE(cache.cell_of(ctx.p, ctx.n), 0) << "entry " << i;
+    int drawn = 0;
     for (int j = 0; j < 64; ++j) {
       auto s = ls.sample((float(j) + 0.5f) / 64.0f, ctx);
-      ASSERT_TRUE(s.has_value());
+      if (!s) continue;  // the floor's descent met a dead end (lightbvh.h), or its subtree faces away from ctx
+      ++drawn;
       ASSERT_EQ(s->pmf, ls.pmf(ctx, s->light));
     }
+    EXPECT_GE(drawn, 48) << "entry " << i;
   }
 }
 
@@ -264,11 +277,12 @@ TEST(LightCache, ImagesAreBitIdenticalAcrossThreadsAndTiles) {
     }
 }
 
-// Each learnt cell's distribution is chosen by the second moment its learning rays say it would give:
-// a cell whose one light the BVH rarely picks keeps its table; a cell where two lights each dominate
-// one half, which the BVH's pmf follows (p = 0.9 where the light gives 10, 0.1 where it gives 0.1) and
-// a constant table cannot, uses the BVH alone (second moments 62 against 123 for the table); with
-// selection off, both keep the table.
+// Each learnt cell's floor weight is chosen by the second moment its learning rays say it would give:
+// a cell whose one light the tree rarely picks keeps its table (the floor at its rule, 16 / 116); a cell
+// where two lights each dominate one half, which the tree's pmf follows (p = 0.9 where the light gives
+// 10, 0.1 where it gives 0.1) and a constant table cannot, uses the floor alone (second moments 62
+// against 123 for the table), which there is the cell's cut of the tree; with selection off, both keep
+// the table.
 TEST(LightCache, EachCellChoosesTheDistributionWithTheLeastSecondMoment) {
   static const Scene scene = builtin_scene("default");
   ASSERT_GE(scene.lights.size(), 2u);
@@ -292,20 +306,121 @@ TEST(LightCache, EachCellChoosesTheDistributionWithTheLeastSecondMoment) {
     const LightCacheSampler cache(scene, grid, credits, ones, ones, cs);
     const LightCacheStats st = cache.stats();
     ASSERT_EQ(st.cells, 2u);
-    EXPECT_EQ(st.bvh_only_cells, select ? 1u : 0u);
-    EXPECT_EQ(st.bvh_floor_cells, select ? 1u : 0u);
+    EXPECT_EQ(st.floor_only_cells, select ? 1u : 0u);
+    EXPECT_EQ(st.raised_floor_cells, select ? 1u : 0u);
     // The table cell: light 0 gets the table's share whichever rule
     const LightSampleContext at_table{{0.5f, 0.5f, 0.5f}, up};
+    EXPECT_FLOAT_EQ(cache.cell_floor(cache.cell_of(at_table.p, at_table.n)), 16.0f / 116.0f);  // the rule: c / (c + N)
     EXPECT_GT(cache.pmf(at_table, 0), 0.85f);
-    // The BVH cell with selection: exactly the BVH's pmf, which the cell's table does not give
+    // The other cell with selection: exactly the floor's pmf, which the cell's table does not give
     const LightSampleContext at_bvh{{10.5f, 0.5f, 0.5f}, up};
-    const BVHLightSampler bvh(scene, ones);
     if (select) {
-      for (uint32_t l = 0; l < scene.lights.size(); ++l) EXPECT_FLOAT_EQ(cache.pmf(at_bvh, l), bvh.pmf(at_bvh, l));
+      EXPECT_FLOAT_EQ(cache.cell_floor(cache.cell_of(at_bvh.p, at_bvh.n)), 1.0f);
+      for (uint32_t l = 0; l < scene.lights.size(); ++l) EXPECT_FLOAT_EQ(cache.pmf(at_bvh, l), cache.floor_pmf(at_bvh, l));
     } else {
       EXPECT_GT(cache.pmf(at_bvh, 0) + cache.pmf(at_bvh, 1), 0.75f);  // the table, floor 16 / (16 + 64)
     }
   }
+}
+
+// A delta light strong at points whose cell never learnt it (the fireflies of issue 19): a 10 m floor lit
+// by a ceiling panel, and a point light 0.4 m above the floor whose share of the view's estimate is tiny.
+// The floor's cell learnt only the panel (200 learning rays). Bound: at 2000 points of that cell, the
+// point light's one-sample estimate of its own irradiance, E_l(x) / pmf(l | x), is at most 25 times the
+// point's whole direct irradiance E(x) (the panel's integrated on a 64 x 64 grid): the ideal pmf,
+// E_l / E, gives 1; a floor weight of 0.1 over a floor that follows the light's share gives about 10.
+// The floor was the view's global table before, and gave about 10^5 here. And the image a path tracer
+// renders with this cache is the one uniform selection renders (per-pixel paired differences, z-test
+// at 4.5 sigma over the image and over 4 x 4 regions: false-positive rate about 1e-4 in all).
+TEST(LightCache, NoLightTheCellNeverLearntMakesAFirefly) {
+  Scene scene;
+  scene.source = "test:unlearnt-point-light";
+  const uint32_t floor_m = test::add_material(scene, Vec3f(0.0f), Vec3f(0.5f));
+  const uint32_t panel_m = test::add_material(scene, Vec3f(5.0f), Vec3f(0.5f));
+  test::add_quad(test::add_mesh(scene, floor_m), {0, 0, 0}, {0, 0, 10}, {10, 0, 0});  // faces +y
+  test::add_quad(test::add_mesh(scene, panel_m), {4, 3, 4}, {2, 0, 0}, {0, 0, 2});    // faces -y
+  const Vec3f lamp(3.2f, 0.4f, 3.2f);
+  scene.lights.emplace_back(PointLight{lamp, Vec3f(1.0f)});
+  scene.cameras.push_back(CameraDesc{"above", {3.2f, 2.5f, 1.0f}, {3.2f, 0.0f, 3.2f}, {0, 1, 0}, 50.0f});
+  finalize_scene(scene, false);
+  ASSERT_EQ(scene.lights.size(), 2u);
+  const uint32_t point = std::holds_alternative<PointLight>(scene.lights[0]) ? 0u : 1u, panel = 1u - point;
+
+  // The cell of the floor below the lamp learnt the panel only; the global table barely knows the lamp
+  const CellGrid grid{1.0f};
+  const Vec3f up(0, 1, 0);
+  const uint64_t cell = grid.key({3.5f, 0.0f, 3.5f}, up);
+  CellCredit credits;
+  for (int i = 0; i < 200; ++i) credits.add(cell, panel, 0.7, 0.9);
+  credits.finish();
+  std::vector<float> global(2, 1.0f), bvh_weights(2, 1.0f);
+  global[point] = 1e-4f;
+  LightCacheSettings cs;
+  cs.dilate = false;
+  const LightSampler ls("cache", LightCacheSampler(scene, grid, credits, global, bvh_weights, cs));
+  const LightCacheSampler& cache = *ls.cache();
+  ASSERT_GE(cache.cell_of({3.5f, 0.0f, 3.5f}, up), 0);
+
+  // E(x) from the panel by quadrature (cosine at the floor and at the panel, inverse square)
+  auto panel_irradiance = [&](const Vec3f& x) {
+    double e = 0;
+    const int n = 64;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const Vec3f q(4 + 2 * (float(i) + 0.5f) / n, 3, 4 + 2 * (float(j) + 0.5f) / n);
+        const Vec3f d = q - x;
+        const double d2 = double(length_squared(d)), c = double(d.y) / std::sqrt(d2);
+        e += 5.0 * c * c / d2 * (4.0 / (n * n));
+      }
+    return e;
+  };
+  std::mt19937_64 rng(3);
+  double worst = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3f x(3 + test::uniform_float(rng), 0, 3 + test::uniform_float(rng));
+    const LightSampleContext ctx{x, up};
+    ASSERT_GE(cache.cell_of(x, up), 0);
+    const Vec3f d = lamp - x;
+    const double e_point = double(d.y) / std::sqrt(double(length_squared(d))) / double(length_squared(d));
+    const double e_all = e_point + panel_irradiance(x);
+    const double pmf = double(ls.pmf(ctx, point));
+    ASSERT_GT(pmf, 0.0);
+    worst = std::max(worst, e_point / pmf / e_all);
+  }
+  std::printf("[ LightCache ] worst one-sample estimate of the unlearnt lamp over the point's direct light: %.3g\n", worst);
+  EXPECT_LE(worst, 25.0);
+
+  // Unbiased: the path tracer with this cache against uniform selection, 64x48 of the floor
+  const Accel accel(scene);
+  const Camera camera(scene.cameras[0], 64, 48);
+  auto render_with = [&](const LightSampler& sampler, uint64_t seed) {
+    IntegratorSettings is;
+    is.seed = seed;
+    is.max_depth = 3;
+    is.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
+    const RenderContext ctx{scene, accel, camera, sampler, is};
+    const auto integrator = create_integrator("path", ctx);
+    Film film(64, 48);
+    RayCounters counters(scene.lights.size());
+    for (const TileRect& t : make_tiles(64, 48, 16)) integrator->render_tile(t, 0, 512, film, counters);
+    return film.image();
+  };
+  const Image a = render_with(LightSampler("uniform", UniformLightSampler(2)), 1), b = render_with(ls, 2);
+  Image diff = a;
+  for (size_t i = 0; i < diff.pixels.size(); ++i) diff.pixels[i] = a.pixels[i] - b.pixels[i];
+  double se = 0, se_a = 0;
+  const double mean_a = image_mean(a, &se_a), mean_diff = image_mean(diff, &se);
+  EXPECT_GT(mean_a, 0.05);
+  EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
+  for (int ry = 0; ry < 4; ++ry)
+    for (int rx = 0; rx < 4; ++rx) {
+      Image block(16, 12);
+      for (int y = 0; y < 12; ++y)
+        for (int x = 0; x < 16; ++x) block.at(x, y) = diff.at(rx * 16 + x, ry * 12 + y);
+      double bse = 0;
+      const double bm = image_mean(block, &bse);
+      EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
+    }
 }
 
 // Temporal smoothing of the cells: a cell's first frames average, later ones smooth with alpha; a new

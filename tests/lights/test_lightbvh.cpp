@@ -42,9 +42,9 @@ using test::random_direction;
 using test::random_in;
 using test::uniform_float;
 
-// Chi-square tests in this file: light selection at 6 + 4 + 5 contexts (default, furnace, synthetic)
-// and the emitter twins on 3 scenes.
-constexpr int kChi2Tests = 18;
+// Chi-square tests in this file: light selection at 6 + 4 + 5 contexts (default, furnace, synthetic),
+// the emitter twins on 3 scenes, and sampling below 4 nodes and from 2 cuts (LightBVHCut).
+constexpr int kChi2Tests = 24;
 const double kChi2Alpha = test::sidak_alpha(0.01, kChi2Tests);
 constexpr int kSamples = 200000;
 
@@ -426,6 +426,200 @@ TEST(LightBVHSampling, SingleLightAndEmptyTree) {
   EXPECT_EQ(none.pmf(lit, 0), 0.0f);
   EXPECT_FALSE(none.sample_emitter(0.5f));
   EXPECT_EQ(none.pmf_emitter(0), 0.0f);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// LightBVHCut: the bound over a ball, sampling below a node, and the per-region cuts the light cache
+// takes its floor from
+
+// importance_bound(c, r) is at least importance(p, n) at every point p of the ball farther than r / 2
+// from the bounds' centre (closer, the bound's (r / 2)^2 clamp takes over) and for every normal, and it
+// is positive wherever some point of the ball has a positive importance: nodes of all sizes of the
+// synthetic scene's tree, 400 balls of radius 0.05 to 3, 64 points each.
+TEST(LightBVHCut, BoundHoldsOverTheBall) {
+  const Scene& s = synthetic();
+  BVHLightSampler sampler(s);
+  auto nodes = sampler.nodes();
+  std::mt19937_64 rng(31);
+  int checked = 0, positive = 0;
+  for (int ball = 0; ball < 400; ++ball) {
+    const Vec3f c = random_in(rng, {-10, 0, -10}, {10, 6, 10});
+    const float r = 0.05f + 3.0f * uniform_float(rng);
+    for (int k = 0; k < 25; ++k) {
+      const uint32_t index = uint32_t(std::min<size_t>(size_t(uniform_float(rng) * float(nodes.size())), nodes.size() - 1));
+      const LightBounds& b = nodes[index].bounds;
+      const float bound = b.importance_bound(c, r);
+      bool some = false;
+      for (int j = 0; j < 64; ++j) {
+        const Vec3f p = c + random_direction(rng) * (r * std::cbrt(uniform_float(rng)));
+        const Vec3f n = j % 4 == 0 ? Vec3f(0.0f) : random_direction(rng);
+        const float imp = b.importance(p, n);
+        some = some || imp > 0;
+        if (length(p - b.centroid()) >= r / 2) {
+          ++checked;
+          ASSERT_LE(imp, bound * (1 + 1e-4f)) << "node " << index << " ball " << ball << " point " << j;
+        }
+      }
+      if (some) {
+        ++positive;
+        ASSERT_GT(bound, 0.0f) << "node " << index << " ball " << ball;
+      }
+    }
+  }
+  EXPECT_GT(checked, 100000);
+  EXPECT_GT(positive, 1000);
+}
+
+// sample_below / pmf_below: below the root they are sample and pmf bit for bit; below interior nodes the
+// pmfs sum to one minus the dead ends, a sample's pmf is pmf_below's, lights outside the subtree get 0,
+// and 200k draws pass a chi-square test.
+TEST(LightBVHCut, SamplingBelowANodeMatchesItsPmf) {
+  const Scene& s = synthetic();
+  const size_t L = s.lights.size();
+  BVHLightSampler sampler(s);
+  auto nodes = sampler.nodes();
+  const LightSampleContext ctx{{0.5f, 0.0f, -0.5f}, {0, 1, 0}};
+  std::mt19937_64 rng(41);
+  for (int i = 0; i < 2000; ++i) {
+    const float u = uniform_float(rng);
+    const auto a = sampler.sample(u, ctx), b = sampler.sample_below(0, u, ctx);
+    ASSERT_EQ(a.has_value(), b.has_value());
+    if (a) {
+      ASSERT_EQ(a->light, b->light);
+      ASSERT_EQ(a->pmf, b->pmf);
+    }
+  }
+  for (uint32_t l = 0; l < L; ++l) ASSERT_EQ(sampler.pmf(ctx, l), sampler.pmf_below(0, ctx, l));
+  // Interior nodes a few levels down (depth-first: the first child follows its parent)
+  std::vector<uint32_t> picks;
+  for (uint32_t index = 0, depth = 0; depth < 4 && !nodes[index].is_leaf(); ++depth) {
+    index = depth % 2 ? index + 1 : nodes[index].second_child();
+    if (!nodes[index].is_leaf()) picks.push_back(index);
+  }
+  ASSERT_EQ(picks.size(), 4u);
+  uint64_t seed = 500;
+  for (uint32_t node : picks) {
+    SCOPED_TRACE(testing::Message() << "node " << node);
+    std::vector<double> expected(L), observed(L, 0.0);
+    double sum = 0;
+    size_t below = 0;
+    for (uint32_t l = 0; l < L; ++l) {
+      sum += expected[l] = double(sampler.pmf_below(node, ctx, l));
+      below += expected[l] > 0;
+    }
+    ASSERT_GT(below, 10u);
+    ASSERT_LE(sum, 1.0 + 1e-4);
+    std::mt19937_64 r2(seed++);
+    double nothing = 0;
+    for (int i = 0; i < kSamples; ++i) {
+      auto smp = sampler.sample_below(node, uniform_float(r2), ctx);
+      if (!smp) {
+        nothing += 1;
+        continue;
+      }
+      ASSERT_GT(expected[smp->light], 0.0);
+      ASSERT_EQ(smp->pmf, sampler.pmf_below(node, ctx, smp->light));
+      observed[smp->light] += 1;
+    }
+    for (double& e : expected) e *= kSamples;
+    auto r = test::chi2_test(observed, expected, 1, int(L), kChi2Alpha, nothing, std::max(0.0, 1 - sum) * kSamples);
+    EXPECT_TRUE(r.passed) << r.message;
+  }
+}
+
+// A cut for a region: at most max_nodes nodes, ascending, with disjoint subtrees; every light whose
+// own bound over the ball is positive lies below exactly one of them, which cut_position finds; the
+// cut's distribution (node by its weight, then the tree below it) sums to one minus the dead ends and
+// passes a chi-square test; lights the whole tree gives at least 1% at a point of the ball get at least
+// a tenth of that from the cut (measured: 0.21 to 0.86 for cuts of 8 to 200 nodes).
+TEST(LightBVHCut, CutsCoverEveryLightThatCanReachTheRegion) {
+  const Scene& s = synthetic();
+  const size_t L = s.lights.size();
+  BVHLightSampler sampler(s);
+  auto nodes = sampler.nodes();
+  std::vector<uint32_t> leaf(L, ~0u), end(nodes.size());
+  for (size_t i = nodes.size(); i-- > 0;) {
+    end[i] = nodes[i].is_leaf() ? uint32_t(i + 1) : end[nodes[i].second_child()];
+    if (nodes[i].is_leaf()) leaf[nodes[i].light()] = uint32_t(i);
+  }
+  uint64_t seed = 700;
+  const Vec3f near_light = std::get<PointLight>(s.lights[0]).position;
+  const Vec3f centres[] = {near_light + Vec3f(0.3f, 0.0f, 0.0f), Vec3f(-4, 1, 3)};
+  for (const Vec3f& c : centres)
+    for (uint32_t max_nodes : {1u, 8u, 32u, 200u}) {
+      SCOPED_TRACE(testing::Message() << "centre " << c.x << "," << c.y << "," << c.z << " max " << max_nodes);
+      const float r = 0.5f;
+      const auto cut = sampler.cut(c, r, max_nodes);
+      ASSERT_FALSE(cut.empty());
+      ASSERT_LE(cut.size(), max_nodes);
+      std::vector<uint32_t> ids;
+      for (size_t k = 0; k < cut.size(); ++k) {
+        ids.push_back(cut[k].node);
+        ASSERT_GT(cut[k].weight, 0.0f);
+        if (k > 0) {
+          ASSERT_GE(cut[k].node, end[cut[k - 1].node]) << "subtrees overlap";
+        }
+      }
+      if (max_nodes >= 8) {
+        // Lights that matter at a point of the ball keep a share near the whole tree's there
+        const LightSampleContext at{c + Vec3f(0.2f, 0.1f, -0.1f), {0, 1, 0}};
+        std::vector<float> w;
+        for (const auto& n : cut) w.push_back(n.weight);
+        const AliasTable table(w);
+        double worst = kInfinity;
+        for (uint32_t l = 0; l < L; ++l) {
+          const float tree = sampler.pmf(at, l);
+          if (tree < 0.01f) continue;
+          const int64_t k = sampler.cut_position(ids, l);
+          const double q = k < 0 ? 0.0 : double(table.pmf(uint32_t(k))) * double(sampler.pmf_below(ids[size_t(k)], at, l));
+          worst = std::min(worst, q / double(tree));
+        }
+        std::printf("[ LightBVH ] cut of %u nodes: worst cut / tree pmf of lights above 1%%: %.3g\n", max_nodes, worst);
+        EXPECT_GE(worst, 0.1) << "a light the tree gives 1% or more gets under a tenth of that from the cut";
+      }
+      for (uint32_t l = 0; l < L; ++l) {
+        const int64_t k = sampler.cut_position(ids, l);
+        const bool reaches = nodes[leaf[l]].bounds.importance_bound(c, r) > 0;
+        if (k >= 0) {
+          ASSERT_GE(leaf[l], ids[size_t(k)]);
+          ASSERT_LT(leaf[l], end[ids[size_t(k)]]);
+        } else {
+          ASSERT_FALSE(reaches) << "light " << l << " can reach the region but is in no cut node";
+        }
+      }
+      if (max_nodes != 32) continue;
+      // The distribution at a point of the ball: node by weight, then the tree below it
+      std::vector<float> w;
+      for (const auto& n : cut) w.push_back(n.weight);
+      const AliasTable table(w);
+      const LightSampleContext ctx{c + Vec3f(0.1f, -0.2f, 0.15f), {0, 1, 0}};
+      std::vector<double> expected(L, 0.0), observed(L, 0.0);
+      double sum = 0;
+      for (uint32_t l = 0; l < L; ++l) {
+        const int64_t k = sampler.cut_position(ids, l);
+        if (k >= 0) sum += expected[l] = double(table.pmf(uint32_t(k))) * double(sampler.pmf_below(ids[size_t(k)], ctx, l));
+      }
+      ASSERT_LE(sum, 1.0 + 1e-4);
+      ASSERT_GT(sum, 0.5);
+      std::mt19937_64 r2(seed++);
+      double nothing = 0;
+      for (int i = 0; i < kSamples; ++i) {
+        float v = 0;
+        const auto k = table.sample(uniform_float(r2), &v);
+        ASSERT_TRUE(k.has_value());
+        ASSERT_GE(v, 0.0f);
+        ASSERT_LT(v, 1.0f);
+        const auto smp = sampler.sample_below(ids[k->index], v, ctx);
+        if (!smp) {
+          nothing += 1;
+          continue;
+        }
+        observed[smp->light] += 1;
+      }
+      for (double& e : expected) e *= kSamples;
+      auto res = test::chi2_test(observed, expected, 1, int(L), kChi2Alpha, nothing, std::max(0.0, 1 - sum) * kSamples);
+      EXPECT_TRUE(res.passed) << res.message;
+    }
 }
 
 // ---------------------------------------------------------------------------------------------------

@@ -194,7 +194,7 @@ TEST(Converge, ErrorFallsOverTimeAndSeparatesTheSamplers) {
   std::ifstream in(dir / "c.csv");
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw");
+  EXPECT_EQ(line, "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw,worst_pixel_share,mean_abs_error");
   size_t rows = 0;
   while (std::getline(in, line)) ++rows;
   EXPECT_EQ(rows, points);
@@ -717,11 +717,11 @@ TEST(ConvergeCli, MasterThenConverge) {
 
   std::vector<std::string> lines = split(slurp(dir / "c.csv"), '\n');
   ASSERT_FALSE(lines.empty());
-  EXPECT_EQ(lines[0], "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw");
+  EXPECT_EQ(lines[0], "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw,worst_pixel_share,mean_abs_error");
   std::map<std::string, std::vector<std::vector<std::string>>> rows;
   for (size_t i = 1; i < lines.size(); ++i) {
     std::vector<std::string> f = split(lines[i], ',');
-    ASSERT_EQ(f.size(), 7u) << lines[i];
+    ASSERT_EQ(f.size(), 9u) << lines[i];
     EXPECT_EQ(f[1], "path");
     rows[f[0]].push_back(f);
   }

@@ -83,6 +83,17 @@ std::filesystem::path variance_path(const std::filesystem::path& master) {
   return p;
 }
 
+double mean_reference_variance(const std::string& reference_path, const Image& reference) {
+  const std::filesystem::path vp = variance_path(reference_path);
+  if (!std::filesystem::exists(vp)) return -1;
+  const Image var = read_image(vp.string());
+  if (var.width != reference.width || var.height != reference.height)
+    throw_user_error("{}: size differs from {}", vp.string(), reference_path);
+  double sum = 0;
+  for (const Vec3f& v : var.pixels) sum += double(v.x) + double(v.y) + double(v.z);
+  return sum / (3.0 * double(var.pixels.size()));
+}
+
 double noise_corrected_rmse(double rmse_raw, double mean_reference_variance) {
   if (mean_reference_variance < 0) return rmse_raw;
   const double mse = rmse_raw * rmse_raw;
@@ -150,11 +161,11 @@ std::string convergence_summary(const std::vector<ConvergeCurve>& curves) {
 }
 
 void write_convergence_csv(const std::filesystem::path& path, const std::vector<ConvergeCurve>& curves) {
-  std::string text = "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw\n";
+  std::string text = "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw,worst_pixel_share,mean_abs_error\n";
   for (const ConvergeCurve& c : curves)
     for (const ConvergePoint& p : c.points)
-      text += fmt::format("{},{},{:.6f},{},{:.9g},{:.9g},{:.9g}\n", c.light_sampler, c.integrator, p.seconds, p.spp, p.rmse,
-                          p.relmse, p.rmse_raw);
+      text += fmt::format("{},{},{:.6f},{},{:.9g},{:.9g},{:.9g},{:.6g},{:.9g}\n", c.light_sampler, c.integrator, p.seconds,
+                          p.spp, p.rmse, p.relmse, p.rmse_raw, p.worst_pixel_share, p.mean_abs_error);
   write_file_atomic(path, text);
 }
 
@@ -208,7 +219,8 @@ ConvergeResult measure_convergence(const Scene& scene, const Image& reference, c
       // After a stop the renderer runs one empty pass; a pass cut short by Ctrl-C adds no spp.
       if (stop.load() || spp == 0 || (!curve.points.empty() && spp == curve.points.back().spp)) return;
       const ImageComparison c = compare_images(image, reference);
-      curve.points.push_back({seconds, spp, noise_corrected_rmse(c.rmse, s.reference_variance), c.relmse, c.rmse});
+      curve.points.push_back({seconds, spp, noise_corrected_rmse(c.rmse, s.reference_variance), c.relmse, c.rmse,
+                              c.worst_pixel_share, c.mean_abs_error});
       if (s.on_point) s.on_point(name, curve.points.back());
       if (curve.points.size() >= 2 && seconds >= s.seconds) stop = true;
     };
@@ -324,15 +336,7 @@ int run_converge(ConvergeArgs& a) {
   if (!a.csv.empty()) check_output_file("--csv", a.csv, {".csv"});
   if (!a.plot.empty()) check_output_file("--plot", a.plot, {".png"});
   const Image reference = read_image(a.reference);
-  double reference_variance = -1;
-  if (std::filesystem::exists(variance_path(a.reference))) {
-    const Image var = read_image(variance_path(a.reference));
-    if (var.width != reference.width || var.height != reference.height)
-      throw_user_error("{}: size differs from {}", variance_path(a.reference).string(), a.reference);
-    double sum = 0;
-    for (const Vec3f& v : var.pixels) sum += double(v.x) + double(v.y) + double(v.z);
-    reference_variance = sum / (3.0 * double(var.pixels.size()));
-  }
+  const double reference_variance = mean_reference_variance(a.reference, reference);
   if (!a.resolution.empty()) {
     std::tie(o.width, o.height) = parse_size(a.resolution);
     if (o.width != reference.width || o.height != reference.height)

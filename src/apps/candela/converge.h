@@ -36,10 +36,15 @@ struct ConvergePoint {
   uint32_t spp = 0;
   double rmse = 0, relmse = 0;
   double rmse_raw = 0;
+  double worst_pixel_share = 0;  // the worst pixel's share of the squared error (compare_images; raw, not corrected)
+  double mean_abs_error = 0;
 };
 
 // The variance file `master` writes beside a master image: "ref.exr" -> "ref.variance.exr".
 std::filesystem::path variance_path(const std::filesystem::path& master);
+// The mean over pixels and channels of the variance file beside `reference_path` (the master's noise),
+// or -1 when there is none; throws UserError when its size differs from `reference`'s.
+double mean_reference_variance(const std::string& reference_path, const Image& reference);
 // RMSE corrected for the reference's noise (see ConvergePoint); mean_reference_variance < 0: none known.
 double noise_corrected_rmse(double rmse_raw, double mean_reference_variance);
 
@@ -79,7 +84,8 @@ std::vector<EqualTimeRatio> equal_time_ratios(const std::vector<ConvergeCurve>& 
 // the RMSE at the common time, then the ratios as "uniform/power 2.31".
 std::string convergence_summary(const std::vector<ConvergeCurve>& curves);
 
-// CSV with the header "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw" and one row per point, curves in
+// CSV with the header "light_sampler,integrator,seconds,spp,rmse,relmse,rmse_raw,worst_pixel_share,mean_abs_error" and
+// one row per point, curves in
 // order. Written atomically (write_file_atomic); throws UserError "<path>: cannot write: <reason>".
 void write_convergence_csv(const std::filesystem::path& path, const std::vector<ConvergeCurve>& curves);
 

@@ -218,9 +218,10 @@ int run_render(RenderArgs& a) {
                 human_count(double(r.estimate_counters.samples)).c_str(), r.active_lights, scene.lights.size(),
                 r.cut_share > 0 ? fmt::format(", {:.2f}% of the estimate cut", 100 * r.cut_share).c_str() : "");
   if (r.light_sampler == "cache")
-    std::printf("\n  light cache: %zu cells of %.3g (%zu with a BVH floor, %zu the BVH alone), %zu entries, %.1f KB "
-                "(%.0f bytes/cell), built in %.3f s",
-                r.cache.cells, double(r.cache.cell_size), r.cache.bvh_floor_cells, r.cache.bvh_only_cells, r.cache.entries,
+    std::printf("\n  light cache: %zu cells of %.3g (%zu with a raised floor, %zu the floor alone), %zu entries, %.1f cut "
+                "nodes/cell, %.1f KB (%.0f bytes/cell), built in %.3f s",
+                r.cache.cells, double(r.cache.cell_size), r.cache.raised_floor_cells, r.cache.floor_only_cells, r.cache.entries,
+                r.cache.cells ? double(r.cache.cut_nodes) / double(r.cache.cells) : 0.0,
                 double(r.cache.bytes) / 1e3, r.cache.cells ? double(r.cache.bytes) / double(r.cache.cells) : 0.0,
                 r.cache_build_seconds);
   if (c.nee_rays > 0)
@@ -242,8 +243,13 @@ int run_compare(const std::string& a_path, const std::string& b_path, const std:
     if (bad) throw_user_error("{}: {} of {} pixels are NaN or infinite", path, bad, img.pixels.size());
   }
   ImageComparison c = compare_images(a, b);
-  std::printf("rmse %.6g\nrelmse %.6g\nmean %.6g %.6g\nmax_abs_error %.6g\n", c.rmse, c.relmse, c.mean_a, c.mean_b,
-              c.max_abs_error);
+  std::printf("rmse %.6g\nrelmse %.6g\nmean %.6g %.6g\nmax_abs_error %.6g\nmean_abs_error %.6g\n", c.rmse, c.relmse,
+              c.mean_a, c.mean_b, c.max_abs_error, c.mean_abs_error);
+  std::printf("worst_pixel_share %.4g at %d,%d\nworst_10_share %.4g\n", c.worst_pixel_share, c.worst_x, c.worst_y,
+              c.worst_10_share);
+  // With the master's variance file beside the reference: the RMSE without the reference's own noise
+  if (const double v = mean_reference_variance(b_path, b); v >= 0)
+    std::printf("rmse_corrected %.6g\n", noise_corrected_rmse(c.rmse, v));
   if (!error_png.empty()) write_image(error_png, error_false_colour(a, b, max_error));
   return 0;
 }
@@ -309,7 +315,7 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
   cmd.add_option("--cache-cell-factor", o.cache.cell_factor, "cache: automatic cell edge relative to the view")
       ->check(CLI::Range(1e-4f, 10.0f))
       ->capture_default_str();
-  cmd.add_option("--cache-floor", o.cache.floor, "cache: weight of the view's global table in a well-learnt cell")
+  cmd.add_option("--cache-floor", o.cache.floor, "cache: weight of the floor (the cell's cut of the light BVH) in a well-learnt cell")
       ->check(CLI::Range(1e-4f, 1.0f))
       ->capture_default_str();
   cmd.add_option("--cache-global-floor", o.cache.global_floor,
@@ -323,18 +329,21 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
                  "cache: the path tracer's first this many samples per pixel refine the cells after every pass (0: off)")
       ->check(CLI::Range(0u, 1u << 20))
       ->capture_default_str();
-  cmd.add_option("--cache-floor-bvh", o.cache.floor_bvh,
-                 "cache: share of the light BVH inside a cell's floor (the rest: the global table)")
+  cmd.add_option("--cache-floor-global", o.cache.floor_global,
+                 "cache: share of the view's global table inside a cell's floor (the rest: the cell's cut of the light BVH)")
       ->check(CLI::Range(0.0f, 1.0f))
       ->capture_default_str();
+  cmd.add_option("--cache-cut", o.cache.cut_nodes, "cache: nodes of each cell's cut of the light BVH (the floor)")
+      ->check(CLI::Range(1u, 4096u))
+      ->capture_default_str();
   cmd.add_option("--cache-unseen", o.cache.unseen,
-                 "cache: a cell whose unseen share (Good-Turing) exceeds this takes it as its floor, from the light BVH")
+                 "cache: a cell whose unseen share (Good-Turing) exceeds this takes at least that share as its floor")
       ->check(CLI::Range(0.0f, 1.0f))
       ->capture_default_str();
   cmd.add_flag("!--no-cache-select", o.cache.select,
-               "cache: keep the fixed floor rule instead of choosing each cell's distribution by its learnt second moment");
+               "cache: keep the fixed floor rule instead of choosing each cell's floor weight by its learnt second moment");
   cmd.add_option("--cache-confidence", o.cache.confidence,
-                 "cache: a cell with N learning rays gives the global table max(floor, c / (c + N))")
+                 "cache: a cell with N learning rays gives the floor max(floor, c / (c + N))")
       ->check(CLI::Range(0.0f, 1e6f))
       ->capture_default_str();
   cmd.add_option("--cache-neighbours", o.cache.neighbour_weight, "cache: weight of the neighbouring cells' mean")
