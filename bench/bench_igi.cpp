@@ -5,8 +5,8 @@
 //           against the path tracer given the same time, as RMSE against a path-traced master
 //   flicker per-pixel luminance coefficient of variation over 60 frames of a still camera, stable
 //           VPLs against VPLs re-randomised every frame
-//   tour    along `tour`: PDF change per frame, share of VPL paths kept, and how many frames a newly
-//           unoccluded light waits for its first VPL
+//   walks   along soda's tour, corridor-walk and rooms: PDF change per frame, share of VPL paths kept,
+//           and how many frames a newly visible light waits for its first VPL (tour: an alias)
 //   cluster light-BVH clusters against per-light counts where active lights outnumber the paths
 // Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick] [--master-seconds S]
 // (masters are kept in the output folder and reused: delete them to recompute)
@@ -22,6 +22,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <numeric>
 #include <set>
 #include <string>
 #include <vector>
@@ -323,45 +324,86 @@ void bench_estimate_cache() {
   }
 }
 
-void bench_tour() {
+// Along soda's walks (tour, corridor-walk, rooms), every frame of their 30 fps: PDF change per frame,
+// share of VPL paths kept, lights the fast attack lifted, and two latencies of newly visible lights:
+//   seen:    lights unoccluded from the eye (4 shadow rays each) for the first time after frame 0 that
+//            reach 1% of the light PDF afterwards: frames from first seen to the first VPL (the lights
+//            seen from far through a door count from then, though they matter only later);
+//   matters: lights whose share of the frames' own (fresh) estimates is 1% or more in three frames in a
+//            row (not a blip of the estimate's noise), after frame 5: frames from the first of the
+//            three to the first VPL; VPLs of frame f come from the estimates of frames before f, so 0
+//            means the frame after the first (the paper's one frame of latency).
+void bench_walks() {
   Scene scene = load_scene(scene_path("soda"));
-  const CameraPath& tour = scene.find_camera_path("tour");
-  const int frames = g_quick ? 90 : int(tour.duration() * tour.fps) + 1;
-  RenderOptions o = igi_options(320, 240);
-  FrameRenderer fr(scene, o);
-  std::vector<double> tv, kept;
-  std::vector<int> first_seen(scene.lights.size(), -1), first_vpl_after(scene.lights.size(), -1);
-  std::vector<double> max_p(scene.lights.size(), 0.0);
-  for (int f = 0; f < frames; ++f) {
-    const CameraDesc pose = tour.at(tour.keys.front().time + float(f) / tour.fps);
-    fr.render_frame(pose);
-    if (f > 0) {
-      tv.push_back(fr.stats().pdf_change);
-      kept.push_back(fr.stats().vpls_kept);
+  std::printf("\n### Along soda's walks (every frame of their 30 fps, 320x240, default settings)\n\n");
+  std::printf("| walk | frames | PDF change (TV) median / 90th pct | VPL paths kept median / 10th pct | lights lifted / frame | "
+              "paths / frame | seen: lights, frames to first VPL median / 90th pct / max, never | matters: lights, frames "
+              "median / 90th pct / max, never |\n|---|---|---|---|---|---|---|---|\n");
+  for (const char* name : {"tour", "corridor-walk", "rooms"}) {
+    const CameraPath& walk = scene.find_camera_path(name);
+    const int all = int(walk.duration() * walk.fps) + 1;
+    const int frames = g_quick ? std::min(all, 90) : all;
+    RenderOptions o = igi_options(320, 240);
+    FrameRenderer fr(scene, o);
+    std::vector<double> tv, kept, lifted, paths;
+    const size_t L = scene.lights.size();
+    std::vector<int> first_seen(L, -1), first_vpl_seen(L, -1), matters_at(L, -1), first_vpl_matters(L, -1), run(L, 0);
+    std::vector<uint8_t> had(L, 0);  // per light, bit k: it had paths k frames ago
+    std::vector<double> max_p(L, 0.0);
+    for (int f = 0; f < frames; ++f) {
+      const CameraDesc pose = walk.at(walk.keys.front().time + float(f) / walk.fps);
+      fr.render_frame(pose);
+      if (f > 0) {
+        tv.push_back(fr.stats().pdf_change);
+        kept.push_back(fr.stats().vpls_kept);
+        lifted.push_back(double(fr.stats().lights_lifted));
+      }
+      paths.push_back(double(fr.stats().vpl_paths));
+      const std::vector<uint8_t> seen = unoccluded_lights(scene, fr.accel(), pose.eye, 4);
+      const auto& light_paths = fr.last_vpls().light_paths;
+      const auto P = fr.light_pdf();
+      const FrameEstimate& est = fr.last_estimate();
+      const double total = double(est.total());
+      for (size_t l = 0; l < L; ++l) {
+        if (seen[l] && first_seen[l] < 0) first_seen[l] = f;
+        if (first_seen[l] >= 0) max_p[l] = std::max(max_p[l], P[l]);
+        if (first_seen[l] >= 0 && first_vpl_seen[l] < 0 && light_paths[l] > 0) first_vpl_seen[l] = f;
+        // The VPLs of frame f come from the PDF before it: a light that matters in frame f's estimate
+        // can have VPLs from frame f + 1 on (one frame of latency)
+        had[l] = uint8_t(((had[l] << 1) | (light_paths[l] > 0 ? 1 : 0)) & 7);
+        run[l] = total > 0 && double(est.sum[l]) / total >= 0.01 ? run[l] + 1 : 0;
+        if (matters_at[l] < 0 && run[l] == 3 && f - 2 >= 5) {
+          matters_at[l] = f - 2;
+          if (had[l] & 2) first_vpl_matters[l] = f - 1;  // it had paths in the frame after the first
+          else if (had[l] & 1) first_vpl_matters[l] = f;
+        } else if (matters_at[l] >= 0 && first_vpl_matters[l] < 0 && light_paths[l] > 0) {
+          first_vpl_matters[l] = f;
+        }
+      }
     }
-    const std::vector<uint8_t> seen = unoccluded_lights(scene, fr.accel(), pose.eye, 4);
-    const auto& paths = fr.last_vpls().light_paths;
-    const auto P = fr.light_pdf();
-    for (size_t l = 0; l < seen.size(); ++l) {
-      if (seen[l] && first_seen[l] < 0) first_seen[l] = f;
-      if (first_seen[l] >= 0) max_p[l] = std::max(max_p[l], P[l]);
-      if (first_seen[l] >= 0 && first_vpl_after[l] < 0 && paths[l] > 0) first_vpl_after[l] = f;
+    std::vector<double> wait_seen, wait_matters;
+    size_t never_seen = 0, newly = 0, never_matters = 0, mattering = 0;
+    for (size_t l = 0; l < L; ++l) {
+      if (first_seen[l] > 0 && max_p[l] >= 0.01) {
+        ++newly;
+        if (first_vpl_seen[l] < 0) ++never_seen;
+        else wait_seen.push_back(double(std::max(0, first_vpl_seen[l] - first_seen[l])));
+      }
+      if (matters_at[l] >= 0) {
+        // A light that had VPLs already when it came to matter waits 0 frames
+        ++mattering;
+        if (first_vpl_matters[l] < 0 && matters_at[l] + 1 < frames) ++never_matters;
+        else if (first_vpl_matters[l] >= 0) wait_matters.push_back(double(first_vpl_matters[l] - matters_at[l] - 1));
+      }
     }
+    auto mx = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); };
+    std::printf("| %s | %d | %.3f / %.3f | %.1f%% / %.1f%% | %.2f | %.1f | %zu, %.0f / %.0f / %.0f, %zu | %zu, %.0f / %.0f / %.0f, %zu |\n",
+                name, frames, median(tv), percentile(tv, 0.9), 100 * median(kept), 100 * percentile(kept, 0.1),
+                std::accumulate(lifted.begin(), lifted.end(), 0.0) / double(std::max<size_t>(lifted.size(), 1)), median(paths),
+                newly, median(wait_seen), percentile(wait_seen, 0.9), mx(wait_seen), never_seen, mattering,
+                median(wait_matters), percentile(wait_matters, 0.9), mx(wait_matters), never_matters);
+    std::fflush(stdout);
   }
-  std::vector<double> wait;
-  size_t never = 0, newly = 0;
-  // Newly visible lights that matter: unoccluded after the first frame, and reaching 1% of the light
-  // PDF at some point after that (lights seen from behind or far through a door do not count)
-  for (size_t l = 0; l < first_seen.size(); ++l) {
-    if (first_seen[l] <= 0 || max_p[l] < 0.01) continue;
-    ++newly;
-    if (first_vpl_after[l] < 0) ++never;
-    else wait.push_back(double(first_vpl_after[l] - first_seen[l]));
-  }
-  std::printf("\n### Along soda's `tour` (%d frames at 320x240, default settings)\n\n", frames);
-  std::printf("| PDF change (TV) median / 90th pct | VPL paths kept median / 10th pct | newly unoccluded lights reaching 1%% of the PDF | frames to first VPL median / 90th pct | never got one |\n|---|---|---|---|---|\n");
-  std::printf("| %.3f / %.3f | %.1f%% / %.1f%% | %zu | %.0f / %.0f | %zu |\n", median(tv), percentile(tv, 0.9), 100 * median(kept),
-              100 * percentile(kept, 0.1), newly, median(wait), percentile(wait, 0.9), never);
 }
 
 void bench_cluster() {
@@ -414,7 +456,7 @@ int main(int argc, char** argv) {
         p = q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,tour,cluster,flickerdiag,estcache] [--quick] [--master-seconds S]\n");
+      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,cluster,flickerdiag,estcache] [--quick] [--master-seconds S]\n");
       return 2;
     }
   }
@@ -422,7 +464,7 @@ int main(int argc, char** argv) {
   std::printf("bench_igi: %s\n", g_quick ? "quick" : "full");
   if (want("fps")) bench_fps();
   if (want("flicker")) bench_flicker();
-  if (want("tour")) bench_tour();
+  if (want("walks") || only.count("tour")) bench_walks();
   if (only.count("flickerdiag")) bench_flicker_diagnosis();
   if (only.count("estcache")) bench_estimate_cache();
   if (want("cluster")) bench_cluster();

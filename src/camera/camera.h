@@ -32,6 +32,19 @@ class Camera {
     return r;
   }
 
+  // Film point (x, y) in pixels that world point p projects to (generate_ray's inverse); false when p
+  // is not in front of the eye or projects outside the film.
+  bool project(const Vec3f& p, float& x, float& y) const {
+    const Vec3f d = p - eye_;
+    const float z = dot(d, forward_);
+    if (!(z > 0)) return false;
+    const Vec3f q = d / z;
+    const float sx = dot(q, dx_) / length_squared(dx_), sy = dot(q, dy_) / length_squared(dy_);
+    x = (sx + 1) * 0.5f * float(width_);
+    y = (1 - sy) * 0.5f * float(height_);
+    return x >= 0 && y >= 0 && x < float(width_) && y < float(height_);
+  }
+
   int width() const { return width_; }
   int height() const { return height_; }
   const Vec3f& position() const { return eye_; }

@@ -798,6 +798,24 @@ class Generator {
     pts.push_back(eye_at(X_ - t - 0.6f, y, zc));
     path("tour", pts);
     path("corridor-walk", {eye_at(x0_ + 0.3f, 0, zc), eye_at(X_ - t - 0.6f, 0, zc)});
+    // Into rooms: along the corridor, through the door of each of the next three open, lit rooms past
+    // the two cameras' rooms, 1.5 m in, a look across the room, and out again (the latency of a room's
+    // lights as one enters it)
+    std::vector<Vec3f> rooms{eye_at(x0_ + 0.3f, 0, zc)};
+    int entered = 0;
+    for (size_t i = 2; i < south_rooms.size() && entered < 3; ++i) {
+      const RoomPlan& r = south_rooms[i];
+      if (r.closed || r.off) continue;
+      const float dx = r.x0 + r.door_u + kDoorW / 2;
+      rooms.push_back(eye_at(dx - 0.6f, 0, zc));
+      rooms.push_back(eye_at(dx, 0, r.z1 + 0.2f));
+      rooms.push_back(eye_at(dx, 0, r.z1 - 1.5f));
+      rooms.push_back(eye_at(dx + 0.4f * (r.x1 - dx), 0, r.z1 - 1.9f));
+      rooms.push_back(eye_at(dx, 0, r.z1 - 0.6f));
+      rooms.push_back(eye_at(dx + 0.6f, 0, zc));
+      ++entered;
+    }
+    if (entered > 0) path("rooms", rooms);
   }
 
   // ---- The conference hall ----

@@ -7,16 +7,17 @@
 
 namespace candela {
 
-void TileCredit::add(uint32_t light, int64_t sum, uint32_t samples) {
+void TileCredit::add(uint32_t light, int64_t sum, uint32_t samples, uint32_t hits) {
   if (sum == 0 && samples == 0) return;
   // Consecutive credits to the same light (the common case: a pixel's path credits one light at a
   // time) extend the last entry instead of appending.
   if (!entries_.empty() && entries_.back().light == light) {
     entries_.back().sum += sum;
     entries_.back().samples += samples;
+    entries_.back().hits += hits;
     return;
   }
-  entries_.push_back({light, sum, samples});
+  entries_.push_back({light, sum, samples, hits});
 }
 
 void TileCredit::finish() {
@@ -26,6 +27,7 @@ void TileCredit::finish() {
     if (out > 0 && entries_[out - 1].light == entries_[i].light) {
       entries_[out - 1].sum += entries_[i].sum;
       entries_[out - 1].samples += entries_[i].samples;
+      entries_[out - 1].hits += entries_[i].hits;
     } else {
       entries_[out++] = entries_[i];
     }
@@ -40,6 +42,7 @@ void FrameEstimate::merge(const TileCredit& tile) {
     CANDELA_CHECK(e.light < sum.size());
     sum[e.light] += e.sum;
     samples[e.light] += e.samples;
+    hits[e.light] += e.hits;
   }
 }
 
@@ -56,18 +59,32 @@ LightPdf::LightPdf(std::span<const float> initial) : p_(initial.size(), 0.0) {
     p_[i] = total > 0 ? (initial[i] > 0 ? double(initial[i]) / total : 0.0) : 1.0 / double(p_.size());
 }
 
-double LightPdf::update(const FrameEstimate& est, double alpha) {
+double LightPdf::update(const FrameEstimate& est, double alpha, const PdfAttack* attack) {
   CANDELA_CHECK(est.sum.size() == p_.size());
+  lifted_ = 0;
   const int64_t total = est.total();
   if (total <= 0) return 0.0;
   alpha = std::max(alpha, 1.0 / double(updates_ + 1));
   ++updates_;
   const double inv = 1.0 / double(total);
+  std::vector<double> next(p_.size());
+  double sum = 0;
+  for (size_t i = 0; i < p_.size(); ++i) {
+    const double fresh = double(est.sum[i]) * inv;
+    next[i] = alpha * fresh + (1 - alpha) * p_[i];
+    // Fast attack: the fresh share is above the smoothed one by more than z of its own noise
+    if (attack && est.hits.size() == p_.size() && est.hits[i] >= attack->min_hits &&
+        fresh - next[i] > attack->z * fresh / std::sqrt(double(est.hits[i]))) {
+      next[i] = fresh;
+      ++lifted_;
+    }
+    sum += next[i];
+  }
   double tv = 0;
   for (size_t i = 0; i < p_.size(); ++i) {
-    const double next = alpha * (double(est.sum[i]) * inv) + (1 - alpha) * p_[i];
-    tv += std::abs(next - p_[i]);
-    p_[i] = next;
+    const double v = next[i] / sum;
+    tv += std::abs(v - p_[i]);
+    p_[i] = v;
   }
   return 0.5 * tv;
 }

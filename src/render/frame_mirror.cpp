@@ -56,9 +56,15 @@ void put_options(WireWriter& w, const RenderOptions& o) {
   w.put(g.vpl_temper);
   w.put(g.vpl_threshold);
   w.put(g.vpl_floor);
+  w.put(g.vpl_whole);
+  w.put(g.vpl_hold);
+  w.put(g.fast_attack);
+  w.put(g.still_average);
   w.put_string(g.vpl_counts);
   w.put(g.clusters);
   w.put(g.refine);
+  w.put(g.reuse);
+  w.put(g.reuse_frames);
   w.put(g.reseed_vpls);
   w.put(g.warmup);
 }
@@ -86,9 +92,15 @@ RenderOptions get_options(WireReader& r, TileFarm* farm) {
   g.vpl_temper = r.get<double>();
   g.vpl_threshold = r.get<double>();
   g.vpl_floor = r.get<double>();
+  g.vpl_whole = r.get<double>();
+  g.vpl_hold = r.get<double>();
+  g.fast_attack = r.get<bool>();
+  g.still_average = r.get<bool>();
   g.vpl_counts = r.get_string();
   g.clusters = r.get<uint32_t>();
   g.refine = r.get<bool>();
+  g.reuse = r.get<bool>();
+  g.reuse_frames = r.get<int>();
   g.reseed_vpls = r.get<bool>();
   g.warmup = r.get<int>();
   o.integrator = "igi";

@@ -60,7 +60,10 @@ void validate_igi_settings(const IgiSettings& s) {
   if (!(s.vpl_floor >= 0 && s.vpl_floor <= 1)) throw_user_error("--vpl-floor: {} must be in [0, 1]", s.vpl_floor);
   if (!(s.vpl_threshold >= 0 && s.vpl_threshold < 1))
     throw_user_error("--vpl-threshold: {} must be in [0, 1)", s.vpl_threshold);
+  if (!(s.vpl_whole > 0 && s.vpl_whole <= 1)) throw_user_error("--vpl-whole: {} must be in (0, 1]", s.vpl_whole);
+  if (!(s.vpl_hold >= 0 && s.vpl_hold < 1)) throw_user_error("--vpl-hold: {} must be in [0, 1)", s.vpl_hold);
   if (s.warmup < 0 || s.warmup > 100000) throw_user_error("--igi-warmup: {} must be between 0 and 100000", s.warmup);
+  if (s.reuse_frames < 1 || s.reuse_frames > 255) throw_user_error("--reuse-frames: {} must be between 1 and 255", s.reuse_frames);
 }
 
 FrameRenderer::FrameRenderer(Scene& scene, const RenderOptions& options) : scene_(scene), options_(options) {
@@ -96,6 +99,11 @@ void FrameRenderer::reset() {
   frame_ = 0;
   pdf_ = LightPdf(base_weights());
   active_.clear();
+  whole_.clear();
+  held_p_.clear();
+  fresh_.clear();
+  history_.clear();
+  still_frames_ = 0;
   vpls_ = VplFrame{};
   estimate_ = FrameEstimate{};
   cache_grid_ = CellGrid{};
@@ -144,9 +152,9 @@ std::vector<float> FrameRenderer::base_weights() const {
   return w;
 }
 
-std::vector<double> FrameRenderer::vpl_distribution() const { return vpl_distribution(nullptr); }
+std::vector<double> FrameRenderer::vpl_distribution() const { return vpl_distribution(nullptr, nullptr); }
 
-std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active_out) const {
+std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active_out, std::vector<uint8_t>* whole_out) const {
   const IgiSettings& s = options_.igi;
   const size_t n = scene_.lights.size();
   std::vector<double> p(n, 0.0);
@@ -165,23 +173,45 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
   // threshold would otherwise flip between a whole path and the floor from frame to frame)
   size_t active = 0;
   std::vector<uint8_t> is_active(n, 0);
+  const bool fresh = fresh_.size() == n;
   for (size_t i = 0; i < n; ++i) {
     const bool was = i < active_.size() && active_[i];
-    if (enabled_[i] && (P[i] >= s.vpl_threshold || (was && P[i] >= 0.25 * s.vpl_threshold))) {
+    if (enabled_[i] && (P[i] >= s.vpl_threshold || (was && P[i] >= 0.25 * s.vpl_threshold) ||
+                        (fresh && fresh_[i] >= s.vpl_whole))) {
       total += p[i] = std::pow(P[i], s.vpl_temper);
       is_active[i] = 1;
       ++active;
     }
   }
-  if (active_out) *active_out = std::move(is_active);
+  // The lights that get a whole path first: every active light when the budget allows; otherwise those
+  // with at least vpl_whole of the PDF (leaving below half of it), when they fit: a light that matters
+  // then keeps one path or more, whose weight does not move with the estimate, instead of a chance of
+  // one that comes and goes with it
   const double budget = double(s.vpl_paths) * (1 - s.vpl_floor);
-  const bool one_each = s.clusters == 0 && active > 0 && double(active) <= budget;
+  std::vector<uint8_t> is_whole(n, 0);
+  size_t whole = 0;
+  if (s.clusters == 0 && active > 0) {
+    for (size_t i = 0; i < n; ++i) {
+      const bool was = i < whole_.size() && whole_[i];
+      if (is_active[i] && (double(active) <= budget || P[i] >= s.vpl_whole || (was && P[i] >= 0.5 * s.vpl_whole) ||
+                           (fresh && fresh_[i] >= s.vpl_whole))) {
+        is_whole[i] = 1;
+        ++whole;
+      }
+    }
+    if (double(whole) > budget) {
+      std::fill(is_whole.begin(), is_whole.end(), uint8_t(0));
+      whole = 0;
+    }
+  }
   for (size_t i = 0; i < n; ++i) {
     double imp = total > 0 ? p[i] / total : 0.0;
-    if (one_each && p[i] > 0) imp = (1 + (budget - double(active)) * imp) / budget;
+    if (whole > 0 && p[i] > 0) imp = (double(is_whole[i]) + (budget - double(whole)) * imp) / budget;
     const double flo = base_total > 0 ? double(base[i]) / base_total : 0.0;
     p[i] = total > 0 ? (1 - s.vpl_floor) * imp + s.vpl_floor * flo : flo;
   }
+  if (active_out) *active_out = std::move(is_active);
+  if (whole_out) *whole_out = std::move(is_whole);
   return p;
 }
 
@@ -197,15 +227,24 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   stats_.estimate_rays = RayCounters(0);
 
   // Refinement: the same view as the last frame accumulates fresh VPL sets
-  const bool same_view = s.refine && have_last_ && same_pose(pose, last_pose_) && last_version_ == scene_version_ &&
-                         image_.width == w && image_.height == h;
+  const bool still = have_last_ && same_pose(pose, last_pose_) && last_version_ == scene_version_;
+  still_frames_ = still ? still_frames_ + 1 : 0;
+  const bool same_view = s.refine && still && image_.width == w && image_.height == h;
   const uint32_t refinement = same_view ? accum_count_ : 0;
   uint32_t vpl_seed_index = refinement;
   if (s.reseed_vpls) vpl_seed_index = uint32_t(frame_ + 1);
 
   // 1-2. VPLs from the PDF the previous frames left
   auto t = Clock::now();
-  const std::vector<double> p = vpl_distribution(&active_);
+  std::vector<double> p = vpl_distribution(&active_, &whole_);
+  // Hold each light's share while it stays within vpl_hold of the share its count was dealt from: the
+  // estimate's noise then moves no count at all (the counts are dealt from p as it is, unnormalised,
+  // so one light's share does not move another's; the weights follow the same p, unbiased)
+  const bool hold = s.vpl_counts != "diffusion" && s.vpl_hold > 0 && s.vpl_pdf == "importance";
+  if (hold && held_p_.size() == p.size())
+    for (size_t i = 0; i < p.size(); ++i)
+      if (held_p_[i] > 0 && std::abs(p[i] - held_p_[i]) <= s.vpl_hold * held_p_[i]) p[i] = held_p_[i];
+  held_p_ = hold ? p : std::vector<double>{};
   VplSettings vs;
   vs.paths = s.vpl_paths;
   vs.sets = K * K;
@@ -213,6 +252,7 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   vs.seed = o.seed;
   vs.refinement = vpl_seed_index;
   vs.counts = s.vpl_counts == "diffusion" ? VplCounts::ErrorDiffusion : VplCounts::Dithered;
+  vs.p_as_is = hold;
   // Hysteresis against the previous frame's counts, when its VPLs came from the same seeds
   const std::vector<uint32_t> previous = vpls_.cluster_paths;
   if (vpl_seed_index == prev_refinement_ && previous.size() == clusters_.size()) vs.previous_counts = previous;
@@ -274,6 +314,12 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   ss.clamp_distance = s.clamp_distance;
   ss.max_depth = o.max_depth;
   ss.sample_index = refinement;
+  if (s.reuse) {
+    // The history covers every interleave set and every position inside the pixel: rotate the sets
+    // and jitter the camera frame by frame (refinement frames jitter by their own index)
+    ss.set_offset = int(frame_ % uint64_t(K * K));
+    if (refinement == 0) ss.sample_index = uint32_t(frame_ % 64) + 1;
+  }
   ss.estimate_fraction = estimating ? est_fraction : 0.0;
   ss.estimate_seed = es.seed;
   if (gbuffer_.width != w || gbuffer_.height != h) gbuffer_.resize(w, h);
@@ -349,16 +395,25 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   stats_.ms_estimate = threads > 0 ? std::min(shade_ms, 1000 * est_thread_seconds / double(threads)) : 0.0;
   stats_.ms_shading = shade_ms - stats_.ms_estimate;
 
-  // 4. The discontinuity filter
+  // 4. The discontinuity filter, and the temporal reuse
   t = Clock::now();
   if (image_.width != w || image_.height != h) image_ = Image(w, h);
   FilterSettings fs;
   fs.n = s.filter ? K : 1;
-  if (server)
+  const size_t npix = size_t(w) * size_t(h);
+  if (s.reuse) {
+    extras_.mean.resize(npix);
+    extras_.lo.resize(npix);
+    extras_.hi.resize(npix);
+  }
+  if (server) {
     tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {
       enable_flush_to_zero();
-      discontinuity_filter(gbuffer_, fs, r.begin(), r.end(), image_);
+      discontinuity_filter(gbuffer_, fs, r.begin(), r.end(), image_, s.reuse ? &extras_ : nullptr);
     });
+    if (s.reuse) reuse_history(camera, pose, still, same_view);
+  }
+  if (!s.reuse) history_.clear();
   stats_.ms_filter = ms_since(t);
 
   // 5. Merge the per-tile estimates in tile order, smooth into the PDF for the next frame
@@ -386,12 +441,29 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
     frame_cells = read_cells(r);
     frame_cells.finish();
   }
-  if (estimating) stats_.pdf_change = pdf_.update(estimate_, s.alpha);
+  // Temporal smoothing (sec. 5.3): at a still view the frames' estimates average (the PDF settles); while
+  // it moves, alpha smooths and the fast attack lifts lights the fresh estimate shows clearly above
+  // their smoothed share
+  double alpha = s.alpha;
+  PdfAttack attack;
+  const bool settle = s.still_average && still_frames_ > 0;
+  if (settle) alpha = 1.0 / (1.0 / s.alpha + double(still_frames_));
+  if (estimating) stats_.pdf_change = pdf_.update(estimate_, alpha, s.fast_attack && !settle ? &attack : nullptr);
+  // While the view moves, a light enters the whole-path set on its fresh share too (with as many hits as
+  // the attack asks for): the next frame gives it a path even when its smoothed share lags below
+  fresh_.clear();
+  if (estimating && s.fast_attack && !settle && estimate_.total() > 0) {
+    fresh_.assign(scene_.lights.size(), 0.0);
+    const double inv = 1.0 / double(estimate_.total());
+    for (size_t i = 0; i < fresh_.size(); ++i)
+      if (estimate_.hits[i] >= attack.min_hits) fresh_[i] = double(estimate_.sum[i]) * inv;
+  }
+  stats_.lights_lifted = estimating ? pdf_.lifted() : 0;
   stats_.ms_cache = 0;
   if (with_cells) {
     const auto t_cache = Clock::now();
     // Smoothed into the cells' means with the PDF's alpha, and the sampler for the next frame built from them
-    cache_cells_.blend(LearntCells::from_credits(frame_cells), s.alpha, 64);
+    cache_cells_.blend(LearntCells::from_credits(frame_cells), alpha, 64);
     std::vector<float> g(scene_.lights.size(), 0.0f);
     const std::vector<float> base = base_weights();
     double base_total = 0;
@@ -410,9 +482,9 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   }
   stats_.ms_estimate += ms_since(t);
 
-  // Refinement average
+  // Refinement average (with the temporal reuse, the history averages instead)
   frame_image_ = image_;
-  if (same_view) {
+  if (same_view && !s.reuse) {
     for (size_t i = 0; i < accum_.pixels.size(); ++i) accum_.pixels[i] += image_.pixels[i];
     ++accum_count_;
     const float inv = 1.0f / float(accum_count_);
@@ -428,6 +500,60 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   ++frame_;
   stats_.ms_total = ms_since(t_frame);
   return image_;
+}
+
+void FrameRenderer::reuse_history(const Camera& camera, const CameraDesc& pose, bool still, bool refining) {
+  const IgiSettings& s = options_.igi;
+  const int w = options_.width, h = options_.height;
+  const size_t npix = size_t(w) * size_t(h);
+  // The history is of another size, of before a scene edit or a settings change, or not there yet:
+  // none (a light switched off is then gone in the next frame)
+  const bool usable = history_.size() == npix && history_version_ == scene_version_ && history_w_ == w && history_h_ == h;
+  std::vector<Vec3f> next(npix, Vec3f(0.0f));
+  std::vector<uint8_t> next_n(npix, 0);
+  // At a still view with refinement the history averages without bound (it converges to the refined
+  // image); else it holds reuse_frames frames, clamped to what the current frame's window says (TAA's
+  // neighbourhood clamp: VPLs that changed, lights that moved their share)
+  const int cap = refining ? 255 : s.reuse_frames;
+  const bool clamp = !still;
+  const Camera prev(history_pose_, w, h);
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {
+    enable_flush_to_zero();
+    for (int y = r.begin(); y < r.end(); ++y)
+      for (int x = 0; x < w; ++x) {
+        const size_t i = gbuffer_.index(x, y);
+        if (gbuffer_.material[i] == kInvalidId) continue;
+        Vec3f e = extras_.mean[i];
+        int n = 0;
+        const Vec3f p = gbuffer_.position[i];
+        const float direct = length(p - camera.position());
+        float px = 0, py = 0;
+        // Through the G-buffer: the point the previous frame saw where this one lands (not through mirrors)
+        if (usable && std::abs(direct - gbuffer_.depth[i]) <= 1e-3f * direct && prev.project(p, px, py)) {
+          const size_t j = size_t(int(py)) * size_t(w) + size_t(int(px));
+          const float prev_direct = length(p - prev.position());
+          if (history_material_[j] == gbuffer_.material[i] && dot(history_normal_[j], gbuffer_.normal[i]) >= 0.9f &&
+              std::abs(history_depth_[j] - prev_direct) <= 0.05f * std::max(prev_direct, history_depth_[j])) {
+            Vec3f past = history_[j];
+            if (clamp) past = vmin(vmax(past, extras_.lo[i]), extras_.hi[i]);
+            n = std::min<int>(history_n_[j], cap - 1);
+            e = (e + float(n) * past) / float(n + 1);
+          }
+        }
+        next[i] = e;
+        next_n[i] = uint8_t(n + 1);
+        image_.at(x, y) = gbuffer_.emission[i] + gbuffer_.albedo[i] * e;
+      }
+  });
+  history_ = std::move(next);
+  history_n_ = std::move(next_n);
+  history_depth_ = gbuffer_.depth;
+  history_normal_ = gbuffer_.normal;
+  history_material_ = gbuffer_.material;
+  history_pose_ = pose;
+  history_version_ = scene_version_;
+  history_w_ = w;
+  history_h_ = h;
 }
 
 RenderResult render_igi(Scene& scene, const RenderOptions& options, const std::function<void(FrameRenderer&)>& prepare) {

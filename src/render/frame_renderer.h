@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "accel/accel.h"
+#include "camera/camera.h"
 #include "film/image.h"
 #include "integrators/igi/igi.h"
 #include "integrators/igi/vpl.h"
@@ -42,6 +43,7 @@ struct FrameStats {
   size_t active_lights = 0;   // lights with at least one path this frame
   double pdf_change = 0;      // total-variation distance between the PDF before and after this frame's update
   double vpls_kept = 0;       // share of this frame's paths identical to the previous frame's (same light, same seed)
+  size_t lights_lifted = 0;   // lights the fast attack lifted to their fresh share in this frame's PDF update
   uint32_t accumulated = 1;   // frames in the refinement average shown (1: no refinement)
   RayCounters rays = RayCounters(0);  // camera, mirror, shadow rays of the frame; VPL path rays in bounce_rays
   RayCounters estimate_rays = RayCounters(0);  // the estimation paths' rays
@@ -76,7 +78,8 @@ class FrameRenderer {
   // Frame state, for tests and measurements.
   uint64_t frame_index() const { return frame_; }
   std::span<const double> light_pdf() const { return pdf_.p(); }
-  // The distribution the next frame's VPLs are placed with (per light, sums to one).
+  // The distribution the next frame's VPLs are placed with (per light, sums to one), before the shares
+  // held from the last frame (IgiSettings::vpl_hold) replace those that moved less than the hold.
   std::vector<double> vpl_distribution() const;
   const VplFrame& last_vpls() const { return vpls_; }
   const FrameEstimate& last_estimate() const { return estimate_; }
@@ -90,7 +93,8 @@ class FrameRenderer {
  private:
   std::vector<float> base_weights() const;    // half power, half uniform over the enabled lights
   std::vector<double> enabled_power() const;  // light_power of the enabled lights, 0 for the others
-  std::vector<double> vpl_distribution(std::vector<uint8_t>* active_out) const;  // half power, half uniform over the enabled lights
+  // The next frame's VPL distribution; the active and whole-path sets it used (hysteresis state)
+  std::vector<double> vpl_distribution(std::vector<uint8_t>* active_out, std::vector<uint8_t>* whole_out) const;
 
   Scene& scene_;
   RenderOptions options_;
@@ -107,6 +111,22 @@ class FrameRenderer {
   uint64_t frame_ = 0;
   LightPdf pdf_;
   std::vector<uint8_t> active_;  // lights the last VPL distribution tempered (hysteresis of the threshold)
+  std::vector<uint8_t> whole_;   // lights it gave a whole path first (hysteresis of vpl_whole)
+  std::vector<double> held_p_;   // the shares the last VPL counts were dealt from (IgiSettings::vpl_hold)
+  std::vector<double> fresh_;    // while moving: the last frame's own estimate shares (lights with enough hits)
+  // Temporal reuse (IgiSettings::reuse): per pixel the filtered irradiance and how many frames it holds,
+  // the G-buffer and pose it was seen with, and the scene version and size it is valid for
+  void reuse_history(const Camera& camera, const CameraDesc& pose, bool still, bool refining);
+  FilterExtras extras_;
+  std::vector<Vec3f> history_;
+  std::vector<uint8_t> history_n_;
+  std::vector<float> history_depth_;  // the G-buffer channels the history was seen with
+  std::vector<Vec3f> history_normal_;
+  std::vector<uint32_t> history_material_;
+  CameraDesc history_pose_;
+  uint64_t history_version_ = 0;
+  int history_w_ = 0, history_h_ = 0;
+  uint64_t still_frames_ = 0;    // frames in a row at the same pose and scene (the estimate averages)
   VplFrame vpls_;
   FrameEstimate estimate_;
   // The estimate's light cache (IgiSettings::estimate_cache): the grid fixed at the first frame, the

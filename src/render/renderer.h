@@ -30,9 +30,20 @@ struct IgiSettings {
   double vpl_temper = 0.5;           // VPL distribution ~ P^temper, so small lights keep VPLs at low budgets
   double vpl_threshold = 1e-3;       // lights whose PDF is below this get VPLs from the floor only (no tempering of the tail)
   double vpl_floor = 0.02;           // VPL distribution: weight of the base distribution (half power, half uniform)
+  double vpl_whole = 0.01;           // lights with at least this share of the PDF get a whole path first (they leave
+                                     // below half of it), when there are more active lights than paths
+  double vpl_hold = 0.25;            // a light's VPL count is dealt from the share it had when its count was last
+                                     // decided while its share stays within this fraction of it (0: every frame)
+  bool fast_attack = true;           // while the view moves, a light whose fresh estimate is significantly above its
+                                     // smoothed share is lifted to it at once (a room's lights arrive in a frame)
+  bool still_average = true;         // while pose and scene stay the same, the estimate averages frames (alpha falls
+                                     // as 1 / (1 / alpha + k)): the PDF, and so the VPLs, settle
   std::string vpl_counts = "dither";  // per-light dithered rounding, or "diffusion" (error diffusion, as the paper)
   uint32_t clusters = 0;             // > 0: deal paths over this many clusters of the light BVH (0: per light)
   bool refine = false;               // average fresh VPL sets while pose and scene stay unchanged
+  bool reuse = false;                // temporal reuse: the previous frames' filtered irradiance reprojected through the
+                                     // G-buffer and blended in, the interleave sets rotated and the pixels jittered
+  int reuse_frames = 8;              // while moving, the history holds at most this many frames
   bool reseed_vpls = false;          // new VPLs every frame (the flicker baseline of the benchmarks)
   int warmup = 8;                    // render --integrator igi: frames before the one kept
 };

@@ -113,6 +113,7 @@ void write_frame_estimate(WireWriter& w, const FrameEstimate& e) {
     w.put(l);
     w.put(e.sum[l]);
     w.put(e.samples[l]);
+    w.put(e.hits[l]);
   }
 }
 
@@ -126,6 +127,7 @@ FrameEstimate read_frame_estimate(WireReader& r, size_t light_count) {
     if (l >= light_count) throw std::runtime_error("light index out of range");
     e.sum[l] = r.get<int64_t>();
     e.samples[l] = r.get<uint64_t>();
+    e.hits[l] = r.get<uint64_t>();
   }
   return e;
 }

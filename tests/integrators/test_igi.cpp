@@ -184,8 +184,13 @@ TEST(VplCounts, ErrorDiffusionIsUnbiasedOverTheOffset) {
   for (size_t i = 0; i < p.size(); ++i) EXPECT_NEAR(mean[i], p[i] / 16, 1e-12) << "light " << i;
 }
 
-// Also with the hysteresis: the previous counts (those of slightly different weights) go in.
-TEST(VplCounts, DitheredSumsToTheBudgetWithinOneOfTheShare) {
+// Dithered counts, also with the hysteresis (the previous counts, of slightly different weights, go
+// in): every count within one of its ideal share x, none for zero weights, at least one where x >= 1,
+// and the total within a few paths of the budget: the Bernoulli draws of the lights below one path are
+// never moved, so the total is the budget in expectation; with the normal approximation, |total -
+// budget| stays under 6 standard deviations of those draws plus one per light of x >= 1 (whose
+// rounding is dithered too), a false-positive rate under 1e-8 per trial.
+TEST(VplCounts, DitheredCountsStayWithinOneOfTheShare) {
   std::mt19937_64 rng(4242);
   std::uniform_real_distribution<double> jitter(0.8, 1.25);
   for (int trial = 0; trial < 6000; ++trial) {
@@ -202,10 +207,12 @@ TEST(VplCounts, DitheredSumsToTheBudgetWithinOneOfTheShare) {
     const std::vector<uint32_t> n = dithered_counts(p, budget, seed, previous);
     ASSERT_EQ(n.size(), p.size());
     if (!(total > 0)) continue;
-    uint64_t sum = 0;
+    double sum = 0, var = 0, big = 0;
     for (size_t i = 0; i < p.size(); ++i) {
       sum += n[i];
       const double ideal = double(budget) * p[i] / total;
+      if (ideal < 1) var += ideal * (1 - ideal);
+      else big += 1;
       EXPECT_LT(std::abs(double(n[i]) - ideal), 1.0) << "trial " << trial << " light " << i;
       if (p[i] == 0) {
         EXPECT_EQ(n[i], 0u) << "trial " << trial << " light " << i;
@@ -214,7 +221,53 @@ TEST(VplCounts, DitheredSumsToTheBudgetWithinOneOfTheShare) {
         EXPECT_GE(n[i], 1u) << "trial " << trial << " light " << i;
       }
     }
-    EXPECT_EQ(sum, budget) << "trial " << trial;
+    EXPECT_LE(std::abs(sum - double(budget)), 6 * std::sqrt(var) + big + 1e-9) << "trial " << trial;
+  }
+}
+
+// A light's count moves only with its own share: shifting weight between two other lights (its own
+// share fixed) leaves every other light's count as it was, those below one path included (systematic
+// sampling among them, as the paper's error diffusion, would move the lights after the change in
+// the list); and over seeds each count's mean is its share (unbiased), within 5 standard errors
+// (two-sided false-positive rate 5.7e-7 per light, 40 lights).
+TEST(VplCounts, DitheredCountsMoveOnlyWithTheirOwnShare) {
+  std::mt19937_64 rng(99);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  size_t compared = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    std::vector<double> p(40);
+    for (double& v : p) v = u(rng) * u(rng);
+    const uint32_t budget = trial % 2 ? 16u : 64u;  // most lights below one path, or many above
+    const uint64_t seed = rng();
+    const std::vector<uint32_t> a = dithered_counts(p, budget, seed);
+    const size_t j = rng() % 40, k = (j + 1 + rng() % 39) % 40;
+    const double moved = 0.5 * p[j] * u(rng);
+    p[j] -= moved;
+    p[k] += moved;
+    const std::vector<uint32_t> b = dithered_counts(p, budget, seed, a);
+    for (size_t i = 0; i < p.size(); ++i) {
+      if (i == j || i == k) continue;
+      ASSERT_EQ(a[i], b[i]) << "trial " << trial << ": light " << i << " moved when lights " << j << " and " << k << " did";
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 500u * 38u);
+  // Unbiased over seeds
+  std::vector<double> p(40);
+  for (double& v : p) v = u(rng) * u(rng);
+  const double total = std::accumulate(p.begin(), p.end(), 0.0);
+  constexpr int R = 20000;
+  std::vector<double> s(40, 0.0), s2(40, 0.0);
+  for (int r = 0; r < R; ++r) {
+    const std::vector<uint32_t> n = dithered_counts(p, 24, rng());
+    for (size_t i = 0; i < 40; ++i) {
+      s[i] += n[i];
+      s2[i] += double(n[i]) * n[i];
+    }
+  }
+  for (size_t i = 0; i < 40; ++i) {
+    const double mean = s[i] / R, var = std::max(0.0, s2[i] / R - mean * mean), se = std::sqrt(var / R);
+    EXPECT_NEAR(mean, 24 * p[i] / total, 5 * se + 1e-12) << "light " << i;
   }
 }
 
@@ -249,7 +302,10 @@ void expect_unbiased_weights(VplCounts mode, bool clustered) {
           w[v.light] += double(v.weight);
           ++paths;
         }
-    ASSERT_EQ(paths, vs.paths) << "every path leaves its light's VPL";
+    if (mode == VplCounts::ErrorDiffusion) {
+      ASSERT_EQ(paths, vs.paths) << "every path leaves its light's VPL";
+    }
+    ASSERT_EQ(paths, [&] { size_t n = 0; for (uint32_t c : f.cluster_paths) n += c; return n; }()) << "every path leaves its light's VPL";
     for (size_t l = 0; l < L; ++l) {
       s[l] += w[l];
       s2[l] += w[l] * w[l];
@@ -424,6 +480,62 @@ TEST(VplStability, SeedAndRefinementChangeThePaths) {
 }
 
 // ---------------------------------------------------------------------------------------------------
+// The smoothed light PDF: the running average of the first frames, then alpha; the fast attack.
+
+FrameEstimate estimate_of(std::initializer_list<std::pair<double, uint64_t>> share_hits) {
+  FrameEstimate e(share_hits.size());
+  size_t i = 0;
+  for (auto [share, hits] : share_hits) {
+    e.sum[i] = int64_t(share * 1e6 * kCreditScale);
+    e.hits[i] = hits;
+    e.samples[i] = hits;
+    ++i;
+  }
+  e.paths = 1000;
+  return e;
+}
+
+// Exact values: the first update takes the estimate, later ones mix with alpha = 0.1; with the attack a
+// light whose fresh share (0.30, 400 hits: relative noise 5%) is far above its smoothed one (0.03) is
+// lifted to it, and the rest renormalised; one within its noise (0.12 against 0.10, 100 hits: 1.7 of
+// its standard errors, under z = 2) is not; too few hits (4) never lift; release follows alpha.
+TEST(LightPdf, SmoothingAndFastAttack) {
+  const std::vector<float> start{1, 1, 1};
+  LightPdf a(start), b(start);
+  for (int k = 0; k < 20; ++k) {
+    a.update(estimate_of({{0.9, 900}, {0.1, 100}, {0.0, 0}}), 0.1);
+    b.update(estimate_of({{0.9, 900}, {0.1, 100}, {0.0, 0}}), 0.1);
+  }
+  EXPECT_NEAR(a.p()[0], 0.9, 1e-9);
+  EXPECT_NEAR(a.p()[2], 0.0, 1e-9);
+  const PdfAttack attack;
+  // Light 2 appears with 30% of the fresh estimate
+  a.update(estimate_of({{0.6, 600}, {0.1, 100}, {0.3, 400}}), 0.1, &attack);
+  b.update(estimate_of({{0.6, 600}, {0.1, 100}, {0.3, 400}}), 0.1);
+  EXPECT_EQ(a.lifted(), 1u);
+  EXPECT_EQ(b.lifted(), 0u);
+  const double sum = 0.1 * 0.6 + 0.9 * 0.9 + 0.1 * 0.1 + 0.9 * 0.1 + 0.3;
+  EXPECT_NEAR(a.p()[2], 0.3 / sum, 1e-9);
+  EXPECT_NEAR(b.p()[2], 0.03, 1e-9);
+  EXPECT_NEAR(a.p()[0] + a.p()[1] + a.p()[2], 1.0, 1e-12);
+  // Within the noise: not lifted
+  LightPdf c(start);
+  for (int k = 0; k < 20; ++k) c.update(estimate_of({{0.9, 900}, {0.1, 100}, {0.0, 0}}), 0.1);
+  c.update(estimate_of({{0.88, 880}, {0.12, 100}, {0.0, 0}}), 0.1, &attack);
+  EXPECT_EQ(c.lifted(), 0u);
+  // Too few hits: not lifted however large the jump
+  LightPdf d(start);
+  for (int k = 0; k < 20; ++k) d.update(estimate_of({{0.9, 900}, {0.1, 100}, {0.0, 0}}), 0.1);
+  d.update(estimate_of({{0.5, 500}, {0.1, 100}, {0.4, 4}}), 0.1, &attack);
+  EXPECT_EQ(d.lifted(), 0u);
+  EXPECT_NEAR(d.p()[2], 0.04, 1e-9);
+  // Release: light 2 gone from the estimate falls by (1 - alpha) a frame
+  const double before = a.p()[2];
+  a.update(estimate_of({{0.9, 900}, {0.1, 100}, {0.0, 0}}), 0.1);
+  EXPECT_NEAR(a.p()[2], 0.9 * before, 1e-9);
+}
+
+// ---------------------------------------------------------------------------------------------------
 // c. One frame of latency: frame k's VPLs come from the PDF left by frame k - 1.
 
 TEST(IgiLatency, FrameVplsComeFromThePreviousFramesEstimate) {
@@ -432,6 +544,7 @@ TEST(IgiLatency, FrameVplsComeFromThePreviousFramesEstimate) {
   o.igi.vpl_paths = 256;          // enough paths for the counts to follow the PDF
   o.igi.estimate_fraction = 0.25;
   o.igi.alpha = 0.3;              // the running average for frames 0-2, then alpha
+  o.igi.vpl_hold = 0;             // the counts from exactly the distribution (no shares held from frame to frame)
   FrameRenderer fr(scene, o);
   const CameraDesc& pose = camera(scene, "doorway");
   const LightClusters clusters = per_light_clusters(scene.lights.size());
@@ -487,7 +600,9 @@ TEST(IgiLatency, FrameVplsComeFromThePreviousFramesEstimate) {
     const int64_t total = est.total();
     ASSERT_GT(total, 0) << "frame " << k << " credited nothing";
     const auto after = fr.light_pdf();
-    const double a = std::max(o.igi.alpha, 1.0 / double(k + 1));
+    // At a still pose the frames average (still_average: alpha falls as 1 / (1 / alpha + k)); the
+    // first frames average anyway (1 / (k + 1)), and no fast attack lifts a light that is not moving
+    const double a = std::max(k == 0 ? o.igi.alpha : 1.0 / (1.0 / o.igi.alpha + double(k)), 1.0 / double(k + 1));
     for (size_t i = 0; i < L; ++i)
       EXPECT_NEAR(after[i], a * (double(est.sum[i]) / double(total)) + (1 - a) * before[i], 1e-15)
           << "frame " << k << " light " << i;
@@ -1010,8 +1125,10 @@ TEST(IgiClusters, PathsStayInsideTheirClusters) {
       const VplFrame& v = fr.last_vpls();
       ASSERT_EQ(v.cluster_paths.size(), clusters.size());
       ASSERT_EQ(v.path_lights.size(), clusters.size());
-      EXPECT_EQ(std::accumulate(v.cluster_paths.begin(), v.cluster_paths.end(), 0u), o.igi.vpl_paths);
-      EXPECT_EQ(std::accumulate(v.light_paths.begin(), v.light_paths.end(), 0u), o.igi.vpl_paths);
+      // Dithered counts: the budget in expectation, within a few paths here (at most one per cluster)
+      const uint32_t total = std::accumulate(v.cluster_paths.begin(), v.cluster_paths.end(), 0u);
+      EXPECT_LE(std::abs(int(total) - int(o.igi.vpl_paths)), int(clusters.size())) << count << " clusters";
+      EXPECT_EQ(std::accumulate(v.light_paths.begin(), v.light_paths.end(), 0u), total);
       std::vector<uint32_t> per_light(scene.lights.size(), 0);
       for (uint32_t c = 0; c < clusters.size(); ++c) {
         EXPECT_EQ(v.path_lights[c].size(), v.cluster_paths[c]) << "cluster " << c;

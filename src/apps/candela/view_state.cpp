@@ -43,6 +43,10 @@ void save_view_state(const std::string& path, const ViewState& v) {
               {"alpha", g.alpha},               {"estimate_floor", g.estimate_floor},
               {"vpl_temper", g.vpl_temper},     {"vpl_threshold", g.vpl_threshold},
               {"vpl_floor", g.vpl_floor},       {"vpl_counts", g.vpl_counts},
+              {"vpl_whole", g.vpl_whole},       {"vpl_hold", g.vpl_hold},
+              {"fast_attack", g.fast_attack},
+              {"still_average", g.still_average}, {"reuse", g.reuse},
+              {"reuse_frames", g.reuse_frames},
               {"clusters", g.clusters},         {"warmup", g.warmup}};
   j["lights_off"] = v.lights_off;
   nlohmann::json mats = nlohmann::json::array();
@@ -95,6 +99,12 @@ ViewState load_view_state(const std::string& path, const Scene* scene) {
     s.vpl_threshold = g.at("vpl_threshold").get<double>();
     s.vpl_floor = g.at("vpl_floor").get<double>();
     s.vpl_counts = g.at("vpl_counts").get<std::string>();
+    s.vpl_whole = g.value("vpl_whole", s.vpl_whole);
+    s.vpl_hold = g.value("vpl_hold", s.vpl_hold);
+    s.fast_attack = g.value("fast_attack", s.fast_attack);
+    s.still_average = g.value("still_average", s.still_average);
+    s.reuse = g.value("reuse", s.reuse);
+    s.reuse_frames = g.value("reuse_frames", s.reuse_frames);
     s.clusters = g.at("clusters").get<uint32_t>();
     s.warmup = g.at("warmup").get<int>();
     for (const auto& l : j.at("lights_off")) {

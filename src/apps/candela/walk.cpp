@@ -47,11 +47,24 @@ void add_igi_options(CLI::App& cmd, IgiSettings& igi) {
   cmd.add_option("--vpl-threshold", igi.vpl_threshold, "IGI: lights below this PDF get VPLs from the floor only")
       ->capture_default_str();
   cmd.add_option("--vpl-floor", igi.vpl_floor, "IGI: VPL distribution, weight of the base distribution")->capture_default_str();
+  cmd.add_option("--vpl-whole", igi.vpl_whole, "IGI: lights with this share of the PDF get a whole path first")
+      ->capture_default_str();
+  cmd.add_option("--vpl-hold", igi.vpl_hold, "IGI: a light keeps the share its VPL count was dealt from while within this fraction")
+      ->capture_default_str();
+  cmd.add_flag_callback("--no-fast-attack", [&igi] { igi.fast_attack = false; },
+                        "IGI: no fast attack (lights newly significant in the estimate rise with the smoothing only)");
+  cmd.add_flag_callback("--no-still-average", [&igi] { igi.still_average = false; },
+                        "IGI: keep smoothing with --alpha at a still view instead of averaging the estimate");
   cmd.add_option("--vpl-counts", igi.vpl_counts, "IGI: paths per light by 'dither' (stable) or 'diffusion' (error diffusion)")
       ->capture_default_str();
   cmd.add_option("--vpl-clusters", igi.clusters, "IGI: deal paths over this many light-BVH clusters (0: per light)")
       ->capture_default_str();
   cmd.add_flag_callback("--refine", [&igi] { igi.refine = true; }, "IGI: average fresh VPL sets while nothing changes");
+  cmd.add_option("--reuse", igi.reuse,
+                 "IGI: temporal reuse (the previous frames' irradiance reprojected, interleave sets rotated, pixels jittered)")
+      ->capture_default_str();
+  cmd.add_option("--reuse-frames", igi.reuse_frames, "IGI: while moving, frames the reused history holds at most")
+      ->capture_default_str();
   cmd.add_flag_callback("--reseed-vpls", [&igi] { igi.reseed_vpls = true; }, "IGI: new VPLs every frame (flicker baseline)");
   cmd.add_option("--igi-warmup", igi.warmup, "render --integrator igi: frames before the one kept")->capture_default_str();
 }

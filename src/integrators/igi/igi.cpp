@@ -115,7 +115,7 @@ void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiSha
       gb.normal[idx] = sp.ns;
       gb.material[idx] = sp.material;
       gb.albedo[idx] = T * bsdf.color();
-      const int set = (cs.x % K) + K * (cs.y % K);
+      const int set = interleave_set(cs.x, cs.y, K, s.set_offset);
       by_set[size_t(set)].push_back(uint32_t(points.size()));
       points.push_back(ShadePoint{idx, sp.p, sp.ng, sp.ns, wo, T, depth, bsdf, Vec3f(0.0f)});
       break;
@@ -173,16 +173,17 @@ void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiSha
   for (const ShadePoint& sp : points) gb.irradiance[sp.pixel] = demodulate(sp.L, gb.albedo[sp.pixel]);
 }
 
-void discontinuity_filter(const GBuffer& gb, const FilterSettings& fs, int y0, int y1, Image& out) {
+void discontinuity_filter(const GBuffer& gb, const FilterSettings& fs, int y0, int y1, Image& out, FilterExtras* extras) {
   const int r = fs.n / 2;
   for (int y = y0; y < y1; ++y)
     for (int x = 0; x < gb.width; ++x) {
       const size_t i = gb.index(x, y);
       if (gb.material[i] == kInvalidId) {
         out.at(x, y) = gb.emission[i];
+        if (extras) extras->mean[i] = extras->lo[i] = extras->hi[i] = Vec3f(0.0f);
         continue;
       }
-      Vec3f sum(0.0f);
+      Vec3f sum(0.0f), lo(kInfinity), hi(-kInfinity);
       int count = 0;
       for (int yy = std::max(0, y - r); yy <= std::min(gb.height - 1, y + r); ++yy)
         for (int xx = std::max(0, x - r); xx <= std::min(gb.width - 1, x + r); ++xx) {
@@ -195,9 +196,17 @@ void discontinuity_filter(const GBuffer& gb, const FilterSettings& fs, int y0, i
               std::abs(dot(gb.normal[i], gb.position[j] - gb.position[i])) > fs.plane_tolerance * gb.depth[i])
             continue;
           sum += gb.irradiance[j];
+          lo = vmin(lo, gb.irradiance[j]);
+          hi = vmax(hi, gb.irradiance[j]);
           ++count;
         }
-      out.at(x, y) = gb.emission[i] + gb.albedo[i] * (sum / float(count));
+      const Vec3f mean = sum / float(count);
+      out.at(x, y) = gb.emission[i] + gb.albedo[i] * mean;
+      if (extras) {
+        extras->mean[i] = mean;
+        extras->lo[i] = lo;
+        extras->hi[i] = hi;
+      }
     }
 }
 

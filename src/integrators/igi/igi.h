@@ -39,6 +39,9 @@ struct IgiShadeSettings {
   float clamp_distance = 0.1f;  // metres; the VPL's squared distance is clamped below by its square (0: off)
   int max_depth = 5;
   uint32_t sample_index = 0;   // camera sample (pixel jitter): 0 for the stable frame, r in refinement
+  int set_offset = 0;          // pixel (x, y) sees interleave set ((x + ox) mod N) + N ((y + oy) mod N), with
+                               // ox = k mod N, oy = (k + k / N) mod N for k = set_offset: k = 0 .. N^2 - 1
+                               // give every pixel every set once (the temporal reuse rotates k by frame)
   double estimate_fraction = 0;  // share of pixels that trace an estimation path (0: none)
   uint64_t estimate_seed = 0;    // the estimate's own seed (its frame index folded in)
 };
@@ -64,6 +67,19 @@ struct FilterSettings {
   float plane_tolerance = 0.01f;
   float normal_cos = 0.9f;
 };
-void discontinuity_filter(const GBuffer& gbuffer, const FilterSettings& settings, int y0, int y1, Image& out);
+// What the temporal reuse needs of the filter besides the image, per pixel (sized width x height by the
+// caller): the filtered irradiance (the mean above), and per channel the smallest and largest
+// irradiance among the window's pixels it averaged (the range the history is clamped to).
+struct FilterExtras {
+  std::vector<Vec3f> mean, lo, hi;
+};
+void discontinuity_filter(const GBuffer& gbuffer, const FilterSettings& settings, int y0, int y1, Image& out,
+                          FilterExtras* extras = nullptr);
+
+// The interleave set pixel (x, y) sees (IgiShadeSettings::set_offset).
+inline int interleave_set(int x, int y, int n, int offset) {
+  const int ox = offset % n, oy = (offset + offset / n) % n;
+  return (x + ox) % n + n * ((y + oy) % n);
+}
 
 }  // namespace candela

@@ -122,62 +122,31 @@ std::vector<uint32_t> error_diffused_counts(std::span<const double> p, uint32_t 
 }
 
 std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget, uint64_t seed,
-                                      std::span<const uint32_t> previous) {
+                                      std::span<const uint32_t> previous, bool as_is) {
   const bool hysteresis = previous.size() == p.size();
   std::vector<uint32_t> counts(p.size(), 0);
   double total = 0;
   for (double v : p) total += v > 0 ? v : 0.0;
   if (!(total > 0) || budget == 0) return counts;
+  if (as_is) total = 1;
   std::vector<double> x(p.size(), 0.0);
   for (size_t i = 0; i < p.size(); ++i)
     if (p[i] > 0) x[i] = double(budget) * p[i] / total;
 
-  // Lights below one path: systematic sampling among themselves (one offset), so that each gets its
-  // path with probability exactly x (its weight 1 / x needs that) and their total is within one of
-  // their ideal total.
-  const double u0 = double(hash_values(seed, 0x5a11ull) >> 11) * 0x1p-53;
-  double c = 0;
-  int64_t prev = 0;
+  // Every light: dithered rounding from its own offset, floor(x + u). A light below one path then gets
+  // its path with probability exactly x over the offset (its weight 1 / x needs that), and keeps or
+  // loses it only when its own share crosses its own threshold 1 - u: the other lights' shares do not
+  // move it, as the running sum of systematic sampling did (the corridor's flicker: 66 lights below
+  // one path, 32 paths hopping between neighbours in the list at every change of the estimate).
+  // Lights of one path or more also keep last frame's count while it is still within one of x
+  // (hysteresis; any count of at least one is unbiased for them).
+  // No count is moved to make the sum exact: the total is the budget in expectation, within a few paths
+  // (about the square root of the lights below one path), and stays put while the shares do.
   for (size_t i = 0; i < p.size(); ++i) {
-    if (!(x[i] > 0 && x[i] < 1)) continue;
-    c += x[i];
-    const int64_t cur = int64_t(std::floor(c + u0));
-    counts[i] = uint32_t(cur - prev);
-    prev = cur;
-  }
-  int64_t sum = prev;
-
-  // Lights of one path or more: dithered rounding from their own offset (plus hysteresis)
-  for (size_t i = 0; i < p.size(); ++i) {
-    if (!(x[i] >= 1)) continue;
+    if (!(x[i] > 0)) continue;
     const double u = double(hash_values(seed, 0xd17eull, i) >> 11) * 0x1p-53;
     counts[i] = uint32_t(std::floor(x[i] + u));
-    if (hysteresis && std::abs(double(previous[i]) - x[i]) < 1) counts[i] = previous[i];
-    sum += counts[i];
-  }
-  // Make the sum exact by moving the counts of the big lights nearest to their rounding threshold
-  // (their weight 1 / count does not depend on how the count was chosen); only if they cannot absorb
-  // it all (a rare corner), small lights are moved too.
-  int64_t need = int64_t(budget) - sum;
-  for (int pass = 0; pass < 2 && need != 0; ++pass) {
-    std::vector<uint32_t> cand;
-    for (size_t i = 0; i < p.size(); ++i) {
-      if (!(x[i] > 0) || (pass == 0) != (x[i] >= 1)) continue;
-      const double r = x[i] - double(counts[i]);  // > 0: rounded down, < 0: rounded up
-      if ((need > 0 && r > 0) || (need < 0 && r < 0)) cand.push_back(uint32_t(i));
-    }
-    // Moves that bring a count back to the previous frame's come first (no churn from frame to frame)
-    auto back = [&](uint32_t i) {
-      return hysteresis && int64_t(previous[i]) == int64_t(counts[i]) + (need > 0 ? 1 : -1);
-    };
-    std::sort(cand.begin(), cand.end(), [&](uint32_t a, uint32_t b) {
-      if (back(a) != back(b)) return back(a);
-      const double ra = std::abs(x[a] - double(counts[a])), rb = std::abs(x[b] - double(counts[b]));
-      return ra != rb ? ra > rb : a < b;
-    });
-    const size_t moves = std::min(cand.size(), size_t(std::abs(need)));
-    for (size_t k = 0; k < moves; ++k) counts[cand[k]] += need > 0 ? 1u : uint32_t(-1);
-    need += need > 0 ? -int64_t(moves) : int64_t(moves);
+    if (hysteresis && x[i] >= 1 && previous[i] >= 1 && std::abs(double(previous[i]) - x[i]) < 1) counts[i] = previous[i];
   }
   return counts;
 }
@@ -275,13 +244,14 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
   double total = 0;
   for (double v : p) total += v > 0 ? v : 0.0;
   if (!(total > 0)) return frame;
+  if (s.p_as_is && s.counts == VplCounts::Dithered) total = 1;
   std::vector<double> pc(nc, 0.0);
   for (size_t c = 0; c < nc; ++c)
     for (uint32_t l : clusters.cluster(c)) pc[c] += p[l] > 0 ? p[l] / total : 0.0;
   const double u0 = double(hash_values(s.seed, 0xc0a7ull, s.refinement) >> 11) * 0x1p-53;
   frame.cluster_paths = s.counts == VplCounts::ErrorDiffusion ? error_diffused_counts(pc, s.paths, u0)
                                                               : dithered_counts(pc, s.paths, hash_values(s.seed, s.refinement),
-                                                                                s.previous_counts);
+                                                                                s.previous_counts, s.p_as_is);
 
   // 2. The paths, each from its own seed.
   struct PathKey {

@@ -2,10 +2,11 @@
 // Benthin & Slusallek 2003 (sec. 5.4) place them so that they stay put from frame to frame:
 //
 //  1. Counts first. The budget of light paths is dealt out over clusters of lights (a cluster is one
-//     light, or a subtree of the light BVH when lights outnumber paths) by error diffusion over all
-//     interleave sets together (systematic sampling: counts sum exactly to the budget, each differs
-//     from its ideal share by less than one, and for a uniformly random offset its expectation is the
-//     ideal share exactly).
+//     light, or a subtree of the light BVH when lights outnumber paths) over all interleave sets
+//     together, by per-light dithered rounding (each count differs from its ideal share by less than
+//     one, its expectation over the seed is the ideal share exactly, and it moves only with its own
+//     share) or by the paper's error diffusion (systematic sampling: the counts sum exactly to the
+//     budget, but a change anywhere shifts the counts after it).
 //  2. Then the paths. Path k of cluster c draws every random number from a seed unique to (c, k), so a
 //     cluster whose count goes from n to m keeps its first min(n, m) paths, whatever happens to the
 //     others; path k goes to interleave set (h_c + k) mod K with h_c hashed from c.
@@ -73,18 +74,17 @@ LightClusters bvh_cut_clusters(const Scene& scene, size_t count);
 // sum to `budget` exactly and |count_i - budget * p_i / sum(p)| < 1.
 std::vector<uint32_t> error_diffused_counts(std::span<const double> p, uint32_t budget, double u);
 
-// Per-light dithered rounding (the default; docs/IGI.md). Lights with x_i = budget * p_i / sum(p) >= 1
-// get count_i = floor(x_i + u_i) with u_i in [0, 1) hashed from (seed, i), so a light's count changes
-// only when its own share crosses its own threshold, not when a light before it in the list changes
-// (as in error diffusion, where every later count can shift). Lights with x_i < 1 are sampled
-// systematically among themselves, so each gets a path with probability exactly x_i. The sum is made
-// exact by moving the big lights' counts nearest to their threshold. The counts sum to `budget`
-// exactly and |count_i - x_i| < 1; a light with x_i >= 1 never gets 0.
+// Per-light dithered rounding (the default; docs/IGI.md). Every light with x_i = budget * p_i / sum(p)
+// > 0 gets count_i = floor(x_i + u_i) with u_i in [0, 1) hashed from (seed, i): its count changes only
+// when its own share crosses its own threshold, never when another light's does (as in error diffusion,
+// where every later count can shift). A light below one path thus gets one with probability exactly
+// x_i, and |count_i - x_i| < 1; a light with x_i >= 1 never gets 0. No count is moved to make the sum
+// exact: it is `budget` in expectation, within about the square root of the small lights' total.
 // Hysteresis: given the previous frame's counts (same size), a light with x_i >= 1 whose previous
 // count is still floor(x_i) or ceil(x_i) keeps it, so the noise of the estimate does not flip counts
-// back and forth across a threshold.
+// back and forth across a threshold. `as_is`: x_i = budget * p_i, without normalising p.
 std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget, uint64_t seed,
-                                      std::span<const uint32_t> previous = {});
+                                      std::span<const uint32_t> previous = {}, bool as_is = false);
 
 enum class VplCounts { Dithered, ErrorDiffusion };
 
@@ -96,6 +96,10 @@ struct VplSettings {
   uint64_t seed = 0;
   uint32_t refinement = 0;  // 0: the stable VPLs; r > 0: fresh, independent ones (refinement frames)
   std::span<const uint32_t> previous_counts;  // per cluster, the last frame's (empty: none; dithered counts only)
+  // Dithered counts: `p` is used as it is, not normalised (ideal counts B p_c), so that one light's
+  // share does not move another's count through the normalisation. The weights follow the same p, so
+  // the estimator stays unbiased whatever p sums to (about one: the paths then total about B).
+  bool p_as_is = false;
 };
 
 struct VplFrame {
