@@ -462,7 +462,10 @@ int main(int argc, char** argv) {
                          thousands(sps("importance-bvh")), thousands(sps("cache")), sig(sps("cache") / sps("bvh")),
                          thousands(c.value("cells", 0.0)), c.value("bytes_per_cell", 0.0), c.value("build_seconds", 0.0));
   }
-  if (results.contains("soda") && results.contains("soda-dark")) {
+  auto has_scale = [&](const char* n) {
+    return results.contains(n) && results[n].contains("lights") && results[n].contains("peak_memory_bytes");
+  };
+  if (has_scale("soda") && has_scale("soda-dark")) {
     const json &a = results["soda"], &b = results["soda-dark"];
     const double dl = a["lights"].get<double>() - b["lights"].get<double>();
     const double dm = a["peak_memory_bytes"].get<double>() - b["peak_memory_bytes"].get<double>();

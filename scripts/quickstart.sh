@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The README's first command: set up, build, generate the small office building (two storeys, 12 rooms,
-# 143 lights, most behind walls) into out/building.json + .glb, and render it from the "office" camera at
-# 64 spp to out/building.exr and out/building.png, printing a short summary. Extra arguments go to
-# `render` and replace the defaults they name (e.g. --spp 16, --time 10, --camera corridor).
+# 143 lights, most behind walls) into out/building.json + .glb, render it from the "office" camera at
+# 64 spp to out/building.exr and out/building.png, and walk its tour with interactive global
+# illumination (10 frames a second at 320x240) into out/tour.mp4, out/tour.csv and a few frames in
+# out/tour/, printing a short summary. Extra arguments go to `render` and replace the defaults they name
+# (e.g. --spp 16, --time 10, --camera corridor).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
@@ -18,3 +20,6 @@ for a in "$@"; do
 done
 ./build/candela render out/building.json "${camera[@]}" "${spp[@]}" -o out/building.exr -o out/building.png \
   --stats out/building-stats.json "$@"
+# Candela's main job: walking through the building (IGI frames, the estimate folded in frame by frame)
+./build/candela walk out/building.json --camera-path tour --fps 10 --resolution 320x240 \
+  -o out/tour/%04d.png --image-every 40 --video out/tour.mp4 --csv out/tour.csv

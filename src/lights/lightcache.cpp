@@ -203,7 +203,7 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
                                      std::span<const float> global, std::shared_ptr<const BVHLightSampler> bvh,
                                      const LightCacheSettings& settings)
     : grid_(grid), global_w_(global.begin(), global.end()), global_(global), bvh_(std::move(bvh)),
-      floor_global_(std::clamp(settings.floor_global, 0.0f, 1.0f)) {
+      floor_global_(std::clamp(settings.floor_global, 0.0f, 1.0f)), cut_floor_(settings.cut_floor) {
   CANDELA_CHECK(global.size() == scene.lights.size() && bvh_);
   // `cells` holds per cell its shadow rays and each light's mean credit per shadow ray aimed at it (what one ray
   // towards the light gives there on average, visibility included), ascending by key
@@ -337,10 +337,11 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
     }
     c.cut_first = uint32_t(cut_nodes_.size());
     cut_w.clear();
-    for (const BVHLightSampler::CutNode& n : bvh_->cut(grid_.center(key), cell_radius, std::max(1u, settings.cut_nodes))) {
-      cut_nodes_.push_back(n.node);
-      cut_w.push_back(n.weight);
-    }
+    if (cut_floor_)
+      for (const BVHLightSampler::CutNode& n : bvh_->cut(grid_.center(key), cell_radius, std::max(1u, settings.cut_nodes))) {
+        cut_nodes_.push_back(n.node);
+        cut_w.push_back(n.weight);
+      }
     c.cut_count = uint32_t(cut_nodes_.size() - c.cut_first);
     AliasTable cut_table(cut_w);
     if (cut_table.size() == 0) {
@@ -404,6 +405,7 @@ float LightCacheSampler::in_cell_pmf(const Cell& c, uint32_t light) const {
 }
 
 float LightCacheSampler::cut_pmf(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below) const {
+  if (!cut_floor_) return below >= 0 ? below : bvh_->pmf(ctx, light);  // the whole tree at the point
   const Cell& c = cells_[size_t(ci)];
   const std::span<const uint32_t> cut(cut_nodes_.data() + c.cut_first, c.cut_count);
   const int64_t k = bvh_->cut_position(cut, light);
@@ -443,13 +445,19 @@ std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSample
       if (auto g = global_.sample(std::min(v / floor_global_, kOneMinusEpsilon))) light = g->index;
     } else {
       v = floor_global_ > 0 ? std::min((v - floor_global_) / (1 - floor_global_), kOneMinusEpsilon) : v;
-      // The floor: a subtree of the cell's cut by its bound, then the tree's descent below it at ctx
-      float v_below = 0;
-      if (auto k = cut_tables_[size_t(ci)].sample(v, &v_below))
-        if (auto b = bvh_->sample_below(cut_nodes_[c.cut_first + k->index], v_below, ctx)) {
-          light = b->light;
-          below = b->pmf;
-        }
+      // The floor: a subtree of the cell's cut by its bound, then the tree's descent below it at ctx (or
+      // the whole tree's descent)
+      float v_below = v;
+      std::optional<SampledLight> b;
+      if (!cut_floor_) {
+        b = bvh_->sample(v, ctx);
+      } else if (auto k = cut_tables_[size_t(ci)].sample(v, &v_below)) {
+        b = bvh_->sample_below(cut_nodes_[c.cut_first + k->index], v_below, ctx);
+      }
+      if (b) {
+        light = b->light;
+        below = b->pmf;
+      }
     }
   }
   if (!light) return std::nullopt;

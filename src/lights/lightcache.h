@@ -154,6 +154,8 @@ struct LightCacheSettings {
   float neighbour_weight = 0.5f;  // weight of the mean of the 26 neighbouring cells against the cell's own
   uint32_t max_lights = 64;       // per cell, the strongest kept (the rest fall to the floor)
   uint32_t cut_nodes = 32;        // per cell, the nodes of its cut of the light BVH (the floor)
+  bool cut_floor = true;          // the floor's tree part from each cell's cut (false: the whole tree at the point, no
+                                  // cuts built: the frame loop's estimate, which rebuilds its cells every frame)
   float floor_global = 0;         // share of the global table inside the floor (the rest: the cell's cut); the
                                   // frame loop's estimate mixes its PDF in, so that lights the view needs are found
   float unseen = 0.02f;           // a cell whose unseen share (Good-Turing, plus the weight cut by max_lights)
@@ -244,6 +246,7 @@ class LightCacheSampler {
   AliasTable global_;
   std::shared_ptr<const BVHLightSampler> bvh_;
   float floor_global_ = 0;
+  bool cut_floor_ = true;
 };
 
 }  // namespace candela

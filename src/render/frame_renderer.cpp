@@ -476,6 +476,7 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
     cs.floor_global = 0.5f;  // half the floor from the PDF: the lights the view needs (the other half, the cell's cut,
                              // finds those a cell has not seen yet: a light switched on, a door)
     cs.dilate = false;    // only the estimation paths use it, and they are where the cells are
+    cs.cut_floor = false;  // rebuilt every frame: the floor's tree part from the whole tree, no per-cell cuts
     cs.floor = std::max(cs.floor, float(s.estimate_floor));
     cache_sampler_.emplace("cache", LightCacheSampler(scene_, cache_grid_, cache_cells_, g, light_bvh_, cs));
     stats_.ms_cache = ms_since(t_cache);

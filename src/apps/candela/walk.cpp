@@ -87,6 +87,12 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
       ->capture_default_str();
   walk->add_option("--tile-size", o.tile_size, "Tile size in pixels (multiple of 4)")->capture_default_str();
   walk->add_option("--exposure", a.exposure, "PNG and video exposure in stops")->capture_default_str();
+  walk->add_option("--fps", a.fps, "Frames per second along the camera path (0: the path's own; the video's rate)")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  walk->add_option("--image-every", a.image_every, "-o writes every Nth frame only (the video and CSV get all)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
   add_igi_options(*walk, o.igi);
   return walk;
 }
@@ -197,7 +203,8 @@ int run_walk(WalkArgs& a) {
   // Poses
   const CameraPath* path = a.camera_path.empty() ? nullptr : &scene.find_camera_path(a.camera_path);
   const CameraDesc* still = a.camera.empty() ? nullptr : &scene.cameras[scene.find_camera(a.camera)];
-  const int path_frames = path ? int(std::floor(double(path->duration()) * double(path->fps) + 1e-6)) + 1 : 60;
+  const double path_fps = path ? (a.fps > 0 ? a.fps : double(path->fps)) : 30.0;
+  const int path_frames = path ? int(std::floor(double(path->duration()) * path_fps + 1e-6)) + 1 : 60;
   int first = 0, last = path_frames;  // [first, last)
   if (!a.frames.empty()) {
     char colon = 0, extra = 0;
@@ -206,11 +213,11 @@ int run_walk(WalkArgs& a) {
       throw_user_error("--frames: '{}' is not A:B with 0 <= A < B", a.frames);
     if (path && last > path_frames)
       throw_user_error("--frames: camera path '{}' has {} frames ({:.3g} s at {:g} fps); {} is past its end", path->name,
-                       path_frames, path->duration(), path->fps, a.frames);
+                       path_frames, path->duration(), path_fps, a.frames);
   }
   auto pose_at = [&](int f) {
     if (!path) return *still;
-    return path->at(path->keys.front().time + float(f) / path->fps);
+    return path->at(path->keys.front().time + float(double(f) / path_fps));
   };
   std::vector<SceneEdit> edits = a.edits.empty() ? std::vector<SceneEdit>{} : load_scene_edits(a.edits, scene);
 
@@ -225,7 +232,7 @@ int run_walk(WalkArgs& a) {
 
   std::FILE* video = nullptr;
   if (!a.video.empty() && !worker) {
-    const double fps = path ? double(path->fps) : 30.0;
+    const double fps = path_fps;
     const std::string cmd =
         fmt::format("ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s {}x{} -r {} -i - -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p -c:v libx264 '{}'",
                     o.width, o.height, fps, a.video);
@@ -257,12 +264,12 @@ int run_walk(WalkArgs& a) {
       const FrameStats& st = fr.stats();
       ms.push_back(st.ms_total);
       csv += fmt::format("{},{:.4f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{},{:.6g},{:.4f},{},{},{},{}\n", f,
-                         path ? double(f) / double(path->fps) : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
+                         path ? double(f) / path_fps : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
                          st.ms_shading, st.ms_filter, st.vpls, st.vpl_paths, st.active_lights, st.pdf_change,
                          st.vpls_kept, st.rays.total_rays(), st.rays.shadow_rays, st.estimate_rays.total_rays(),
                          st.accumulated);
       if (worker) continue;
-      if (!a.output.empty()) {
+      if (!a.output.empty() && (f - first) % a.image_every == 0) {
         ImageWriteOptions wo;
         wo.exposure = a.exposure;
         write_image(frame_path(a.output, f), img, wo);
@@ -298,7 +305,12 @@ int run_walk(WalkArgs& a) {
                 fs.run_seconds > 0 ? 100 * fs.server_busy_seconds / fs.run_seconds : 0.0);
   }
   if (!a.output.empty()) std::printf("  wrote %s", frame_path(a.output, first).c_str());
-  if (!a.output.empty() && ms.size() > 1) std::printf(" .. %s", frame_path(a.output, first + int(ms.size()) - 1).c_str());
+  if (!a.output.empty() && ms.size() > 1) {
+    const int last_written = first + (int(ms.size()) - 1) / a.image_every * a.image_every;
+    if (last_written > first)
+      std::printf(" .. %s%s", frame_path(a.output, last_written).c_str(),
+                  a.image_every > 1 ? fmt::format(" (every {})", a.image_every).c_str() : "");
+  }
   if (!a.csv.empty()) std::printf("%s%s", a.output.empty() ? "  wrote " : ", ", a.csv.c_str());
   if (!a.video.empty()) std::printf(", %s", a.video.c_str());
   if (!a.output.empty() || !a.csv.empty()) std::printf("\n");

@@ -25,6 +25,8 @@ struct WalkArgs {
   std::string edits;    // JSON list of timed scene edits
   std::string resolution;
   float exposure = 0;
+  double fps = 0;       // frames per second of the walk along the path (0: the path's own)
+  int image_every = 1;  // -o writes every this many frames (the video and the CSV get them all)
   RenderOptions options;
 };
 
