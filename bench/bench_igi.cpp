@@ -99,7 +99,7 @@ void bench_fps() {
       const int frames = is_tour ? (g_quick ? 60 : tour_frames) : (g_quick ? 15 : 40);
       CameraDesc still = scene.cameras[scene.find_camera(is_tour ? "office" : view)];
       Run r = run_frames(fr, frames, is_tour ? 0 : 5, [&](int f) {
-        return is_tour ? tour.at(tour.keys.front().time + float(f * step) / tour.fps) : still;
+        return is_tour ? tour.at(tour.start_time() + float(f * step) / tour.fps) : still;
       });
       std::vector<double> fps, share, vpls, rays;
       for (size_t i = 0; i < r.ms.size(); ++i) {
@@ -333,7 +333,7 @@ void bench_tour() {
   std::vector<int> first_seen(scene.lights.size(), -1), first_vpl_after(scene.lights.size(), -1);
   std::vector<double> max_p(scene.lights.size(), 0.0);
   for (int f = 0; f < frames; ++f) {
-    const CameraDesc pose = tour.at(tour.keys.front().time + float(f) / tour.fps);
+    const CameraDesc pose = tour.at(tour.start_time() + float(f) / tour.fps);
     fr.render_frame(pose);
     if (f > 0) {
       tv.push_back(fr.stats().pdf_change);

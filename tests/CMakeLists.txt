@@ -31,6 +31,7 @@ endfunction()
 
 candela_test_suite(core candela_core)
 candela_test_suite(scene candela_scene)
+candela_test_suite(export candela_export)
 candela_test_suite(film candela_film)
 candela_test_suite(materials candela_materials)
 candela_test_suite(lights candela_lights)

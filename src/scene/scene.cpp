@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <numeric>
@@ -63,11 +64,44 @@ const CameraPath& Scene::find_camera_path(const std::string& name) const {
   throw_user_error("{}: no camera path named '{}' (paths: {})", source, name, names.empty() ? "none" : names);
 }
 
+float CameraPath::start_time() const {
+  if (animation) return animation->start;
+  return keys.empty() ? 0.0f : keys.front().time;
+}
+
+float CameraPath::end_time() const {
+  if (animation) return animation->end;
+  return keys.empty() ? 0.0f : keys.back().time;
+}
+
+int CameraPath::frame_count() const {
+  const double frames = double(duration()) * double(fps);
+  const double whole = std::round(frames);
+  return int(std::abs(frames - whole) < 1e-3 ? whole : std::floor(frames)) + 1;
+}
+
 CameraDesc CameraPath::at(float time) const {
   CameraDesc c;
   c.name = fmt::format("{}@{:.3f}s", name, time);
   c.vfov_degrees = vfov_degrees;
   c.up = up;
+  if (animation) {
+    // The camera node's origin, -Z and +Y (glTF 2.0, 3.10.1), its world transform evaluated in double
+    const Transform world = animation->world(double(clamp(time, animation->start, animation->end)));
+    c.eye = world.point(Vec3f(0, 0, 0));
+    const Vec3f forward = world.vector(Vec3f(0, 0, -1)), up_axis = world.vector(Vec3f(0, 1, 0));
+    const float f_len = length(forward), u_len = length(up_axis);
+    c.target = c.eye + forward / f_len;
+    c.up = up_axis / u_len;
+    // The loader checked every frame; a degenerate pose between frames (a scale curve through zero)
+    // looks along -Z rather than giving the renderer NaN directions
+    if (!(f_len > 0 && u_len > 0 && is_finite(c.target) && is_finite(c.up)) ||
+        length_squared(cross(c.target - c.eye, c.up)) < 1e-12f) {
+      c.target = c.eye + Vec3f(0, 0, -1);
+      c.up = Vec3f(0, 1, 0);
+    }
+    return c;
+  }
   if (keys.empty()) return c;
   const float t = clamp(time, keys.front().time, keys.back().time);
   size_t i = 0;

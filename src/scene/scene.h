@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/math.h"
+#include "scene/animation.h"
 
 namespace candela {
 
@@ -92,19 +93,27 @@ struct CameraDesc {
   float vfov_degrees = 45.0f;  // vertical field of view
 };
 
-// A walkthrough: camera poses at increasing times (seconds), interpolated linearly in eye and target.
-// Frame f of the path is the pose at time f / fps.
+// A walkthrough: camera poses over time (seconds). Either keys (Candela JSON, generated buildings),
+// interpolated linearly in eye and target with a fixed up, or a glTF camera animation: the animated
+// world transform of a camera node, the eye at its origin looking along its -Z with its +Y up.
+// Frame f of the path is the pose at start_time() + f / fps.
 struct CameraKey {
   float time = 0;
   Vec3f eye, target;
 };
 struct CameraPath {
   std::string name;
-  std::vector<CameraKey> keys;  // at least one, times strictly increasing
+  std::vector<CameraKey> keys;  // key paths: at least one, times strictly increasing; empty for animated ones
+  std::optional<NodeAnimation> animation;  // glTF camera animations
   float fps = 30.0f;
   float vfov_degrees = 60.0f;
-  Vec3f up{0, 1, 0};
-  float duration() const { return keys.empty() ? 0.0f : keys.back().time - keys.front().time; }
+  Vec3f up{0, 1, 0};  // key paths only
+  float start_time() const;
+  float end_time() const;
+  float duration() const { return end_time() - start_time(); }
+  // Frames from start to end at fps, both ends included (a duration within 1e-3 frames of a whole
+  // number of frames counts as that number, against float rounding in key times).
+  int frame_count() const;
   // The pose at `time` (clamped to the path's span), named "<path>@<time>s".
   CameraDesc at(float time) const;
 };

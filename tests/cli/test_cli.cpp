@@ -162,6 +162,55 @@ BadInput gltf_case(const std::string& name, const std::string& light, const std:
   return BadInput{name, "l.gltf", gltf_with_light(light), "render l.gltf -o o.exr --spp 1 --resolution 8x8", mention};
 }
 
+std::string base64(const std::string& bytes) {
+  static const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const size_t n = std::min<size_t>(3, bytes.size() - i);
+    uint32_t v = 0;
+    for (size_t k = 0; k < 3; ++k) v = (v << 8) | (k < n ? uint32_t(uint8_t(bytes[i + k])) : 0u);
+    for (size_t k = 0; k < 4; ++k) out += k <= n ? digits[(v >> (18 - 6 * k)) & 63] : '=';
+  }
+  return out;
+}
+
+// The one-triangle glTF with a point light and a camera node (node 2) that animation "shot" moves: one
+// channel on the camera's `path`, a sampler of `interpolation` with key `times` and float `values` in
+// an accessor of `type`.
+std::string animated_gltf(const std::string& interpolation, const std::vector<float>& times, const std::vector<float>& values,
+                          const std::string& path = "translation", const std::string& type = "VEC3") {
+  const std::vector<float> triangle = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  std::string bin;
+  for (const auto* v : {&triangle, &times, &values}) bin.append(reinterpret_cast<const char*>(v->data()), v->size() * 4);
+  const size_t width = type == "VEC4" ? 4 : 3;
+  nlohmann::json g = {
+      {"asset", {{"version", "2.0"}}},
+      {"extensionsUsed", {"KHR_lights_punctual"}},
+      {"buffers", {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + base64(bin)}}}},
+      {"bufferViews", {{{"buffer", 0}, {"byteLength", 36}},
+                       {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", times.size() * 4}},
+                       {{"buffer", 0}, {"byteOffset", 36 + times.size() * 4}, {"byteLength", values.size() * 4}}}},
+      {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}, {"min", {0, 0, 0}}, {"max", {1, 1, 0}}},
+                     {{"bufferView", 1}, {"componentType", 5126}, {"count", times.size()}, {"type", "SCALAR"}},
+                     {{"bufferView", 2}, {"componentType", 5126}, {"count", values.size() / width}, {"type", type}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
+      {"cameras", {{{"type", "perspective"}, {"perspective", {{"yfov", 0.8}, {"znear", 0.1}}}}}},
+      {"nodes", {{{"mesh", 0}},
+                 {{"translation", {0.3, 0.3, 1}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}},
+                 {{"name", "cam"}, {"camera", 0}, {"translation", {0.3, 0.3, 3}}}}},
+      {"animations", {{{"name", "shot"},
+                       {"channels", {{{"sampler", 0}, {"target", {{"node", 2}, {"path", path}}}}}},
+                       {"samplers", {{{"input", 1}, {"output", 2}, {"interpolation", interpolation}}}}}}},
+      {"scenes", {{{"nodes", {0, 1, 2}}}}},
+      {"scene", 0},
+      {"extensions", {{"KHR_lights_punctual", {{"lights", {{{"type", "point"}, {"intensity", 5}}}}}}}}};
+  return g.dump();
+}
+
+BadInput animation_case(const std::string& name, const std::string& gltf, const std::string& mention) {
+  return BadInput{name, "a.gltf", gltf, "render a.gltf --camera-path shot -o o.png --spp 1 --resolution 8x8", mention};
+}
+
 INSTANTIATE_TEST_SUITE_P(
     All, CliBadInput,
     ::testing::Values(
@@ -323,6 +372,28 @@ f 1 2 3
         BadInput{"view_bad_window", "", "", R"X(view builtin:default --window 10x10)X", R"X(--window: 10x10 must be between 64x64 and 8192x8)X"},
         BadInput{"walk_vpl_paths_negative", "", "", R"X(walk builtin:default --camera corridor --frames 0:1 --vpl-paths -3 -o %02d.png)X", R"X(Could not convert: --vpl-paths = -3 (see candela)X"},
         BadInput{"walk_interleave_bad", "", "", R"X(walk builtin:default --camera corridor --frames 0:1 --interleave 4 -o %02d.png)X", R"X(--interleave: 4 must be 1, 3 or 5)X"},
+        animation_case("gltf_anim_times_not_increasing", animated_gltf("LINEAR", {0, 1, 1}, std::vector<float>(9, 0)),
+                       "a.gltf: animation 'shot' channel 0 (translation of node 2): key times are not strictly increasing (time 2 is 1 s, after 1 s)"),
+        animation_case("gltf_anim_nan", animated_gltf("LINEAR", {0, 1}, {0, 0, 0, 1, std::nanf(""), 0}),
+                       "a.gltf: animation 'shot' channel 0 (translation of node 2): output value 1 is not finite"),
+        animation_case("gltf_anim_count", animated_gltf("LINEAR", {0, 1, 2}, std::vector<float>(6, 0)),
+                       "a.gltf: animation 'shot' channel 0 (translation of node 2): output accessor 2 has 2 values for 3 key times (needs 3)"),
+        animation_case("gltf_anim_cubic_count", animated_gltf("CUBICSPLINE", {0, 1}, std::vector<float>(6, 0)),
+                       "output accessor 2 has 2 values for 2 key times (needs 6: CUBICSPLINE keeps in-tangent, value, out-tangent)"),
+        animation_case("gltf_anim_rotation_type", animated_gltf("LINEAR", {0, 1}, std::vector<float>(6, 0), "rotation", "VEC3"),
+                       "a.gltf: animation 'shot' channel 0 (rotation of node 2): output accessor 2 must be VEC4 float or normalised integers"),
+        animation_case("gltf_anim_zero_quaternion", animated_gltf("STEP", {0, 1}, {0, 0, 0, 1, 0, 0, 0, 0}, "rotation", "VEC4"),
+                       "a.gltf: animation 'shot' channel 0 (rotation of node 2): rotation 1 is a zero quaternion"),
+        animation_case("gltf_anim_interpolation", animated_gltf("SMOOTH", {0, 1}, std::vector<float>(6, 0)),
+                       "a.gltf: animation 'shot' channel 0 (translation of node 2): interpolation 'SMOOTH' is not LINEAR, STEP or CUBICSPLINE"),
+        BadInput{"gltf_anim_path_frame_outside", "a.gltf", animated_gltf("LINEAR", {0, 1}, std::vector<float>(6, 0)),
+                 "render a.gltf --camera-path shot --path-frame 31 -o o.png --spp 1 --resolution 8x8",
+                 "a.gltf: camera path 'shot' runs from 0 s to 1 s (31 frames at 30 fps); frame 31 is outside it"},
+        BadInput{"export_bad_extension", "", "", "export pbrt builtin:default -o scene.txt", "-o: scene.txt: unknown output format '.txt'"},
+        BadInput{"export_unknown_camera", "", "", "export pbrt builtin:default --camera attic -o s.pbrt", "builtin:default: no camera named 'attic'"},
+        BadInput{"export_dir_missing", "", "", "export pbrt builtin:default -o no/such/s.pbrt", "no/such"},
+        BadInput{"export_unknown_format", "", "", "export mitsuba builtin:default -o s.xml", "candela: export: unknown kind 'mitsuba' (kinds: pbrt)"},
+        BadInput{"export_no_format", "", "", "export", "candela: export needs one of: pbrt"},
         BadInput{"mistyped_command", "", "", "renderr builtin:default", "unknown command 'renderr'"},
         BadInput{"no_subcommand", "", "", "", "subcommand"}),
     [](const auto& param_info) { return param_info.param.name; });

@@ -15,6 +15,7 @@
 #include <string_view>
 
 #include "core/error.h"
+#include "scene/scene.h"
 
 namespace candela {
 
@@ -96,6 +97,21 @@ void reject_non_finite_options(const CLI::App& app) {
         throw_user_error("{}: '{}' must not be negative", opt->get_name(), r);
     }
   }
+}
+
+CameraDesc camera_path_pose(const Scene& scene, const std::string& path_name, std::optional<float> time,
+                            std::optional<int> frame) {
+  if (time && frame) throw_user_error("--path-time and --path-frame: give one of them");
+  const CameraPath& path = scene.find_camera_path(path_name);
+  float t = path.start_time();
+  if (time) t = *time;
+  if (frame) t = path.start_time() + float(*frame) / path.fps;
+  const bool outside = frame ? (*frame < 0 || *frame >= path.frame_count()) : (t < path.start_time() || t > path.end_time());
+  if (outside)
+    throw_user_error("{}: camera path '{}' runs from {:.3g} s to {:.3g} s ({} frames at {:g} fps); {} is outside it",
+                     scene.source, path.name, path.start_time(), path.end_time(), path.frame_count(), path.fps,
+                     frame ? fmt::format("frame {}", *frame) : fmt::format("{:.3g} s", t));
+  return path.at(t);
 }
 
 }  // namespace candela

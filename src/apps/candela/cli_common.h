@@ -4,6 +4,7 @@
 #include <atomic>
 #include <filesystem>
 #include <initializer_list>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -12,6 +13,9 @@ class App;
 }
 
 namespace candela {
+
+struct CameraDesc;
+struct Scene;
 
 // The light sampler `candela render` uses unless told otherwise: the light cache, which measured best on
 // 8 of the 10 suite scenes at equal time (3.5x importance-bvh on soda's office) and within 1.25x of the
@@ -38,6 +42,12 @@ void check_output_file(const std::string& option, const std::string& path, std::
 
 // "WIDTHxHEIGHT" (both positive); UserError naming --resolution otherwise.
 std::pair<int, int> parse_size(const std::string& s);
+
+// The pose of `--camera-path NAME` at `--path-time SECONDS` or `--path-frame N` (time = the path's start +
+// N / its fps; neither: its start). UserError for an unknown path, both given, or a time or frame
+// outside the path.
+CameraDesc camera_path_pose(const Scene& scene, const std::string& path_name, std::optional<float> time,
+                            std::optional<int> frame);
 
 // Every option value given to `app` or its subcommands that is NaN or infinite, or negative for an
 // unsigned option: UserError naming the option (CLI11's range checks let NaN through, since every

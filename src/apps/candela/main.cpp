@@ -1,4 +1,4 @@
-// candela: the command-line front end (render, walk, compare, info, converge, master, generate).
+// candela: the command-line front end (render, walk, view, compare, info, converge, master, generate, export).
 //
 // Exit codes: 0 success, 2 bad input (one line on stderr naming the file or option and the problem),
 // 130 render interrupted by Ctrl-C (what was rendered so far is written first).
@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "apps/candela/converge.h"
+#include "apps/candela/export.h"
 #include "apps/candela/generate.h"
 #include "apps/candela/view_state.h"
 #include "apps/candela/walk.h"
@@ -85,16 +86,7 @@ int run_render(RenderArgs& a) {
   if (!a.camera_path.empty()) {
     // A pose on a walkthrough becomes one more camera.
     if (!o.camera.empty()) throw_user_error("--camera and --camera-path: give one of them");
-    if (a.path_time && a.path_frame) throw_user_error("--path-time and --path-frame: give one of them");
-    const CameraPath& path = scene.find_camera_path(a.camera_path);
-    float t = path.keys.front().time;
-    if (a.path_time) t = *a.path_time;
-    if (a.path_frame) t = path.keys.front().time + float(*a.path_frame) / path.fps;
-    if (t < path.keys.front().time || t > path.keys.back().time)
-      throw_user_error("{}: camera path '{}' runs from {:.3g} s to {:.3g} s ({} frames at {:g} fps); {:.3g} s is outside it",
-                       scene.source, path.name, path.keys.front().time, path.keys.back().time,
-                       int(std::floor(path.duration() * path.fps)) + 1, path.fps, t);
-    scene.cameras.push_back(path.at(t));
+    scene.cameras.push_back(camera_path_pose(scene, a.camera_path, a.path_time, a.path_frame));
     o.camera = scene.cameras.back().name;
   } else if (a.path_time || a.path_frame) {
     throw_user_error("--path-time and --path-frame need --camera-path");
@@ -264,7 +256,9 @@ int run_info(const std::string& path, const std::string& camera) {
   for (const auto& c : scene.cameras) std::printf(" %s", c.name.c_str());
   std::printf("\n");
   std::printf("camera paths %zu:", scene.camera_paths.size());
-  for (const auto& p : scene.camera_paths) std::printf(" %s (%.1f s)", p.name.c_str(), double(p.duration()));
+  for (const auto& p : scene.camera_paths)
+    fmt::print(" {} ({:.2f} s, {} frames at {:g} fps{})", p.name, p.duration(), p.frame_count(), p.fps,
+               p.animation ? ", glTF animation" : "");
   std::printf("\n");
   if (!camera.empty()) {
     const CameraDesc& c = scene.cameras[scene.find_camera(camera)];
@@ -386,7 +380,7 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   render->add_option("--resolution", ra.resolution, "Image size WIDTHxHEIGHT [scene setting, else 640x480]");
   render->add_option("--camera", o.camera, "Camera name [the scene's first camera]");
-  render->add_option("--camera-path", ra.camera_path, "Render a pose of this walkthrough (JSON scenes' camera_paths)");
+  render->add_option("--camera-path", ra.camera_path, "Render a pose of this walkthrough (JSON camera_paths, glTF camera animations)");
   render->add_option("--path-time", ra.path_time, "With --camera-path: time in seconds along the path [its start]");
   render->add_option("--path-frame", ra.path_frame, "With --camera-path: frame index (time = frame / the path's fps)")
       ->check(CLI::NonNegativeNumber);
@@ -437,6 +431,8 @@ int run(int argc, char** argv) {
   CLI::App* view = add_view_command(app, view_args);
   GenerateArgs generate_args;
   CLI::App* generate = add_generate_command(app, generate_args);
+  ExportArgs export_args;
+  CLI::App* export_pbrt = add_export_command(app, export_args);
   add_importance_options(*converge, converge_args.options);
   add_importance_options(*master, master_args.options);
 
@@ -456,6 +452,16 @@ int run(int argc, char** argv) {
       if (std::find(names.begin(), names.end(), std::string(argv[1])) == names.end()) {
         std::fprintf(stderr, "candela: unknown command '%s' (commands: %s; see candela --help)\n", argv[1],
                      fmt::format("{}", fmt::join(names, ", ")).c_str());
+        return 2;
+      }
+      // ... or its second word ("export mitsuba"), for the commands made of two
+      const CLI::App* cmd = app.get_subcommand(argv[1]);
+      std::vector<std::string> subs;
+      for (const CLI::App* sub : cmd->get_subcommands([](const CLI::App*) { return true; })) subs.push_back(sub->get_name());
+      if (!subs.empty() && (argc < 3 || std::find(subs.begin(), subs.end(), std::string(argv[2])) == subs.end())) {
+        const std::string list = fmt::format("{}", fmt::join(subs, ", "));
+        if (argc < 3) std::fprintf(stderr, "candela: %s needs one of: %s (see candela %s --help)\n", argv[1], list.c_str(), argv[1]);
+        else std::fprintf(stderr, "candela: %s: unknown kind '%s' (kinds: %s)\n", argv[1], argv[2], list.c_str());
         return 2;
       }
     }
@@ -478,6 +484,7 @@ int run(int argc, char** argv) {
     if (*converge) return run_converge(converge_args);
     if (*master) return run_master(master_args);
     if (*generate) return run_generate(generate_args);
+    if (*export_pbrt) return run_export(export_args);
     if (*walk) return run_walk(walk_args);
     if (*view) return run_view(view_args);
   } catch (const UserError& e) {

@@ -60,7 +60,7 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
   RenderOptions& o = a.options;
   auto* walk = app.add_subcommand("walk", "Render a walkthrough with interactive global illumination (IGI frames)");
   walk->add_option("scene", a.scene, "Scene file or builtin:NAME")->capture_default_str();
-  walk->add_option("--camera-path", a.camera_path, "Walk this camera path (JSON scenes' camera_paths)");
+  walk->add_option("--camera-path", a.camera_path, "Walk this camera path (JSON camera_paths, glTF camera animations)");
   walk->add_option("--camera", a.camera, "Hold this camera still (flicker measurements)");
   walk->add_option("--frames", a.frames, "Frames A:B (half-open) [the whole path; 0:60 for a still camera]");
   walk->add_option("-o,--output", a.output, "Frame images: a pattern such as out/%04d.png (.png, .exr, .pfm)");
@@ -184,7 +184,7 @@ int run_walk(WalkArgs& a) {
   // Poses
   const CameraPath* path = a.camera_path.empty() ? nullptr : &scene.find_camera_path(a.camera_path);
   const CameraDesc* still = a.camera.empty() ? nullptr : &scene.cameras[scene.find_camera(a.camera)];
-  const int path_frames = path ? int(std::floor(double(path->duration()) * double(path->fps) + 1e-6)) + 1 : 60;
+  const int path_frames = path ? path->frame_count() : 60;
   int first = 0, last = path_frames;  // [first, last)
   if (!a.frames.empty()) {
     char colon = 0, extra = 0;
@@ -197,7 +197,7 @@ int run_walk(WalkArgs& a) {
   }
   auto pose_at = [&](int f) {
     if (!path) return *still;
-    return path->at(path->keys.front().time + float(f) / path->fps);
+    return path->at(path->start_time() + float(f) / path->fps);
   };
   std::vector<SceneEdit> edits = a.edits.empty() ? std::vector<SceneEdit>{} : load_scene_edits(a.edits, scene);
 

@@ -491,7 +491,7 @@ int run_view(ViewArgs& a) {
         else if ((k == SDLK_LEFTBRACKET || k == SDLK_RIGHTBRACKET) && !paths.empty()) {
           const CameraPath& p = paths[size_t(path_index)];
           path_time = std::clamp(path_time + (k == SDLK_RIGHTBRACKET ? 1.0 : -1.0), 0.0, double(p.duration()));
-          fly = Fly::from(p.at(p.keys.front().time + float(path_time)));
+          fly = Fly::from(p.at(p.start_time() + float(path_time)));
         } else if (k == SDLK_f) o.igi.filter = !o.igi.filter;
         else if (k == SDLK_i) o.igi.vpl_pdf = o.igi.vpl_pdf == "importance" ? "power" : "importance";
         else if (k == SDLK_m) mode = mode == Mode::Igi ? Mode::Path : Mode::Igi;
@@ -563,7 +563,7 @@ int run_view(ViewArgs& a) {
       const CameraPath& p = paths[size_t(path_index)];
       path_time += double(dt);
       if (path_time > double(p.duration())) path_time = 0;
-      fly = Fly::from(p.at(p.keys.front().time + float(path_time)));
+      fly = Fly::from(p.at(p.start_time() + float(path_time)));
     }
 
     // The request for the render thread
