@@ -94,9 +94,11 @@ BEGIN {
   se = sqrt((vc + vp) / (2 * n))
   z = se > 0 ? (mc - mp) / se : (mc == mp ? 0 : 1e9)
   printf "%s, camera %s: %s, %s spp, maxdepth %s (files in %s)\n", scene, camera, res, spp, depth, out
-  printf "  mean   candela %.6g  pbrt-v4 %.6g  (ratio %.4f, z = %.2f of their standard error %.3g)\n", mc, mp, mp > 0 ? mc / mp : 0, z, se
+  mean_ratio = mp > 0 ? mc / mp : 0
+  printf "  mean   candela %.6g  pbrt-v4 %.6g  (ratio %.4f, z = %.2f of their standard error %.3g)\n", mc, mp, mean_ratio, z, se
   printf "  rmse   candela-pbrt %.6g  predicted by the noise %.6g  (ratio %.3f; candela-candela %.6g, pbrt-pbrt %.6g)\n", rcp, predicted, ratio, rcc, rpp
   ok = (z <= 4 && z >= -4 && ratio <= 1.2)
-  printf "  %s\n", ok ? "consistent: the images differ by their noise" : "DIFFERENT: more than their noise explains (see docs/EXPORT.md for what cannot be mapped exactly)"
+  verdict = ok ? "consistent: the images differ by their noise" : "DIFFERENT: more than their noise explains (see docs/EXPORT.md for what cannot be mapped exactly)"
+  printf "  %s\n", verdict
   exit ok ? 0 : 1
 }'

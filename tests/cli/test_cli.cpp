@@ -94,6 +94,60 @@ TEST(Cli, CompareAndInfo) {
     EXPECT_NE(info.out.find(key), std::string::npos) << key << " in " << info.out;
 }
 
+// glTF camera animations on the command line (tests/data/blender, made by Blender): `info` lists them
+// with their duration, `render --camera-path` renders a pose, frames past the end are refused, and
+// `walk` plays them.
+TEST(Cli, GltfCameraAnimationsAreCameraPaths) {
+  const fs::path dir = test::temp_dir("cli-anim");
+  const std::string gltf = CANDELA_TEST_DATA "/blender/animated_room.gltf";
+  RunResult info = run("info " + gltf, dir);
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_NE(info.out.find("camera paths 1: walkthrough (3.00 s, 73 frames at 24 fps, glTF animation)"), std::string::npos)
+      << info.out;
+  RunResult r = run("render " + gltf + " --camera-path walkthrough --path-frame 36 --resolution 32x24 --spp 2 -o a.exr", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("camera 'walkthrough@1.542s'"), std::string::npos) << r.out;  // 1/24 + 36/24
+  const Image img = read_image(dir / "a.exr");
+  double sum = 0;
+  for (const Vec3f& p : img.pixels) sum += double(average(p));
+  EXPECT_GT(sum, 0.0);
+  EXPECT_EQ(run("render " + gltf + " --camera-path walkthrough --path-frame 72 --resolution 8x8 --spp 1 -o b.exr", dir).code, 0);
+  RunResult past = run("render " + gltf + " --camera-path walkthrough --path-frame 73 --resolution 8x8 --spp 1 -o c.exr", dir);
+  EXPECT_EQ(past.code, 2);
+  EXPECT_NE(past.err.find("frame 73 is outside it"), std::string::npos) << past.err;
+  RunResult w = run("walk " + gltf + " --camera-path walkthrough --frames 0:3 --resolution 32x24 -o f%02d.png", dir);
+  ASSERT_EQ(w.code, 0) << w.err;
+  for (const char* f : {"f00.png", "f01.png", "f02.png"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  EXPECT_FALSE(fs::exists(dir / "f03.png"));
+}
+
+// `candela export pbrt` writes the .pbrt and its folder of meshes, and says what it wrote.
+TEST(Cli, ExportPbrtWritesTheSceneAndSaysWhat) {
+  const fs::path dir = test::temp_dir("cli-export");
+  RunResult r = run("export pbrt builtin:default --camera corridor --resolution 64x48 --spp 8 -o s.pbrt", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("15 lights"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("camera 'corridor': 64x48"), std::string::npos) << r.out;
+  const std::string pbrt = slurp(dir / "s.pbrt");
+  EXPECT_NE(pbrt.find("\"integer pixelsamples\" [ 8 ]"), std::string::npos);
+  EXPECT_NE(pbrt.find("\"string filename\" [ \"s.exr\" ]"), std::string::npos);
+  EXPECT_FALSE(files_in(dir / "s").empty());
+  // A pose of a glTF camera animation
+  r = run("export pbrt " CANDELA_TEST_DATA "/blender/animated_room.gltf --camera-path walkthrough --path-time 1.5 -o b.pbrt", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("camera 'walkthrough@1.500s'"), std::string::npos) << r.out;
+}
+
+// bench/compare_pbrt.sh without a pbrt on PATH (CI has none): one line saying so, and a non-zero exit.
+TEST(Cli, ComparePbrtWithoutPbrtSaysSoInOneLine) {
+  const fs::path dir = test::temp_dir("cli-compare-pbrt");
+  RunResult r = test::run_command("env PATH=/usr/bin:/bin bash " CANDELA_TEST_DATA "/../../bench/compare_pbrt.sh builtin:default office", dir);
+  EXPECT_EQ(r.code, 3) << r.out << r.err;
+  EXPECT_EQ(line_count(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("no 'pbrt' (pbrt-v4) executable on PATH"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
 struct BadInput {
   std::string name;
   std::string setup_file;     // file to create in the working directory (name=content), or ""

@@ -2,8 +2,8 @@
 #
 #   blender --background --factory-startup --python tests/data/blender/make_animated_scene.py -- tests/data/blender
 #
-# The scene (Blender's Z-up coordinates, metres, 24 fps, frames 1-73): a floor, three boxes (one of them
-# glossy metal), an emissive ceiling panel facing down and a point light; a camera "Camera" parented to
+# The scene (Blender's Z-up coordinates, metres, 24 fps, frames 1-73): a closed 8 x 8 x 3 m room, three
+# boxes in it (one of them glossy metal), an emissive ceiling panel facing down and a point light; a camera "Camera" parented to
 # an empty "Rig", itself under a static empty "Building" (rotated, moved and uniformly scaled), so the
 # camera's world transform goes through the full parent chain. Keyframes, one interpolation of each
 # kind glTF has:
@@ -81,10 +81,8 @@ def box(name, location, size, mat):
 
 
 # ---- Geometry and lights ----
-bpy.ops.mesh.primitive_plane_add(size=8.0, location=(0, 0, 0))
-floor = bpy.context.active_object
-floor.name = "floor"
-floor.data.materials.append(grey)
+# The room: an 8 x 8 x 3 m box around everything (floor, walls and ceiling; diffuse is two-sided)
+room = box("room", (0, 0, 1.5), (8.0, 8.0, 3.0), grey)
 box("box_a", (-1.5, 1.5, 0.5), (1.0, 1.0, 1.0), grey)
 box("box_b", (1.5, 2.0, 0.75), (0.8, 1.2, 1.5), metal)
 box("box_c", (0.5, -1.0, 0.3), (1.6, 0.6, 0.6), grey)
