@@ -561,6 +561,9 @@ class GltfImporter {
     if (accessor_type(smp.input) != TINYGLTF_TYPE_SCALAR || in.component_type != kComponentFloat)
       throw_user_error("{}: {}: input accessor {} must be SCALAR float (key times)", file_, what, smp.input);
     if (in.count == 0) throw_user_error("{}: {}: input accessor {} has no key times", file_, what, smp.input);
+    // An accessor without a buffer view is all zeros (times that cannot increase), and its count is
+    // bounded by nothing in the file: refuse it before allocating
+    if (!in.data) throw_user_error("{}: {}: input accessor {} has no buffer view (no key times)", file_, what, smp.input);
     curve.times.resize(in.count);
     for (size_t k = 0; k < in.count; ++k) {
       in.read(k, &curve.times[k]);
@@ -583,6 +586,7 @@ class GltfImporter {
     } else if (accessor_type(smp.output) != TINYGLTF_TYPE_VEC3 || out.component_type != kComponentFloat) {
       throw_user_error("{}: {}: output accessor {} must be VEC3 float", file_, what, smp.output);
     }
+    if (!out.data) throw_user_error("{}: {}: output accessor {} has no buffer view (no values)", file_, what, smp.output);
     const size_t per_key = cubic ? 3 : 1;
     if (out.count != in.count * per_key)
       throw_user_error("{}: {}: output accessor {} has {} values for {} key times (needs {}{})", file_, what, smp.output,

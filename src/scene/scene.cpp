@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -75,7 +76,8 @@ float CameraPath::end_time() const {
 }
 
 int CameraPath::frame_count() const {
-  const double frames = double(duration()) * double(fps);
+  // (clamped: a JSON path may run for 1e30 s, and the int conversion must stay defined)
+  const double frames = std::clamp(double(duration()) * double(fps), 0.0, 1e9);
   const double whole = std::round(frames);
   return int(std::abs(frames - whole) < 1e-3 ? whole : std::floor(frames)) + 1;
 }

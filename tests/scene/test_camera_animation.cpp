@@ -341,6 +341,14 @@ TEST(CameraAnimation, BadAnimationsAreOneLineNamingTheAnimation) {
          g.doc["accessors"].back()["componentType"] = 5121;
        },
        "must be VEC3 float"},
+      {"times_without_buffer",
+       [](AnimatedGltf& g, int cam) {
+         g.channel(0, cam, "translation", "STEP", {0, 1}, std::vector<float>(6, 0));
+         const int in = g.doc["animations"][0]["samplers"][0]["input"];
+         g.doc["accessors"][size_t(in)].erase("bufferView");
+         g.doc["accessors"][size_t(in)]["count"] = 1000000000;
+       },
+       "input accessor 1 has no buffer view (no key times)"},
       {"unknown_interpolation", [](AnimatedGltf& g, int cam) { g.channel(0, cam, "translation", "SMOOTH", {0, 1}, std::vector<float>(6, 0)); },
        "interpolation 'SMOOTH' is not LINEAR, STEP or CUBICSPLINE"},
       {"sampler_missing",
