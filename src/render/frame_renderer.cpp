@@ -6,6 +6,7 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#include <atomic>
 #include <cmath>
 #include <optional>
 
@@ -200,8 +201,17 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
       }
     }
     if (double(whole) > budget) {
-      std::fill(is_whole.begin(), is_whole.end(), uint8_t(0));
-      whole = 0;
+      // More than the budget: the strongest floor(budget) keep their whole path (by their share, the
+      // fresh one while moving; ties by light index)
+      std::vector<uint32_t> ids;
+      for (size_t i = 0; i < n; ++i)
+        if (is_whole[i]) ids.push_back(uint32_t(i));
+      auto share = [&](uint32_t i) { return std::max(P[i], fresh ? fresh_[i] : 0.0); };
+      const size_t keep = size_t(budget);
+      std::nth_element(ids.begin(), ids.begin() + std::ptrdiff_t(keep), ids.end(),
+                       [&](uint32_t a, uint32_t b) { return share(a) != share(b) ? share(a) > share(b) : a < b; });
+      for (size_t k = keep; k < ids.size(); ++k) is_whole[ids[k]] = 0;
+      whole = keep;
     }
   }
   for (size_t i = 0; i < n; ++i) {
@@ -485,7 +495,9 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
 
   // Refinement average (with the temporal reuse, the history averages instead)
   frame_image_ = image_;
-  if (same_view && !s.reuse) {
+  if (same_view && s.reuse) {
+    ++accum_count_;  // the refinement index of the next fresh VPL set; the history holds the average
+  } else if (same_view) {
     for (size_t i = 0; i < accum_.pixels.size(); ++i) accum_.pixels[i] += image_.pixels[i];
     ++accum_count_;
     const float inv = 1.0f / float(accum_count_);
@@ -512,40 +524,52 @@ void FrameRenderer::reuse_history(const Camera& camera, const CameraDesc& pose, 
   const bool usable = history_.size() == npix && history_version_ == scene_version_ && history_w_ == w && history_h_ == h;
   std::vector<Vec3f> next(npix, Vec3f(0.0f));
   std::vector<uint8_t> next_n(npix, 0);
-  // At a still view with refinement the history averages without bound (it converges to the refined
-  // image); else it holds reuse_frames frames, clamped to what the current frame's window says (TAA's
-  // neighbourhood clamp: VPLs that changed, lights that moved their share)
+  // At a still view every pixel's history is its own earlier samples (other sets, other positions in
+  // the pixel, other VPL sets when refining): it accumulates as it is, like refinement (without bound
+  // then: it converges to the refined image). While the view moves it is the radiance the previous
+  // frame saw where this frame's point projects to, kept where depth, normal and material agree, at
+  // most reuse_frames frames of it, and clamped to what this frame's window of interleave sets says
+  // (TAA's neighbourhood clamp: VPLs that changed, lights that moved their share)
   const int cap = refining ? 255 : s.reuse_frames;
-  const bool clamp = !still;
   const Camera prev(history_pose_, w, h);
+  std::atomic<size_t> reused{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {
     enable_flush_to_zero();
+    size_t mine = 0;
     for (int y = r.begin(); y < r.end(); ++y)
       for (int x = 0; x < w; ++x) {
         const size_t i = gbuffer_.index(x, y);
-        if (gbuffer_.material[i] == kInvalidId) continue;
-        Vec3f e = extras_.mean[i];
+        Vec3f L = image_.at(x, y);  // this frame, filtered
         int n = 0;
-        const Vec3f p = gbuffer_.position[i];
-        const float direct = length(p - camera.position());
-        float px = 0, py = 0;
-        // Through the G-buffer: the point the previous frame saw where this one lands (not through mirrors)
-        if (usable && std::abs(direct - gbuffer_.depth[i]) <= 1e-3f * direct && prev.project(p, px, py)) {
-          const size_t j = size_t(int(py)) * size_t(w) + size_t(int(px));
-          const float prev_direct = length(p - prev.position());
-          if (history_material_[j] == gbuffer_.material[i] && dot(history_normal_[j], gbuffer_.normal[i]) >= 0.9f &&
-              std::abs(history_depth_[j] - prev_direct) <= 0.05f * std::max(prev_direct, history_depth_[j])) {
-            Vec3f past = history_[j];
-            if (clamp) past = vmin(vmax(past, extras_.lo[i]), extras_.hi[i]);
-            n = std::min<int>(history_n_[j], cap - 1);
-            e = (e + float(n) * past) / float(n + 1);
+        if (usable && still) {
+          n = std::min<int>(history_n_[i], cap - 1);
+          L = (L + float(n) * history_[i]) / float(n + 1);
+        } else if (usable && gbuffer_.material[i] != kInvalidId) {
+          // Through the G-buffer: the point the previous frame saw where this one lands (not through mirrors)
+          const Vec3f p = gbuffer_.position[i];
+          const float direct = length(p - camera.position());
+          float px = 0, py = 0;
+          if (std::abs(direct - gbuffer_.depth[i]) <= 1e-3f * direct && prev.project(p, px, py)) {
+            const size_t j = size_t(int(py)) * size_t(w) + size_t(int(px));
+            const float prev_direct = length(p - prev.position());
+            if (history_material_[j] == gbuffer_.material[i] && dot(history_normal_[j], gbuffer_.normal[i]) >= 0.9f &&
+                std::abs(history_depth_[j] - prev_direct) <= 0.05f * std::max(prev_direct, history_depth_[j])) {
+              const Vec3f lo = gbuffer_.emission[i] + gbuffer_.albedo[i] * extras_.lo[i];
+              const Vec3f hi = gbuffer_.emission[i] + gbuffer_.albedo[i] * extras_.hi[i];
+              const Vec3f past = vmin(vmax(history_[j], lo), hi);
+              n = std::min<int>(history_n_[j], cap - 1);
+              L = (L + float(n) * past) / float(n + 1);
+            }
           }
         }
-        next[i] = e;
+        mine += n > 0 ? 1 : 0;
+        next[i] = L;
         next_n[i] = uint8_t(n + 1);
-        image_.at(x, y) = gbuffer_.emission[i] + gbuffer_.albedo[i] * e;
+        image_.at(x, y) = L;
       }
+    reused += mine;
   });
+  stats_.history_pixels = reused;
   history_ = std::move(next);
   history_n_ = std::move(next_n);
   history_depth_ = gbuffer_.depth;

@@ -44,6 +44,7 @@ struct FrameStats {
   double pdf_change = 0;      // total-variation distance between the PDF before and after this frame's update
   double vpls_kept = 0;       // share of this frame's paths identical to the previous frame's (same light, same seed)
   size_t lights_lifted = 0;   // lights the fast attack lifted to their fresh share in this frame's PDF update
+  size_t history_pixels = 0;  // temporal reuse: pixels that blended in their reprojected history
   uint32_t accumulated = 1;   // frames in the refinement average shown (1: no refinement)
   RayCounters rays = RayCounters(0);  // camera, mirror, shadow rays of the frame; VPL path rays in bounce_rays
   RayCounters estimate_rays = RayCounters(0);  // the estimation paths' rays
@@ -114,7 +115,7 @@ class FrameRenderer {
   std::vector<uint8_t> whole_;   // lights it gave a whole path first (hysteresis of vpl_whole)
   std::vector<double> held_p_;   // the shares the last VPL counts were dealt from (IgiSettings::vpl_hold)
   std::vector<double> fresh_;    // while moving: the last frame's own estimate shares (lights with enough hits)
-  // Temporal reuse (IgiSettings::reuse): per pixel the filtered irradiance and how many frames it holds,
+  // Temporal reuse (IgiSettings::reuse): per pixel the radiance shown and how many frames it holds,
   // the G-buffer and pose it was seen with, and the scene version and size it is valid for
   void reuse_history(const Camera& camera, const CameraDesc& pose, bool still, bool refining);
   FilterExtras extras_;
