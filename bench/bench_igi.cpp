@@ -7,6 +7,8 @@
 //           VPLs against VPLs re-randomised every frame
 //   walks   along soda's tour, corridor-walk and rooms: PDF change per frame, share of VPL paths kept,
 //           and how many frames a newly visible light waits for its first VPL (tour: an alias)
+//   motion  along the tour at 10 frames a second: RMSE of the shown frame against path-traced masters at
+//           six poses, without and with the temporal reuse, and the frames' mean against the masters'
 //   cluster light-BVH clusters against per-light counts where active lights outnumber the paths
 // Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick] [--master-seconds S]
 // (masters are kept in the output folder and reused: delete them to recompute)
@@ -21,6 +23,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <numeric>
 #include <set>
@@ -144,7 +147,7 @@ void bench_figure6() {
   const double master_s = g_quick ? 20 : g_master_seconds;
   std::printf("\n### Original IGI against importance IGI at the same frame rate (%dx%d, masters: path tracer %g s)\n\n", w, h,
               master_s);
-  std::printf("| scene | view | importance: paths, ms | power: paths, ms | RMSE importance | RMSE power | power / importance | RMSE path tracer (bvh), 1 spp |\n|---|---|---|---|---|---|---|---|\n");
+  std::printf("| scene | view | importance: paths, ms | power: paths, ms | RMSE importance | RMSE power | power / importance | RMSE path tracer (bvh), 1 spp | frame mean / master (importance) |\n|---|---|---|---|---|---|---|---|---|\n");
   fs::create_directories(g_out);
   struct Case {
     std::string preset, camera;
@@ -195,8 +198,9 @@ void bench_figure6() {
       for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) side.at(k * (w + 2) + x, y) = parts[k]->at(x, y);
     write_image(fs::path(g_out) / ("igi-" + tag + ".png"), side);
-    std::printf("| %s | %s | %u, %.0f | %u, %.0f | %.4f | %.4f | %.2f | %.4f in %.0f ms |\n", c.preset.c_str(),
-                c.camera.c_str(), oi.igi.vpl_paths, ms_i, op.igi.vpl_paths, ms_p, ri, rp, rp / ri, rt, pt_ms);
+    std::printf("| %s | %s | %u, %.0f | %u, %.0f | %.4f | %.4f | %.2f | %.4f in %.0f ms | %.3f |\n", c.preset.c_str(),
+                c.camera.c_str(), oi.igi.vpl_paths, ms_i, op.igi.vpl_paths, ms_p, ri, rp, rp / ri, rt, pt_ms,
+                compare_images(img_i, master).mean_a / compare_images(img_i, master).mean_b);
     std::fflush(stdout);
   }
 }
@@ -406,6 +410,82 @@ void bench_walks() {
   }
 }
 
+// Along soda's tour while moving (10 frames a second, 320x240): the shown frame against a path-traced
+// master at twelve poses, with variants of the settings (the temporal reuse among them), and the
+// frames' mean against the master's.
+void bench_motion() {
+  Scene scene = load_scene(scene_path("soda"));
+  const CameraPath& tour = scene.find_camera_path("tour");
+  const int w = 320, h = 240;
+  const double fps = 10;
+  const int frames = tour.frame_count(fps);
+  const double master_s = g_quick ? 10 : g_master_seconds;
+  std::vector<int> at;
+  for (int k = 0; k < 12; ++k) at.push_back(20 + (frames - 21) * k / 11);
+  fs::create_directories(g_out);
+  std::vector<Image> masters;
+  for (int f : at) {
+    const fs::path file = fs::path(g_out) / fmt::format("soda-tour-{:04d}-master-{}x{}.exr", f, w, h);
+    if (fs::exists(file)) {
+      masters.push_back(read_image(file));
+      continue;
+    }
+    CameraDesc pose = tour.at(tour.start_time() + float(double(f) / fps));
+    pose.name = fmt::format("tour-{}", f);
+    scene.cameras.push_back(pose);
+    RenderOptions o;
+    o.width = w;
+    o.height = h;
+    o.integrator = "path";
+    o.light_sampler = "cache";
+    o.camera = pose.name;
+    o.spp = 0;
+    o.time_seconds = master_s;
+    o.seed = 12345;
+    masters.push_back(render(scene, o).image());
+    write_image(file, masters.back());
+  }
+  std::printf("\n### Moving along soda's tour (10 frames a second, 320x240; masters: path tracer with the cache, %g s each)\n\n",
+              master_s);
+  struct Variant {
+    const char* name;
+    std::function<void(IgiSettings&)> set;
+  };
+  const std::vector<Variant> variants = {
+      {"default", [](IgiSettings&) {}},
+      {"reuse", [](IgiSettings& g) { g.reuse = true; }},
+      {"whole paths from 0.3%", [](IgiSettings& g) { g.vpl_whole = 0.003; }},
+      {"64 paths", [](IgiSettings& g) { g.vpl_paths = 64; }},
+  };
+  std::printf("| variant | RMSE median (of %zu poses) | RMSE per pose | frame mean / master median | per pose | ms / frame median |\n|---|---|---|---|---|---|\n",
+              at.size());
+  for (const Variant& v : variants) {
+    RenderOptions o = igi_options(w, h);
+    v.set(o.igi);
+    FrameRenderer fr(scene, o);
+    std::vector<double> rmse, ratio, ms;
+    size_t k = 0;
+    for (int f = 0; f <= at.back(); ++f) {
+      const Image& img = fr.render_frame(tour.at(tour.start_time() + float(double(f) / fps)));
+      ms.push_back(fr.stats().ms_total);
+      if (k < at.size() && f == at[k]) {
+        const ImageComparison c = compare_images(img, masters[k]);
+        rmse.push_back(c.rmse);
+        ratio.push_back(c.mean_a / c.mean_b);
+        ++k;
+      }
+    }
+    std::string per_rmse, per_ratio;
+    for (size_t q = 0; q < at.size(); ++q) {
+      per_rmse += fmt::format("{}{:.3f}", q ? " " : "", rmse[q]);
+      per_ratio += fmt::format("{}{:.2f}", q ? " " : "", ratio[q]);
+    }
+    std::printf("| %s | %.4f | %s | %.3f | %s | %.0f |\n", v.name, median(rmse), per_rmse.c_str(), median(ratio), per_ratio.c_str(),
+                median(ms));
+    std::fflush(stdout);
+  }
+}
+
 void bench_cluster() {
   std::printf("\n### Light clusters against per-light counts (ellipse: 1,173 small lights; 320x240 frames)\n\n");
   std::printf("| mode | paths | active lights | VPL paths kept | flicker CoV | RMSE vs master (320x240) |\n|---|---|---|---|---|---|\n");
@@ -456,7 +536,7 @@ int main(int argc, char** argv) {
         p = q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,cluster,flickerdiag,estcache] [--quick] [--master-seconds S]\n");
+      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,flickerdiag,estcache] [--quick] [--master-seconds S]\n");
       return 2;
     }
   }
@@ -469,5 +549,6 @@ int main(int argc, char** argv) {
   if (only.count("estcache")) bench_estimate_cache();
   if (want("cluster")) bench_cluster();
   if (want("figure6")) bench_figure6();
+  if (want("motion")) bench_motion();
   return 0;
 }
