@@ -142,6 +142,8 @@ std::pair<Image, double> igi_still(Scene& scene, const std::string& camera, Rend
   return {r.last, median(r.ms)};
 }
 
+std::string g_seed_rows;
+
 void bench_figure6() {
   const int w = 320, h = 240;
   const double master_s = g_quick ? 20 : g_master_seconds;
@@ -198,11 +200,33 @@ void bench_figure6() {
       for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) side.at(k * (w + 2) + x, y) = parts[k]->at(x, y);
     write_image(fs::path(g_out) / ("igi-" + tag + ".png"), side);
+    // The same comparison over 5 seeds (one frame's RMSE swings with the seed): median and range
+    {
+      std::vector<double> r_i, r_p, m_i;
+      for (uint64_t seed = 1; seed <= 5; ++seed) {
+        RenderOptions si = oi, sp = op;
+        si.seed = sp.seed = seed;
+        const Image a = igi_still(scene, c.camera, si, 10, 1).first, b = igi_still(scene, c.camera, sp, 10, 1).first;
+        const ImageComparison ca = compare_images(a, master);
+        r_i.push_back(ca.rmse);
+        m_i.push_back(ca.mean_a / ca.mean_b);
+        r_p.push_back(compare_images(b, master).rmse);
+      }
+      std::vector<double> ratio;
+      for (size_t k = 0; k < r_i.size(); ++k) ratio.push_back(r_p[k] / r_i[k]);
+      auto lo = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
+      auto hi = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
+      g_seed_rows += fmt::format("| {} | {} | {:.4f} ({:.4f}-{:.4f}) | {:.4f} ({:.4f}-{:.4f}) | {:.2f} ({:.2f}-{:.2f}) | {:.3f} ({:.3f}-{:.3f}) |\n",
+                                 c.preset, c.camera, median(r_i), lo(r_i), hi(r_i), median(r_p), lo(r_p), hi(r_p),
+                                 median(ratio), lo(ratio), hi(ratio), median(m_i), lo(m_i), hi(m_i));
+    }
     std::printf("| %s | %s | %u, %.0f | %u, %.0f | %.4f | %.4f | %.2f | %.4f in %.0f ms | %.3f |\n", c.preset.c_str(),
                 c.camera.c_str(), oi.igi.vpl_paths, ms_i, op.igi.vpl_paths, ms_p, ri, rp, rp / ri, rt, pt_ms,
                 compare_images(img_i, master).mean_a / compare_images(img_i, master).mean_b);
     std::fflush(stdout);
   }
+  std::printf("\nOver seeds 1-5 (one frame each after 10 of warm-up; median and range)\n\n| scene | view | RMSE importance | RMSE power | power / importance | frame mean / master (importance) |\n|---|---|---|---|---|---|\n%s", g_seed_rows.c_str());
+  std::fflush(stdout);
 }
 
 // Mean over pixels of std/mean of luminance across frames (pixels with mean luminance below 1% of the
@@ -235,16 +259,17 @@ double flicker(const std::vector<Image>& frames) {
 
 void bench_flicker() {
   std::printf("\n### Flicker on a still camera (640x480, 60 frames after 20 of warm-up, refinement off)\n\n");
-  std::printf("| scene | view | CoV stable VPLs | CoV re-randomised VPLs | ratio |\n|---|---|---|---|---|\n");
+  std::printf("| scene | view | CoV stable VPLs | CoV re-randomised VPLs | ratio | CoV with reuse |\n|---|---|---|---|---|---|\n");
   struct Case {
     std::string preset, camera;
   };
-  for (const Case& c : {Case{"soda", "office"}, Case{"soda", "corridor"}, Case{"erw10", "office"}}) {
+  for (const Case& c : {Case{"soda", "office"}, Case{"soda", "corridor"}, Case{"erw10", "office"}, Case{"ellipse", "office"}}) {
     Scene scene = load_scene(scene_path(c.preset));
-    double cov[2];
-    for (int reseed = 0; reseed < 2; ++reseed) {
+    double cov[3];
+    for (int variant = 0; variant < 3; ++variant) {
       RenderOptions o = igi_options(640, 480);
-      o.igi.reseed_vpls = reseed == 1;
+      o.igi.reseed_vpls = variant == 1;
+      o.igi.reuse = variant == 2;
       FrameRenderer fr(scene, o);
       const CameraDesc pose = scene.cameras[scene.find_camera(c.camera)];
       std::vector<Image> frames;
@@ -253,10 +278,10 @@ void bench_flicker() {
         const Image& img = fr.render_frame(pose);
         if (f >= 20) frames.push_back(img);
       }
-      cov[reseed] = flicker(frames);
+      cov[variant] = flicker(frames);
     }
-    std::printf("| %s | %s | %.2f%% | %.2f%% | %.1f |\n", c.preset.c_str(), c.camera.c_str(), 100 * cov[0], 100 * cov[1],
-                cov[1] / cov[0]);
+    std::printf("| %s | %s | %.2f%% | %.2f%% | %.1f | %.2f%% |\n", c.preset.c_str(), c.camera.c_str(), 100 * cov[0], 100 * cov[1],
+                cov[1] / cov[0], 100 * cov[2]);
     std::fflush(stdout);
   }
 }

@@ -525,12 +525,13 @@ void FrameRenderer::reuse_history(const Camera& camera, const CameraDesc& pose, 
   std::vector<Vec3f> next(npix, Vec3f(0.0f));
   std::vector<uint8_t> next_n(npix, 0);
   // At a still view every pixel's history is its own earlier samples (other sets, other positions in
-  // the pixel, other VPL sets when refining): it accumulates as it is, like refinement (without bound
-  // then: it converges to the refined image). While the view moves it is the radiance the previous
+  // the pixel, other VPL sets when refining), each an estimate of the same image: it accumulates as it
+  // is, without bound, like refinement (it converges to the refined image; with 8 frames at most, the
+  // rotating sets kept the corridor flickering at 5.9%). While the view moves it is the radiance the previous
   // frame saw where this frame's point projects to, kept where depth, normal and material agree, at
   // most reuse_frames frames of it, and clamped to what this frame's window of interleave sets says
   // (TAA's neighbourhood clamp: VPLs that changed, lights that moved their share)
-  const int cap = refining ? 255 : s.reuse_frames;
+  const int cap = still || refining ? 255 : s.reuse_frames;
   const Camera prev(history_pose_, w, h);
   std::atomic<size_t> reused{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {

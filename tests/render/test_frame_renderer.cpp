@@ -152,6 +152,28 @@ TEST(FrameReuse, AStillCameraConvergesToTheRefinedImage) {
   }
 }
 
+// Without refinement too, a still camera's history averages without bound: the frames differ only by
+// the interleave sets and the positions in the pixel, which rotate, so the change from one frame to the
+// next falls as 1 / frames (from frame 8 to frame 64 by about 8; asserted: by more than 3). With the
+// history held to reuse_frames (8) it stays at the level of frame 8, and the still corridor flickered.
+TEST(FrameReuse, AStillCameraStopsFlickeringWithoutRefinement) {
+  Scene scene = small_building();
+  RenderOptions o = frame_options(64, 48);
+  o.igi.reuse = true;
+  FrameRenderer fr(scene, o);
+  const CameraDesc& office = camera(scene, "office");
+  Image prev;
+  double at8 = 0, at64 = 0;
+  for (int f = 1; f <= 64; ++f) {
+    const Image& x = fr.render_frame(office);
+    if (f == 8) at8 = rms_difference(x, prev);
+    if (f == 64) at64 = rms_difference(x, prev);
+    prev = x;
+  }
+  EXPECT_GT(at8, 0.0) << "the frames do not rotate their sets: the test proves nothing";
+  EXPECT_LT(at64 * 3, at8) << "frame-to-frame change at frame 8 " << at8 << ", at frame 64 " << at64;
+}
+
 // The history after an edit, a jump and a step: a light switched off (or any edit) drops all of it, so
 // that the light is gone from the next frame on; a jump to another room finds almost none that
 // matches; a small step reprojects most of it.
