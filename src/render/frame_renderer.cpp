@@ -184,41 +184,57 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
       ++active;
     }
   }
-  // The lights that get a whole path first: every active light when the budget allows; otherwise those
-  // with at least vpl_whole of the PDF (leaving below half of it), when they fit: a light that matters
-  // then keeps one path or more, whose weight does not move with the estimate, instead of a chance of
-  // one that comes and goes with it
+  // The lights that get a whole path: every active light when the budget allows; otherwise those with
+  // at least vpl_whole of the PDF (leaving below half of it), strongest first, while the paths they
+  // need beyond their share stay within half the budget. A light that matters then keeps at
+  // least one path, whose weight does not move with the estimate, instead of a chance of one that
+  // comes and goes with it; the others keep half their share or more. (With one path
+  // for each of them on top of its share, ellipse's grids, where hundreds of lights have 1%, left the
+  // rest a fraction of a path, each taken with a small chance and a large weight: frames 23% dark at
+  // the median, with blotches.)
   const double budget = double(s.vpl_paths) * (1 - s.vpl_floor);
   std::vector<uint8_t> is_whole(n, 0);
-  size_t whole = 0;
-  if (s.clusters == 0 && active > 0) {
+  std::vector<double> imp(n, 0.0);
+  for (size_t i = 0; i < n; ++i) imp[i] = total > 0 ? p[i] / total : 0.0;
+  if (s.clusters == 0 && active > 0 && budget >= 1) {
+    std::vector<uint32_t> ids;
     for (size_t i = 0; i < n; ++i) {
       const bool was = i < whole_.size() && whole_[i];
       if (is_active[i] && (double(active) <= budget || P[i] >= s.vpl_whole || (was && P[i] >= 0.5 * s.vpl_whole) ||
-                           (fresh && fresh_[i] >= s.vpl_whole))) {
-        is_whole[i] = 1;
-        ++whole;
+                           (fresh && fresh_[i] >= s.vpl_whole)))
+        ids.push_back(uint32_t(i));
+    }
+    // Strongest first: by the fresh share while moving (the lights of the view it moves into before
+    // those of the view it left), else by the PDF; ties by light index
+    auto share = [&](uint32_t i) { return fresh ? fresh_[i] : P[i]; };
+    std::sort(ids.begin(), ids.end(), [&](uint32_t a, uint32_t b) { return share(a) != share(b) ? share(a) > share(b) : a < b; });
+    double extra = 0;
+    for (uint32_t i : ids) {
+      const double need = std::max(0.0, 1 - budget * imp[i]);
+      if (double(active) > budget && extra + need > 0.5 * budget) break;
+      extra += need;
+      is_whole[i] = 1;
+    }
+    // Counts x_i = max(1, c B imp_i) for the whole lights and c B imp_i for the others, with c such
+    // that they sum to the budget (the lights lifted to one path fixed, the rest scaled; a few rounds)
+    double c = 1;
+    for (int round = 0; round < 8; ++round) {
+      double lifted = 0, rest = 0;
+      for (size_t i = 0; i < n; ++i) {
+        if (imp[i] <= 0) continue;
+        if (is_whole[i] && c * budget * imp[i] < 1) lifted += 1;
+        else rest += imp[i];
       }
+      const double next = rest > 0 ? std::max(0.0, budget - lifted) / (budget * rest) : 1.0;
+      if (std::abs(next - c) <= 1e-12 * c) break;
+      c = next;
     }
-    if (double(whole) > budget) {
-      // More than the budget: the strongest floor(budget) keep their whole path (by their share, the
-      // fresh one while moving; ties by light index)
-      std::vector<uint32_t> ids;
-      for (size_t i = 0; i < n; ++i)
-        if (is_whole[i]) ids.push_back(uint32_t(i));
-      auto share = [&](uint32_t i) { return std::max(P[i], fresh ? fresh_[i] : 0.0); };
-      const size_t keep = size_t(budget);
-      std::nth_element(ids.begin(), ids.begin() + std::ptrdiff_t(keep), ids.end(),
-                       [&](uint32_t a, uint32_t b) { return share(a) != share(b) ? share(a) > share(b) : a < b; });
-      for (size_t k = keep; k < ids.size(); ++k) is_whole[ids[k]] = 0;
-      whole = keep;
-    }
+    for (size_t i = 0; i < n; ++i)
+      if (imp[i] > 0) imp[i] = is_whole[i] ? std::max(1.0, c * budget * imp[i]) / budget : c * imp[i];
   }
   for (size_t i = 0; i < n; ++i) {
-    double imp = total > 0 ? p[i] / total : 0.0;
-    if (whole > 0 && p[i] > 0) imp = (double(is_whole[i]) + (budget - double(whole)) * imp) / budget;
     const double flo = base_total > 0 ? double(base[i]) / base_total : 0.0;
-    p[i] = total > 0 ? (1 - s.vpl_floor) * imp + s.vpl_floor * flo : flo;
+    p[i] = total > 0 ? (1 - s.vpl_floor) * imp[i] + s.vpl_floor * flo : flo;
   }
   if (active_out) *active_out = std::move(is_active);
   if (whole_out) *whole_out = std::move(is_whole);
