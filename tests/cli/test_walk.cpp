@@ -95,7 +95,9 @@ TEST(WalkCli, CsvHasOneRowPerFrame) {
     ASSERT_EQ(cells.size(), header.size()) << lines[r];
     EXPECT_EQ(std::stoi(cells[col["frame"]]), int(r) + 1) << lines[r];
     EXPECT_GT(std::stod(cells[col["ms_total"]]), 0.0) << lines[r];
-    EXPECT_EQ(std::stoi(cells[col["vpl_paths"]]), 20) << lines[r];
+    // The counts are dithered per light with no sum fixing (docs/IGI.md): the budget in expectation,
+    // within a few paths (lights of one path or more keep last frame's count while within one of ideal)
+    EXPECT_NEAR(std::stoi(cells[col["vpl_paths"]]), 20, 4) << lines[r];
     EXPECT_GT(std::stoi(cells[col["vpls"]]), 20) << lines[r];
     EXPECT_GT(std::stoi(cells[col["active_lights"]]), 0) << lines[r];
     EXPECT_EQ(std::stoi(cells[col["accumulated"]]), 1) << lines[r];
