@@ -16,6 +16,9 @@
 
 namespace candela {
 
+class PathGuide;
+class GuideCredit;
+
 // Counts of work done, merged across tiles (sums of integers: independent of thread count and order).
 struct RayCounters {
   uint64_t camera_rays = 0;
@@ -45,6 +48,25 @@ struct RenderContext {
   const Camera& camera;
   const LightSampler& light_sampler;
   IntegratorSettings settings;
+  // The path tracer's guide of its bounces (integrators/guide/guide.h); null or empty: BSDF sampling alone.
+  // The driver may rebuild the object it points to between whole passes.
+  const PathGuide* guide = nullptr;
+};
+
+// What the render's own samples teach between passes (render/renderer.cpp): the light cache's cells from
+// the light sampler's shadow rays (`cells`, on `cell_grid`: the cache's progressive refinement), and the
+// guide from every sampled bounce (`guide`, on `guide_grid`). Null parts learn nothing. As a credit sink
+// of the path tracer, only the cells' add_local records.
+struct PassLearning {
+  CellCredit* cells = nullptr;
+  CellGrid cell_grid;
+  GuideCredit* guide = nullptr;
+  CellGrid guide_grid;
+  void add_nee(uint32_t, double, double) {}
+  void add_hit(uint32_t, double) {}
+  void add_local(const LightSampleContext& ctx, uint32_t light, double local, double pmf) {
+    if (cells) cells->add(cell_grid.key(ctx.p, ctx.n), light, local, pmf);
+  }
 };
 
 // Coarse object: one per render, virtual dispatch (per-sample types are closed sets elsewhere).
@@ -63,10 +85,10 @@ class Integrator {
   // The film light paths splat onto (BDPT), or nullptr: distributed renders add the processes' sums,
   // checkpoints save and restore them.
   virtual SplatFilm* splat_film() { return nullptr; }
-  // render_tile that also records every light-sampler shadow ray's value at its cell of `grid` into
-  // `cells` (the light cache's progressive refinement); integrators that cannot just render.
+  // render_tile that also records what `learning` asks for (the light cache's cells, the guide's
+  // samples); integrators that cannot just render.
   virtual void render_tile_learning(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
-                                    RayCounters& counters, const CellGrid& /*grid*/, CellCredit& /*cells*/) const {
+                                    RayCounters& counters, const PassLearning& /*learning*/) const {
     render_tile(tile, sample_begin, sample_end, film, counters);
   }
 };

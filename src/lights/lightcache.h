@@ -132,17 +132,6 @@ struct CacheLearningSink {
   }
 };
 
-// The render's own shadow rays into the cells (progressive refinement): only add_local records.
-struct CellLearningSink {
-  CellCredit* cells = nullptr;
-  CellGrid grid;
-  void add_nee(uint32_t, double, double) {}
-  void add_hit(uint32_t, double) {}
-  void add_local(const LightSampleContext& ctx, uint32_t light, double local, double pmf) {
-    cells->add(grid.key(ctx.p, ctx.n), light, local, pmf);
-  }
-};
-
 struct LightCacheSettings {
   float cell_size = 0;            // metres; 0: cell_factor x the median distance of the camera's first hits
   float cell_factor = 0.2f;       // auto cell size, relative to that median distance (docs/BENCHMARKS.md)

@@ -3,6 +3,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <sys/resource.h>
 
 #include <chrono>
 #include <cstdio>
@@ -32,6 +33,13 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// CPU time of the whole process (all threads, user and system), for comparisons on a loaded machine
+double process_cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 
 // Progress bar with ETA, drawn on stderr by whichever thread finishes a tile (at most every 100 ms).
 class Progress {
@@ -89,11 +97,16 @@ void validate_options(const RenderOptions& o) {
   if (o.max_depth < 0) throw_user_error("--max-depth: {} is negative", o.max_depth);
   if (o.packet_width != 0 && o.packet_width != 8 && o.packet_width != 16)
     throw_user_error("--packet: {} must be 8 or 16", o.packet_width);
+  if (!(o.guide.alpha >= 0 && o.guide.alpha <= 0.95f)) throw_user_error("--guide-alpha: {} is not in [0, 0.95]", o.guide.alpha);
+  if (!(o.guide.cell_size >= 0) || !std::isfinite(o.guide.cell_size))
+    throw_user_error("--guide-cell: {} is not a valid cell size", o.guide.cell_size);
+  if (!(o.guide.cell_factor > 0) || !std::isfinite(o.guide.cell_factor))
+    throw_user_error("--guide-cell-factor: {} must be positive", o.guide.cell_factor);
 }
 
 namespace {
 
-constexpr const char* kCheckpointMagic = "candela-checkpoint-1";
+constexpr const char* kCheckpointMagic = "candela-checkpoint-2";  // 2: the guide's training sums
 
 // The estimation pass on the farm's workers: each tile's part comes back to the server, which adds
 // the parts in tile order (as the single-process pass does) and sends the merged estimate, and the
@@ -151,6 +164,7 @@ struct Checkpoint {
   Bytes film;
   std::vector<uint64_t> splats;
   std::vector<uint64_t> counters;
+  std::vector<GuideCredit::Entry> guide;  // the guide's training sums so far (empty without guiding)
 };
 
 void write_checkpoint(const std::string& path, const std::string& key, int width, int height, const Checkpoint& c) {
@@ -166,6 +180,7 @@ void write_checkpoint(const std::string& path, const std::string& key, int width
   w.put_bytes(c.film);
   w.put_vector(c.splats);
   w.put_vector(c.counters);
+  w.put_vector(c.guide);
   const Bytes& b = w.bytes();
   write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(b.data()), b.size()));
 }
@@ -194,6 +209,7 @@ Checkpoint read_checkpoint(const std::string& path, const std::string& key, int 
     c.film.assign(film.begin(), film.end());
     c.splats = r.get_vector<uint64_t>();
     c.counters = r.get_vector<uint64_t>();
+    c.guide = r.get_vector<GuideCredit::Entry>();
     if (!r.done() || c.film.size() != size_t(width) * size_t(height) * Film::kPixelBytes || c.pass_size == 0 || c.pass_size > 16)
       throw std::runtime_error("malformed");
     return c;
@@ -243,6 +259,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   // Light selection. The view-importance strategies first run the estimation pass (Wald et al. 2003,
   // sec. 4 step 1), which counts towards the render time.
   auto t0 = Clock::now();
+  const double cpu0 = process_cpu_seconds();
   LightSamplerInputs inputs;
   inputs.importance = options.importance;
   LightImportance estimate;
@@ -291,6 +308,39 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   result.active_lights = inputs.estimate ? kept.active : scene.lights.size();
   result.cut_share = kept.cut_share;
   RenderContext ctx{scene, accel, camera, light_sampler, settings};
+  // Path guiding (integrators/guide/guide.h): the render's first train_spp samples per pixel train the
+  // guide, rebuilt after every whole pass; the integrator sees `guide` through ctx. As with the cache's
+  // refinement, every pass samples a guide fixed before it and built from other samples, so every pass
+  // is unbiased, and the fixed-point sums make it independent of the tile order and the processes.
+  const bool guiding = options.guide.enabled && options.integrator == "path";
+  PathGuide guide;
+  GuideCredit guide_credit;  // every training pass's sums
+  std::vector<GuideCredit> pass_guide;
+  CellGrid guide_grid;
+  if (guiding) {
+    const auto t_guide = Clock::now();
+    guide_grid.size = options.guide.cell_size > 0 ? options.guide.cell_size : options.guide.cell_factor * median_first_hit_distance(ctx);
+    if (!(guide_grid.size > 0)) guide_grid.size = 1;  // nothing in view: any size
+    guide = PathGuide(guide_grid, guide_credit, options.guide);
+    if (resumed) {
+      for (const GuideCredit::Entry& e : resumed->guide) guide_credit.append(e);
+      guide_credit.finish();
+    }
+    if (farm) {  // the resumed sums to every process
+      WireWriter w;
+      w.put_vector(std::vector<GuideCredit::Entry>(guide_credit.entries().begin(), guide_credit.entries().end()));
+      Bytes b = w.take();
+      farm->broadcast(b);
+      WireReader r(b);
+      guide_credit.clear();
+      for (const GuideCredit::Entry& e : r.get_vector<GuideCredit::Entry>()) guide_credit.append(e);
+      guide_credit.finish();
+    }
+    if (!guide_credit.empty()) guide = PathGuide(guide_grid, guide_credit, options.guide);
+    result.guide_build_seconds = seconds_since(t_guide);
+    result.guide = guide.stats();
+  }
+  ctx.guide = &guide;
   std::unique_ptr<Integrator> integrator = create_integrator(options.integrator, ctx);
   // The light cache's progressive refinement: the render's shadow rays of its first refine_spp samples
   // per pixel are added to the learnt cells after every whole pass, and the next pass samples from the
@@ -370,19 +420,48 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     uint32_t n = pass_size;
     if (options.spp > 0) n = std::min(n, uint32_t(options.spp) - done);
     size_t tiles_done = 0;
-    const bool learning_pass = refine && done < options.cache.refine_spp;
-    if (learning_pass) pass_cells.assign(tiles.size(), CellCredit{});
+    const bool refine_pass = refine && done < options.cache.refine_spp;
+    const bool guide_pass = guiding && done < options.guide.train_spp;
+    const bool learning_pass = refine_pass || guide_pass;
+    if (refine_pass) pass_cells.assign(tiles.size(), CellCredit{});
+    if (guide_pass) pass_guide.assign(tiles.size(), GuideCredit{});
+    // What tile t's samples learn in this pass
+    auto learning_of = [&](size_t t, GuideCredit* guide_part) {
+      PassLearning l;
+      if (refine_pass) {
+        l.cells = &pass_cells[t];
+        l.cell_grid = inputs.grid;
+      }
+      l.guide = guide_part;
+      l.guide_grid = guide_grid;
+      return l;
+    };
     if (farm) {
+      // A training pass's tiles come back with their guide sums (no refinement here: refused above)
       tiles_done = farm->run(
           tiles.size(), [&](size_t t) { return result.film.tile_bytes(tiles[t]); },
           [&](size_t t, std::span<const std::byte> in) {
             enable_flush_to_zero();
             result.film.set_tile_bytes(tiles[t], in);
-            integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
-            return result.film.tile_bytes(tiles[t]);
+            if (!guide_pass) {
+              integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
+              return result.film.tile_bytes(tiles[t]);
+            }
+            GuideCredit part;
+            integrator->render_tile_learning(tiles[t], done, done + n, result.film, counters.local(), learning_of(t, &part));
+            WireWriter w;
+            w.put_bytes(result.film.tile_bytes(tiles[t]));
+            w.put_vector(std::vector<GuideCredit::Entry>(part.entries().begin(), part.entries().end()));
+            return w.take();
           },
           [&](size_t t, std::span<const std::byte> out) {
-            result.film.set_tile_bytes(tiles[t], out);
+            if (guide_pass) {
+              WireReader r(out);
+              result.film.set_tile_bytes(tiles[t], r.get_bytes());
+              for (const GuideCredit::Entry& e : r.get_vector<GuideCredit::Entry>()) pass_guide[t].append(e);
+            } else {
+              result.film.set_tile_bytes(tiles[t], out);
+            }
             progress.advance(uint64_t(tiles[t].width()) * uint64_t(tiles[t].height()) * n);
           },
           [&] { return cancelled() || out_of_time(); });
@@ -399,7 +478,9 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
                 stop = true;
                 return;
               }
-              if (learning_pass) integrator->render_tile_learning(tiles[t], done, done + n, result.film, counters.local(), inputs.grid, pass_cells[t]);
+              if (learning_pass)
+                integrator->render_tile_learning(tiles[t], done, done + n, result.film, counters.local(),
+                                                 learning_of(t, guide_pass ? &pass_guide[t] : nullptr));
               else integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
               finished.fetch_add(1);
               progress.advance(uint64_t(tiles[t].width()) * uint64_t(tiles[t].height()) * n);
@@ -411,7 +492,36 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     ++result.passes;
     const bool whole_pass = tiles_done == tiles.size();
     if (whole_pass) done += n;
-    if (learning_pass && whole_pass && !stop) {
+    if (guide_pass) {
+      // The pass's sums into the guide's, and the guide rebuilt for the next pass (on every process: the
+      // server's merged part goes to all)
+      const auto t_guide = Clock::now();
+      uint32_t rebuild = whole_pass && !stop;
+      GuideCredit part;
+      if (server)
+        for (const GuideCredit& c : pass_guide) part.merge(c);
+      part.finish();
+      if (farm) {
+        farm->broadcast_value(rebuild);
+        if (rebuild) {
+          WireWriter w;
+          w.put_vector(std::vector<GuideCredit::Entry>(part.entries().begin(), part.entries().end()));
+          Bytes b = w.take();
+          farm->broadcast(b);
+          WireReader r(b);
+          part.clear();
+          for (const GuideCredit::Entry& e : r.get_vector<GuideCredit::Entry>()) part.append(e);
+        }
+      }
+      pass_guide.clear();
+      if (rebuild) {
+        guide_credit.merge_finished(part);
+        guide = PathGuide(guide_grid, guide_credit, options.guide);
+        result.guide = guide.stats();
+      }
+      result.guide_build_seconds += seconds_since(t_guide);
+    }
+    if (refine_pass && whole_pass && !stop) {
       const auto t_refine = Clock::now();
       for (const CellCredit& c : pass_cells) learning.cells.merge(c);
       learning.cells.finish();
@@ -440,6 +550,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
         c.film = result.film.tile_bytes(TileRect{0, 0, options.width, options.height});
         if (SplatFilm* sf = integrator->splat_film()) c.splats = sf->raw();
         c.counters = flatten(all);
+        c.guide.assign(guide_credit.entries().begin(), guide_credit.entries().end());
         write_checkpoint(options.checkpoint, options.checkpoint_key, options.width, options.height, c);
         last_checkpoint = Clock::now();
       }
@@ -452,6 +563,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   }
   progress.finish();
   result.render_seconds = elapsed();
+  result.cpu_seconds = process_cpu_seconds() - cpu0;
   gather_splats();
   result.splats = integrator->splat_image_for_samples(result.film.total_samples());
   result.spp_completed = done;
@@ -485,6 +597,7 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
   j["passes"] = r.passes;
   j["interrupted"] = r.interrupted;
   j["wall_seconds"] = {{"load", r.load_seconds}, {"accel_build", r.accel_seconds}, {"render", r.render_seconds}, {"estimate", r.estimate_seconds}};
+  j["cpu_seconds"] = r.cpu_seconds;
   const RayCounters& e = r.estimate_counters;
   j["estimate"] = {{"seconds", r.estimate_seconds},
                    {"share_of_render_time", r.render_seconds > 0 ? r.estimate_seconds / r.render_seconds : 0.0},
@@ -506,6 +619,19 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
                   {"bytes_per_cell", r.cache.cells > 0 ? double(r.cache.bytes) / double(r.cache.cells) : 0.0},
                   {"cell_size", r.cache.cell_size},
                   {"build_seconds", r.cache_build_seconds}};
+  if (options.guide.enabled && r.integrator == "path")
+    j["guide"] = {{"cells", r.guide.cells},
+                  {"radiance_cells", r.guide.radiance_cells},
+                  {"learnt_cells", r.guide.learnt_cells},
+                  {"nodes", r.guide.nodes},
+                  {"leaves", r.guide.leaves},
+                  {"training_samples", r.guide.samples},
+                  {"train_spp", options.guide.train_spp},
+                  {"alpha", options.guide.alpha},
+                  {"bytes", r.guide.bytes},
+                  {"bytes_per_cell", r.guide.cells > 0 ? double(r.guide.bytes) / double(r.guide.cells) : 0.0},
+                  {"cell_size", r.guide.cell_size},
+                  {"build_seconds", r.guide_build_seconds}};
   if (r.processes > 1)
     j["distributed"] = {{"processes", r.processes},
                         {"tiles", r.farm.tiles},

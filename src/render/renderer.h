@@ -7,6 +7,7 @@
 #include <string>
 
 #include "film/film.h"
+#include "integrators/guide/guide.h"
 #include "integrators/integrator.h"
 #include "lights/importance.h"
 #include "render/tile_farm.h"
@@ -53,6 +54,7 @@ struct RenderOptions {
   ImportanceOptions importance;
   IgiSettings igi;
   LightCacheSettings cache;    // the cache light sampler's grid and mixture
+  GuideSettings guide;         // the path tracer's guiding of its bounces (integrators/guide/guide.h)
   std::string importance_in;   // load the estimate from this file instead of running the estimation pass
   std::string importance_out;  // save the estimate to this file
   bool progress = false;      // draw a progress bar with ETA on stderr
@@ -88,10 +90,13 @@ struct RenderResult {
   double load_seconds = 0;       // reading the scene: set by the caller that loaded it (0: not measured)
   double accel_seconds = 0;      // BVH build
   double render_seconds = 0;     // light-sampler preparation (the estimation pass) plus the passes
+  double cpu_seconds = 0;        // CPU time of this process over the same span (all threads, user + system)
   double estimate_seconds = 0;   // the view-importance estimation pass alone (0 when not used)
   RayCounters estimate_counters; // rays of the estimation pass (not in `counters`)
   double cache_build_seconds = 0;  // cache: building the cells from the learnt credits (after the pass)
   LightCacheStats cache;           // cache: cells, entries, memory
+  double guide_build_seconds = 0;  // guide: building the cells' distributions after the training passes
+  GuideStats guide;                // guide: cells, trees, memory, training samples
   size_t active_lights = 0;      // lights the light sampler can choose
   double cut_share = 0;          // threshold mode: estimated share of the image carried by lights cut
   bool interrupted = false;      // stopped by cancel

@@ -18,6 +18,9 @@ namespace candela {
 // best on the other two (oacmpdm2, conference; docs/BENCHMARKS.md, docs/LIGHT_CACHE.md). The library's
 // RenderOptions default is "power" (no estimation pass).
 inline constexpr const char* kCliLightSampler = "cache";
+// Whether `candela render` (and converge, master) guide the path tracer's bounces unless told otherwise
+// (--guide / --no-guide; docs/GUIDING.md has the measurements). The library's GuideSettings default is off.
+inline constexpr bool kCliGuide = true;
 
 // Set by Ctrl-C while a SigintScope is alive: commands pass it as RenderOptions::cancel, so the render
 // finishes its running tiles and the command writes what it has. A second Ctrl-C ends the process.

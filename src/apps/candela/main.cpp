@@ -224,6 +224,13 @@ int run_render(RenderArgs& a) {
                 r.cache.cells ? double(r.cache.cut_nodes) / double(r.cache.cells) : 0.0,
                 double(r.cache.bytes) / 1e3, r.cache.cells ? double(r.cache.bytes) / double(r.cache.cells) : 0.0,
                 r.cache_build_seconds);
+  if (o.guide.enabled && r.integrator == "path")
+    std::printf("\n  guide: %zu of %zu cells of %.3g guided, %.1f leaves/cell, %s training samples, %.1f KB (%.0f bytes/cell), "
+                "built in %.3f s",
+                r.guide.cells, r.guide.learnt_cells, double(r.guide.cell_size),
+                r.guide.cells ? double(r.guide.leaves) / double(r.guide.cells) : 0.0, human_count(double(r.guide.samples)).c_str(),
+                double(r.guide.bytes) / 1e3, r.guide.cells ? double(r.guide.bytes) / double(r.guide.cells) : 0.0,
+                r.guide_build_seconds);
   if (c.nee_rays > 0)
     std::printf("\n  light-sampler shadow rays: %s, %.1f%% reached their light", human_count(double(c.nee_rays)).c_str(),
                 100.0 * double(c.nee_rays_unoccluded) / double(c.nee_rays));
@@ -356,6 +363,52 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
   cmd.add_option("--importance-in", o.importance_in, "Use this saved estimate instead of estimating");
 }
 
+// Path guiding of the path tracer's bounces (integrators/guide/guide.h, docs/GUIDING.md).
+void add_guide_options(CLI::App& cmd, RenderOptions& o) {
+  o.guide.enabled = kCliGuide;
+  cmd.add_flag("--guide,!--no-guide", o.guide.enabled,
+               "path tracer: guide the bounces by the incident light its first passes learn per cell (--no-guide: BSDF "
+               "sampling alone)")
+      ->capture_default_str();
+  cmd.add_option("--guide-alpha", o.guide.alpha, "guide: probability of drawing the guide at a guided vertex (else the BSDF)")
+      ->check(CLI::Range(0.0f, 0.95f))
+      ->capture_default_str();
+  cmd.add_option("--guide-train", o.guide.train_spp,
+                 "guide: the first this many samples per pixel train it (rebuilt after every whole pass)")
+      ->check(CLI::Range(0u, 1u << 20))
+      ->capture_default_str();
+  cmd.add_option("--guide-cell", o.guide.cell_size,
+                 "guide: cell edge in scene units (0: --guide-cell-factor x the median distance of the first hits)")
+      ->check(CLI::Range(0.0f, 1e6f))
+      ->capture_default_str();
+  cmd.add_option("--guide-cell-factor", o.guide.cell_factor, "guide: automatic cell edge relative to the view")
+      ->check(CLI::Range(1e-4f, 10.0f))
+      ->capture_default_str();
+  cmd.add_option("--guide-neighbours", o.guide.neighbour_weight,
+                 "guide: weight of each sample of the 26 neighbouring cells against the cell's own")
+      ->check(CLI::Range(0.0f, 100.0f))
+      ->capture_default_str();
+  cmd.add_option("--guide-min-samples", o.guide.min_samples, "guide: training samples a cell needs (with its neighbours')")
+      ->check(CLI::Range(1u, 1u << 30))
+      ->capture_default_str();
+  cmd.add_option("--guide-split", o.guide.split, "guide: a quadtree node with more of its cell's energy than this is split")
+      ->check(CLI::Range(1e-4f, 1.0f))
+      ->capture_default_str();
+  cmd.add_option("--guide-split-samples", o.guide.split_samples, "guide: ... and at least this many training samples")
+      ->check(CLI::Range(1u, 1u << 30))
+      ->capture_default_str();
+  cmd.add_flag("--guide-rr,!--no-guide-rr", o.guide.rr,
+               "guide: Russian roulette by the cells' learnt radiance against the pixel's (--no-guide-rr: by the throughput)")
+      ->capture_default_str();
+  cmd.add_option("--guide-rr-threshold", o.guide.rr_threshold,
+                 "guide: paths expected to bring less than this share of their pixel's estimate play Russian roulette")
+      ->check(CLI::Range(1e-3f, 1e3f))
+      ->capture_default_str();
+  cmd.add_option("--guide-rr-min", o.guide.rr_min, "guide: the least survival probability of its Russian roulette")
+      ->check(CLI::Range(1e-3f, 1.0f))
+      ->capture_default_str();
+}
+
 // One line on stderr. In a distributed run an error on any rank stops every rank at once (the others
 // may be waiting for it); rank 0 says it plainly, a worker names itself, and waits a moment so that an
 // error every rank has is said once, by rank 0.
@@ -418,6 +471,7 @@ int run(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e9))
       ->capture_default_str();
   add_importance_options(*render, o);
+  add_guide_options(*render, o);
   add_igi_options(*render, o.igi);
   bool no_progress = false;
   render->add_flag("--no-progress", no_progress, "Do not draw the progress bar");
@@ -448,6 +502,8 @@ int run(int argc, char** argv) {
   CLI::App* generate = add_generate_command(app, generate_args);
   add_importance_options(*converge, converge_args.options);
   add_importance_options(*master, master_args.options);
+  add_guide_options(*converge, converge_args.options);
+  add_guide_options(*master, master_args.options);
 
   try {
     app.parse(argc, argv);

@@ -1,8 +1,10 @@
 #include "integrators/path/path.h"
 
+#include <array>
 #include <type_traits>
 
 #include "core/sampling.h"
+#include "integrators/guide/guide.h"
 #include "lights/lights.h"
 #include "materials/bsdf.h"
 #include "scene/interaction.h"
@@ -15,6 +17,20 @@ namespace {
 // a dimension always means the same thing whatever happened before.
 constexpr uint32_t kDimsPerBounce = 4;
 constexpr uint32_t bounce_dimension(int depth) { return 1 + kDimsPerBounce * uint32_t(depth); }
+// The guide's choice between its distribution and the BSDF's: one dimension per bounce in a range of its
+// own (the sampler's dimensions are independent hashes), so that every other dimension, and so every
+// image rendered without a guide, stays what it was.
+constexpr uint32_t kGuideDimension = 1u << 24;
+
+// What trains the guide, at most this many records per path (two per vertex; deeper ones are left out)
+constexpr int kMaxGuideRecords = 24;
+struct GuideRecord {
+  uint64_t key;   // the vertex's cell
+  uint32_t bin;   // the bounce direction's bin, or kGuideRadianceBin: the arrival at the vertex
+  Vec3f beta;     // throughput after the bounce, or on arrival (both before Russian roulette)
+  Vec3f L;        // radiance gathered before it
+  float weight;   // |cos theta_i| / pdf of the bounce; 1 for an arrival
+};
 
 }  // namespace
 
@@ -34,7 +50,7 @@ Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& s
 }
 
 Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
-                         CellLearningSink* credit) const {
+                         PassLearning* credit) const {
   return li_impl(camera_ray, first_hit, sampler, counters, credit);
 }
 
@@ -49,6 +65,16 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
   LightSampleContext prev_ctx;
   Ray ray = camera_ray;
   Hit hit = first_hit;
+  const PathGuide* guide = ctx_.guide && !ctx_.guide->empty() ? ctx_.guide : nullptr;
+  // Russian roulette by the guide's learnt radiance (PathGuide::survival) against the pixel's estimate
+  const bool guided_rr = guide && guide->rr_enabled();
+  float pixel_estimate = -1;
+  // Guide training: each arrival's and each sampled bounce's cell, throughput and the radiance so far
+  constexpr bool kTrains = std::is_same_v<Credit, PassLearning>;
+  GuideCredit* training = nullptr;
+  if constexpr (kTrains) training = credit ? credit->guide : nullptr;
+  std::array<GuideRecord, kTrains ? kMaxGuideRecords : 1> trained;
+  int trained_count = 0;
 
   for (int depth = 0;; ++depth) {
     if (!hit.valid()) break;  // no environment light: the background is black
@@ -80,6 +106,30 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
     const Vec2f u_bsdf = sampler.get2d();
     const float u_rr = sampler.get1d();
     LightSampleContext lctx{sp.p, sp.ng};
+    const int64_t cell = guide ? guide->cell_of(sp.p, sp.ng) : -1;
+    if constexpr (kTrains) {
+      if (training && trained_count < kMaxGuideRecords) {
+        const uint64_t key = credit->guide_grid.key(sp.p, sp.ng);
+        if (key != kNoCell) trained[size_t(trained_count++)] = {key, kGuideRadianceBin, beta, L, 1.0f};
+      }
+    }
+    // Russian roulette on arrival, by what the cell's paths brought back (Vorba & Křivánek 2016): a path
+    // that can bring little against its pixel's estimate plays, one that can bring much goes on; cells
+    // without an estimate keep the throughput rule (pbrt-v4's, from the third vertex on)
+    if (guided_rr) {
+      if (depth == 0) {
+        pixel_estimate = guide->radiance(cell);
+      } else {
+        float survive = guide->survival(luminance(beta), cell, pixel_estimate);
+        if (survive < 0) survive = depth >= 2 ? std::min(1.0f, max_component(beta)) : 1.0f;
+        if (survive < 1) {
+          if (u_rr >= survive) break;
+          beta /= survive;
+        }
+      }
+    }
+    // The bounce's distribution: the guide's mixture in a guided cell, else the BSDF (mirrors stay specular)
+    const GuidedBSDF sampling(bsdf, guide, bsdf.is_specular() ? -1 : cell, guide ? guide->alpha() : 0.0f);
 
     // Next-event estimation: one light from the light sampler, MIS-weighted against BSDF sampling
     if (!bsdf.is_specular()) {
@@ -94,7 +144,7 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
             counters.nee_rays_unoccluded += visible;
             if (visible || credit) {
               float light_pdf = sampled->pmf * ls->pdf;
-              float w = ls->delta ? 1.0f : power_heuristic(light_pdf, bsdf.pdf(wo, ls->wi));
+              float w = ls->delta ? 1.0f : power_heuristic(light_pdf, sampling.pdf(wo, ls->wi));
               Vec3f contribution = beta * f * ls->L * (w / light_pdf);
               if (visible) L += contribution;
               if (credit) {
@@ -110,17 +160,30 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
       }
     }
 
-    // BSDF sampling for the next direction
-    auto bs = bsdf.sample(wo, u_bsdf);
+    // BSDF (or guided) sampling for the next direction
+    float u_guide = 0;
+    if (sampling.guided()) {
+      sampler.set_dimension(kGuideDimension + uint32_t(depth));
+      u_guide = sampler.get1d();
+    }
+    auto bs = sampling.sample(wo, u_guide, u_bsdf);
     if (!bs) break;
-    beta *= bs->f * (absdot(bs->wi, sp.ns) / bs->pdf);
+    const float cos_i = absdot(bs->wi, sp.ns);
+    beta *= bs->f * (cos_i / bs->pdf);
     specular_bounce = bs->specular;
     prev_bsdf_pdf = bs->pdf;
     prev_ctx = lctx;
+    if constexpr (kTrains) {
+      if (training && !bs->specular && trained_count < kMaxGuideRecords) {
+        const uint64_t key = credit->guide_grid.key(sp.p, sp.ng);
+        if (key != kNoCell) trained[size_t(trained_count++)] = {key, guide_bin(uint32_t(key & 7), bs->wi), beta, L, cos_i / bs->pdf};
+      }
+    }
 
-    // Russian roulette (pbrt-v4: after two bounces, when the throughput has dropped below one)
+    // Russian roulette (pbrt-v4: after two bounces, when the throughput has dropped below one), unless
+    // the guide's roulette on arrival replaces it
     float rr = max_component(beta);
-    if (depth >= 1 && rr < 1) {
+    if (!guided_rr && depth >= 1 && rr < 1) {
       float q = std::max(0.0f, 1 - rr);
       if (u_rr < q) break;
       beta /= 1 - q;
@@ -134,6 +197,17 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
     ++counters.bounce_rays;
     hit = ctx_.accel.intersect(ray);
   }
+  // Guide training: what came back after each bounce, over the throughput after it, is the incident
+  // radiance along it (an unbiased estimate: Russian roulette's weight is in what came back), credited
+  // as luminance(L_i) |cos| / pdf to its bin; what came back after each arrival, over the throughput
+  // on arrival, to the cell's radiance (guide.h)
+  for (int k = 0; k < trained_count; ++k) {
+    const GuideRecord& v = trained[size_t(k)];
+    const Vec3f rest = L - v.L;
+    Vec3f li(0.0f);
+    for (int c = 0; c < 3; ++c) li[c] = v.beta[c] > 0 ? std::max(0.0f, rest[c]) / v.beta[c] : 0.0f;
+    training->add(v.key, v.bin, double(luminance(li)) * double(v.weight));
+  }
   return L;
 }
 
@@ -143,9 +217,10 @@ void PathIntegrator::render_tile(const TileRect& tile, uint32_t sample_begin, ui
 }
 
 void PathIntegrator::render_tile_learning(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
-                                          RayCounters& counters, const CellGrid& grid, CellCredit& cells) const {
-  CellLearningSink sink{&cells, grid};
+                                          RayCounters& counters, const PassLearning& learning) const {
+  PassLearning sink = learning;
   render_tile_impl(tile, sample_begin, sample_end, film, counters, &sink);
+  if (sink.guide) sink.guide->finish();  // merge the tile's duplicates now: the pass's parts stay small
 }
 
 template <typename Sink>

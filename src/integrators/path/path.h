@@ -1,5 +1,7 @@
 // Unidirectional path tracer: next-event estimation with multiple importance sampling against BSDF
-// sampling (power heuristic), Russian roulette, maximum depth counted as pbrt-v4 counts maxdepth.
+// sampling (power heuristic), Russian roulette, maximum depth counted as pbrt-v4 counts maxdepth. With a
+// guide (RenderContext::guide), bounces at non-specular vertices of guided cells are drawn from the
+// guide's and the BSDF's one-sample mixture, whose density then stands in for the BSDF's everywhere.
 #pragma once
 
 #include "integrators/integrator.h"
@@ -15,7 +17,7 @@ class PathIntegrator final : public Integrator {
   void render_tile(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
                    RayCounters& counters) const override;
   void render_tile_learning(const TileRect& tile, uint32_t sample_begin, uint32_t sample_end, Film& film,
-                            RayCounters& counters, const CellGrid& grid, CellCredit& cells) const override;
+                            RayCounters& counters, const PassLearning& learning) const override;
 
   // Radiance along a camera ray whose first hit is already known. `sampler` is positioned after the
   // camera dimensions. When `credit` is given, every light's share of the result is credited to it
@@ -30,9 +32,10 @@ class PathIntegrator final : public Integrator {
   // The light cache's learning pass: the estimate's credits plus each shadow ray's value at its cell.
   Vec3f li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
            CacheLearningSink* credit) const;
-  // The light cache's refinement: only each shadow ray's value at its cell.
+  // What the render's passes learn: each shadow ray's value at its cell (the cache's refinement) and
+  // each sampled bounce's incident radiance (the guide's training), as `credit` asks.
   Vec3f li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
-           CellLearningSink* credit) const;
+           PassLearning* credit) const;
 
  private:
   template <typename Sink>
