@@ -47,11 +47,24 @@ void add_igi_options(CLI::App& cmd, IgiSettings& igi) {
   cmd.add_option("--vpl-threshold", igi.vpl_threshold, "IGI: lights below this PDF get VPLs from the floor only")
       ->capture_default_str();
   cmd.add_option("--vpl-floor", igi.vpl_floor, "IGI: VPL distribution, weight of the base distribution")->capture_default_str();
+  cmd.add_option("--vpl-whole", igi.vpl_whole, "IGI: lights with this share of the PDF get a whole path first")
+      ->capture_default_str();
+  cmd.add_option("--vpl-hold", igi.vpl_hold, "IGI: a light keeps the share its VPL count was dealt from while within this fraction")
+      ->capture_default_str();
+  cmd.add_flag_callback("--no-fast-attack", [&igi] { igi.fast_attack = false; },
+                        "IGI: no fast attack (lights newly significant in the estimate rise with the smoothing only)");
+  cmd.add_flag_callback("--no-still-average", [&igi] { igi.still_average = false; },
+                        "IGI: keep smoothing with --alpha at a still view instead of averaging the estimate");
   cmd.add_option("--vpl-counts", igi.vpl_counts, "IGI: paths per light by 'dither' (stable) or 'diffusion' (error diffusion)")
       ->capture_default_str();
   cmd.add_option("--vpl-clusters", igi.clusters, "IGI: deal paths over this many light-BVH clusters (0: per light)")
       ->capture_default_str();
   cmd.add_flag_callback("--refine", [&igi] { igi.refine = true; }, "IGI: average fresh VPL sets while nothing changes");
+  cmd.add_option("--reuse", igi.reuse,
+                 "IGI: temporal reuse (the previous frames' irradiance reprojected, interleave sets rotated, pixels jittered)")
+      ->capture_default_str();
+  cmd.add_option("--reuse-frames", igi.reuse_frames, "IGI: while moving, frames the reused history holds at most")
+      ->capture_default_str();
   cmd.add_flag_callback("--reseed-vpls", [&igi] { igi.reseed_vpls = true; }, "IGI: new VPLs every frame (flicker baseline)");
   cmd.add_option("--igi-warmup", igi.warmup, "render --integrator igi: frames before the one kept")->capture_default_str();
 }
@@ -60,7 +73,7 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
   RenderOptions& o = a.options;
   auto* walk = app.add_subcommand("walk", "Render a walkthrough with interactive global illumination (IGI frames)");
   walk->add_option("scene", a.scene, "Scene file or builtin:NAME")->capture_default_str();
-  walk->add_option("--camera-path", a.camera_path, "Walk this camera path (JSON scenes' camera_paths)");
+  walk->add_option("--camera-path", a.camera_path, "Walk this camera path (JSON camera_paths, glTF camera animations)");
   walk->add_option("--camera", a.camera, "Hold this camera still (flicker measurements)");
   walk->add_option("--frames", a.frames, "Frames A:B (half-open) [the whole path; 0:60 for a still camera]");
   walk->add_option("-o,--output", a.output, "Frame images: a pattern such as out/%04d.png (.png, .exr, .pfm)");
@@ -74,6 +87,12 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
       ->capture_default_str();
   walk->add_option("--tile-size", o.tile_size, "Tile size in pixels (multiple of 4)")->capture_default_str();
   walk->add_option("--exposure", a.exposure, "PNG and video exposure in stops")->capture_default_str();
+  walk->add_option("--fps", a.fps, "Frames per second along the camera path (0: the path's own; the video's rate)")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  walk->add_option("--image-every", a.image_every, "-o writes every Nth frame only (the video and CSV get all)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
   add_igi_options(*walk, o.igi);
   return walk;
 }
@@ -184,7 +203,8 @@ int run_walk(WalkArgs& a) {
   // Poses
   const CameraPath* path = a.camera_path.empty() ? nullptr : &scene.find_camera_path(a.camera_path);
   const CameraDesc* still = a.camera.empty() ? nullptr : &scene.cameras[scene.find_camera(a.camera)];
-  const int path_frames = path ? int(std::floor(double(path->duration()) * double(path->fps) + 1e-6)) + 1 : 60;
+  const double path_fps = path ? (a.fps > 0 ? a.fps : double(path->fps)) : 30.0;
+  const int path_frames = path ? path->frame_count(path_fps) : 60;
   int first = 0, last = path_frames;  // [first, last)
   if (!a.frames.empty()) {
     char colon = 0, extra = 0;
@@ -193,11 +213,11 @@ int run_walk(WalkArgs& a) {
       throw_user_error("--frames: '{}' is not A:B with 0 <= A < B", a.frames);
     if (path && last > path_frames)
       throw_user_error("--frames: camera path '{}' has {} frames ({:.3g} s at {:g} fps); {} is past its end", path->name,
-                       path_frames, path->duration(), path->fps, a.frames);
+                       path_frames, path->duration(), path_fps, a.frames);
   }
   auto pose_at = [&](int f) {
     if (!path) return *still;
-    return path->at(path->keys.front().time + float(f) / path->fps);
+    return path->at(path->start_time() + float(double(f) / path_fps));
   };
   std::vector<SceneEdit> edits = a.edits.empty() ? std::vector<SceneEdit>{} : load_scene_edits(a.edits, scene);
 
@@ -212,7 +232,7 @@ int run_walk(WalkArgs& a) {
 
   std::FILE* video = nullptr;
   if (!a.video.empty() && !worker) {
-    const double fps = path ? double(path->fps) : 30.0;
+    const double fps = path_fps;
     const std::string cmd =
         fmt::format("ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s {}x{} -r {} -i - -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p -c:v libx264 '{}'",
                     o.width, o.height, fps, a.video);
@@ -244,12 +264,12 @@ int run_walk(WalkArgs& a) {
       const FrameStats& st = fr.stats();
       ms.push_back(st.ms_total);
       csv += fmt::format("{},{:.4f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{},{:.6g},{:.4f},{},{},{},{}\n", f,
-                         path ? double(f) / double(path->fps) : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
+                         path ? double(f) / path_fps : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
                          st.ms_shading, st.ms_filter, st.vpls, st.vpl_paths, st.active_lights, st.pdf_change,
                          st.vpls_kept, st.rays.total_rays(), st.rays.shadow_rays, st.estimate_rays.total_rays(),
                          st.accumulated);
       if (worker) continue;
-      if (!a.output.empty()) {
+      if (!a.output.empty() && (f - first) % a.image_every == 0) {
         ImageWriteOptions wo;
         wo.exposure = a.exposure;
         write_image(frame_path(a.output, f), img, wo);
@@ -285,7 +305,12 @@ int run_walk(WalkArgs& a) {
                 fs.run_seconds > 0 ? 100 * fs.server_busy_seconds / fs.run_seconds : 0.0);
   }
   if (!a.output.empty()) std::printf("  wrote %s", frame_path(a.output, first).c_str());
-  if (!a.output.empty() && ms.size() > 1) std::printf(" .. %s", frame_path(a.output, first + int(ms.size()) - 1).c_str());
+  if (!a.output.empty() && ms.size() > 1) {
+    const int last_written = first + (int(ms.size()) - 1) / a.image_every * a.image_every;
+    if (last_written > first)
+      std::printf(" .. %s%s", frame_path(a.output, last_written).c_str(),
+                  a.image_every > 1 ? fmt::format(" (every {})", a.image_every).c_str() : "");
+  }
   if (!a.csv.empty()) std::printf("%s%s", a.output.empty() ? "  wrote " : ", ", a.csv.c_str());
   if (!a.video.empty()) std::printf(", %s", a.video.c_str());
   if (!a.output.empty() || !a.csv.empty()) std::printf("\n");
