@@ -180,8 +180,9 @@ TEST(Guide, SamplesMatchTheirDensity) {
 
 // The one-sample mixture with a diffuse and a glossy BSDF whose normal is the cell's axis: samples
 // against the mixture's density (chi-square; the guide's directions below the surface carry nothing and
-// come back empty), the twins bit for bit (pdf and f), the density integrating to one over the sphere,
-// and a mirror never guided.
+// come back empty, and the chi-square's extra cell counts those against the density's missing mass), the
+// twins bit for bit (pdf and f), the density's parts weighted alpha and 1 - alpha, and a mirror never
+// guided.
 TEST(Guide, TheMixtureMatchesItsDensity) {
   const CellGrid grid{1.0f};
   const Vec3f p(0.5f, 0.5f, 0.5f), n(0, 1, 0);
@@ -226,9 +227,20 @@ TEST(Guide, TheMixtureMatchesItsDensity) {
     const double mass = test::table_sum(expected) / draws;
     const test::Chi2Result r = test::chi2_test(observed, expected, kSquare, kSquare, kChi2Alpha, none, std::max(0.0, draws * (1 - mass)));
     EXPECT_TRUE(r.passed) << r.message;
-    // The whole mixture integrates to one over the sphere (its guide part partly below the surface)
-    const std::vector<double> all = square_expected(face, [&](const Vec3f& w) { return mix.pdf(wo, w); }, 1.0);
-    EXPECT_NEAR(test::table_sum(all), 1.0, 2e-3);
+    // The mixture's density is alpha p_guide + (1 - alpha) p_bsdf over the whole sphere: the guide's part
+    // integrates to one (partly below the surface, where those draws come back empty), the BSDF's to its
+    // own mass (1 for the diffuse lobe; less for the glossy one, whose draws below the horizon come back
+    // empty), and the two shares are alpha and 1 - alpha
+    const auto integral = [&](const auto& pdf) { return test::table_sum(square_expected(face, pdf, 1.0)); };
+    const double guide_mass = integral([&](const Vec3f& w) { return guide.pdf(cell, w); });
+    const double bsdf_mass = integral([&](const Vec3f& w) { return bsdf.pdf(wo, w); });
+    const double mix_mass = integral([&](const Vec3f& w) { return mix.pdf(wo, w); });
+    EXPECT_NEAR(guide_mass, 1.0, 1e-4);
+    if (type == MaterialType::Diffuse) {
+      EXPECT_NEAR(bsdf_mass, 1.0, 2e-3);
+    }
+    EXPECT_GT(bsdf_mass, 0.5);
+    EXPECT_NEAR(mix_mass, 0.5 * guide_mass + 0.5 * bsdf_mass, 1e-4);
   }
 }
 

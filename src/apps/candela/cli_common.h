@@ -23,8 +23,9 @@ struct Scene;
 // RenderOptions default is "power" (no estimation pass).
 inline constexpr const char* kCliLightSampler = "cache";
 // Whether `candela render` (and converge, master) guide the path tracer's bounces unless told otherwise
-// (--guide / --no-guide; docs/GUIDING.md has the measurements). The library's GuideSettings default is off.
-inline constexpr bool kCliGuide = true;
+// (--guide / --no-guide). Off: on soda's office guiding was 3% worse at equal samples and 1.65x the CPU
+// time per sample (docs/GUIDING.md). The library's GuideSettings default is off too.
+inline constexpr bool kCliGuide = false;
 
 // Set by Ctrl-C while a SigintScope is alive: commands pass it as RenderOptions::cancel, so the render
 // finishes its running tiles and the command writes what it has. A second Ctrl-C ends the process.

@@ -96,7 +96,8 @@ struct GuideSettings {
   uint32_t min_samples = 64;    // pooled samples a cell needs to be guided
   float split = 0.01f;          // a quadtree node holding more of its cell's energy than this is split ...
   uint32_t split_samples = 8;   // ... if it also holds this many samples (pooled)
-  bool rr = true;               // Russian roulette by the cells' learnt radiance instead of the throughput alone
+  bool rr = false;              // Russian roulette by the cells' learnt radiance instead of the throughput alone
+                                // (opt-in on its own: --guide-rr; not measured to help, docs/GUIDING.md)
   float rr_threshold = 0.5f;    // paths expected to bring less than this share of their pixel's estimate play it
   float rr_min = 0.05f;         // the least survival probability it gives
   uint32_t min_radiance_samples = 16;  // pooled arrivals a cell needs for its radiance estimate
