@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -41,6 +42,42 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view bytes
   if (::fsync(fd) != 0) fail(errno, fd);
   if (::close(fd) != 0) fail(errno, -1);
   if (::rename(tmp.c_str(), path.c_str()) != 0) fail(errno, -1);
+}
+
+std::string read_regular_file(const std::filesystem::path& path, std::string_view what) {
+  auto fail = [&](std::string_view reason) -> void {
+    throw_user_error("{}: cannot read {}: {}", path.string(), what, reason);
+  };
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT || errno == ENOTDIR) fail("no such file");
+    fail(std::generic_category().message(errno));
+  }
+  if (!S_ISREG(st.st_mode)) fail("not a regular file");
+  // O_NONBLOCK: should the name have become a FIFO since the stat, opening it must not wait
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) fail(std::generic_category().message(errno));
+  std::string data;
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    fail("not a regular file");
+  }
+  data.resize(size_t(st.st_size));
+  size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::read(fd, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      fail(std::generic_category().message(err));
+    }
+    if (n == 0) break;  // the file shrank while reading
+    done += size_t(n);
+  }
+  ::close(fd);
+  data.resize(done);
+  return data;
 }
 
 }  // namespace candela

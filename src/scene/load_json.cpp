@@ -3,6 +3,7 @@
 // types are errors that name the JSON path, e.g. "scene.json: cameras[0].eye: expected 3 numbers").
 #include <cmath>
 #include <initializer_list>
+#include <limits>
 #include <set>
 #include <string>
 #include <string_view>
@@ -12,6 +13,7 @@
 
 #include "core/error.h"
 #include "scene/import.h"
+#include "scene/json_fields.h"
 #include "scene/loaders.h"
 
 namespace candela {
@@ -87,90 +89,31 @@ class JsonScene {
   std::string file_;
   Scene& scene_;
 
-  [[noreturn]] void fail(const std::string& where, const std::string& what) const {
-    throw_user_error("{}: {}: {}", file_, where, what);
-  }
+  JsonFields f_{file_};
 
-  // ---- Typed values ----
-  static std::string describe(const json& j) {
-    switch (j.type()) {
-      case json::value_t::null: return "null";
-      case json::value_t::boolean: return "a boolean";
-      case json::value_t::string: return "a string";
-      case json::value_t::array: return fmt::format("an array of {}", j.size());
-      case json::value_t::object: return "an object";
-      default: return "a number";
-    }
-  }
-
+  // ---- Typed values (scene/json_fields.h) ----
+  [[noreturn]] void fail(const std::string& where, const std::string& what) const { f_.fail(where, what); }
+  static std::string describe(const json& j) { return JsonFields::describe(j); }
   const json& object(const json& j, const std::string& where, std::initializer_list<std::string_view> keys) const {
-    if (!j.is_object()) fail(where, "expected an object, found " + describe(j));
-    for (const auto& [key, value] : j.items()) {
-      bool known = false;
-      for (std::string_view k : keys) known = known || key == k;
-      if (!known) {
-        std::string list;
-        for (std::string_view k : keys) list += (list.empty() ? "" : ", ") + std::string(k);
-        fail(where + "." + key, "unknown key (expected " + list + ")");
-      }
-    }
-    return j;
+    return f_.object(j, where, keys);
   }
-
-  const json& array(const json& j, const std::string& where) const {
-    if (!j.is_array()) fail(where, "expected an array, found " + describe(j));
-    return j;
-  }
-
-  float number(const json& j, const std::string& where) const {
-    if (!j.is_number()) fail(where, "expected a number, found " + describe(j));
-    double v = j.get<double>();
-    if (!std::isfinite(v) || std::abs(v) > 3.0e38) fail(where, "expected a finite number");
-    return float(v);
-  }
-
-  Vec3f vec3(const json& j, const std::string& where) const {
-    if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
-      fail(where, "expected 3 numbers, found " + describe(j));
-    return {number(j[0], where), number(j[1], where), number(j[2], where)};
-  }
-
-  // A colour: one number (grey) or three; no component may be negative.
-  Vec3f color(const json& j, const std::string& where) const {
-    Vec3f c;
-    if (j.is_number()) c = Vec3f(number(j, where));
-    else if (j.is_array() && j.size() == 3) c = vec3(j, where);
-    else fail(where, "expected a number or 3 numbers, found " + describe(j));
-    if (c.x < 0 || c.y < 0 || c.z < 0) fail(where, "must not be negative");
-    return c;
-  }
-
-  std::string string(const json& j, const std::string& where) const {
-    if (!j.is_string()) fail(where, "expected a string, found " + describe(j));
-    std::string s = j.get<std::string>();
-    if (s.empty()) fail(where, "must not be empty");
-    return s;
-  }
-
-  int integer(const json& j, const std::string& where, int min) const {
-    if (!j.is_number()) fail(where, "expected an integer, found " + describe(j));
-    double v = j.get<double>();
-    if (v != std::floor(v) || v < min || v > 1e9)
-      fail(where, fmt::format("expected an integer of at least {}", min));
-    return int(v);
-  }
-
-  static std::string at(const std::string& where, size_t i) { return fmt::format("{}[{}]", where, i); }
-  static std::string dot(const std::string& where, const char* key) { return where + "." + key; }
+  const json& array(const json& j, const std::string& where) const { return f_.array(j, where); }
+  float number(const json& j, const std::string& where) const { return f_.number(j, where); }
+  Vec3f vec3(const json& j, const std::string& where) const { return f_.vec3(j, where); }
+  Vec3f color(const json& j, const std::string& where) const { return f_.color(j, where); }
+  std::string string(const json& j, const std::string& where) const { return f_.string(j, where); }
+  int integer(const json& j, const std::string& where, int lo, int hi) const { return f_.integer<int>(j, where, lo, hi); }
+  static std::string at(const std::string& where, size_t i) { return JsonFields::at(where, i); }
+  static std::string dot(const std::string& where, const char* key) { return JsonFields::dot(where, key); }
 
   // ---- Sections ----
   void read_render(const json& j, const std::string& where) {
     object(j, where, {"width", "height", "spp", "max_depth", "integrator", "light_sampler"});
     RenderSettings& s = scene_.settings;
-    if (j.contains("width")) s.width = integer(j["width"], dot(where, "width"), 1);
-    if (j.contains("height")) s.height = integer(j["height"], dot(where, "height"), 1);
-    if (j.contains("spp")) s.spp = integer(j["spp"], dot(where, "spp"), 1);
-    if (j.contains("max_depth")) s.max_depth = integer(j["max_depth"], dot(where, "max_depth"), 0);
+    if (j.contains("width")) s.width = integer(j["width"], dot(where, "width"), 1, kMaxImageSide);
+    if (j.contains("height")) s.height = integer(j["height"], dot(where, "height"), 1, kMaxImageSide);
+    if (j.contains("spp")) s.spp = integer(j["spp"], dot(where, "spp"), 1, std::numeric_limits<int>::max());
+    if (j.contains("max_depth")) s.max_depth = integer(j["max_depth"], dot(where, "max_depth"), 0, kMaxDepthSetting);
     if (j.contains("integrator")) s.integrator = string(j["integrator"], dot(where, "integrator"));
     if (j.contains("light_sampler")) s.light_sampler = string(j["light_sampler"], dot(where, "light_sampler"));
   }
@@ -190,8 +133,7 @@ class JsonScene {
       if (j.contains("up")) c.up = vec3(j["up"], dot(w, "up"));
       if (j.contains("fov")) c.vfov_degrees = number(j["fov"], dot(w, "fov"));
       if (!(c.vfov_degrees > 0 && c.vfov_degrees < 180)) fail(dot(w, "fov"), "must be in (0, 180) degrees");
-      if (length_squared(c.target - c.eye) == 0) fail(w, "eye and target are the same point");
-      if (length_squared(cross(c.target - c.eye, c.up)) == 0) fail(dot(w, "up"), "is parallel to the viewing direction");
+      if (const std::string problem = pose_problem(c); !problem.empty()) fail(w, problem);
       scene_.cameras.push_back(c);
     }
   }
@@ -220,8 +162,9 @@ class JsonScene {
         if (!jk.contains("time") || !jk.contains("eye") || !jk.contains("target")) fail(wk, "needs \"time\", \"eye\" and \"target\"");
         CameraKey key{number(jk["time"], dot(wk, "time")), vec3(jk["eye"], dot(wk, "eye")), vec3(jk["target"], dot(wk, "target"))};
         if (!p.keys.empty() && !(key.time > p.keys.back().time)) fail(dot(wk, "time"), "times must increase strictly");
-        if (length_squared(key.target - key.eye) == 0) fail(wk, "eye and target are the same point");
-        if (length_squared(cross(key.target - key.eye, p.up)) == 0) fail(wk, "the view direction is parallel to up");
+        if (const std::string problem = pose_problem(CameraDesc{p.name, key.eye, key.target, p.up, p.vfov_degrees});
+            !problem.empty())
+          fail(wk, problem);
         p.keys.push_back(key);
       }
       scene_.camera_paths.push_back(std::move(p));

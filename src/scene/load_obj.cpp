@@ -29,6 +29,7 @@
 #pragma GCC diagnostic pop
 
 #include "core/error.h"
+#include "core/parse.h"
 #include "scene/import.h"
 #include "scene/loaders.h"
 
@@ -37,6 +38,24 @@ namespace candela {
 namespace {
 
 namespace fs = std::filesystem;
+
+// tinyobjloader reads face indices into an int without checking for overflow ("f 1 2
+// 99999999999999999999" becomes some vertex that exists). Every index of a face (v, v/vt, v//vn,
+// v/vt/vn) that is written as an integer must be one an int holds (parse_integer); anything else is
+// left to tinyobjloader's own errors.
+void check_face_indices(std::string_view rest, const std::string& file, size_t line_no) {
+  if (size_t hash = rest.find('#'); hash != std::string_view::npos) rest = rest.substr(0, hash);
+  for (size_t i = 0; i < rest.size();) {
+    const size_t j = rest.find_first_of(" \t\r/", i);
+    const std::string_view tok = rest.substr(i, (j == std::string_view::npos ? rest.size() : j) - i);
+    i = j == std::string_view::npos ? rest.size() : j + 1;
+    const bool integer_text = tok.find_first_of("0123456789") != std::string_view::npos &&
+                              tok.find_first_not_of("-0123456789") == std::string_view::npos;
+    if (integer_text && !parse_integer<int>(tok))
+      throw_user_error("{}:{}: face index '{}' is out of range (an index must lie within -2147483648 .. 2147483647)", file,
+                       line_no, tok);
+  }
+}
 
 // tinyobjloader reads "v nan 0 0" or "v 1 x 2" as zeros without a word, and fills missing coordinates
 // with zeros. Check every number of the vertex statements first, so such files fail with a line number.
@@ -61,7 +80,10 @@ void check_vertex_statements(const std::string& text, const std::string& file) {
     if (starts("v")) keyword = "v", need = 3;
     else if (starts("vn")) keyword = "vn", need = 3;
     else if (starts("vt")) keyword = "vt", need = 1;
-    else continue;
+    else if (starts("f")) {
+      check_face_indices(line.substr(1), file, line_no);
+      continue;
+    } else continue;
 
     // Numbers up to the end of the line or a comment.
     std::string_view rest = line.substr(keyword.size());

@@ -218,6 +218,26 @@ size_t drop_degenerate_triangles(Mesh& m) {
 
 }  // namespace
 
+std::string pose_problem(const CameraDesc& c) {
+  if (!finite3(c.eye) || !finite3(c.target) || !finite3(c.up)) return "eye, target or up is not finite";
+  if (!within_limit(c.eye) || !within_limit(c.target))
+    return fmt::format("eye or target lies beyond {:g} m from the origin, the most Candela can trace", kMaxCoordinate);
+  // The basis as Camera builds it (camera/camera.h), in float: it must come out finite and orthonormal
+  const Vec3f d = c.target - c.eye;
+  if (length_squared(d) == 0) return "eye and target are the same point";
+  const Vec3f forward = normalize(d);
+  if (!finite3(forward) || std::abs(length(forward) - 1) > 1e-3f) return "eye and target are too close to give a direction";
+  if (length_squared(c.up) == 0) return "up is zero";
+  const Vec3f right = cross(forward, c.up);
+  const Vec3f unit_right = normalize(right);
+  // Nearly parallel (sin of the angle below 1e-4) leaves the roll to rounding
+  if (!(length(right) > 1e-4f * length(c.up)) || !finite3(unit_right) || std::abs(length(unit_right) - 1) > 1e-3f)
+    return "up is parallel to the viewing direction";
+  if (!(c.vfov_degrees > 0 && c.vfov_degrees < 180))
+    return fmt::format("field of view {:g} degrees is not in (0, 180)", double(c.vfov_degrees));
+  return "";
+}
+
 void finalize_scene(Scene& scene, bool one_light_per_mesh) {
   const std::string& src = scene.source;
   if (scene.materials.empty()) scene.materials.push_back(Material{});
@@ -312,16 +332,15 @@ void finalize_scene(Scene& scene, bool one_light_per_mesh) {
   if (scene.lights.empty()) throw_user_error("{}: the scene has no lights (no emissive material, point or spot light)", src);
   if (emitting == 0) throw_user_error("{}: all {} lights have zero power", src, scene.lights.size());
 
-  for (const CameraDesc& c : scene.cameras) {
-    if (!finite3(c.eye) || !finite3(c.target) || !finite3(c.up))
-      throw_user_error("{}: camera '{}' has a non-finite position or direction", src, c.name);
-    if (!within_limit(c.eye) || !within_limit(c.target))
-      throw_user_error("{}: camera '{}' lies beyond {:g} m from the origin, the most Candela can trace", src, c.name, kMaxCoordinate);
-    if (length_squared(c.target - c.eye) == 0 || length_squared(cross(c.target - c.eye, c.up)) == 0)
-      throw_user_error("{}: camera '{}' has no valid viewing direction (eye, target and up are degenerate)", src, c.name);
-    if (!(c.vfov_degrees > 0 && c.vfov_degrees < 180))
-      throw_user_error("{}: camera '{}' has field of view {} degrees (must be in (0, 180))", src, c.name, c.vfov_degrees);
-  }
+  for (const CameraDesc& c : scene.cameras)
+    if (const std::string problem = pose_problem(c); !problem.empty())
+      throw_user_error("{}: camera '{}': {}", src, c.name, problem);
+  for (const CameraPath& p : scene.camera_paths)
+    for (size_t k = 0; k < p.keys.size(); ++k) {
+      const CameraDesc pose{p.name, p.keys[k].eye, p.keys[k].target, p.up, p.vfov_degrees};
+      if (const std::string problem = pose_problem(pose); !problem.empty())
+        throw_user_error("{}: camera path '{}': key {}: {}", src, p.name, k, problem);
+    }
   if (scene.cameras.empty()) scene.cameras.push_back(scene.framing_camera());
 }
 

@@ -92,6 +92,14 @@ struct CameraDesc {
   float vfov_degrees = 45.0f;  // vertical field of view
 };
 
+// What is wrong with a camera pose, or "" when nothing is: every source of poses (scene cameras,
+// camera-path keys and the poses between them, view files, the viewer) goes through this one check,
+// so that no pose reaches the ray tracer that would give it invalid rays. A valid pose has eye, target
+// and up finite, eye and target within the distance Candela can trace (1e15 m) and apart, up neither
+// zero nor parallel to the viewing direction (the basis the camera builds is then finite and
+// orthonormal), and a field of view in (0, 180) degrees. The text completes "<where>: ...".
+std::string pose_problem(const CameraDesc& pose);
+
 // A walkthrough: camera poses at increasing times (seconds), interpolated linearly in eye and target.
 // Frame f of the path is the pose at time f / fps.
 struct CameraKey {
@@ -108,6 +116,11 @@ struct CameraPath {
   // The pose at `time` (clamped to the path's span), named "<path>@<time>s".
   CameraDesc at(float time) const;
 };
+
+// The largest image side Candela renders (--resolution, a scene's or a view's width and height), and
+// the deepest path a scene's or a view's max_depth may ask for.
+inline constexpr int kMaxImageSide = 16384;
+inline constexpr int kMaxDepthSetting = 1000;
 
 // Render settings a scene file may carry; command-line options override them.
 struct RenderSettings {
