@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libembree-dev libtbb-dev
-  libopenexr-dev libstb-dev
+  libopenexr-dev libstb-dev zlib1g-dev
   libtinyobjloader-dev libtinygltf-dev nlohmann-json3-dev
   libcli11-dev libfmt-dev
   libsdl2-dev libopenmpi-dev openmpi-bin

@@ -70,7 +70,9 @@ extern "C" void on_terminate(int) {
 
 class MpiFarm final : public TileFarm {
  public:
-  MpiFarm(int rank, int size, std::vector<std::string> hosts) : rank_(rank), size_(size), hosts_(std::move(hosts)) {}
+  MpiFarm(int rank, int size, std::vector<std::string> hosts) : rank_(rank), size_(size), hosts_(std::move(hosts)) {
+    stats_.tiles_by_rank.assign(size_t(size), 0);
+  }
   int rank() const override { return rank_; }
   int size() const override { return size_; }
   double timeout = 120;
@@ -226,6 +228,7 @@ class MpiFarm final : public TileFarm {
         --outstanding[size_t(w)];
         ++collected;
         ++stats_.tiles;
+        ++stats_.tiles_by_rank[size_t(w)];
       }
       if (!stopped) stopped = stop();
       const uint32_t give = !stopped && next < count ? uint32_t(std::min<size_t>(std::max(want, 1u), count - next)) : 0;

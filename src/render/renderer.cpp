@@ -4,11 +4,15 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#include <zlib.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <span>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <optional>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -78,8 +82,8 @@ Image RenderResult::image() const {
 }
 
 void validate_options(const RenderOptions& o) {
-  if (o.width <= 0 || o.height <= 0 || o.width > 16384 || o.height > 16384)
-    throw_user_error("--resolution: {}x{} is not a valid image size (1..16384 per side)", o.width, o.height);
+  if (o.width <= 0 || o.height <= 0 || o.width > kMaxImageSide || o.height > kMaxImageSide)
+    throw_user_error("--resolution: {}x{} is not a valid image size (1..{} per side)", o.width, o.height, kMaxImageSide);
   if (o.spp < 0) throw_user_error("--spp: {} is negative", o.spp);
   if (!(o.time_seconds >= 0) || !std::isfinite(o.time_seconds)) throw_user_error("--time: {} is not a valid duration", o.time_seconds);
   if (o.spp == 0 && o.time_seconds == 0) throw_user_error("--spp 0 needs a --time limit");
@@ -93,7 +97,20 @@ void validate_options(const RenderOptions& o) {
 
 namespace {
 
-constexpr const char* kCheckpointMagic = "candela-checkpoint-1";
+// Format 2 ends with the CRC-32 (zlib) of every byte before it: a damaged file is refused, not resumed
+// into wrong pixels.
+constexpr const char* kCheckpointMagic = "candela-checkpoint-2";
+
+uint32_t crc32_of(std::span<const std::byte> bytes) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  // zlib takes at most 4 GB per call
+  for (size_t at = 0; at < bytes.size();) {
+    const size_t n = std::min<size_t>(bytes.size() - at, 1u << 30);
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + at), uInt(n));
+    at += n;
+  }
+  return uint32_t(crc);
+}
 
 // The estimation pass on the farm's workers: each tile's part comes back to the server, which adds
 // the parts in tile order (as the single-process pass does) and sends the merged estimate, and the
@@ -166,21 +183,31 @@ void write_checkpoint(const std::string& path, const std::string& key, int width
   w.put_bytes(c.film);
   w.put_vector(c.splats);
   w.put_vector(c.counters);
+  w.put(crc32_of(w.bytes()));
   const Bytes& b = w.bytes();
   write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(b.data()), b.size()));
 }
 
 Checkpoint read_checkpoint(const std::string& path, const std::string& key, int width, int height) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw_user_error("{}: --resume: no such checkpoint file", path);
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (!in || in.bad()) throw_user_error("{}: --resume: cannot read the checkpoint", path);
-  const std::string data = std::move(ss).str();
+  const std::string data = read_regular_file(path, "the --resume checkpoint");
+  const auto bytes = std::as_bytes(std::span<const char>(data.data(), data.size()));
   try {
-    WireReader r(std::as_bytes(std::span<const char>(data.data(), data.size())));
-    if (r.get_string() != kCheckpointMagic) throw_user_error("{}: --resume: not a Candela checkpoint", path);
+    std::string magic;
+    try {
+      magic = WireReader(bytes).get_string();
+    } catch (const std::runtime_error&) {
+    }
+    if (magic == "candela-checkpoint-1")
+      throw_user_error("{}: --resume: the checkpoint was written by an older Candela, without a checksum; render again", path);
+    if (magic != kCheckpointMagic) throw_user_error("{}: --resume: not a Candela checkpoint (format '{}')", path, kCheckpointMagic);
+    // The checksum before anything else is believed
+    if (bytes.size() < sizeof(uint32_t)) throw std::runtime_error("too short");
+    const auto body = bytes.first(bytes.size() - sizeof(uint32_t));
+    uint32_t stored = 0;
+    std::memcpy(&stored, bytes.data() + body.size(), sizeof stored);
+    if (crc32_of(body) != stored) throw_user_error("{}: --resume: the checkpoint is damaged (its checksum does not match)", path);
+    WireReader r(body);
+    r.get_string();
     if (r.get_string() != key)
       throw_user_error("{}: --resume: the checkpoint is of another render (scene, camera, size, seed or sampling options differ)", path);
     const int32_t w = r.get<int32_t>(), h = r.get<int32_t>();
@@ -457,10 +484,14 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
   result.spp_completed = done;
   result.interrupted = cancelled();
   result.counters = gather_counters();
+  result.camera_rays_this_run = result.counters.camera_rays;
   result.counters.merge(resumed_counters);
   if (farm) {
     const FarmStats now = farm->stats();
     result.farm.tiles = now.tiles - farm_before.tiles;
+    result.farm.tiles_by_rank = now.tiles_by_rank;
+    for (size_t k = 0; k < std::min(now.tiles_by_rank.size(), farm_before.tiles_by_rank.size()); ++k)
+      result.farm.tiles_by_rank[k] -= farm_before.tiles_by_rank[k];
     result.farm.bytes_to_workers = now.bytes_to_workers - farm_before.bytes_to_workers;
     result.farm.bytes_to_server = now.bytes_to_server - farm_before.bytes_to_server;
     result.farm.run_seconds = now.run_seconds - farm_before.run_seconds;
@@ -484,6 +515,8 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
   j["samples"] = c.samples;
   j["passes"] = r.passes;
   j["interrupted"] = r.interrupted;
+  if (!options.resume.empty())
+    j["resumed"] = {{"spp", r.resumed_spp}, {"camera_rays_this_run", r.camera_rays_this_run}};
   j["wall_seconds"] = {{"load", r.load_seconds}, {"accel_build", r.accel_seconds}, {"render", r.render_seconds}, {"estimate", r.estimate_seconds}};
   const RayCounters& e = r.estimate_counters;
   j["estimate"] = {{"seconds", r.estimate_seconds},
@@ -508,6 +541,7 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
   if (r.processes > 1)
     j["distributed"] = {{"processes", r.processes},
                         {"tiles", r.farm.tiles},
+                        {"tiles_by_rank", r.farm.tiles_by_rank},
                         {"bytes_to_workers", r.farm.bytes_to_workers},
                         {"bytes_to_server", r.farm.bytes_to_server},
                         {"bytes_per_tile", r.farm.tiles ? double(r.farm.bytes_to_workers + r.farm.bytes_to_server) / double(r.farm.tiles) : 0.0},

@@ -96,6 +96,7 @@ struct RenderResult {
   double cut_share = 0;          // threshold mode: estimated share of the image carried by lights cut
   bool interrupted = false;      // stopped by cancel
   uint32_t resumed_spp = 0;      // samples per pixel the --resume checkpoint already had
+  uint64_t camera_rays_this_run = 0;  // camera rays traced by this run alone (`counters` adds the checkpoint's)
   int processes = 1;             // processes that rendered (the farm's size)
   FarmStats farm;                // distributed: what the farm sent and how busy the server was (this render's share)
   std::string camera;
