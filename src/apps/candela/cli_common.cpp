@@ -12,26 +12,44 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <string_view>
 
 #include "core/error.h"
+#include "core/parse.h"
+#include "scene/scene.h"
 
 namespace candela {
 
 std::atomic<bool> g_cancel{false};
 
 namespace {
-extern "C" void on_sigint(int) {
+std::atomic<int> g_signal{0};
+extern "C" void on_interrupt(int sig) {
+  g_signal.store(sig);
   g_cancel.store(true);
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
+  std::signal(sig, SIG_DFL);  // a second one ends the process at once
 }
 }  // namespace
 
-SigintScope::SigintScope() {
+InterruptScope::InterruptScope() {
   g_cancel.store(false);
-  std::signal(SIGINT, on_sigint);
+  g_signal.store(0);
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
 }
-SigintScope::~SigintScope() { std::signal(SIGINT, SIG_DFL); }
+InterruptScope::~InterruptScope() {
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+}
+
+int interrupt_signal() { return g_signal.load(); }
+int interrupted_exit_code() { return 128 + (g_signal.load() != 0 ? g_signal.load() : SIGINT); }
+
+void report_interrupt(const std::string& kept) {
+  const int sig = g_signal.load();
+  std::fprintf(stderr, "candela: interrupted by %s: %s\n", sig == SIGTERM ? "SIGTERM" : "SIGINT", kept.c_str());
+}
 
 std::string lowercase_extension(const std::filesystem::path& p) {
   std::string e = p.extension().string();
@@ -43,17 +61,17 @@ std::string lowercase_extension(const std::filesystem::path& p) {
 void check_output_file(const std::string& option, const std::string& path, std::initializer_list<const char*> extensions) {
   std::filesystem::path p(path);
   const std::string ext = lowercase_extension(p);
-  if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end())
+  if (extensions.size() > 0 && std::find(extensions.begin(), extensions.end(), ext) == extensions.end())
     throw_user_error("{}: {}: unknown output format '{}' (use {})", option, path, ext, fmt::join(extensions, ", "));
   std::filesystem::path dir = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
-  if (!std::filesystem::is_directory(dir)) throw_user_error("{}: directory '{}' does not exist", path, dir.string());
-  if (::access(dir.c_str(), W_OK) != 0) throw_user_error("{}: directory '{}' is not writable", path, dir.string());
+  if (!std::filesystem::is_directory(dir)) throw_user_error("{}: {}: directory '{}' does not exist", option, path, dir.string());
+  if (::access(dir.c_str(), W_OK) != 0) throw_user_error("{}: {}: directory '{}' is not writable", option, path, dir.string());
   std::error_code ec;
   if (std::filesystem::is_directory(p, ec)) throw_user_error("{}: {}: is a directory", option, path);
   // Before rendering, not after: a file can really be made there (root passes access() on /proc)
   const std::filesystem::path probe = dir / fmt::format(".candela-probe-{}", ::getpid());
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
-  if (fd < 0) throw_user_error("{}: cannot write in directory '{}': {}", path, dir.string(), std::strerror(errno));
+  if (fd < 0) throw_user_error("{}: {}: cannot write in directory '{}': {}", option, path, dir.string(), std::strerror(errno));
   ::close(fd);
   std::filesystem::remove(probe, ec);
   // Temporaries of this output left by a process that was killed while writing it (core/files.h)
@@ -67,22 +85,27 @@ void check_output_file(const std::string& option, const std::string& path, std::
 }
 
 std::pair<int, int> parse_size(const std::string& s) {
-  // Digits only, each side at most 16384 (no sign, no wrap-around of a huge number)
+  // Digits only (parse_integer: no sign, no wrap-around of a huge number), each side at most kMaxImageSide
   const size_t x = s.find_first_of("xX");
-  auto side = [&](std::string_view v, int& out) {
-    if (v.empty() || v.size() > 5 || v.find_first_not_of("0123456789") != std::string_view::npos) return false;
-    out = std::stoi(std::string(v));
-    return out > 0 && out <= 16384;
+  auto side = [&](std::string_view v) {
+    const std::optional<int> n = v.empty() || v.front() == '-' ? std::nullopt : parse_integer<int>(v);
+    return n && *n > 0 && *n <= kMaxImageSide ? *n : 0;
   };
-  int w = 0, h = 0;
-  if (x == std::string::npos || !side(std::string_view(s).substr(0, x), w) || !side(std::string_view(s).substr(x + 1), h))
-    throw_user_error("--resolution: '{}' is not WIDTHxHEIGHT with sides from 1 to 16384 (for example 640x480)", s);
+  const int w = x == std::string::npos ? 0 : side(std::string_view(s).substr(0, x));
+  const int h = x == std::string::npos ? 0 : side(std::string_view(s).substr(x + 1));
+  if (w == 0 || h == 0)
+    throw_user_error("--resolution: '{}' is not WIDTHxHEIGHT with sides from 1 to {} (for example 640x480)", s, kMaxImageSide);
   return {w, h};
 }
 
 void reject_non_finite_options(const CLI::App& app) {
   for (const CLI::App* sub : app.get_subcommands()) reject_non_finite_options(*sub);
   for (const CLI::Option* opt : app.get_options()) {
+    // Numbers only: a scene named nancy.obj or info.gltf is a name, not a NaN or an infinity
+    const std::string type = opt->get_type_name();
+    if (type.find("FLOAT") == std::string::npos && type.find("INT") == std::string::npos &&
+        type.find("NUMBER") == std::string::npos)
+      continue;
     for (const std::string& r : opt->results()) {
       std::string v;
       for (char c : r) v += char(std::tolower(static_cast<unsigned char>(c)));

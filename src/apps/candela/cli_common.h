@@ -19,28 +19,41 @@ namespace candela {
 // RenderOptions default is "power" (no estimation pass).
 inline constexpr const char* kCliLightSampler = "cache";
 
-// Set by Ctrl-C while a SigintScope is alive: commands pass it as RenderOptions::cancel, so the render
-// finishes its running tiles and the command writes what it has. A second Ctrl-C ends the process.
+// The most exposure (--exposure, a view file's "exposure") in stops either way: 2^64 already takes any
+// float pixel to overflow or to zero.
+inline constexpr float kMaxExposureStops = 64;
+
+// Set by Ctrl-C (SIGINT) or SIGTERM while an InterruptScope is alive: commands pass it as
+// RenderOptions::cancel, so the render finishes its running tiles and the command writes what it has,
+// says so in one line (interrupted_message) and exits with interrupted_exit_code(). A second signal
+// of the same kind ends the process at once.
 extern std::atomic<bool> g_cancel;
-struct SigintScope {
-  SigintScope();
-  ~SigintScope();
-  SigintScope(const SigintScope&) = delete;
-  SigintScope& operator=(const SigintScope&) = delete;
+struct InterruptScope {
+  InterruptScope();
+  ~InterruptScope();
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
 };
+// The signal that set g_cancel (SIGINT or SIGTERM), 0 when none did.
+int interrupt_signal();
+// 128 + that signal, as shells report a process the signal ended: 130 for SIGINT, 143 for SIGTERM.
+int interrupted_exit_code();
+// Prints "candela: interrupted by SIGINT: <what was kept>" on stderr.
+void report_interrupt(const std::string& kept);
 
 // The extension of p in lower case, with its dot (".exr"), or "" when there is none.
 std::string lowercase_extension(const std::filesystem::path& p);
 
 // Fails before rendering when an output could not be written afterwards: UserError naming `option` and
-// `path` for an extension not in `extensions`, a directory that does not exist or is not writable.
+// `path` for an extension not in `extensions` (an empty list takes any), a directory that does not
+// exist or in which no file can be created, a path that is a directory.
 void check_output_file(const std::string& option, const std::string& path, std::initializer_list<const char*> extensions);
 
 // "WIDTHxHEIGHT" (both positive); UserError naming --resolution otherwise.
 std::pair<int, int> parse_size(const std::string& s);
 
-// Every option value given to `app` or its subcommands that is NaN or infinite, or negative for an
-// unsigned option: UserError naming the option (CLI11's range checks let NaN through, since every
+// Every value of a numeric option given to `app` or its subcommands that is NaN or infinite, or
+// negative for an unsigned option: UserError naming the option (CLI11's range checks let NaN through, since every
 // comparison with it is false, and it reads "-1" into an unsigned option as 2^64 - 1).
 void reject_non_finite_options(const CLI::App& app);
 

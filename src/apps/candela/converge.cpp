@@ -373,7 +373,7 @@ int run_converge(ConvergeArgs& a) {
     };
   ConvergeResult r;
   {
-    SigintScope sigint;
+    InterruptScope interrupt;
     s.cancel = &g_cancel;
     r = measure_convergence(scene, reference, s);
   }
@@ -394,7 +394,7 @@ int run_converge(ConvergeArgs& a) {
   if (r.interrupted) std::printf("interrupted: results so far\n");
   std::printf("%s", convergence_summary(r.curves).c_str());
   if (!written.empty()) std::printf("wrote %s\n", fmt::format("{}", fmt::join(written, ", ")).c_str());
-  return r.interrupted ? 130 : 0;
+  return r.interrupted ? interrupted_exit_code() : 0;
 }
 
 CLI::App* add_master_command(CLI::App& app, MasterArgs& a) {
@@ -443,13 +443,13 @@ int run_master(MasterArgs& a) {
   std::fflush(stdout);
   RenderTimeEstimate est;
   {
-    SigintScope sigint;
+    InterruptScope interrupt;
     o.cancel = &g_cancel;
     est = estimate_render_time(scene, o, trial_spp);
   }
   if (est.interrupted) {
     std::printf("interrupted during the trial: nothing written\n");
-    return 130;
+    return interrupted_exit_code();
   }
   const double estimate = est.seconds(uint32_t(a.spp));
   std::printf("estimated %s for %d spp at %dx%d (BVH %s, setup %s, %.3g s per spp)\n", format_duration(estimate).c_str(),
@@ -481,7 +481,7 @@ int run_master(MasterArgs& a) {
   uint32_t spp_done = 0;
   double took_render = 0;
   {
-    SigintScope sigint;
+    InterruptScope interrupt;
     o.cancel = &g_cancel;
     const uint64_t base_seed = o.seed;
     for (int b = 0; b < batches; ++b) {
@@ -529,7 +529,7 @@ int run_master(MasterArgs& a) {
                 format_duration(took).c_str(), format_duration(estimate).c_str());
   if (r.counters.nonfinite)
     std::printf("  %llu non-finite samples dropped\n", static_cast<unsigned long long>(r.counters.nonfinite));
-  return r.interrupted ? 130 : 0;
+  return r.interrupted ? interrupted_exit_code() : 0;
 }
 
 }  // namespace candela

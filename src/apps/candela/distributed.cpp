@@ -36,7 +36,22 @@ uint64_t hash_vector(uint64_t h, const std::vector<T>& v) {
   return hash_bytes(h, v.data(), v.size() * sizeof(T));
 }
 
-// The scene as loaded: geometry, materials' colours, lights' powers, cameras.
+// A file's bytes folded into h, read in 1 MB pieces
+uint64_t hash_file(uint64_t h, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<char> buf(1 << 20);
+  while (in) {
+    in.read(buf.data(), std::streamsize(buf.size()));
+    h = hash_bytes(h, buf.data(), size_t(in.gcount()));
+  }
+  return h;
+}
+
+// This very executable's bytes: "the same build" means the same binary.
+std::string build_fingerprint() { return fmt::format("{:016x}", hash_file(0xb11d, "/proc/self/exe")); }
+
+}  // namespace
+
 std::string scene_fingerprint(const Scene& scene) {
   uint64_t h = 0x5ce7e;
   for (const Mesh& m : scene.meshes) {
@@ -57,22 +72,6 @@ std::string scene_fingerprint(const Scene& scene) {
   for (const CameraDesc& c : scene.cameras) h = hash_bytes(h, c.name.data(), c.name.size());
   return fmt::format("{:016x}:{}:{}", h, scene.meshes.size(), scene.lights.size());
 }
-
-// A file's bytes folded into h, read in 1 MB pieces
-uint64_t hash_file(uint64_t h, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::vector<char> buf(1 << 20);
-  while (in) {
-    in.read(buf.data(), std::streamsize(buf.size()));
-    h = hash_bytes(h, buf.data(), size_t(in.gcount()));
-  }
-  return h;
-}
-
-// This very executable's bytes: "the same build" means the same binary.
-std::string build_fingerprint() { return fmt::format("{:016x}", hash_file(0xb11d, "/proc/self/exe")); }
-
-}  // namespace
 
 void set_mpi_session(MpiSession* session) { g_session = session; }
 MpiSession* mpi_session() { return g_session; }

@@ -27,6 +27,10 @@ void check_ranks_agree(const Scene& scene, const std::vector<std::string>& args)
 // say where outputs go, how long to render or how many threads, plus the scene's contents.
 std::string render_checkpoint_key(const Scene& scene, const std::vector<std::string>& args);
 
+// The scene as loaded: a hash of its geometry, materials' colours, lights' powers and cameras' names,
+// with its mesh and light counts. Equal on every rank that loaded the same scene; view files record it.
+std::string scene_fingerprint(const Scene& scene);
+
 // The raw command line (after the program name), for the checks above.
 void set_command_line(int argc, char** argv);
 const std::vector<std::string>& command_line();

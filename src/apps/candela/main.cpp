@@ -1,7 +1,8 @@
 // candela: the command-line front end (render, walk, compare, info, converge, master, generate).
 //
 // Exit codes: 0 success, 2 bad input (one line on stderr naming the file or option and the problem),
-// 130 render interrupted by Ctrl-C (what was rendered so far is written first).
+// 130 / 143 render interrupted by Ctrl-C (SIGINT) / SIGTERM (what was rendered so far is written first,
+// and one line on stderr says so).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <unistd.h>
@@ -62,6 +63,7 @@ struct RenderArgs {
   float exposure = 0;
   RenderOptions options;
   std::optional<int> spp;
+  bool checkpoint_every_given = false;
 };
 
 int run_render(RenderArgs& a) {
@@ -71,13 +73,17 @@ int run_render(RenderArgs& a) {
   if (!is_worker()) {
     for (const auto& out : a.outputs) check_output_file("-o", out, {".exr", ".pfm", ".png"});
     if (!a.stats.empty()) check_output_file("--stats", a.stats, {".json"});
+    // Checkpoints are written after passes: a folder where none can be made must fail now, not then
+    if (!o.checkpoint.empty()) check_output_file("--checkpoint", o.checkpoint, {});
   }
+  if (a.checkpoint_every_given && o.checkpoint.empty())
+    throw_user_error("--checkpoint-every: needs --checkpoint FILE (where to save)");
   if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_size(a.resolution);
 
   std::optional<ViewState> view;
-  if (!a.view.empty()) {
-    view = load_view_state(a.view);
-    if (!a.scene_given && !view->scene.empty()) a.scene = view->scene;
+  if (!a.view.empty() && !a.scene_given) {
+    const std::string named = load_view_scene(a.view);
+    if (!named.empty()) a.scene = named;
   }
   const auto t_load = std::chrono::steady_clock::now();
   Scene scene = load_scene(a.scene);
@@ -95,13 +101,17 @@ int run_render(RenderArgs& a) {
                        scene.source, path.name, path.keys.front().time, path.keys.back().time,
                        int(std::floor(path.duration() * path.fps)) + 1, path.fps, t);
     scene.cameras.push_back(path.at(t));
+    // Keys are checked when the scene loads; a pose between two of them may still be degenerate
+    if (const std::string problem = pose_problem(scene.cameras.back()); !problem.empty())
+      throw_user_error("{}: camera path '{}' at {:.3g} s: {}", scene.source, path.name, t, problem);
     o.camera = scene.cameras.back().name;
   } else if (a.path_time || a.path_frame) {
     throw_user_error("--path-time and --path-frame need --camera-path");
   }
   std::function<void(FrameRenderer&)> prepare;
-  if (view) {
-    // The view's pose, settings and edits replace the command line's
+  if (!a.view.empty()) {
+    // The view's pose, settings and edits replace the command line's; checked against the scene as
+    // loaded, before any edit
     view = load_view_state(a.view, &scene);
     if (!o.camera.empty() || !a.camera_path.empty()) throw_user_error("--view and --camera / --camera-path: give one of them");
     scene.cameras.push_back(view->pose);
@@ -149,10 +159,7 @@ int run_render(RenderArgs& a) {
       throw_user_error("{}: render.light_sampler '{}' is not one of {}", scene.source, *rs.light_sampler, fmt::join(names, ", "));
     o.light_sampler = *rs.light_sampler;
   }
-  if (!view && !a.max_depth_given && rs.max_depth) {
-    if (*rs.max_depth > 1000) throw_user_error("{}: render.max_depth {} is more than 1000", scene.source, *rs.max_depth);
-    o.max_depth = *rs.max_depth;
-  }
+  if (!view && !a.max_depth_given && rs.max_depth) o.max_depth = *rs.max_depth;  // range-checked by the loader
   validate_options(o);
   if (!o.camera.empty()) scene.find_camera(o.camera);  // fail before building anything
   o.progress = o.progress && ::isatty(STDERR_FILENO);
@@ -161,18 +168,12 @@ int run_render(RenderArgs& a) {
   o.farm = distributed_farm();
   if (!o.checkpoint.empty() || !o.resume.empty()) {
     if (o.integrator == "igi") throw_user_error("--checkpoint / --resume: only for the path tracer and BDPT");
-    if (!o.checkpoint.empty() && !is_worker()) {
-      const std::filesystem::path p(o.checkpoint), dir = p.parent_path().empty() ? "." : p.parent_path();
-      if (!std::filesystem::is_directory(dir) || ::access(dir.c_str(), W_OK) != 0)
-        throw_user_error("--checkpoint: {}: directory '{}' does not exist or is not writable", o.checkpoint, dir.string());
-      if (std::filesystem::is_directory(p)) throw_user_error("--checkpoint: {}: is a directory", o.checkpoint);
-    }
     o.checkpoint_key = render_checkpoint_key(scene, command_line());
   }
 
   RenderResult r;
   {
-    SigintScope sigint;
+    InterruptScope interrupt;
     o.cancel = &g_cancel;
     r = o.integrator == "igi" ? render_igi(scene, o, prepare) : render(scene, o);
   }
@@ -227,7 +228,11 @@ int run_render(RenderArgs& a) {
     std::printf("\n  light-sampler shadow rays: %s, %.1f%% reached their light", human_count(double(c.nee_rays)).c_str(),
                 100.0 * double(c.nee_rays_unoccluded) / double(c.nee_rays));
   std::printf("\n  wrote %s\n", fmt::format("{}", fmt::join(a.outputs, ", ")).c_str());
-  return r.interrupted ? 130 : 0;
+  if (!r.interrupted) return 0;
+  std::fflush(stdout);
+  report_interrupt(fmt::format("wrote the {} spp rendered to {}{}", r.spp_completed, fmt::join(a.outputs, ", "),
+                               a.stats.empty() ? "" : " and " + a.stats));
+  return interrupted_exit_code();
 }
 
 int run_compare(const std::string& a_path, const std::string& b_path, const std::string& error_png, float max_error) {
@@ -396,7 +401,7 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   render->add_option("--tile-size", o.tile_size, "Tile size in pixels (multiple of 4)")->capture_default_str();
   render->add_option("--packet", o.packet_width, "Camera-ray packet width: 8 or 16 (0: widest native)")->capture_default_str();
-  render->add_option("--exposure", ra.exposure, "PNG exposure in stops")->capture_default_str();
+  render->add_option("--exposure", ra.exposure, "PNG exposure in stops")->check(CLI::Range(-kMaxExposureStops, kMaxExposureStops))->capture_default_str();
   render->add_option("--stats", ra.stats, "Write render statistics to this .json file");
   render->add_option("--checkpoint", o.checkpoint,
                      "Save the film to this file after whole passes (at most every --checkpoint-every seconds), to --resume from");
@@ -471,6 +476,7 @@ int run(int argc, char** argv) {
       ra.integrator_given = render->count("--integrator") > 0;
       ra.light_sampler_given = render->count("--light-sampler") > 0;
       ra.max_depth_given = render->count("--max-depth") > 0;
+      ra.checkpoint_every_given = render->count("--checkpoint-every") > 0;
       return run_render(ra);
     }
     if (*compare) return run_compare(cmp_a, cmp_b, error_png, max_error);

@@ -1,14 +1,20 @@
 #include "apps/candela/walk.h"
 
 #include <CLI/CLI.hpp>
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
-#include <fstream>
+#include <cstring>
+#include <filesystem>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <tbb/global_control.h>
@@ -18,9 +24,13 @@
 #include "core/error.h"
 #include "core/stats.h"
 #include "core/files.h"
+#include "core/parse.h"
 #include "film/image.h"
 #include "render/frame_renderer.h"
+#include "scene/json_fields.h"
 #include "scene/loaders.h"
+
+extern char** environ;
 
 namespace candela {
 
@@ -73,59 +83,55 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
   walk->add_option("--max-depth", o.max_depth, "Maximum path depth, as pbrt-v4's maxdepth (1: direct light only)")
       ->capture_default_str();
   walk->add_option("--tile-size", o.tile_size, "Tile size in pixels (multiple of 4)")->capture_default_str();
-  walk->add_option("--exposure", a.exposure, "PNG and video exposure in stops")->capture_default_str();
+  walk->add_option("--exposure", a.exposure, "PNG and video exposure in stops")->check(CLI::Range(-kMaxExposureStops, kMaxExposureStops))->capture_default_str();
   add_igi_options(*walk, o.igi);
   return walk;
 }
 
 std::vector<SceneEdit> load_scene_edits(const std::string& path, const Scene& scene) {
-  std::ifstream in(path);
-  if (!in || std::filesystem::is_directory(path)) throw_user_error("{}: cannot read the edits file", path);
+  const std::string text = read_regular_file(path, "the edits");
+  const JsonFields f(path);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
-    throw_user_error("{}: malformed JSON: {}", path, e.what());
+    f.fail("", fmt::format("malformed JSON: {}", e.what()));
   }
-  if (!j.is_array()) throw_user_error("{}: edits must be a JSON array of objects", path);
+  if (!j.is_array()) f.fail("", "edits must be a JSON array of objects, found " + JsonFields::describe(j));
   std::vector<SceneEdit> edits;
   for (size_t i = 0; i < j.size(); ++i) {
+    const std::string w = JsonFields::at("", i);
     const auto& e = j[i];
-    try {
-      SceneEdit ed;
-      ed.frame = e.at("frame").get<int>();
-      if (ed.frame < 0) throw_user_error("{}: edit {}: frame {} is negative", path, i, ed.frame);
-      if (e.contains("light")) {
-        int64_t l = e.at("light").get<int64_t>();
-        if (l < 0 || size_t(l) >= scene.lights.size())
-          throw_user_error("{}: edit {}: light {} does not exist (the scene has {})", path, i, l, scene.lights.size());
-        ed.light = uint32_t(l);
-        ed.on = e.at("on").get<bool>();
-      } else if (e.contains("material")) {
-        const auto& m = e.at("material");
-        if (m.is_number_integer()) {
-          int64_t k = m.get<int64_t>();
-          if (k < 0 || size_t(k) >= scene.materials.size())
-            throw_user_error("{}: edit {}: material {} does not exist", path, i, k);
-          ed.material = uint32_t(k);
-        } else {
-          const std::string name = m.get<std::string>();
-          for (size_t k = 0; k < scene.materials.size(); ++k)
-            if (scene.materials[k].name == name) ed.material = uint32_t(k);
-          if (!ed.material) throw_user_error("{}: edit {}: no material named '{}'", path, i, name);
-        }
-        const auto& c = e.at("color");
-        if (!c.is_array() || c.size() != 3) throw_user_error("{}: edit {}: color must be [r, g, b]", path, i);
-        ed.color = Vec3f(c[0].get<float>(), c[1].get<float>(), c[2].get<float>());
-        if (!is_finite(ed.color) || ed.color.x < 0 || ed.color.y < 0 || ed.color.z < 0 || max_component(ed.color) > 1)
-          throw_user_error("{}: edit {}: color components must be in [0, 1]", path, i);
+    SceneEdit ed;
+    if (e.is_object() && e.contains("light")) {
+      f.object(e, w, {"frame", "light", "on"});
+      ed.frame = f.integer<int>(f.required(e, w, "frame"), JsonFields::dot(w, "frame"), 0);
+      const uint64_t l = f.integer<uint64_t>(e["light"], JsonFields::dot(w, "light"));
+      if (l >= scene.lights.size())
+        f.fail(JsonFields::dot(w, "light"), fmt::format("light {} does not exist (the scene has {})", l, scene.lights.size()));
+      ed.light = uint32_t(l);
+      ed.on = f.boolean(f.required(e, w, "on"), JsonFields::dot(w, "on"));
+    } else if (e.is_object() && e.contains("material")) {
+      f.object(e, w, {"frame", "material", "color"});
+      ed.frame = f.integer<int>(f.required(e, w, "frame"), JsonFields::dot(w, "frame"), 0);
+      const auto& m = e["material"];
+      const std::string wm = JsonFields::dot(w, "material");
+      if (m.is_string()) {
+        const std::string name = f.string(m, wm);
+        for (size_t k = 0; k < scene.materials.size(); ++k)
+          if (scene.materials[k].name == name) ed.material = uint32_t(k);
+        if (!ed.material) f.fail(wm, fmt::format("no material named '{}'", name));
       } else {
-        throw_user_error("{}: edit {}: needs \"light\" (with \"on\") or \"material\" (with \"color\")", path, i);
+        const uint64_t k = f.integer<uint64_t>(m, wm);
+        if (k >= scene.materials.size())
+          f.fail(wm, fmt::format("material {} does not exist (the scene has {})", k, scene.materials.size()));
+        ed.material = uint32_t(k);
       }
-      edits.push_back(ed);
-    } catch (const nlohmann::json::exception& ex) {
-      throw_user_error("{}: edit {}: {}", path, i, ex.what());
+      ed.color = f.color(f.required(e, w, "color"), JsonFields::dot(w, "color"), 1.0f);
+    } else {
+      f.fail(w, "needs \"light\" (with \"frame\" and \"on\") or \"material\" (with \"frame\" and \"color\")");
     }
+    edits.push_back(ed);
   }
   std::stable_sort(edits.begin(), edits.end(), [](const SceneEdit& x, const SceneEdit& y) { return x.frame < y.frame; });
   return edits;
@@ -133,16 +139,140 @@ std::vector<SceneEdit> load_scene_edits(const std::string& path, const Scene& sc
 
 namespace {
 
+// The widest field a frame pattern's conversion may ask for (%020d): frame numbers have at most 10 digits.
+constexpr int kMaxFrameWidth = 20;
+
 std::string frame_path(const std::string& pattern, int frame) {
   char buf[4096];
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wformat-nonliteral"
-  std::snprintf(buf, sizeof buf, pattern.c_str(), frame);  // the pattern was checked to hold one %d
+  std::snprintf(buf, sizeof buf, pattern.c_str(), frame);  // check_frame_pattern: one %d of bounded width
 #pragma GCC diagnostic pop
   return buf;
 }
 
+// -o: one integer conversion (%d, %04d) of at most kMaxFrameWidth digits, in the file name (a number in
+// a folder would need a folder per frame); UserError naming -o otherwise.
+void check_frame_pattern(const std::string& pattern) {
+  static const std::regex one_int("^(?:[^%]|%%)*%(0?)([0-9]*)d(?:[^%]|%%)*$");
+  std::smatch m;
+  if (!std::regex_match(pattern, m, one_int))
+    throw_user_error("-o: '{}' must hold exactly one integer conversion such as %04d (e.g. out/%04d.png)", pattern);
+  const std::string digits = m[2].str();
+  const std::optional<int> width = digits.empty() ? std::optional<int>(0) : parse_integer<int>(digits);
+  if (!width || *width > kMaxFrameWidth)
+    throw_user_error("-o: the field width in '{}' is more than {} digits", pattern.size() > 64 ? pattern.substr(0, 64) + "..." : pattern,
+                     kMaxFrameWidth);
+  if (std::filesystem::path(pattern).parent_path().string().find('%') != std::string::npos &&
+      std::filesystem::path(pattern).filename().string().find('%') == std::string::npos)
+    throw_user_error("-o: '{}': the frame number must be in the file name, not in a folder", pattern);
+}
 
+// --frames A:B with 0 <= A < B, both integers an int holds; UserError naming --frames otherwise.
+std::pair<int, int> parse_frames(const std::string& s) {
+  const size_t colon = s.find(':');
+  const std::optional<int> a = colon == std::string::npos ? std::nullopt : parse_integer<int>(std::string_view(s).substr(0, colon));
+  const std::optional<int> b = colon == std::string::npos ? std::nullopt : parse_integer<int>(std::string_view(s).substr(colon + 1));
+  if (!a || !b || *a < 0 || *b <= *a) throw_user_error("--frames: '{}' is not A:B with integers 0 <= A < B", s);
+  return {*a, *b};
+}
+
+// The frames' folder, made for this walk when it did not exist: removed again (when still empty) if
+// the walk is refused or fails before writing into it, so a refused walk leaves nothing behind.
+struct MadeFolder {
+  std::filesystem::path path;
+  bool keep = false;
+  ~MadeFolder() {
+    std::error_code ec;
+    if (!path.empty() && !keep && std::filesystem::is_empty(path, ec)) std::filesystem::remove(path, ec);
+  }
+};
+
+// ffmpeg encoding the frames into an MP4, fed through a pipe. It runs in a process group of its own, so
+// that Ctrl-C at the terminal (SIGINT to the foreground group) reaches only Candela, which then
+// finishes the video with the frames so far. It writes to a temporary beside the target, renamed over
+// it when ffmpeg succeeds (atomic, as every output: core/files.h).
+class VideoEncoder {
+ public:
+  VideoEncoder(const std::string& path, int width, int height, double fps)
+      : path_(path),
+        tmp_((std::filesystem::path(path).parent_path() / fmt::format(".{}.tmp-{}-video", std::filesystem::path(path).filename().string(), ::getpid())).string()) {
+    int fds[2];
+    if (::pipe2(fds, O_CLOEXEC) != 0) throw_user_error("--video: cannot start ffmpeg: {}", std::strerror(errno));
+    const std::vector<std::string> args = {"ffmpeg", "-y", "-loglevel", "error", "-nostdin", "-f", "rawvideo", "-pix_fmt", "rgb24",
+                                           "-s", fmt::format("{}x{}", width, height), "-r", fmt::format("{}", fps), "-i", "pipe:0",
+                                           "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", "-c:v", "libx264",
+                                           "-f", "mp4", "file:" + tmp_};
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, fds[0], STDIN_FILENO);
+    posix_spawnattr_t attr;
+    posix_spawnattr_init(&attr);
+    sigset_t defaults;
+    sigemptyset(&defaults);
+    for (int sig : {SIGINT, SIGTERM, SIGPIPE}) sigaddset(&defaults, sig);
+    posix_spawnattr_setsigdefault(&attr, &defaults);
+    posix_spawnattr_setpgroup(&attr, 0);
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF);
+    const int err = ::posix_spawnp(&pid_, "ffmpeg", &actions, &attr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    posix_spawnattr_destroy(&attr);
+    ::close(fds[0]);
+    if (err != 0) {
+      ::close(fds[1]);
+      throw_user_error("--video: cannot start ffmpeg: {}", std::strerror(err));
+    }
+    fd_ = fds[1];
+  }
+  ~VideoEncoder() {
+    if (pid_ > 0) {
+      // Failing elsewhere: no video (ffmpeg ends at the end of its input, its temporary is removed)
+      close_and_wait();
+      std::error_code ec;
+      std::filesystem::remove(tmp_, ec);
+    }
+  }
+  VideoEncoder(const VideoEncoder&) = delete;
+  VideoEncoder& operator=(const VideoEncoder&) = delete;
+
+  // One frame of width x height RGB bytes; UserError when ffmpeg stopped taking them.
+  void write(const std::vector<unsigned char>& rgb) {
+    size_t done = 0;
+    while (done < rgb.size()) {
+      const ssize_t n = ::write(fd_, rgb.data() + done, rgb.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) throw_user_error("--video: ffmpeg stopped taking frames for {}", path_);
+      done += size_t(n);
+    }
+  }
+  // Ends the input, waits for ffmpeg and moves the video into place; UserError when ffmpeg failed.
+  void finish() {
+    const int status = close_and_wait();
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      std::error_code ec;
+      std::filesystem::remove(tmp_, ec);
+      throw_user_error("--video: ffmpeg failed writing {}", path_);
+    }
+    if (::rename(tmp_.c_str(), path_.c_str()) != 0) throw_user_error("--video: {}: cannot write: {}", path_, std::strerror(errno));
+  }
+
+ private:
+  int close_and_wait() {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+    int status = 0;
+    while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+    }
+    pid_ = -1;
+    return status;
+  }
+  std::string path_, tmp_;
+  pid_t pid_ = -1;
+  int fd_ = -1;
+};
 
 }  // namespace
 
@@ -151,17 +281,18 @@ int run_walk(WalkArgs& a) {
   o.spp = 1;
   if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_size(a.resolution);
   if (a.camera_path.empty() == a.camera.empty()) throw_user_error("walk: give one of --camera-path and --camera");
+  std::optional<std::pair<int, int>> frames;
+  if (a.frames) frames = parse_frames(*a.frames);
   // Outputs, checked before anything is rendered
+  MadeFolder made;
   if (!a.output.empty()) {
-    static const std::regex one_int("^([^%]|%%)*%0?[0-9]*d([^%]|%%)*$");
-    if (!std::regex_match(a.output, one_int))
-      throw_user_error("-o: '{}' must hold exactly one integer conversion such as %04d (e.g. out/%04d.png)", a.output);
+    check_frame_pattern(a.output);
     // The frames' folder is made when missing (its parent must exist); only rank 0 writes (MPI)
     const std::filesystem::path dir = std::filesystem::path(frame_path(a.output, 0)).parent_path();
     if (!is_worker() && !dir.empty() && !std::filesystem::exists(dir) &&
         std::filesystem::is_directory(dir.parent_path().empty() ? "." : dir.parent_path())) {
       std::error_code ec;
-      std::filesystem::create_directory(dir, ec);
+      if (std::filesystem::create_directory(dir, ec)) made.path = dir;
     }
     if (!is_worker()) check_output_file("-o", frame_path(a.output, 0), {".png", ".exr", ".pfm"});
     if (a.csv.empty()) a.csv = (dir.empty() ? std::filesystem::path("frames.csv") : dir / "frames.csv").string();
@@ -169,7 +300,6 @@ int run_walk(WalkArgs& a) {
   if (!a.csv.empty() && !is_worker()) check_output_file("--csv", a.csv, {".csv"});
   if (!a.video.empty() && !is_worker()) {
     check_output_file("--video", a.video, {".mp4"});
-    if (a.video.find('\'') != std::string::npos) throw_user_error("--video: {}: the path must not contain a quote", a.video);
     if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0)
       throw_user_error("--video: ffmpeg is not installed (Debian: apt-get install ffmpeg; scripts/setup.sh installs it)");
   }
@@ -186,19 +316,21 @@ int run_walk(WalkArgs& a) {
   const CameraDesc* still = a.camera.empty() ? nullptr : &scene.cameras[scene.find_camera(a.camera)];
   const int path_frames = path ? int(std::floor(double(path->duration()) * double(path->fps) + 1e-6)) + 1 : 60;
   int first = 0, last = path_frames;  // [first, last)
-  if (!a.frames.empty()) {
-    char colon = 0, extra = 0;
-    if (std::sscanf(a.frames.c_str(), "%d%c%d%c", &first, &colon, &last, &extra) != 3 || colon != ':' || first < 0 ||
-        last <= first)
-      throw_user_error("--frames: '{}' is not A:B with 0 <= A < B", a.frames);
+  if (frames) {
+    std::tie(first, last) = *frames;
     if (path && last > path_frames)
       throw_user_error("--frames: camera path '{}' has {} frames ({:.3g} s at {:g} fps); {} is past its end", path->name,
-                       path_frames, path->duration(), path->fps, a.frames);
+                       path_frames, path->duration(), path->fps, *a.frames);
   }
   auto pose_at = [&](int f) {
     if (!path) return *still;
     return path->at(path->keys.front().time + float(f) / path->fps);
   };
+  // Keys are checked when the scene loads; a pose between two of them may still be degenerate
+  if (path)
+    for (int f = first; f < last; ++f)
+      if (const std::string problem = pose_problem(pose_at(f)); !problem.empty())
+        throw_user_error("{}: camera path '{}' at frame {}: {}", scene.source, path->name, f, problem);
   std::vector<SceneEdit> edits = a.edits.empty() ? std::vector<SceneEdit>{} : load_scene_edits(a.edits, scene);
 
   // Distributed (mpirun): every rank renders the same walk; rank 0 alone writes and prints
@@ -210,24 +342,17 @@ int run_walk(WalkArgs& a) {
   if (o.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
   FrameRenderer fr(scene, o);
 
-  std::FILE* video = nullptr;
-  if (!a.video.empty() && !worker) {
-    const double fps = path ? double(path->fps) : 30.0;
-    const std::string cmd =
-        fmt::format("ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s {}x{} -r {} -i - -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p -c:v libx264 '{}'",
-                    o.width, o.height, fps, a.video);
-    std::signal(SIGPIPE, SIG_IGN);  // a failing ffmpeg is reported below, not by killing us
-    video = ::popen(cmd.c_str(), "w");
-    if (!video) throw_user_error("--video: cannot start ffmpeg");
-  }
+  std::optional<VideoEncoder> video;
+  if (!a.video.empty() && !worker) video.emplace(a.video, o.width, o.height, path ? double(path->fps) : 30.0);
   std::string csv =
       "frame,time_s,ms_total,ms_estimate,ms_vpls,ms_shading,ms_filter,vpls,vpl_paths,active_lights,pdf_change,vpls_kept,"
       "rays,shadow_rays,estimate_rays,accumulated\n";
   std::vector<double> ms;
   size_t next_edit = 0;
   bool interrupted = false;
-  {
-    SigintScope sigint;
+  made.keep = true;  // from here on the folder holds what the walk wrote (the CSV at least)
+  try {
+    InterruptScope interrupt;
     for (int f = first; f < last; ++f) {
       bool cancel = g_cancel.load();
       if (o.farm) o.farm->broadcast_value(cancel);  // the server's Ctrl-C stops every rank at the same frame
@@ -242,29 +367,32 @@ int run_walk(WalkArgs& a) {
       }
       const Image& img = fr.render_frame(pose_at(f));
       const FrameStats& st = fr.stats();
+      if (!worker && !a.output.empty()) {
+        ImageWriteOptions wo;
+        wo.exposure = a.exposure;
+        write_image(frame_path(a.output, f), img, wo);
+      }
+      if (video) video->write(encode_srgb8(img.pixels, a.exposure));
+      // The row once the frame is written: the CSV lists the frames that exist
       ms.push_back(st.ms_total);
       csv += fmt::format("{},{:.4f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{},{:.6g},{:.4f},{},{},{},{}\n", f,
                          path ? double(f) / double(path->fps) : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
                          st.ms_shading, st.ms_filter, st.vpls, st.vpl_paths, st.active_lights, st.pdf_change,
                          st.vpls_kept, st.rays.total_rays(), st.rays.shadow_rays, st.estimate_rays.total_rays(),
                          st.accumulated);
-      if (worker) continue;
-      if (!a.output.empty()) {
-        ImageWriteOptions wo;
-        wo.exposure = a.exposure;
-        write_image(frame_path(a.output, f), img, wo);
-      }
-      if (video) {
-        const std::vector<unsigned char> rgb = encode_srgb8(img.pixels, a.exposure);
-        if (std::fwrite(rgb.data(), 1, rgb.size(), video) != rgb.size()) {
-          ::pclose(video);
-          throw_user_error("--video: ffmpeg stopped taking frames for {}", a.video);
-        }
+    }
+  } catch (const UserError&) {
+    // A frame or the video could not be written: the frames so far and their CSV are kept
+    if (!worker && !a.csv.empty()) {
+      try {
+        write_file_atomic(a.csv, csv);
+      } catch (const UserError&) {
       }
     }
+    throw;
   }
   if (worker) return 0;
-  if (video && ::pclose(video) != 0) throw_user_error("--video: ffmpeg failed writing {}", a.video);
+  if (video) video->finish();
   if (!a.csv.empty()) write_file_atomic(a.csv, csv);
 
   std::vector<double> fps;
@@ -277,19 +405,25 @@ int run_walk(WalkArgs& a) {
               fr.accel_seconds(), percentile(ms, 0.5), percentile(ms, 0.95), percentile(fps, 0.5), percentile(fps, 0.05));
   if (o.farm && !ms.empty()) {
     const FarmStats fs = o.farm->stats();
-    const double frames = double(ms.size());
+    const double frames_done = double(ms.size());
     std::printf("  distributed over %d processes: per frame %.1f KB to the workers, %.1f KB back (%.1f KB per tile); server "
                 "busy %.1f%% of the tile phase\n",
-                o.farm->size(), double(fs.bytes_to_workers) / 1e3 / frames, double(fs.bytes_to_server) / 1e3 / frames,
+                o.farm->size(), double(fs.bytes_to_workers) / 1e3 / frames_done, double(fs.bytes_to_server) / 1e3 / frames_done,
                 fs.tiles ? double(fs.bytes_to_workers + fs.bytes_to_server) / 1e3 / double(fs.tiles) : 0.0,
                 fs.run_seconds > 0 ? 100 * fs.server_busy_seconds / fs.run_seconds : 0.0);
   }
-  if (!a.output.empty()) std::printf("  wrote %s", frame_path(a.output, first).c_str());
-  if (!a.output.empty() && ms.size() > 1) std::printf(" .. %s", frame_path(a.output, first + int(ms.size()) - 1).c_str());
-  if (!a.csv.empty()) std::printf("%s%s", a.output.empty() ? "  wrote " : ", ", a.csv.c_str());
-  if (!a.video.empty()) std::printf(", %s", a.video.c_str());
-  if (!a.output.empty() || !a.csv.empty()) std::printf("\n");
-  return interrupted ? 130 : 0;
+  std::vector<std::string> wrote;
+  if (!a.output.empty() && !ms.empty())
+    wrote.push_back(ms.size() > 1 ? frame_path(a.output, first) + " .. " + frame_path(a.output, first + int(ms.size()) - 1)
+                                  : frame_path(a.output, first));
+  if (!a.csv.empty()) wrote.push_back(a.csv);
+  if (!a.video.empty()) wrote.push_back(a.video);
+  if (!wrote.empty()) std::printf("  wrote %s\n", fmt::format("{}", fmt::join(wrote, ", ")).c_str());
+  if (!interrupted) return 0;
+  std::fflush(stdout);
+  report_interrupt(fmt::format("kept the {} frame(s) rendered{}", ms.size(),
+                               wrote.empty() ? "" : fmt::format(" ({})", fmt::join(wrote, ", "))));
+  return interrupted_exit_code();
 }
 
 }  // namespace candela

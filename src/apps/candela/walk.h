@@ -18,7 +18,7 @@ namespace candela {
 struct WalkArgs {
   std::string scene = "builtin:default";
   std::string camera_path, camera;
-  std::string frames;   // "A:B", half-open; default: the whole path, or 0:60 for a still camera
+  std::optional<std::string> frames;  // "A:B", half-open; default: the whole path, or 0:60 for a still camera
   std::string output;   // printf-style pattern with one integer conversion, e.g. out/%04d.png (.png, .exr, .pfm)
   std::string csv;      // per-frame CSV; default: frames.csv beside the frames when -o is given
   std::string video;    // .mp4 through ffmpeg
@@ -44,7 +44,10 @@ struct SceneEdit {
   Vec3f color;
 };
 // Reads the edits file: [{"frame": 10, "light": 3, "on": false}, {"frame": 20, "material": "wall",
-// "color": [0.8, 0.2, 0.2]}]; throws UserError naming the file and the entry.
+// "color": [0.8, 0.2, 0.2]}], which must be a regular file (a FIFO is refused without waiting), with the
+// scene JSON's strictness (scene/json_fields.h): unknown keys, frames and indices that are not integers
+// the types hold (no wrap, no truncation), colours outside [0, 1] fail with one UserError naming the
+// file and the entry ("e.json: [2].frame: 4294967296 is not an integer from 0 to 2147483647").
 std::vector<SceneEdit> load_scene_edits(const std::string& path, const Scene& scene);
 
 }  // namespace candela

@@ -51,7 +51,7 @@ CLI::App* add_view_command(CLI::App& app, ViewArgs& a) {
   view->add_option("--window", a.window, "Initial window size WIDTHxHEIGHT")->capture_default_str();
   view->add_option("--resolution-scale", a.resolution_scale, "Render resolution over window resolution (0.1 to 1)")
       ->capture_default_str();
-  view->add_option("--exposure", a.exposure, "Exposure in stops")->capture_default_str();
+  view->add_option("--exposure", a.exposure, "Exposure in stops")->check(CLI::Range(-kMaxExposureStops, kMaxExposureStops))->capture_default_str();
   view->add_option("--screenshot-dir", a.screenshot_dir, "Directory for screenshots (K or F12)")->capture_default_str();
   view->add_option("--log", a.log, "At exit, write display and render frame times and input latencies (.json)");
   view->add_flag_callback("--no-panel", [&a] { a.panel = false; }, "Start with the panel hidden (Tab shows it)");
@@ -123,6 +123,7 @@ struct Published {
 // The render thread's world: the scene, the frame renderer, the progressive path tracer.
 struct Session {
   Scene scene;
+  std::string scene_fingerprint;  // of the scene as loaded, before any edit (view files record it)
   std::unique_ptr<FrameMirror> fr;  // the frame renderer (mirrored on the other ranks under mpirun)
   std::vector<uint32_t> lights_off;
   std::vector<std::pair<uint32_t, Vec3f>> material_colors;
@@ -209,6 +210,7 @@ void render_thread(Shared& sh, const ViewArgs& args) {
   Session s;
   try {
     s.scene = load_scene(args.scene);
+    s.scene_fingerprint = scene_fingerprint(s.scene);
     check_ranks_agree(s.scene, command_line());  // under mpirun: every rank the same scene and options
     {
       std::lock_guard lock(sh.m);
@@ -296,6 +298,7 @@ void render_thread(Shared& sh, const ViewArgs& args) {
 void screenshot(Shared& sh, Session& s, const Request& r, const std::string& dir, float exposure, const std::string& scene_path) {
   ViewState v;
   v.scene = scene_path;
+  v.scene_fingerprint = s.scene_fingerprint;
   v.pose = r.pose;
   v.pose.name = "view";
   v.options = r.options;
@@ -408,6 +411,7 @@ int run_view(ViewArgs& a) {
   SDL_Texture* texture = nullptr;
   int tex_w = 0, tex_h = 0;
   uint64_t shown_seq = 0;
+  bool announced = false;  // the first frame shown was said on stdout
   std::deque<float> frame_ms;
   Published shown;
   float shown_exposure = a.exposure;
@@ -421,8 +425,27 @@ int run_view(ViewArgs& a) {
   std::optional<Clock::time_point> pending_input;
   uint64_t pending_version = 0;
   std::vector<double> latencies_ms, display_ms, render_ms;
+  // The request for the render thread: the pose, settings and mode after every input so far. Called
+  // with sh.m held, every tick and before every command, so that a command (a screenshot, a pick under
+  // the cursor) sees every input that came before it, even within one tick.
+  auto publish = [&] {
+    if (!have_pose) return;
+    const CameraDesc pose = fly.desc();
+    Request& r = sh.req;
+    const bool changed =
+        pose.eye != r.pose.eye || pose.target != r.pose.target || r.mode != mode || !same_switches(r.options, o);
+    if (changed) {
+      r.pose = pose;
+      r.options = o;
+      r.mode = mode;
+      ++sh.req_version;
+      if (!pending_input) pending_input = Clock::now(), pending_version = sh.req_version;
+      sh.cv.notify_one();
+    }
+  };
   auto push = [&](std::function<void(Session&, const Request&)> cmd) {
     std::lock_guard lock(sh.m);
+    publish();
     sh.commands.push_back(std::move(cmd));
     if (!pending_input) pending_input = Clock::now(), pending_version = sh.req_version + 1;
     sh.cv.notify_one();
@@ -570,20 +593,9 @@ int run_view(ViewArgs& a) {
     int ww, wh;
     SDL_GetWindowSize(window, &ww, &wh);
     std::tie(o.width, o.height) = render_size(ww, wh);
-    if (have_pose) {
+    {
       std::lock_guard lock(sh.m);
-      const CameraDesc pose = fly.desc();
-      Request& r = sh.req;
-      const bool changed =
-          pose.eye != r.pose.eye || pose.target != r.pose.target || r.mode != mode || !same_switches(r.options, o);
-      if (changed) {
-        r.pose = pose;
-        r.options = o;
-        r.mode = mode;
-        ++sh.req_version;
-        if (!pending_input) pending_input = Clock::now(), pending_version = sh.req_version;
-        sh.cv.notify_one();
-      }
+      publish();
     }
 
     // A new frame: to 8-bit sRGB, into the texture
@@ -615,6 +627,12 @@ int run_view(ViewArgs& a) {
       }
       const std::vector<unsigned char> rgb = encode_srgb8(img.pixels, a.exposure);
       SDL_UpdateTexture(texture, nullptr, rgb.data(), img.width * 3);
+      // Once, on stdout: scripts (tests/viewer/) wait for this rather than for a timer
+      if (!announced) {
+        std::printf("candela view: first frame shown (%dx%d)\n", img.width, img.height);
+        std::fflush(stdout);
+        announced = true;
+      }
     }
 
     // The panel
