@@ -36,11 +36,12 @@ InterruptScope::InterruptScope() {
   g_cancel.store(false);
   g_signal.store(0);
   std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
+  previous_term_ = std::signal(SIGTERM, SIG_DFL);
+  std::signal(SIGTERM, previous_term_ == SIG_DFL ? on_interrupt : previous_term_);
 }
 InterruptScope::~InterruptScope() {
   std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  std::signal(SIGTERM, previous_term_ == SIG_ERR ? SIG_DFL : previous_term_);
 }
 
 int interrupt_signal() { return g_signal.load(); }

@@ -28,11 +28,16 @@ inline constexpr float kMaxExposureStops = 64;
 // says so in one line (interrupted_message) and exits with interrupted_exit_code(). A second signal
 // of the same kind ends the process at once.
 extern std::atomic<bool> g_cancel;
+// A SIGTERM handler already installed is kept (under mpirun, SIGTERM is how mpirun ends the job, and
+// the MPI session's handler says so in one line: dist/mpi.cpp).
 struct InterruptScope {
   InterruptScope();
   ~InterruptScope();
   InterruptScope(const InterruptScope&) = delete;
   InterruptScope& operator=(const InterruptScope&) = delete;
+
+ private:
+  void (*previous_term_)(int) = nullptr;
 };
 // The signal that set g_cancel (SIGINT or SIGTERM), 0 when none did.
 int interrupt_signal();
