@@ -10,7 +10,6 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <thread>
 
 #include "film/image.h"
 #include "support/test_support.h"
@@ -112,9 +111,11 @@ TEST_P(CliBadInput, OneLineExitTwoNoOutput) {
   RunResult r = run(c.args, dir);
   EXPECT_EQ(r.code, 2) << c.args << "\nstderr: " << r.err;
   EXPECT_EQ(line_count(r.err), 1u) << r.err;
+  EXPECT_LT(r.err.size(), 400u) << "not a short line: " << r.err;
   EXPECT_NE(r.err.find(c.must_mention), std::string::npos) << r.err;
   EXPECT_EQ(files_in(dir), before) << "output left behind";
 }
+
 
 constexpr const char* kCube =
     "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
@@ -151,91 +152,132 @@ BadInput estimate_case(const std::string& name, const std::string& field, const 
 }
 
 // A JSON scene of the Cornell box whose render section has `key` = `value`
-BadInput render_section_case(const std::string& name, const std::string& key, const std::string& value) {
+BadInput render_section_case(const std::string& name, const std::string& key, const std::string& value, const std::string& what) {
   return BadInput{name, "r.json",
                   R"({"include": [{"file": ")" CANDELA_SHARED_DIR R"(/scenes/cornell-box/CornellBox-Original.obj"}], "render": {")" +
                       key + "\": " + value + "}}",
-                  "render r.json -o o.png --spp 1 --resolution 8x8", "r.json: render." + key};
+                  "render r.json -o o.png --spp 1 --resolution 8x8", "r.json: render." + key + what};
 }
 
 BadInput gltf_case(const std::string& name, const std::string& light, const std::string& mention) {
   return BadInput{name, "l.gltf", gltf_with_light(light), "render l.gltf -o o.exr --spp 1 --resolution 8x8", mention};
 }
 
+// A view file of builtin:default in format 1 (no scene fingerprint), path-traced, with each JSON pointer
+// of `edits` (such as "/pose/up") set to its JSON value. Without edits it renders
+// (Cli.ViewOfTheBadInputRowsRenders), so each row fails for its own edit.
+std::string view_with(std::initializer_list<std::pair<const char*, const char*>> edits) {
+  nlohmann::json v = nlohmann::json::parse(R"({"format": "candela-view-1", "scene": "builtin:default",
+      "pose": {"eye": [0, 1.5, 4], "target": [0, 1.5, 0], "up": [0, 1, 0], "vfov": 60}, "resolution": [16, 12],
+      "integrator": "path", "light_sampler": "power", "spp": 1, "seed": 0, "max_depth": 2, "exposure": 0,
+      "igi": {"vpl_paths": 32, "vpl_pdf": "importance", "interleave": 3, "filter": true, "clamp_distance": 0.1,
+              "estimate_fraction": 0, "estimate_paths": 4096, "alpha": 0.1, "estimate_floor": 0.1, "vpl_temper": 0.5,
+              "vpl_threshold": 0.001, "vpl_floor": 0.02, "vpl_counts": "dither", "clusters": 0, "warmup": 1},
+      "lights_off": [], "material_colors": []})");
+  for (const auto& [pointer, value] : edits) v[nlohmann::json::json_pointer(pointer)] = nlohmann::json::parse(value);
+  return v.dump();
+}
+
+BadInput view_case(const std::string& name, std::initializer_list<std::pair<const char*, const char*>> edits,
+                   const std::string& mention) {
+  return BadInput{name, "v.json", view_with(edits), "render --view v.json -o o.png", mention};
+}
+
+// A JSON scene of the Cornell box with one camera path 'p' of two keys (0 s and 1 s, 30 fps) whose eye
+// and target swap places: half-way they meet, a pose with no direction between two valid keys.
+const std::string kPathScene = R"({"include": [{"file": ")" CANDELA_SHARED_DIR
+                               R"(/scenes/cornell-box/CornellBox-Original.obj"}], "camera_paths": [{"name": "p", "keys": [{"time": 0, "eye": [0, 1, 3], "target": [0, 1, 0]}, {"time": 1, "eye": [0, 1, 0], "target": [0, 1, 3]}]}]})";
+
+// The Cornell box with a camera `camera` (JSON object text)
+std::string cornell_with_camera(const std::string& camera) {
+  return R"({"include": [{"file": ")" CANDELA_SHARED_DIR R"(/scenes/cornell-box/CornellBox-Original.obj"}], "cameras": [)" +
+         camera + "]}";
+}
+
+// A walk of the built-in scene with an edits file e.json holding `edits`
+BadInput edits_case(const std::string& name, const std::string& edits, const std::string& mention) {
+  return BadInput{name, "e.json", edits, "walk builtin:default --camera corridor --frames 0:2 --resolution 16x16 --edits e.json --csv f.csv",
+                  mention};
+}
+
 INSTANTIATE_TEST_SUITE_P(
     All, CliBadInput,
     ::testing::Values(
-        BadInput{"missing_file", "", "", "render nothere.gltf -o o.exr --spp 1", "nothere.gltf"},
-        BadInput{"malformed_json", "bad.json", "{ \"cameras\": [ ", "render bad.json -o o.exr --spp 1", "bad.json"},
-        BadInput{"malformed_gltf", "bad.gltf", "{ not gltf", "render bad.gltf -o o.exr --spp 1", "bad.gltf"},
+        BadInput{"missing_file", "", "", "render nothere.gltf -o o.exr --spp 1", "nothere.gltf: no such file"},
+        BadInput{"malformed_json", "bad.json", "{ \"cameras\": [ ", "render bad.json -o o.exr --spp 1", "bad.json: [json.exception.parse_error.101] parse error at line 1,"},
+        BadInput{"malformed_gltf", "bad.gltf", "{ not gltf", "render bad.gltf -o o.exr --spp 1", "bad.gltf: [json.exception.parse_error.101] parse error at line 1,"},
         BadInput{"nan_vertex", "nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "render nan.obj -o o.exr --spp 1",
-                 "nan.obj"},
+                 "nan.obj:1: 'nan' in a 'v' statement is not a finite number"},
         BadInput{"far_vertex", "far.obj", "v 1e20 1.9 0.2\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "render far.obj -o o.exr --spp 1",
-                 "beyond 1e+15 m"},
+                 "far.obj: mesh 'far': vertex 0 lies beyond 1e+15 m from the origin,"},
         BadInput{"huge_face_index", "idx.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999\n",
-                 "render idx.obj -o o.exr --spp 1", "idx.obj"},
-        BadInput{"no_lights", "dark.obj", kCube, "render dark.obj -o o.exr --spp 1", "dark.obj"},
+                 "render idx.obj -o o.exr --spp 1", "idx.obj:4: face index '99999999999999999999' is out of range"},
+        BadInput{"no_lights", "dark.obj", kCube, "render dark.obj -o o.exr --spp 1", "dark.obj: the scene has no lights"},
         BadInput{"degenerate", "flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "render flat.obj -o o.exr --spp 1",
-                 "flat.obj"},
-        gltf_case("gltf_negative_intensity", R"({"type":"point","intensity":-5})", "l.gltf: light 0"),
-        gltf_case("gltf_negative_colour", R"({"type":"point","color":[1,-1,1],"intensity":5})", "l.gltf: light 0"),
-        gltf_case("gltf_spot_outer_zero", R"({"type":"spot","intensity":5,"spot":{"outerConeAngle":0}})", "outerConeAngle"),
-        gltf_case("gltf_spot_outer_wide", R"({"type":"spot","intensity":5,"spot":{"outerConeAngle":2.0}})", "outerConeAngle"),
+                 "flat.obj: all 1 triangles are degenerate (zero area)"},
+        gltf_case("gltf_negative_intensity", R"({"type":"point","intensity":-5})", "l.gltf: light 0: negative or non-finite intensity or colour"),
+        gltf_case("gltf_negative_colour", R"({"type":"point","color":[1,-1,1],"intensity":5})", "l.gltf: light 0: negative or non-finite intensity or colour"),
+        gltf_case("gltf_spot_outer_zero", R"({"type":"spot","intensity":5,"spot":{"outerConeAngle":0}})", "l.gltf: light 0: spot outerConeAngle 0 is outside (0, pi/2]"),
+        gltf_case("gltf_spot_outer_wide", R"({"type":"spot","intensity":5,"spot":{"outerConeAngle":2.0}})", "l.gltf: light 0: spot outerConeAngle 2 is outside (0, pi/2]"),
         gltf_case("gltf_spot_inner_wide",
-                  R"({"type":"spot","intensity":5,"spot":{"innerConeAngle":0.7,"outerConeAngle":0.5}})", "innerConeAngle"),
-        gltf_case("gltf_power_overflow", R"({"type":"point","intensity":3e38})", "more than the"),
-        gltf_case("gltf_unknown_light", R"({"type":"laser","intensity":1})", "laser"),
-        BadInput{"unknown_option", "", "", "render builtin:default --frobnicate 3", "--frobnicate"},
-        BadInput{"bad_option_value", "", "", "render builtin:default --spp many", "--spp"},
-        BadInput{"negative_spp", "", "", "render builtin:default --spp -3 -o o.exr", "--spp"},
-        BadInput{"bad_resolution", "", "", "render builtin:default --resolution 12by3 -o o.exr", "--resolution"},
-        BadInput{"huge_resolution", "", "", "render builtin:default --spp 1 -o o.png --resolution 99999999999x24", "99999999999x24"},
-        BadInput{"zero_resolution", "", "", "render builtin:default --spp 1 -o o.png --resolution 0x10", "--resolution"},
-        BadInput{"bad_tile", "", "", "render builtin:default --tile-size 7 -o o.exr", "--tile-size"},
-        option_case("nan_exposure", "--exposure nan", "--exposure"),
-        option_case("nan_importance_floor", "--light-sampler importance-bvh --importance-floor nan", "--importance-floor"),
-        option_case("nan_importance_threshold", "--importance-threshold NaN", "--importance-threshold"),
-        option_case("nan_estimate_ppp", "--estimate-ppp nan", "--estimate-ppp"),
-        option_case("nan_cache_floor", "--cache-floor nan", "--cache-floor"),
-        option_case("infinite_time", "--time inf", "--time"),
-        option_case("negative_seed", "--seed -1", "--seed"),
-        option_case("negative_threads", "--threads -2", "--threads"),
-        option_case("negative_depth", "--max-depth -1", "--max-depth"),
-        option_case("bad_packet", "--packet 7", "--packet"),
-        option_case("checkpoint_dir_missing", "--checkpoint no/dir/x.ckpt", "no/dir"),
-        option_case("resume_missing", "--resume gone.ckpt", "gone.ckpt"),
-        BadInput{"resume_garbage", "junk.ckpt", "junk", "render builtin:default --spp 1 -o o.png --resume junk.ckpt", "junk.ckpt"},
-        option_case("importance_in_missing", "--light-sampler importance-bvh --importance-in gone.json", "gone.json"),
+                  R"({"type":"spot","intensity":5,"spot":{"innerConeAngle":0.7,"outerConeAngle":0.5}})", "l.gltf: light 0: spot innerConeAngle 0.7 is not between 0 and"),
+        gltf_case("gltf_power_overflow", R"({"type":"point","intensity":3e38})", "l.gltf: light 0 emits inf W, more than the 1e+30 W Candela can"),
+        gltf_case("gltf_unknown_light", R"({"type":"laser","intensity":1})", "l.gltf: light 0 has unknown type 'laser'"),
+        BadInput{"unknown_option", "", "", "render builtin:default --frobnicate 3", "The following arguments were not expected: 3 --frobnicate (see"},
+        BadInput{"bad_option_value", "", "", "render builtin:default --spp many", "Could not convert: --spp = many (see candela --help)"},
+        BadInput{"negative_spp", "", "", "render builtin:default --spp -3 -o o.exr", "--spp: -3 is negative"},
+        BadInput{"bad_resolution", "", "", "render builtin:default --resolution 12by3 -o o.exr", "--resolution: '12by3' is not WIDTHxHEIGHT with sides from 1 to 16384"},
+        BadInput{"huge_resolution", "", "", "render builtin:default --spp 1 -o o.png --resolution 99999999999x24", "--resolution: '99999999999x24' is not WIDTHxHEIGHT with sides from 1"},
+        BadInput{"zero_resolution", "", "", "render builtin:default --spp 1 -o o.png --resolution 0x10", "--resolution: '0x10' is not WIDTHxHEIGHT with sides from 1 to 16384"},
+        BadInput{"bad_tile", "", "", "render builtin:default --tile-size 7 -o o.exr", "--tile-size: 7 must be a multiple of 4 between 4 and 1024"},
+        option_case("nan_exposure", "--exposure nan", "--exposure: 'nan' is not a finite number"),
+        option_case("nan_importance_floor", "--light-sampler importance-bvh --importance-floor nan", "--importance-floor: 'nan' is not a finite number"),
+        option_case("nan_importance_threshold", "--importance-threshold NaN", "--importance-threshold: 'NaN' is not a finite number"),
+        option_case("nan_estimate_ppp", "--estimate-ppp nan", "--estimate-ppp: 'nan' is not a finite number"),
+        option_case("nan_cache_floor", "--cache-floor nan", "--cache-floor: 'nan' is not a finite number"),
+        option_case("infinite_time", "--time inf", "--time: 'inf' is not a finite number"),
+        option_case("negative_seed", "--seed -1", "--seed: '-1' must not be negative"),
+        option_case("negative_threads", "--threads -2", "--threads: -2 is negative"),
+        option_case("negative_depth", "--max-depth -1", "--max-depth: -1 is negative"),
+        option_case("bad_packet", "--packet 7", "--packet: 7 must be 8 or 16"),
+        option_case("checkpoint_dir_missing", "--checkpoint no/dir/x.ckpt", "--checkpoint: no/dir/x.ckpt: directory 'no/dir' does not exist"),
+        option_case("checkpoint_unwritable", "--checkpoint /proc/x.ckpt", "--checkpoint: /proc/x.ckpt: cannot write in directory '/proc'"),
+        option_case("checkpoint_every_alone", "--checkpoint-every 5", "--checkpoint-every: needs --checkpoint FILE"),
+        option_case("resume_missing", "--resume gone.ckpt", "gone.ckpt: cannot read the --resume checkpoint: no such file"),
+        option_case("resume_directory", "--resume .", ".: cannot read the --resume checkpoint: not a regular file"),
+        BadInput{"resume_garbage", "junk.ckpt", "junk", "render builtin:default --spp 1 -o o.png --resume junk.ckpt",
+                 "junk.ckpt: --resume: not a Candela checkpoint"},
+        option_case("importance_in_missing", "--light-sampler importance-bvh --importance-in gone.json", "gone.json: cannot read the importance estimate: no such file"),
         BadInput{"importance_in_garbage", "e.json", "{}",
-                 "render builtin:default --spp 1 -o o.png --light-sampler importance-bvh --importance-in e.json", "e.json"},
+                 "render builtin:default --spp 1 -o o.png --light-sampler importance-bvh --importance-in e.json", "e.json: not a Candela importance estimate (format"},
         BadInput{"importance_in_for_cache", "e.json", "{}", "render builtin:default --spp 1 -o o.png --importance-in e.json",
-                 "--importance-in"},
-        option_case("importance_in_directory", "--light-sampler importance-bvh --importance-in .", "not a regular file"),
-        option_case("stats_format", "--stats s.txt", "s.txt"),
-        BadInput{"unknown_camera", "", "", "render builtin:default --camera attic -o o.exr --spp 1", "attic"},
-        BadInput{"unknown_sampler", "", "", "render builtin:default --light-sampler magic -o o.exr", "magic"},
-        BadInput{"unknown_integrator", "", "", "render builtin:default --integrator magic -o o.exr", "magic"},
-        BadInput{"bad_output_format", "", "", "render builtin:default -o o.tiff --spp 1", "o.tiff"},
-        BadInput{"output_dir_missing", "", "", "render builtin:default -o no/such/dir/o.exr --spp 1", "no/such/dir"},
-        BadInput{"unknown_builtin", "", "", "render builtin:castle -o o.exr --spp 1", "castle"},
-        BadInput{"generate_nan_share", "", "", "generate building --preset small --lights-off nan -o b.json", "--lights-off"},
-        BadInput{"walk_bad_frames", "", "", "walk builtin:default --camera corridor --frames 5:2 -o %02d.png", "--frames"},
-        BadInput{"info_missing", "", "", "info gone.obj", "gone.obj"},
-        BadInput{"converge_no_reference", "", "", "converge builtin:default --time 1", "--reference"},
-        BadInput{"compare_missing", "", "", "compare a.exr b.exr", "a.exr"},
-        BadInput{"compare_format", "a.bmp", "BM", "compare a.bmp a.bmp", "a.bmp"},
-        BadInput{"compare_garbage", "g.exr", "garbage", "compare g.exr g.exr", "g.exr"},
-        BadInput{"output_in_proc", "", "", "render builtin:default --spp 1 --resolution 8x8 -o /proc/o.png", "cannot write"},
+                 "--importance-in: the light sampler 'cache' learns its cells in its"},
+        option_case("importance_in_directory", "--light-sampler importance-bvh --importance-in .", ".: cannot read the importance estimate: not a regular file"),
+        option_case("stats_format", "--stats s.txt", "--stats: s.txt: unknown output format '.txt' (use .json)"),
+        BadInput{"unknown_camera", "", "", "render builtin:default --camera attic -o o.exr --spp 1", "builtin:default: no camera named 'attic' (cameras: corridor, office,"},
+        BadInput{"unknown_sampler", "", "", "render builtin:default --light-sampler magic -o o.exr", "unknown light sampler 'magic' (choose one of: uniform, power, bvh,"},
+        BadInput{"unknown_integrator", "", "", "render builtin:default --integrator magic -o o.exr", "unknown integrator 'magic' (choose one of: path, bdpt, igi)"},
+        BadInput{"bad_output_format", "", "", "render builtin:default -o o.tiff --spp 1", "-o: o.tiff: unknown output format '.tiff' (use .exr, .pfm, .png)"},
+        BadInput{"output_dir_missing", "", "", "render builtin:default -o no/such/dir/o.exr --spp 1", "-o: no/such/dir/o.exr: directory 'no/such/dir' does not exist"},
+        BadInput{"unknown_builtin", "", "", "render builtin:castle -o o.exr --spp 1", "builtin:castle: no such built-in scene (choose default or furnace)"},
+        BadInput{"generate_nan_share", "", "", "generate building --preset small --lights-off nan -o b.json", "--lights-off: 'nan' is not a finite number"},
+        BadInput{"walk_bad_frames", "", "", "walk builtin:default --camera corridor --frames 5:2 -o %02d.png", "--frames: '5:2' is not A:B with integers 0 <= A < B"},
+        BadInput{"info_missing", "", "", "info gone.obj", "gone.obj: no such file"},
+        BadInput{"converge_no_reference", "", "", "converge builtin:default --time 1", "--reference is required (see candela --help)"},
+        BadInput{"compare_missing", "", "", "compare a.exr b.exr", "a.exr: cannot read image: No such file or directory"},
+        BadInput{"compare_format", "a.bmp", "BM", "compare a.bmp a.bmp", "a.bmp: unknown image format '.bmp' (use .exr, .pfm, .png or .jpg)"},
+        BadInput{"compare_garbage", "g.exr", "garbage", "compare g.exr g.exr", "g.exr: cannot read image: Cannot read image file \"g.exr\". unexpected"},
+        BadInput{"output_in_proc", "", "", "render builtin:default --spp 1 --resolution 8x8 -o /proc/o.png", "-o: /proc/o.png: cannot write in directory '/proc': No such file or"},
         BadInput{"compare_nan_pixels", "n.pfm", std::string("PF\n1 1\n-1\n") + std::string("\x00\x00\xc0\x7f\x00\x00\x80\x3f\x00\x00\x80\x3f", 12),
-                 "compare n.pfm n.pfm", "NaN or infinite"},
-        estimate_case("estimate_negative_samples", "samples", "-3", "per_light[0].samples"),
-        estimate_case("estimate_huge_visibility", "nee_visible", "1e308", "per_light[0]"),
-        estimate_case("estimate_visible_above_unoccluded", "nee_visible", "5", "exceeds nee_unoccluded"),
-        estimate_case("estimate_negative_sum", "sum", "-1", "per_light[0]"),
-        estimate_case("estimate_string", "sum", "\"x\"", "e.json"),
-        render_section_case("render_section_integrator", "integrator", "\"magic\""),
-        render_section_case("render_section_sampler", "light_sampler", "\"magic\""),
-        render_section_case("render_section_depth", "max_depth", "100000"),
+                 "compare n.pfm n.pfm", "n.pfm: 1 of 1 pixels are NaN or infinite"},
+        estimate_case("estimate_negative_samples", "samples", "-3", "e.json: per_light[0].samples must be a non-negative integer"),
+        estimate_case("estimate_huge_visibility", "nee_visible", "1e308", "e.json: per_light[0] has a negative, non-finite or too large value"),
+        estimate_case("estimate_visible_above_unoccluded", "nee_visible", "5", "e.json: per_light[0]: nee_visible 5 exceeds nee_unoccluded 1"),
+        estimate_case("estimate_negative_sum", "sum", "-1", "e.json: per_light[0] has a negative, non-finite or too large value"),
+        estimate_case("estimate_string", "sum", "\"x\"", "e.json: malformed importance estimate:"),
+        render_section_case("render_section_integrator", "integrator", "\"magic\"", " 'magic' is not one of path, bdpt, igi"),
+        render_section_case("render_section_sampler", "light_sampler", "\"magic\"", " 'magic' is not one of uniform"),
+        render_section_case("render_section_depth", "max_depth", "100000", ": 100000 is not an integer from 0 to 1000"),
         // Every reader and command (each row's phrase is the start of its message)
         BadInput{"obj_two_vertex_face", "t.obj", R"X(v 0 0 0
 v 1 0 0
@@ -289,13 +331,13 @@ f 1 2 3
         BadInput{"gltf_matrix_not_numbers", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0, "matrix": [1, 0, 0, 0, 0, 1, 0, 0, "x", 0, 1, 0, 0, 0, 0, 1]}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: node 0: 'matrix' must be 16 numbers (found 8 usable))X"},
         BadInput{"gltf_matrix_projective", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0, "matrix": [1, 0, 0, 0.5, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: node 0: 'matrix' is not affine)X"},
         BadInput{"gltf_rotation_short", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0, "rotation": [0, 0, 1]}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}], "scenes": [{"nodes": [0, 1]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: node 0: 'rotation' must be 4 numbers)X"},
-        BadInput{"gltf_camera_zero_fov", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}, {"camera": 0, "translation": [0, 0, 3]}], "scenes": [{"nodes": [0, 1, 2]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}, "cameras": [{"type": "perspective", "perspective": {"yfov": 0, "znear": 0.1}}]})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: camera 'camera0' has field of view 0 deg)X"},
+        BadInput{"gltf_camera_zero_fov", "g.gltf", R"X({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"], "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}, {"translation": [0.3, 0.3, 1], "extensions": {"KHR_lights_punctual": {"light": 0}}}, {"camera": 0, "translation": [0, 0, 3]}], "scenes": [{"nodes": [0, 1, 2]}], "scene": 0, "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5}]}}, "cameras": [{"type": "perspective", "perspective": {"yfov": 0, "znear": 0.1}}]})X", R"X(render g.gltf -o o.png --spp 1)X", R"X(g.gltf: camera 'camera0': field of view 0 degrees is not in (0, 180))X"},
         BadInput{"glb_garbage", "g.glb", R"X(glTFxxxxgarbage)X", R"X(render g.glb -o o.png --spp 1)X", R"X(g.glb: Too short data size for glTF Binary.)X"},
         BadInput{"json_include_missing", "s.json", R"X({"include":[{"file":"none.obj"}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: include[0]: none.obj: no such file)X"},
         BadInput{"json_matrix_15", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj","matrix":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0]}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: include[0].matrix: expected 16 numbers ()X"},
         BadInput{"json_camera_fov_zero", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"cameras":[{"eye":[0,1,3],"target":[0,1,0],"fov":0}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: cameras[0].fov: must be in (0, 180) degr)X"},
         BadInput{"json_camera_eye_is_target", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"cameras":[{"eye":[0,1,0],"target":[0,1,0]}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: cameras[0]: eye and target are the same)X"},
-        BadInput{"json_camera_far", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"cameras":[{"eye":[2e18,1,0],"target":[0,1,0]}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: camera 'camera0' lies beyond 1e+15 m fro)X"},
+        BadInput{"json_camera_far", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"cameras":[{"eye":[2e18,1,0],"target":[0,1,0]}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: cameras[0]: eye or target lies beyond 1e+15 m from the origin)X"},
         BadInput{"json_point_negative", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"lights":[{"type":"point","position":[0,1,0],"intensity":-2}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: lights[0].intensity: must not be negativ)X"},
         BadInput{"json_point_overflow", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"lights":[{"type":"point","position":[0,1,0],"intensity":3e38}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: light 0 emits inf W, more than the 1e+30)X"},
         BadInput{"json_quad_zero_edge", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"lights":[{"type":"quad","corner":[0,1,0],"edge1":[0,0,0],"edge2":[0,0,1],"radiance":1}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: lights[0]: edge1 and edge2 span no area)X"},
@@ -303,14 +345,17 @@ f 1 2 3
         BadInput{"json_include_scale_huge", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj","transform":{"scale":1e30}}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: mesh 'floor': vertex 0 lies beyond 1e+15)X"},
         BadInput{"json_path_keys_decreasing", "s.json", R"X({"include":[{"file":")X" CANDELA_SHARED_DIR R"X(/scenes/cornell-box/CornellBox-Original.obj"}],"camera_paths":[{"name":"p","keys":[{"time":1,"eye":[0,1,3],"target":[0,1,0]},{"time":0,"eye":[0,1,2],"target":[0,1,0]}]}]})X", R"X(render s.json -o o.png --spp 1)X", R"X(s.json: camera_paths[0].keys[1].time: times must)X"},
         BadInput{"walk_unknown_path", "", "", R"X(walk builtin:default --camera-path nope -o %02d.png)X", R"X(builtin:default: no camera path named 'nope' (pa)X"},
-        BadInput{"walk_edits_missing", "", "", R"X(walk builtin:default --camera corridor --frames 0:2 --edits none.json -o %02d.png)X", R"X(none.json: cannot read the edits file)X"},
+        BadInput{"walk_edits_missing", "", "", R"X(walk builtin:default --camera corridor --frames 0:2 --edits none.json -o %02d.png)X", R"X(none.json: cannot read the edits: no such file)X"},
         BadInput{"walk_pattern_without_int", "", "", R"X(walk builtin:default --camera corridor --frames 0:2 -o frame.png)X", R"X(-o: 'frame.png' must hold exactly one integer co)X"},
         BadInput{"converge_reference_missing", "", "", R"X(converge builtin:default --reference none.exr --time 1)X", R"X(none.exr: cannot read image: No such file or dir)X"},
         BadInput{"master_bad_format", "", "", R"X(master builtin:default -o m.png --spp 4 --yes)X", R"X(-o: m.png: unknown output format '.png' (use .ex)X"},
         BadInput{"generate_unknown_preset", "", "", R"X(generate building --preset castle -o b.json)X", R"X(--preset: castle not in {small,erw10,ellipse,con)X"},
         BadInput{"info_unknown_camera", "", "", R"X(info builtin:default --camera attic)X", R"X(builtin:default: no camera named 'attic' (camera)X"},
-        BadInput{"render_view_missing", "", "", R"X(render --view none.json -o o.png)X", R"X(none.json: cannot read the view (no such file))X"},
-        BadInput{"render_path_time_outside", "", "", R"X(render builtin:default --camera-path tour --path-time 1e9 -o o.png --spp 1)X", R"X(builtin:default: no camera path named 'tour' (pa)X"},
+        BadInput{"render_view_missing", "", "", R"X(render --view none.json -o o.png)X", R"X(none.json: cannot read the view: no such file)X"},
+        BadInput{"render_path_time_outside", "s.json", kPathScene, "render s.json --camera-path p --path-time 1e9 -o o.png --spp 1",
+                 "s.json: camera path 'p' runs from 0 s to 1 s (31 frames at 30 fps); 1e+09 s is outside it"},
+        BadInput{"render_unknown_path", "", "", R"X(render builtin:default --camera-path tour --path-time 1 -o o.png --spp 1)X",
+                 "builtin:default: no camera path named 'tour' (paths: none)"},
         BadInput{"render_path_time_without_path", "", "", R"X(render builtin:default --path-time 1 -o o.png --spp 1)X", R"X(--path-time and --path-frame need --camera-path)X"},
         BadInput{"render_path_time_nan", "", "", R"X(render builtin:default --camera-path tour --path-time nan -o o.png --spp 1)X", R"X(--path-time: 'nan' is not a finite number)X"},
         BadInput{"render_spp_zero_no_time", "", "", R"X(render builtin:default --spp 0 -o o.png)X", R"X(--spp 0 needs a --time limit)X"},
@@ -323,9 +368,93 @@ f 1 2 3
         BadInput{"view_bad_window", "", "", R"X(view builtin:default --window 10x10)X", R"X(--window: 10x10 must be between 64x64 and 8192x8)X"},
         BadInput{"walk_vpl_paths_negative", "", "", R"X(walk builtin:default --camera corridor --frames 0:1 --vpl-paths -3 -o %02d.png)X", R"X(Could not convert: --vpl-paths = -3 (see candela)X"},
         BadInput{"walk_interleave_bad", "", "", R"X(walk builtin:default --camera corridor --frames 0:1 --interleave 4 -o %02d.png)X", R"X(--interleave: 4 must be 1, 3 or 5)X"},
-        BadInput{"mistyped_command", "", "", "renderr builtin:default", "unknown command 'renderr'"},
-        BadInput{"no_subcommand", "", "", "", "subcommand"}),
+        // Poses: one check (pose_problem) for cameras, camera paths and view files
+        BadInput{"json_camera_up_zero", "s.json", cornell_with_camera(R"({"eye": [0, 1, 3], "target": [0, 1, 0], "up": [0, 0, 0]})"),
+                 "render s.json -o o.png --spp 1", "s.json: cameras[0]: up is zero"},
+        BadInput{"json_camera_up_parallel", "s.json", cornell_with_camera(R"({"eye": [0, 1, 3], "target": [0, 1, 0], "up": [0, 0, 5]})"),
+                 "render s.json -o o.png --spp 1", "s.json: cameras[0]: up is parallel to the viewing direction"},
+        BadInput{"json_path_key_eye_is_target", "s.json", R"({"include": [{"file": ")" CANDELA_SHARED_DIR
+                 R"(/scenes/cornell-box/CornellBox-Original.obj"}], "camera_paths": [{"name": "p", "keys": [{"time": 0, "eye": [0, 1, 3], "target": [0, 1, 3]}]}]})",
+                 "render s.json -o o.png --spp 1", "s.json: camera_paths[0].keys[0]: eye and target are the same point"},
+        BadInput{"render_path_pose_between_keys", "s.json", kPathScene, "render s.json --camera-path p --path-time 0.5 -o o.png --spp 1",
+                 "s.json: camera path 'p' at 0.5 s: eye and target are the same point"},
+        BadInput{"walk_path_pose_between_keys", "s.json", kPathScene, "walk s.json --camera-path p --resolution 16x16 --csv f.csv",
+                 "s.json: camera path 'p' at frame 15: eye and target are the same point"},
+        view_case("view_eye_is_target", {{"/pose/target", "[0, 1.5, 4]"}}, "v.json: pose: eye and target are the same point"),
+        view_case("view_up_zero", {{"/pose/up", "[0, 0, 0]"}}, "v.json: pose: up is zero"),
+        view_case("view_up_parallel", {{"/pose/up", "[0, 0, -1]"}}, "v.json: pose: up is parallel to the viewing direction"),
+        view_case("view_eye_far", {{"/pose/eye", "[1e30, 1.5, 4]"}}, "v.json: pose: eye or target lies beyond 1e+15 m"),
+        view_case("view_vfov_zero", {{"/pose/vfov", "0"}}, "v.json: pose: field of view 0 degrees is not in (0, 180)"),
+        // Numbers that would wrap or be truncated: one integer reader (parse_integer, JsonFields::integer)
+        edits_case("edits_frame_2_pow_32", R"([{"frame": 4294967296, "light": 0, "on": false}])",
+                   "e.json: [0].frame: 4294967296 is not an integer from 0 to 2147483647"),
+        edits_case("edits_frame_2_pow_31", R"([{"frame": 2147483648, "light": 0, "on": false}])",
+                   "e.json: [0].frame: 2147483648 is not an integer from 0 to 2147483647"),
+        edits_case("edits_light_2_pow_64_minus_1", R"([{"frame": 1, "light": 18446744073709551615, "on": false}])",
+                   "e.json: [0].light: light 18446744073709551615 does not exist (the scene has 15)"),
+        edits_case("edits_frame_fraction", R"([{"frame": 1.7, "light": 0, "on": false}])", "e.json: [0].frame: 1.7 is not an integer"),
+        edits_case("edits_light_fraction", R"([{"frame": 1, "light": 2.9, "on": false}])", "e.json: [0].light: 2.9 is not an integer"),
+        edits_case("edits_material_fraction", R"([{"frame": 1, "material": 0.5, "color": [1, 0, 0]}])",
+                   "e.json: [0].material: 0.5 is not an integer"),
+        edits_case("edits_colour_above_one", R"([{"frame": 1, "material": 0, "color": [1.5, 0, 0]}])", "e.json: [0].color: must be at most 1"),
+        edits_case("edits_unknown_key", R"([{"frame": 1, "light": 0, "on": false, "colour": 1}])",
+                   "e.json: [0].colour: unknown key (expected frame, light, on)"),
+        edits_case("edits_on_not_bool", R"([{"frame": 1, "light": 0, "on": 0}])", "e.json: [0].on: expected true or false, found 0"),
+        edits_case("edits_not_array", R"({"frame": 1})", "e.json: edits must be a JSON array of objects, found an object"),
+        BadInput{"walk_edits_directory", "", "", "walk builtin:default --camera corridor --frames 0:2 --edits . --csv f.csv",
+                 ".: cannot read the edits: not a regular file"},
+        view_case("view_resolution_fraction", {{"/resolution", "[32.7, 24]"}}, "v.json: resolution[0]: 32.7 is not an integer from 1 to 16384"),
+        view_case("view_resolution_huge", {{"/resolution", "[99999, 24]"}}, "v.json: resolution[0]: 99999 is not an integer from 1 to 16384"),
+        view_case("view_seed_negative", {{"/seed", "-1"}}, "v.json: seed: -1 is not an integer from 0 to 18446744073709551615"),
+        view_case("view_light_2_pow_32", {{"/lights_off", "[4294967296]"}}, "v.json: lights_off[0]: light 4294967296 does not exist (the scene has 15)"),
+        BadInput{"walk_frames_empty", "", "", "walk builtin:default --camera corridor --frames '' --csv f.csv", "--frames: '' is not A:B with integers 0 <= A < B"},
+        BadInput{"walk_frames_overflow", "", "", "walk builtin:default --camera corridor --frames 0:99999999999 --csv f.csv",
+                 "--frames: '0:99999999999' is not A:B"},
+        BadInput{"walk_frames_fraction", "", "", "walk builtin:default --camera corridor --frames 0:2.5 --csv f.csv", "--frames: '0:2.5' is not A:B with integers 0 <= A < B"},
+        render_section_case("render_section_width_fraction", "width", "32.7", ": 32.7 is not an integer from 1 to 16384"),
+        render_section_case("render_section_width_huge", "width", "99999", ": 99999 is not an integer from 1 to 16384"),
+        // View files: the scene JSON's strictness, errors naming the file and the key
+        view_case("view_unknown_key", {{"/exposur", "1"}}, "v.json: exposur: unknown key (expected format, scene"),
+        view_case("view_igi_unknown_key", {{"/igi/filtre", "false"}}, "v.json: igi.filtre: unknown key (expected vpl_paths"),
+        view_case("view_colour_negative", {{"/material_colors", R"([{"material": 0, "color": [0.5, -0.1, 0.5]}])"}},
+                  "v.json: material_colors[0].color: must not be negative"),
+        view_case("view_colour_above_one", {{"/material_colors", R"([{"material": 0, "color": [2, 0.5, 0.5]}])"}},
+                  "v.json: material_colors[0].color: must be at most 1"),
+        view_case("view_material_missing", {{"/material_colors", R"([{"material": 999, "color": [1, 1, 1]}])"}},
+                  "v.json: material_colors[0].material: material 999 does not exist"),
+        view_case("view_exposure_huge", {{"/exposure", "1e39"}}, "v.json: exposure: 1e+39 is not in [-64, 64]"),
+        view_case("view_interleave", {{"/integrator", "\"igi\""}, {"/igi/interleave", "4"}}, "v.json: igi.interleave: 4 must be 1, 3 or 5"),
+        view_case("view_alpha", {{"/igi/alpha", "0"}}, "v.json: igi.alpha: 0 must be in (0, 1]"),
+        view_case("view_vpl_paths_negative", {{"/igi/vpl_paths", "-3"}}, "v.json: igi.vpl_paths: -3 is not an integer from 0 to 4294967295"),
+        view_case("view_integrator", {{"/integrator", "\"magic\""}}, "v.json: integrator: 'magic' is not one of path, bdpt, igi"),
+        view_case("view_spp_zero", {{"/spp", "0"}}, "v.json: spp: 0 is not an integer from 1 to 2147483647"),
+        view_case("view_format", {{"/format", "\"candela-view-9\""}}, "v.json: format: not a Candela view"),
+        view_case("view_other_scene", {{"/format", "\"candela-view-2\""}, {"/scene_fingerprint", "\"0123:1:1\""}},
+                  "v.json: scene_fingerprint: the view was made on another scene (recorded as 'builtin:default'), not on builtin:default"),
+        BadInput{"view_directory", "", "", "render --view . -o o.png", ".: cannot read the view: not a regular file"},
+        // Output patterns and options
+        BadInput{"walk_number_in_folder", "", "", "walk builtin:default --camera corridor --frames 0:2 --resolution 16x16 -o 'o%d/f.png'",
+                 "-o: 'o%d/f.png': the frame number must be in the file name, not in a folder"},
+        BadInput{"walk_number_too_wide", "", "", "walk builtin:default --camera corridor --frames 0:2 --resolution 16x16 -o 'f/%05000d.png'",
+                 "-o: the field width in 'f/%05000d.png' is more than 20 digits"},
+        BadInput{"walk_refused_leaves_no_folder", "", "", "walk builtin:default --camera attic --frames 0:2 -o 'fr/%04d.png'",
+                 "builtin:default: no camera named 'attic'"},
+        option_case("exposure_huge", "--exposure 1e39", "--exposure: Value 1e39 not in range -64"),
+        BadInput{"mistyped_command", "", "", "renderr builtin:default", "unknown command 'renderr' (commands: render, compare, info, converge,"},
+        BadInput{"no_subcommand", "", "", "", "A subcommand is required"}),
     [](const auto& param_info) { return param_info.param.name; });
+
+// The base of the view rows above renders: each row fails for its own edit
+TEST(Cli, ViewOfTheBadInputRowsRenders) {
+  const fs::path dir = test::temp_dir("cli-view-base");
+  std::ofstream(dir / "v.json") << view_with({});
+  RunResult r = run("render --view v.json -o o.png", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "o.png"));
+  std::ofstream(dir / "e.json") << R"([{"frame": 1, "light": 0, "on": false}, {"frame": 1, "material": 0, "color": [1, 0, 0]}])";
+  r = run("walk builtin:default --camera corridor --frames 0:2 --resolution 16x16 --edits e.json --csv f.csv", dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+}
 
 // The JSON scene's render section applies where the command line is silent, and the command line
 // overrides it (docs/SCENE_FORMAT.md)
@@ -363,7 +492,7 @@ TEST(Cli, WarningsOfAFailedLoadDoNotHideTheError) {
 }
 
 // Names that are not regular files (a FIFO, a directory) are refused at once, naming them: a glTF
-// buffer or an image that is a FIFO would otherwise block forever.
+// buffer, an image, walk edits, a view or a checkpoint that is a FIFO would otherwise block forever.
 TEST(Cli, FifosAndDirectoriesAreRefusedWithoutWaiting) {
   const fs::path dir = test::temp_dir("cli-fifo");
   std::string g = gltf_with_light(R"({"type":"point","intensity":5})");
@@ -372,12 +501,15 @@ TEST(Cli, FifosAndDirectoriesAreRefusedWithoutWaiting) {
   std::ofstream(dir / "f.gltf") << g;
   ASSERT_EQ(::mkfifo((dir / "buf.bin").c_str(), 0600), 0);
   ASSERT_EQ(::mkfifo((dir / "i.png").c_str(), 0600), 0);
+  for (const char* fifo : {"e.json", "v.json", "c.ckpt"}) ASSERT_EQ(::mkfifo((dir / fifo).c_str(), 0600), 0);
   fs::create_directories(dir / "d.exr");
   fs::create_directories(dir / "out.png");
   RunResult o = run("render builtin:default --spp 1 --resolution 8x8 -o out.png", dir);
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.err.find("out.png: is a directory"), std::string::npos) << o.err;
-  for (const std::string args : {"render f.gltf -o o.exr --spp 1", "compare i.png i.png", "compare d.exr d.exr"}) {
+  for (const std::string args : {"render f.gltf -o o.exr --spp 1", "compare i.png i.png", "compare d.exr d.exr",
+                                  "walk builtin:default --camera corridor --frames 0:1 --edits e.json --csv f.csv",
+                                  "render --view v.json -o o.png", "render builtin:default --spp 1 -o o.png --resume c.ckpt"}) {
     const auto t0 = std::chrono::steady_clock::now();
     RunResult r = test::run_command("timeout 30 '" CANDELA_BINARY "' " + args, dir);
     EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 20.0) << args;
@@ -387,35 +519,40 @@ TEST(Cli, FifosAndDirectoriesAreRefusedWithoutWaiting) {
   }
 }
 
-// Ctrl-C during a time-limited render: the images are written with what was rendered, exit code 130.
+// Ctrl-C (SIGINT) or SIGTERM during a time-limited render, once a pass is done (its checkpoint is the
+// event waited for): the images are written with what was rendered, one line on stderr says so, and
+// the exit code is 128 + the signal.
 TEST(Cli, InterruptWritesWhatWasRendered) {
-  fs::path dir = test::temp_dir("cli-sigint");
-  pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    if (chdir(dir.c_str()) != 0) _exit(99);
-    std::freopen("/dev/null", "w", stdout);
-    std::freopen("/dev/null", "w", stderr);
-    execl(CANDELA_BINARY, CANDELA_BINARY, "render", "builtin:default", "--time", "120", "--resolution", "64x48", "-o",
-          "partial.exr", "--stats", "s.json", static_cast<char*>(nullptr));
-    _exit(98);
+  for (const int sig : {SIGINT, SIGTERM}) {
+    SCOPED_TRACE(sig == SIGINT ? "SIGINT" : "SIGTERM");
+    const fs::path dir = test::temp_dir("cli-interrupt");
+    const pid_t pid = test::spawn_candela("render", {"render", "builtin:default", "--time", "120", "--resolution", "64x48",
+                                                     "-o", "partial.exr", "--stats", "s.json", "--no-progress", "--checkpoint",
+                                                     "ck.bin", "--checkpoint-every", "0"},
+                                          dir);
+    ASSERT_GT(pid, 0);
+    ASSERT_TRUE(test::wait_until([&] { return fs::exists(dir / "ck.bin"); }, 120, pid)) << slurp(dir / "render.err");
+    const auto t0 = std::chrono::steady_clock::now();
+    kill(pid, sig);
+    const int code = test::wait_exit(pid, 60);
+    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(code, 128 + sig);
+    EXPECT_LT(waited, 30.0) << "the render did not stop soon after the signal";
+    const std::string err = slurp(dir / "render.err");
+    EXPECT_EQ(line_count(err), 1u) << err;
+    EXPECT_NE(err.find(sig == SIGINT ? "candela: interrupted by SIGINT: wrote the" : "candela: interrupted by SIGTERM: wrote the"),
+              std::string::npos)
+        << err;
+    Image img = read_image(dir / "partial.exr");
+    double sum = 0;
+    for (const Vec3f& p : img.pixels) sum += double(average(p));
+    EXPECT_GT(sum, 0.0);
+    nlohmann::json stats = nlohmann::json::parse(slurp(dir / "s.json"));
+    EXPECT_EQ(stats["interrupted"], true);
+    // At least the pass whose checkpoint we waited for: every pixel has a sample
+    EXPECT_GE(stats["spp"].get<uint64_t>(), 1u);
+    EXPECT_GE(stats["samples"].get<uint64_t>(), 64u * 48u);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
-  kill(pid, SIGINT);
-  int status = 0;
-  auto t0 = std::chrono::steady_clock::now();
-  waitpid(pid, &status, 0);
-  double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 130);
-  EXPECT_LT(waited, 30.0) << "the render did not stop soon after Ctrl-C";
-  Image img = read_image(dir / "partial.exr");
-  double sum = 0;
-  for (const Vec3f& p : img.pixels) sum += double(average(p));
-  EXPECT_GT(sum, 0.0);
-  nlohmann::json stats = nlohmann::json::parse(slurp(dir / "s.json"));
-  EXPECT_EQ(stats["interrupted"], true);
-  EXPECT_GT(stats["samples"].get<uint64_t>(), 0u);
 }
 
 }  // namespace

@@ -2,6 +2,9 @@
 // `render --integrator igi` after as many warm-up frames, the per-frame CSV, bad input (exit code 2,
 // one line on stderr naming the option or file, nothing written), and timed scene edits.
 #include <gtest/gtest.h>
+#include <signal.h>
+
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <fstream>
@@ -78,7 +81,11 @@ TEST(WalkCli, SamePoseSameFrameAsRender) {
   }
 }
 
-TEST(WalkCli, CsvHasOneRowPerFrame) {
+// The CSV reports what the frame loop did, frame by frame: its counts equal those of the same frames
+// rendered here by FrameRenderer (the walk of a still camera from frame 2 is the renderer's frames 0..4).
+// At a still pose with the importance PDF most paths are kept from frame to frame (the counts'
+// hysteresis, per-light seeds); with --reseed-vpls none is, so vpls_kept can tell them apart.
+TEST(WalkCli, CsvHasOneRowPerFrameWithTheFrameLoopsCounts) {
   const fs::path dir = test::temp_dir("walk-csv");
   RunResult w = run("walk builtin:default --camera corridor --frames 2:7 --resolution 32x24 --vpl-paths 20 --csv f.csv", dir);
   ASSERT_EQ(w.code, 0) << w.err;
@@ -88,21 +95,106 @@ TEST(WalkCli, CsvHasOneRowPerFrame) {
   const std::vector<std::string> header = split(lines[0], ',');
   std::map<std::string, size_t> col;
   for (size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
-  for (const char* name : {"frame", "ms_total", "vpls", "vpl_paths", "active_lights", "accumulated"})
+  for (const char* name : {"frame", "ms_total", "vpls", "vpl_paths", "active_lights", "pdf_change", "vpls_kept", "rays",
+                           "shadow_rays", "estimate_rays", "accumulated"})
     ASSERT_TRUE(col.count(name)) << "no column " << name << " in " << lines[0];
+
+  Scene scene = load_scene("builtin:default");
+  RenderOptions o;
+  o.width = 32;
+  o.height = 24;
+  o.igi.vpl_paths = 20;
+  FrameRenderer fr(scene, o);
+  const CameraDesc pose = scene.cameras[scene.find_camera("corridor")];
+  double kept_after_first = 1;
   for (size_t r = 1; r < lines.size(); ++r) {
     const std::vector<std::string> cells = split(lines[r], ',');
     ASSERT_EQ(cells.size(), header.size()) << lines[r];
-    EXPECT_EQ(std::stoi(cells[col["frame"]]), int(r) + 1) << lines[r];
+    fr.render_frame(pose);
+    const FrameStats& st = fr.stats();
+    EXPECT_EQ(cells[col["frame"]], std::to_string(r + 1)) << lines[r];
     EXPECT_GT(std::stod(cells[col["ms_total"]]), 0.0) << lines[r];
-    EXPECT_EQ(std::stoi(cells[col["vpl_paths"]]), 20) << lines[r];
-    EXPECT_GT(std::stoi(cells[col["vpls"]]), 20) << lines[r];
-    EXPECT_GT(std::stoi(cells[col["active_lights"]]), 0) << lines[r];
-    EXPECT_EQ(std::stoi(cells[col["accumulated"]]), 1) << lines[r];
+    EXPECT_EQ(cells[col["vpl_paths"]], std::to_string(st.vpl_paths)) << lines[r];
+    EXPECT_EQ(std::stoul(cells[col["vpl_paths"]]), 20u) << lines[r];
+    EXPECT_EQ(cells[col["vpls"]], std::to_string(st.vpls)) << lines[r];
+    EXPECT_EQ(cells[col["active_lights"]], std::to_string(st.active_lights)) << lines[r];
+    EXPECT_EQ(cells[col["pdf_change"]], fmt::format("{:.6g}", st.pdf_change)) << lines[r];
+    EXPECT_EQ(cells[col["vpls_kept"]], fmt::format("{:.4f}", st.vpls_kept)) << lines[r];
+    EXPECT_EQ(cells[col["rays"]], std::to_string(st.rays.total_rays())) << lines[r];
+    EXPECT_EQ(cells[col["shadow_rays"]], std::to_string(st.rays.shadow_rays)) << lines[r];
+    EXPECT_EQ(cells[col["estimate_rays"]], std::to_string(st.estimate_rays.total_rays())) << lines[r];
+    EXPECT_EQ(cells[col["accumulated"]], "1") << lines[r];
+    EXPECT_GT(st.pdf_change, 0.0) << "the estimate moves the PDF at every frame";
+    if (r == 1) {
+      EXPECT_EQ(st.vpls_kept, 0.0) << "the first frame has no previous one";
+    } else {
+      kept_after_first = std::min(kept_after_first, st.vpls_kept);
+    }
   }
-  // Only the CSV was written (no -o: no frames)
-  std::vector<std::string> files = files_in(dir);
-  EXPECT_EQ(files, std::vector<std::string>{"f.csv"});
+  EXPECT_GE(kept_after_first, 0.5) << "a still camera should keep most of its VPL paths";
+
+  RunResult reseed = run("walk builtin:default --camera corridor --frames 2:7 --resolution 32x24 --vpl-paths 20 --reseed-vpls --csv g.csv", dir);
+  ASSERT_EQ(reseed.code, 0) << reseed.err;
+  const std::vector<std::string> rl = split(slurp(dir / "g.csv"), '\n');
+  ASSERT_EQ(rl.size(), 6u);
+  for (size_t r = 1; r < rl.size(); ++r) EXPECT_EQ(split(rl[r], ',')[col["vpls_kept"]], "0.0000") << rl[r];
+  // Only the CSVs were written (no -o: no frames)
+  EXPECT_EQ(files_in(dir), (std::vector<std::string>{"f.csv", "g.csv"}));
+}
+
+// A walk interrupted by Ctrl-C (SIGINT to its process group, as a terminal sends it, ffmpeg included)
+// or by SIGTERM, with and without --video, once some frames are written (the event waited for): the
+// frames, their CSV and the video of those frames are kept, one line says so, and the exit code is
+// 128 + the signal.
+TEST(WalkCli, InterruptedWalkKeepsItsFramesCsvAndVideo) {
+  for (const bool with_video : {false, true})
+    for (const int sig : {SIGINT, SIGTERM}) {
+      SCOPED_TRACE(std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + (with_video ? " with --video" : ""));
+      const fs::path dir = test::temp_dir("walk-interrupt");
+      std::vector<std::string> args = {"walk", "builtin:default", "--camera", "corridor", "--frames", "0:100000",
+                                       "--resolution", "32x24", "-o", "fr/%05d.png"};
+      if (with_video) args.insert(args.end(), {"--video", "v.mp4"});
+      const pid_t pid = test::spawn_candela("walk", args, dir);
+      ASSERT_GT(pid, 0);
+      ASSERT_TRUE(test::wait_until([&] { return fs::exists(dir / "fr" / "00003.png"); }, 120, pid)) << slurp(dir / "walk.err");
+      kill(-pid, sig);
+      EXPECT_EQ(test::wait_exit(pid, 60), 128 + sig);
+      const std::string err = slurp(dir / "walk.err");
+      EXPECT_EQ(line_count(err), 1u) << err;
+      EXPECT_NE(err.find(std::string("candela: interrupted by ") + (sig == SIGINT ? "SIGINT" : "SIGTERM") + ": kept the "),
+                std::string::npos)
+          << err;
+      // The CSV: one row per frame written, in order
+      const std::vector<std::string> lines = split(slurp(dir / "fr" / "frames.csv"), '\n');
+      ASSERT_GE(lines.size(), 5u) << "a header and at least the 4 frames waited for";
+      const size_t frames = lines.size() - 1;
+      for (size_t r = 1; r < lines.size(); ++r) EXPECT_EQ(split(lines[r], ',')[0], std::to_string(r - 1));
+      std::vector<std::string> expected;
+      for (size_t f = 0; f < frames; ++f) expected.push_back(fmt::format("{:05d}.png", f));
+      expected.push_back("frames.csv");
+      EXPECT_EQ(files_in(dir / "fr"), expected);
+      if (with_video) {
+        ASSERT_TRUE(fs::exists(dir / "v.mp4")) << err;
+        const RunResult probe = test::run_command(
+            "ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 v.mp4", dir);
+        ASSERT_EQ(probe.code, 0) << probe.err;
+        EXPECT_EQ(std::stoul(probe.out), frames) << "the video holds the frames written";
+      }
+    }
+}
+
+// A frame that cannot be written (its name is taken by a folder) stops the walk with one line naming
+// it; the frames before it and their CSV are kept.
+TEST(WalkCli, AFrameThatCannotBeWrittenKeepsTheFramesBeforeItAndTheCsv) {
+  const fs::path dir = test::temp_dir("walk-write-fails");
+  fs::create_directories(dir / "fr" / "0003.png");
+  RunResult w = run("walk builtin:default --camera corridor --frames 0:6 --resolution 32x24 -o fr/%04d.png", dir);
+  EXPECT_EQ(w.code, 2) << w.err;
+  EXPECT_EQ(line_count(w.err), 1u) << w.err;
+  EXPECT_NE(w.err.find("fr/0003.png"), std::string::npos) << w.err;
+  const std::vector<std::string> lines = split(slurp(dir / "fr" / "frames.csv"), '\n');
+  ASSERT_EQ(lines.size(), 4u) << "a header and frames 0, 1, 2";
+  EXPECT_EQ(files_in(dir / "fr"), (std::vector<std::string>{"0000.png", "0001.png", "0002.png", "0003.png", "frames.csv"}));
 }
 
 struct WalkBad {

@@ -1,16 +1,22 @@
 // Distributed rendering (dist/, docs/DISTRIBUTED.md) through the real binary under
 // `mpirun --oversubscribe` on this machine: images bit-identical to one process for 1, 2 and 3 ranks
-// (path tracer with the default light cache, BDPT, importance-bvh), the merged estimate equal to one
-// process's, a mismatch between ranks reported by rank 0 in one line, a killed rank and a hung rank
-// stopping the job with a message within a bounded time; checkpoints: kill -9, then --resume (alone or
-// on several ranks) gives the uninterrupted image, and a checkpoint of another render is refused.
+// (path tracer with the default light cache, BDPT, importance-bvh) with the work split (every worker
+// renders tiles, rank 0 none, and the camera rays summed over the ranks are W x H x spp, not a
+// multiple), the merged estimate equal to one process's, a mismatch between ranks reported by rank 0
+// in one line, a killed rank and a hung rank stopping the job with a message within a bounded time
+// (and the killed job's checkpoint resumed); checkpoints: kill -9, then --resume (alone or on several
+// ranks) renders only the passes after the checkpoint and gives the uninterrupted image; a checkpoint
+// of another render, or a damaged one, is refused.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "film/image.h"
@@ -43,18 +49,53 @@ void expect_identical(const fs::path& a, const fs::path& b) {
 
 const std::string kScene = "render builtin:default --resolution 64x48 --spp 6 --tile-size 16 --no-progress";
 
+// The work of a render of `ranks` processes (its --stats) was split: the camera rays summed over the
+// ranks are one per pixel and sample (no rank rendered the image a second time), and with several
+// ranks every worker rendered tiles and the server none (it did not render alone).
+void expect_split(const fs::path& stats, int ranks, uint64_t width, uint64_t height, uint64_t spp) {
+  const nlohmann::json j = nlohmann::json::parse(test::slurp(stats));
+  EXPECT_EQ(j["spp"].get<uint64_t>(), spp) << stats;
+  EXPECT_EQ(j["rays"]["camera"].get<uint64_t>(), width * height * spp) << stats;
+  EXPECT_EQ(j["samples"].get<uint64_t>(), width * height * spp) << stats;
+  if (ranks == 1) {
+    EXPECT_FALSE(j.contains("distributed")) << stats;
+    return;
+  }
+  ASSERT_TRUE(j.contains("distributed")) << stats;
+  EXPECT_EQ(j["distributed"]["processes"], ranks);
+  const std::vector<uint64_t> tiles = j["distributed"]["tiles_by_rank"].get<std::vector<uint64_t>>();
+  ASSERT_EQ(tiles.size(), size_t(ranks)) << stats;
+  EXPECT_EQ(tiles[0], 0u) << "the server renders no tiles";
+  uint64_t total = 0;
+  for (int r = 0; r < ranks; ++r) {
+    if (r > 0) {
+      EXPECT_GT(tiles[size_t(r)], 0u) << "rank " << r << " rendered nothing";
+    }
+    total += tiles[size_t(r)];
+  }
+  EXPECT_EQ(total, j["distributed"]["tiles"].get<uint64_t>());
+}
+
 TEST(Distributed, ImagesAreBitIdenticalToOneProcess) {
   const fs::path dir = test::temp_dir("dist-images");
   for (const std::string integrator : {"path", "bdpt"}) {
     SCOPED_TRACE(integrator);
     const std::string args = kScene + " --integrator " + integrator + " --threads 1";
-    RunResult single = test::run_candela(args + " -o one.exr", dir);
+    RunResult single = test::run_candela(args + " -o one.exr --stats one.json", dir);
     ASSERT_EQ(single.code, 0) << single.err;
+    expect_split(dir / "one.json", 1, 64, 48, 6);
+    const nlohmann::json one = nlohmann::json::parse(test::slurp(dir / "one.json"));
     for (int ranks : {1, 2, 3}) {
-      const std::string out = integrator + std::to_string(ranks) + ".exr";
-      RunResult r = mpirun(ranks, args + " -o " + out, dir);
+      const std::string out = integrator + std::to_string(ranks);
+      RunResult r = mpirun(ranks, args + " -o " + out + ".exr --stats " + out + ".json", dir);
       ASSERT_EQ(r.code, 0) << "ranks " << ranks << "\n" << r.err;
-      expect_identical(dir / out, dir / "one.exr");
+      expect_identical(dir / (out + ".exr"), dir / "one.exr");
+      expect_split(dir / (out + ".json"), ranks, 64, 48, 6);
+      // Every ray kind, summed over the ranks, is what one process traces (the light cache's
+      // learning pass included)
+      const nlohmann::json j = nlohmann::json::parse(test::slurp(dir / (out + ".json")));
+      EXPECT_EQ(j["rays"], one["rays"]) << "ranks " << ranks;
+      EXPECT_EQ(j["estimate"]["rays"], one["estimate"]["rays"]) << "ranks " << ranks;
     }
   }
 }
@@ -69,6 +110,23 @@ TEST(Distributed, WalkAndIgiFramesAreBitIdenticalToOneProcess) {
   fs::create_directories(dir / "one");
   RunResult r = test::run_candela(walk + " -o one/%02d.exr", dir);
   ASSERT_EQ(r.code, 0) << r.err;
+  // The CSV without its time columns: the counts and rays of every frame
+  auto counts = [](const fs::path& csv) {
+    std::vector<std::string> rows;
+    std::istringstream in(test::slurp(csv));
+    for (std::string line; std::getline(in, line);) {
+      std::vector<std::string> cells;
+      std::istringstream cs(line);
+      for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+      std::string kept;
+      for (size_t i = 0; i < cells.size(); ++i)
+        if (i < 2 || i > 6) kept += cells[i] + ",";  // not ms_total .. ms_filter
+      rows.push_back(kept);
+    }
+    return rows;
+  };
+  const std::vector<std::string> one_counts = counts(dir / "one" / "frames.csv");
+  ASSERT_EQ(one_counts.size(), 6u);
   ASSERT_EQ(test::run_candela(igi + " -o igi.exr", dir).code, 0);
   for (int ranks : {1, 2, 3}) {
     SCOPED_TRACE(ranks);
@@ -80,6 +138,8 @@ TEST(Distributed, WalkAndIgiFramesAreBitIdenticalToOneProcess) {
     r = mpirun(ranks, walk + " -o " + sub + "/%02d.exr", dir);
     ASSERT_EQ(r.code, 0) << r.err;
     for (const char* f : {"00.exr", "02.exr", "04.exr"}) expect_identical(dir / sub / f, dir / "one" / f);
+    // The rays of each frame summed over the ranks are one process's: no rank shaded a tile twice
+    EXPECT_EQ(counts(dir / sub / "frames.csv"), one_counts);
     r = mpirun(ranks, igi + " -o " + igi_out, dir);
     ASSERT_EQ(r.code, 0) << r.err;
     expect_identical(dir / igi_out, dir / "igi.exr");
@@ -94,8 +154,9 @@ TEST(Distributed, MergedEstimateEqualsOneProcess) {
   const fs::path dir = test::temp_dir("dist-estimate");
   const std::string args = kScene + " --light-sampler importance-bvh --estimate-ppp 2";
   ASSERT_EQ(test::run_candela(args + " -o one.exr --importance-out one.json", dir).code, 0);
-  RunResult r = mpirun(3, args + " -o three.exr --importance-out three.json --threads 1", dir);
+  RunResult r = mpirun(3, args + " -o three.exr --importance-out three.json --threads 1 --stats s.json", dir);
   ASSERT_EQ(r.code, 0) << r.err;
+  expect_split(dir / "s.json", 3, 64, 48, 6);
   const std::string a = test::slurp(dir / "one.json"), b = test::slurp(dir / "three.json");
   ASSERT_FALSE(a.empty());
   EXPECT_EQ(a, b) << "the estimate merged from the workers' tiles differs";
@@ -156,15 +217,20 @@ Stopped disturb_rank(const fs::path& dir, const std::string& marker, const std::
     ADD_FAILURE() << "rank " << rank << " never started";
     return s;
   }
-  // Well into the passes: the first checkpoint is written after the first whole pass (a fixed delay
-  // is not enough under the sanitizers, where start-up takes several times longer).
-  for (int i = 0; i < 600 && !fs::exists(dir / "ck.bin"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  if (!fs::exists(dir / "ck.bin")) {
+  // Well into the passes: a checkpoint is written after every whole pass; wait for the second one
+  // (the file replaced by a rename: another inode), not for a delay, which is not enough under the
+  // sanitizers, where start-up takes several times longer.
+  auto inode = [&] {
+    struct stat st {};
+    return ::stat((dir / "ck.bin").c_str(), &st) == 0 ? st.st_ino : ino_t(0);
+  };
+  ino_t first = 0;
+  if (!test::wait_until([&] { return (first = inode()) != 0; }, 60) ||
+      !test::wait_until([&] { return inode() != first && inode() != 0; }, 60)) {
     kill(child, SIGKILL);
-    ADD_FAILURE() << "no pass finished within 60 s";
+    ADD_FAILURE() << "no two passes finished within 120 s";
     return s;
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const auto t0 = std::chrono::steady_clock::now();
   kill(target, sig);
   int status = 0;
@@ -180,14 +246,34 @@ Stopped disturb_rank(const fs::path& dir, const std::string& marker, const std::
   return s;
 }
 
-TEST(Distributed, KilledRankStopsTheJobWithAMessageAndKeepsTheCheckpoint) {
+// A rank killed with -9: the job stops with a message, and its last checkpoint resumes, on three ranks
+// again, to the image an uninterrupted render gives (only the passes after the checkpoint rendered).
+TEST(Distributed, KilledRankStopsTheJobWithAMessageAndItsCheckpointResumes) {
   const fs::path dir = test::temp_dir("dist-kill");
   Stopped s = disturb_rank(dir, "killtest", "--checkpoint ck.bin --checkpoint-every 0", 2, SIGKILL);
   EXPECT_LT(s.seconds_after, 30.0);
   EXPECT_NE(s.result.code, 0);
   EXPECT_NE(s.result.err.find("candela: the distributed render was stopped by mpirun"), std::string::npos) << s.result.err;
-  EXPECT_TRUE(fs::exists(dir / "ck.bin"));
+  ASSERT_TRUE(fs::exists(dir / "ck.bin"));
   EXPECT_FALSE(fs::exists(dir / "killtest.exr"));
+
+  // The same render (its key ignores --spp, -o, --stats and the checkpoint options), resumed: first to
+  // fewer samples than it has (no pass, to learn how many it has), then 4 samples further
+  const std::string args = "render builtin:default --resolution 160x120 --threads 1 --no-progress --resume ck.bin";
+  RunResult r = mpirun(3, args + " --spp 1 -o at.exr --stats at.json", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const uint64_t had = nlohmann::json::parse(test::slurp(dir / "at.json"))["resumed"]["spp"].get<uint64_t>();
+  ASSERT_GE(had, 2u) << "the checkpoint was taken after the second pass at least";
+  const std::string spp = std::to_string(had + 4);
+  r = mpirun(3, args + " --spp " + spp + " -o resumed.exr --stats resumed.json", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(test::slurp(dir / "resumed.json"));
+  EXPECT_EQ(j["resumed"]["spp"].get<uint64_t>(), had);
+  EXPECT_EQ(j["resumed"]["camera_rays_this_run"].get<uint64_t>(), 160u * 120u * 4u) << "only the passes after the checkpoint";
+  expect_split(dir / "resumed.json", 3, 160, 120, had + 4);
+  RunResult full = test::run_candela("render builtin:default --resolution 160x120 --no-progress --spp " + spp + " -o full.exr", dir);
+  ASSERT_EQ(full.code, 0) << full.err;
+  expect_identical(dir / "resumed.exr", dir / "full.exr");
 }
 
 TEST(Distributed, HungRankTimesOutWithAMessage) {
@@ -201,35 +287,77 @@ TEST(Distributed, HungRankTimesOutWithAMessage) {
   EXPECT_NE(s.result.err.find("stopping the distributed render"), std::string::npos) << s.result.err;
 }
 
-// kill -9 of a checkpointed render, then --resume: the image of the uninterrupted render with the same
-// samples, resumed in one process and on three ranks.
+// kill -9 of a checkpointed render once its first checkpoint exists (the event waited for), then
+// --resume, in one process and on three ranks: only the passes after the checkpoint are rendered (the
+// camera rays of the resumed run are W x H x the samples it added; rendering from pass 0 would trace
+// them all again), and the image is the uninterrupted render's with the same samples.
 TEST(Checkpoint, KilledRenderResumesToTheSameImage) {
   const fs::path dir = test::temp_dir("checkpoint-resume");
+  const uint64_t W = 96, H = 72, spp = 64;
   for (const std::string integrator : {"path", "bdpt"}) {
     SCOPED_TRACE(integrator);
-    const std::string args = "render builtin:default --resolution 96x72 --spp 200 --no-progress --integrator " + integrator;
+    const std::string args = "render builtin:default --resolution 96x72 --spp 64 --no-progress --integrator " + integrator;
     ASSERT_EQ(test::run_candela(args + " -o full.exr", dir).code, 0);
     fs::remove(dir / "ck.bin");
-    const pid_t child = fork();
-    if (child == 0) {
-      test::run_candela(args + " -o never.exr --checkpoint ck.bin --checkpoint-every 0", dir);
-      _exit(0);
-    }
-    // Kill the render (the candela process itself, not the shell) once a checkpoint exists
-    for (int i = 0; i < 300 && !fs::exists(dir / "ck.bin"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    ASSERT_TRUE(fs::exists(dir / "ck.bin"));
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    test::run_command("pkill -9 -f 'never.exr --checkpoint ck.bin'", dir);
-    waitpid(child, nullptr, 0);
+    const pid_t pid = test::spawn_candela("killed", {"render", "builtin:default", "--resolution", "96x72", "--spp", "64",
+                                                     "--no-progress", "--integrator", integrator, "-o", "never.exr",
+                                                     "--checkpoint", "ck.bin", "--checkpoint-every", "0"},
+                                          dir);
+    ASSERT_GT(pid, 0);
+    const bool saved = test::wait_until([&] { return fs::exists(dir / "ck.bin"); }, 120, pid);
+    kill(pid, SIGKILL);
+    test::wait_exit(pid, 60);
+    ASSERT_TRUE(saved) << test::slurp(dir / "killed.err");
     ASSERT_FALSE(fs::exists(dir / "never.exr")) << "the render finished before it was killed";
-    RunResult r = test::run_candela(args + " -o resumed.exr --resume ck.bin", dir);
+    RunResult r = test::run_candela(args + " -o resumed.exr --resume ck.bin --stats one.json", dir);
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("resumed at"), std::string::npos) << r.out;
+    const nlohmann::json one = nlohmann::json::parse(test::slurp(dir / "one.json"));
+    const uint64_t had = one["resumed"]["spp"].get<uint64_t>();
+    EXPECT_GE(had, 1u);
+    EXPECT_LT(had, spp);
+    EXPECT_EQ(one["resumed"]["camera_rays_this_run"].get<uint64_t>(), W * H * (spp - had)) << "only the passes after it";
+    EXPECT_EQ(one["rays"]["camera"].get<uint64_t>(), W * H * spp) << "the checkpoint's rays and this run's";
     expect_identical(dir / "resumed.exr", dir / "full.exr");
-    r = mpirun(3, args + " -o resumed3.exr --resume ck.bin --threads 1", dir);
+    r = mpirun(3, args + " -o resumed3.exr --resume ck.bin --threads 1 --stats three.json", dir);
     ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json three = nlohmann::json::parse(test::slurp(dir / "three.json"));
+    EXPECT_EQ(three["resumed"]["spp"].get<uint64_t>(), had);
+    EXPECT_EQ(three["resumed"]["camera_rays_this_run"].get<uint64_t>(), W * H * (spp - had));
+    expect_split(dir / "three.json", 3, W, H, spp);
     expect_identical(dir / "resumed3.exr", dir / "full.exr");
   }
+}
+
+// A checkpoint with flipped bytes (in its pixel sums, its sample counts, its counters) is refused in
+// one line, never resumed into wrong pixels.
+TEST(Checkpoint, ADamagedCheckpointIsRefused) {
+  const fs::path dir = test::temp_dir("checkpoint-damaged");
+  const std::string args = "render builtin:default --resolution 32x24 --spp 4 --no-progress";
+  ASSERT_EQ(test::run_candela(args + " -o a.exr --checkpoint ck.bin --checkpoint-every 0", dir).code, 0);
+  const std::string good = test::slurp(dir / "ck.bin");
+  ASSERT_GT(good.size(), 32u * 24u * 8u);
+  // The undamaged file resumes (so the refusals below are the damage's)
+  RunResult ok = test::run_candela(args + " -o b.exr --resume ck.bin", dir);
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  // Film pixels: sums, then counts, per pixel; the counters and the checksum at the end
+  for (const size_t at : {good.size() / 2, good.size() / 2 + 12, good.size() - 40, good.size() - 2}) {
+    SCOPED_TRACE(at);
+    std::string bad = good;
+    bad[at] = char(bad[at] ^ 0x10);
+    std::ofstream(dir / "bad.bin", std::ios::binary) << bad;
+    RunResult r = test::run_candela(args + " -o c.exr --resume bad.bin", dir);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_EQ(test::line_count(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find("bad.bin: --resume: the checkpoint is damaged (its checksum does not match)"), std::string::npos)
+        << r.err;
+    EXPECT_FALSE(fs::exists(dir / "c.exr"));
+  }
+  // Cut short
+  std::ofstream(dir / "short.bin", std::ios::binary) << good.substr(0, good.size() / 3);
+  RunResult r = test::run_candela(args + " -o c.exr --resume short.bin", dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("short.bin: --resume: the checkpoint is damaged"), std::string::npos) << r.err;
 }
 
 TEST(Checkpoint, ACheckpointOfAnotherRenderIsRefused) {
@@ -246,7 +374,7 @@ TEST(Checkpoint, ACheckpointOfAnotherRenderIsRefused) {
   EXPECT_NE(r.err.find("junk.bin: --resume:"), std::string::npos) << r.err;
   r = test::run_candela(args + " -o b.exr --resume missing.bin", dir);
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("missing.bin: --resume: no such checkpoint file"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("missing.bin: cannot read the --resume checkpoint: no such file"), std::string::npos) << r.err;
   // A checkpoint that could not be written is found before rendering
   r = test::run_candela(args + " -o c.exr --checkpoint nowhere/ck.bin", dir);
   EXPECT_EQ(r.code, 2);

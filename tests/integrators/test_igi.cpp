@@ -491,7 +491,11 @@ TEST(IgiLatency, FrameVplsComeFromThePreviousFramesEstimate) {
     for (size_t i = 0; i < L; ++i)
       EXPECT_NEAR(after[i], a * (double(est.sum[i]) / double(total)) + (1 - a) * before[i], 1e-15)
           << "frame " << k << " light " << i;
-    EXPECT_NEAR(fr.stats().pdf_change, total_variation(after, before), 1e-12);
+    // pdf_change is the total-variation distance between the PDF before and after, 1/2 sum |after - before|
+    double tv = 0;
+    for (size_t i = 0; i < L; ++i) tv += std::abs(after[i] - before[i]);
+    EXPECT_NEAR(fr.stats().pdf_change, 0.5 * tv, 1e-12) << "frame " << k;
+    EXPECT_GT(fr.stats().pdf_change, 0.0) << "frame " << k;
 
     // Discrimination: VPLs placed from the PDF after this frame would differ (in some frame)
     VplSettings vn = vs;
@@ -825,21 +829,41 @@ TEST(IgiConvergesToPathTracer, DiffuseBuilding) {
 // K / (B p_l), which is unbiased only if their expected count is B p_l; the refinement average of
 // R = 2048 such frames must still converge to the path tracer (thresholds and rates as above; z is
 // about normal here: 16 seeds gave image |z| <= 2.1 and block |z| <= 3.6 while writing it).
-void expect_few_paths_converge(const char* counts) {
-  Scene scene = diffuse_building();
-  const int W = 32, H = 24, B = 8, R = 2048;
-  RenderOptions o = unbiased_igi_options(W, H);
-  o.camera = "corridor";
-  o.igi.vpl_paths = 8;
-  o.igi.vpl_counts = counts;
-  const BlockStats& pt = diffuse_building_reference(scene, o, B);
-  FrameRenderer fr(scene, o);
-  const BlockStats igi = igi_frames(fr, camera(scene, o.camera), R, B, nullptr, 0);
-  expect_matches(igi, pt, counts);
-}
+// Then the frame loop's own VPLs: the importance PDF from the frames' estimates (moving from frame to
+// frame, every light kept above zero by the floor), 3 x 3 interleaved sets (each pixel shades with a
+// ninth of the VPLs, weighted 9 x), the default path budget, unfiltered and unclamped (the filter and
+// the clamp are the biased parts); thresholds and rates as above.
+// One test, so that the three share one path-traced reference (1024 spp, rendered once per process).
+// The importance PDF's frames: 1024. While writing it, 6 seeds at 1024 frames and 4 at 4096 gave block
+// |z| <= 2.1 and image z from -2.2 to -0.7, no larger at 4096 frames than at 1024: the common sign is
+// consistent with the reference's own error (its variance is in the denominator), not with a bias.
+constexpr int kImportanceFrames = 1024;
 
-TEST(IgiConvergesToPathTracer, FewPathsPerFrameWithErrorDiffusion) { expect_few_paths_converge("diffusion"); }
-TEST(IgiConvergesToPathTracer, FewPathsPerFrameWithDitheredCounts) { expect_few_paths_converge("dither"); }
+TEST(IgiConvergesToPathTracer, FewPathsPerFrameAndTheImportancePdfWithInterleaving) {
+  Scene scene = diffuse_building();
+  const int W = 32, H = 24, B = 8;
+  RenderOptions base = unbiased_igi_options(W, H);
+  base.camera = "corridor";
+  const BlockStats& pt = diffuse_building_reference(scene, base, B);
+  for (const char* counts : {"diffusion", "dither"}) {
+    RenderOptions o = base;
+    o.igi.vpl_paths = 8;
+    o.igi.vpl_counts = counts;
+    FrameRenderer fr(scene, o);
+    const BlockStats igi = igi_frames(fr, camera(scene, o.camera), 2048, B, nullptr, 0);
+    expect_matches(igi, pt, counts);
+  }
+  RenderOptions o = base;
+  o.igi.vpl_pdf = "importance";
+  o.igi.interleave = 3;
+  o.igi.vpl_paths = RenderOptions().igi.vpl_paths;
+  ASSERT_EQ(o.igi.vpl_pdf, RenderOptions().igi.vpl_pdf) << "the default PDF";
+  ASSERT_EQ(o.igi.interleave, RenderOptions().igi.interleave) << "the default interleave";
+  FrameRenderer fr(scene, o);
+  const BlockStats igi = igi_frames(fr, camera(scene, o.camera), kImportanceFrames, B, nullptr, 0);
+  EXPECT_GT(fr.stats().pdf_change, 0.0) << "the importance PDF should still be learning";
+  expect_matches(igi, pt, "importance PDF, 3 x 3 interleave");
+}
 
 // The furnace: every surface an area light of radiance 1 and albedo 1/2, so the answer is known:
 // sum_{k=0}^{5} 2^-k at max depth 5 (and 1.5 at max depth 1), the same in every pixel.
@@ -901,39 +925,47 @@ TEST(IgiDeterminism, ThreadsAndTileSizesGiveIdenticalFrames) {
 // ---------------------------------------------------------------------------------------------------
 // g. Scene edits between frames
 
+// The light that matters most to the view switched off and on again. Off: it gets no paths and the
+// image darkens by a good share. On again: after a few frames (the PDF recovers with alpha) it has its
+// paths back and the image is that of a renderer that never switched it off, at the same frame, to
+// within a small share of what switching it off took away.
 TEST(IgiSceneEdits, LightOffAndOnAgain) {
-  Scene scene = load_scene("builtin:default");
+  Scene scene = load_scene("builtin:default"), untouched = load_scene("builtin:default");  // not a copy: Embree reads past the end
   RenderOptions o = small_igi_options(64, 48);
   o.igi.vpl_paths = 64;
   o.igi.estimate_fraction = 1;  // a settled estimate by frame 2: the light with most paths matters to the view
   o.igi.alpha = 0.5;
-  FrameRenderer fr(scene, o);
+  FrameRenderer fr(scene, o), ref(untouched, o);
   const CameraDesc& pose = camera(scene, "doorway");
-  for (int f = 0; f < 3; ++f) fr.render_frame(pose);
+  auto both = [&] {
+    const double a = image_mean(fr.render_frame(pose)), b = image_mean(ref.render_frame(pose));
+    return std::pair{a, b};
+  };
+  for (int f = 0; f < 3; ++f) both();
   const std::vector<uint32_t> paths = fr.last_vpls().light_paths;
   const uint32_t L = uint32_t(std::max_element(paths.begin(), paths.end()) - paths.begin());
-  const double mean_on = image_mean(fr.render_frame(pose));
+  const auto [mean_on, ref_on] = both();
+  EXPECT_EQ(mean_on, ref_on) << "no edit yet: the same frames";
   EXPECT_GT(fr.last_vpls().light_paths[L], 0u);
 
   fr.set_light_enabled(L, false);
   EXPECT_FALSE(fr.light_enabled(L));
-  const double mean_off = image_mean(fr.render_frame(pose));
-  EXPECT_EQ(fr.last_vpls().light_paths[L], 0u) << "light " << L << " is off";
-  EXPECT_LT(mean_off, 0.9 * mean_on) << "switching off light " << L << " (" << paths[L] << " paths) barely changed the image";
-  const double mean_off2 = image_mean(fr.render_frame(pose));
-  EXPECT_EQ(fr.last_vpls().light_paths[L], 0u);
-  EXPECT_LT(mean_off2, 0.9 * mean_on);
+  double mean_off = 0;
+  for (int f = 0; f < 2; ++f) {
+    mean_off = both().first;
+    EXPECT_EQ(fr.last_vpls().light_paths[L], 0u) << "light " << L << " is off";
+    EXPECT_LT(mean_off, 0.9 * mean_on) << "switching off light " << L << " (" << paths[L] << " paths) barely changed the image";
+  }
+  const double drop = mean_on - mean_off;
 
   fr.set_light_enabled(L, true);
   EXPECT_TRUE(fr.light_enabled(L));
-  uint32_t back = 0;
-  double mean_back = 0;
-  for (int f = 0; f < 2 && back == 0; ++f) {
-    mean_back = image_mean(fr.render_frame(pose));
-    back = fr.last_vpls().light_paths[L];
-  }
-  EXPECT_GT(back, 0u) << "light " << L << " got no paths after it was switched back on";
-  EXPECT_GT(mean_back, mean_off2);
+  std::pair<double, double> back{0, 0};
+  for (int f = 0; f < 5; ++f) back = both();
+  EXPECT_GE(fr.last_vpls().light_paths[L], ref.last_vpls().light_paths[L] / 2)
+      << "light " << L << " has not got its paths back after 5 frames";
+  EXPECT_LT(std::abs(back.first - back.second), 0.1 * drop)
+      << "light " << L << " back on: mean " << back.first << ", never switched off " << back.second << ", off " << mean_off;
 }
 
 // With the power distribution the frames at a still pose do not change; an edit shows in the next frame,

@@ -1,10 +1,14 @@
 #include "support/test_support.h"
 
+#include <fcntl.h>
+#include <signal.h>
 #include <sys/wait.h>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
@@ -77,6 +81,66 @@ RunResult run_command(const std::string& command, const std::filesystem::path& d
   std::filesystem::remove(out);
   std::filesystem::remove(err);
   return r;
+}
+
+pid_t spawn(const std::string& name, const std::string& program, const std::vector<std::string>& args,
+            const std::filesystem::path& dir) {
+  const std::string out = (dir / (name + ".out")).string(), err = (dir / (name + ".err")).string();
+  std::vector<std::string> argv_s = {program};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::setpgid(0, 0);
+    if (::chdir(dir.c_str()) != 0) ::_exit(97);
+    const int in = ::open("/dev/null", O_RDONLY), o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644),
+              e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (in < 0 || o < 0 || e < 0) ::_exit(96);
+    ::dup2(in, 0);
+    ::dup2(o, 1);
+    ::dup2(e, 2);
+    ::execv(program.c_str(), argv.data());
+    ::_exit(98);
+  }
+  if (pid > 0) ::setpgid(pid, pid);  // also here: the caller may signal the group before the child runs
+  return pid;
+}
+
+pid_t spawn_candela(const std::string& name, const std::vector<std::string>& args, const std::filesystem::path& dir) {
+  return spawn(name, CANDELA_BINARY, args, dir);
+}
+
+int wait_exit(pid_t pid, double seconds) {
+  int status = 0;
+  const bool ended = wait_until([&] { return ::waitpid(pid, &status, WNOHANG) == pid; }, seconds);
+  if (!ended) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+    return -1;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 256 + WTERMSIG(status);
+}
+
+namespace {
+// True while `pid` runs (not ended, nor a zombie waiting to be reaped)
+bool running(pid_t pid) {
+  if (::kill(pid, 0) != 0) return false;
+  const std::string stat = slurp("/proc/" + std::to_string(pid) + "/stat");
+  const size_t paren = stat.rfind(')');
+  return paren == std::string::npos || paren + 2 >= stat.size() || stat[paren + 2] != 'Z';
+}
+}  // namespace
+
+bool wait_until(const std::function<bool()>& ready, double seconds, pid_t pid) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < seconds) {
+    if (ready()) return true;
+    if (pid > 0 && !running(pid)) return ready();
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return ready();
 }
 
 }  // namespace candela::test

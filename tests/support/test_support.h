@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <functional>
 #include <initializer_list>
+#include <sys/types.h>
 #include <string>
 #include <vector>
 
@@ -34,5 +35,19 @@ struct RunResult {
 RunResult run_candela(const std::string& args, const std::filesystem::path& dir);
 // Runs a shell command line in `dir` (stdin from /dev/null), capturing stdout and stderr.
 RunResult run_command(const std::string& command, const std::filesystem::path& dir);
+
+// Starts `program` with `args` (no shell) in `dir`, stdin from /dev/null, stdout and stderr into
+// dir/<name>.out and dir/<name>.err, in a process group of its own (as a shell starts a job, so that
+// kill(-pid, sig) is what Ctrl-C at a terminal does). Returns its pid.
+pid_t spawn(const std::string& name, const std::string& program, const std::vector<std::string>& args,
+            const std::filesystem::path& dir);
+pid_t spawn_candela(const std::string& name, const std::vector<std::string>& args, const std::filesystem::path& dir);
+// Waits for `pid` to end, at most `seconds`: its exit code (0-255), 256 + the signal that ended it
+// (so that a process killed by SIGTERM is not taken for one that exited with 143), or -1 when it
+// still runs (it is then killed).
+int wait_exit(pid_t pid, double seconds);
+// Waits until `ready()` holds, polling every 10 ms, at most `seconds`; false when it never did or when
+// process `pid` (if not 0) ended first. For waiting on an event (a file, a pass) instead of a timer.
+bool wait_until(const std::function<bool()>& ready, double seconds, pid_t pid = 0);
 
 }  // namespace candela::test
