@@ -122,4 +122,24 @@ void reject_non_finite_options(const CLI::App& app) {
   }
 }
 
+CameraDesc camera_path_pose(const Scene& scene, const std::string& path_name, std::optional<float> time,
+                            std::optional<int> frame) {
+  if (time && frame) throw_user_error("--path-time and --path-frame: give one of them");
+  const CameraPath& path = scene.find_camera_path(path_name);
+  float t = path.start_time();
+  if (time) t = *time;
+  if (frame) t = path.start_time() + float(*frame) / path.fps;
+  const bool outside = frame ? (*frame < 0 || *frame >= path.frame_count()) : (t < path.start_time() || t > path.end_time());
+  if (outside)
+    throw_user_error("{}: camera path '{}' runs from {:.3g} s to {:.3g} s ({} frames at {:g} fps); {} is outside it",
+                     scene.source, path.name, path.start_time(), path.end_time(), path.frame_count(), path.fps,
+                     frame ? fmt::format("frame {}", *frame) : fmt::format("{:.3g} s", t));
+  // Keys and animation frames are checked when the scene loads; a pose between two of them may still
+  // be one the camera cannot use
+  CameraDesc pose = path.at(t);
+  if (const std::string problem = pose_problem(pose); !problem.empty())
+    throw_user_error("{}: camera path '{}' at {:.3g} s: {}", scene.source, path.name, t, problem);
+  return pose;
+}
+
 }  // namespace candela

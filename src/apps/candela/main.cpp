@@ -1,4 +1,4 @@
-// candela: the command-line front end (render, walk, compare, info, converge, master, generate).
+// candela: the command-line front end (render, walk, view, compare, info, converge, master, generate, export).
 //
 // Exit codes: 0 success, 2 bad input (one line on stderr naming the file or option and the problem),
 // 130 / 143 render interrupted by Ctrl-C (SIGINT) / SIGTERM (what was rendered so far is written first,
@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "apps/candela/converge.h"
+#include "apps/candela/export.h"
 #include "apps/candela/generate.h"
 #include "apps/candela/view_state.h"
 #include "apps/candela/walk.h"
@@ -91,19 +92,7 @@ int run_render(RenderArgs& a) {
   if (!a.camera_path.empty()) {
     // A pose on a walkthrough becomes one more camera.
     if (!o.camera.empty()) throw_user_error("--camera and --camera-path: give one of them");
-    if (a.path_time && a.path_frame) throw_user_error("--path-time and --path-frame: give one of them");
-    const CameraPath& path = scene.find_camera_path(a.camera_path);
-    float t = path.keys.front().time;
-    if (a.path_time) t = *a.path_time;
-    if (a.path_frame) t = path.keys.front().time + float(*a.path_frame) / path.fps;
-    if (t < path.keys.front().time || t > path.keys.back().time)
-      throw_user_error("{}: camera path '{}' runs from {:.3g} s to {:.3g} s ({} frames at {:g} fps); {:.3g} s is outside it",
-                       scene.source, path.name, path.keys.front().time, path.keys.back().time,
-                       int(std::floor(path.duration() * path.fps)) + 1, path.fps, t);
-    scene.cameras.push_back(path.at(t));
-    // Keys are checked when the scene loads; a pose between two of them may still be degenerate
-    if (const std::string problem = pose_problem(scene.cameras.back()); !problem.empty())
-      throw_user_error("{}: camera path '{}' at {:.3g} s: {}", scene.source, path.name, t, problem);
+    scene.cameras.push_back(camera_path_pose(scene, a.camera_path, a.path_time, a.path_frame));
     o.camera = scene.cameras.back().name;
   } else if (a.path_time || a.path_frame) {
     throw_user_error("--path-time and --path-frame need --camera-path");
@@ -219,9 +208,10 @@ int run_render(RenderArgs& a) {
                 human_count(double(r.estimate_counters.samples)).c_str(), r.active_lights, scene.lights.size(),
                 r.cut_share > 0 ? fmt::format(", {:.2f}% of the estimate cut", 100 * r.cut_share).c_str() : "");
   if (r.light_sampler == "cache")
-    std::printf("\n  light cache: %zu cells of %.3g (%zu with a BVH floor, %zu the BVH alone), %zu entries, %.1f KB "
-                "(%.0f bytes/cell), built in %.3f s",
-                r.cache.cells, double(r.cache.cell_size), r.cache.bvh_floor_cells, r.cache.bvh_only_cells, r.cache.entries,
+    std::printf("\n  light cache: %zu cells of %.3g (%zu with a raised floor, %zu the floor alone), %zu entries, %.1f cut "
+                "nodes/cell, %.1f KB (%.0f bytes/cell), built in %.3f s",
+                r.cache.cells, double(r.cache.cell_size), r.cache.raised_floor_cells, r.cache.floor_only_cells, r.cache.entries,
+                r.cache.cells ? double(r.cache.cut_nodes) / double(r.cache.cells) : 0.0,
                 double(r.cache.bytes) / 1e3, r.cache.cells ? double(r.cache.bytes) / double(r.cache.cells) : 0.0,
                 r.cache_build_seconds);
   if (c.nee_rays > 0)
@@ -247,8 +237,13 @@ int run_compare(const std::string& a_path, const std::string& b_path, const std:
     if (bad) throw_user_error("{}: {} of {} pixels are NaN or infinite", path, bad, img.pixels.size());
   }
   ImageComparison c = compare_images(a, b);
-  std::printf("rmse %.6g\nrelmse %.6g\nmean %.6g %.6g\nmax_abs_error %.6g\n", c.rmse, c.relmse, c.mean_a, c.mean_b,
-              c.max_abs_error);
+  std::printf("rmse %.6g\nrelmse %.6g\nmean %.6g %.6g\nmax_abs_error %.6g\nmean_abs_error %.6g\n", c.rmse, c.relmse,
+              c.mean_a, c.mean_b, c.max_abs_error, c.mean_abs_error);
+  std::printf("worst_pixel_share %.4g at %d,%d\nworst_10_share %.4g\n", c.worst_pixel_share, c.worst_x, c.worst_y,
+              c.worst_10_share);
+  // With the master's variance file beside the reference: the RMSE without the reference's own noise
+  if (const double v = mean_reference_variance(b_path, b); v >= 0)
+    std::printf("rmse_corrected %.6g\n", noise_corrected_rmse(c.rmse, v));
   if (!error_png.empty()) write_image(error_png, error_false_colour(a, b, max_error));
   return 0;
 }
@@ -269,7 +264,9 @@ int run_info(const std::string& path, const std::string& camera) {
   for (const auto& c : scene.cameras) std::printf(" %s", c.name.c_str());
   std::printf("\n");
   std::printf("camera paths %zu:", scene.camera_paths.size());
-  for (const auto& p : scene.camera_paths) std::printf(" %s (%.1f s)", p.name.c_str(), double(p.duration()));
+  for (const auto& p : scene.camera_paths)
+    fmt::print(" {} ({:.2f} s, {} frames at {:g} fps{})", p.name, p.duration(), p.frame_count(), p.fps,
+               p.animation ? ", glTF animation" : "");
   std::printf("\n");
   if (!camera.empty()) {
     const CameraDesc& c = scene.cameras[scene.find_camera(camera)];
@@ -314,7 +311,7 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
   cmd.add_option("--cache-cell-factor", o.cache.cell_factor, "cache: automatic cell edge relative to the view")
       ->check(CLI::Range(1e-4f, 10.0f))
       ->capture_default_str();
-  cmd.add_option("--cache-floor", o.cache.floor, "cache: weight of the view's global table in a well-learnt cell")
+  cmd.add_option("--cache-floor", o.cache.floor, "cache: weight of the floor (the cell's cut of the light BVH) in a well-learnt cell")
       ->check(CLI::Range(1e-4f, 1.0f))
       ->capture_default_str();
   cmd.add_option("--cache-global-floor", o.cache.global_floor,
@@ -328,18 +325,21 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
                  "cache: the path tracer's first this many samples per pixel refine the cells after every pass (0: off)")
       ->check(CLI::Range(0u, 1u << 20))
       ->capture_default_str();
-  cmd.add_option("--cache-floor-bvh", o.cache.floor_bvh,
-                 "cache: share of the light BVH inside a cell's floor (the rest: the global table)")
+  cmd.add_option("--cache-floor-global", o.cache.floor_global,
+                 "cache: share of the view's global table inside a cell's floor (the rest: the cell's cut of the light BVH)")
       ->check(CLI::Range(0.0f, 1.0f))
       ->capture_default_str();
+  cmd.add_option("--cache-cut", o.cache.cut_nodes, "cache: nodes of each cell's cut of the light BVH (the floor)")
+      ->check(CLI::Range(1u, 4096u))
+      ->capture_default_str();
   cmd.add_option("--cache-unseen", o.cache.unseen,
-                 "cache: a cell whose unseen share (Good-Turing) exceeds this takes it as its floor, from the light BVH")
+                 "cache: a cell whose unseen share (Good-Turing) exceeds this takes at least that share as its floor")
       ->check(CLI::Range(0.0f, 1.0f))
       ->capture_default_str();
   cmd.add_flag("!--no-cache-select", o.cache.select,
-               "cache: keep the fixed floor rule instead of choosing each cell's distribution by its learnt second moment");
+               "cache: keep the fixed floor rule instead of choosing each cell's floor weight by its learnt second moment");
   cmd.add_option("--cache-confidence", o.cache.confidence,
-                 "cache: a cell with N learning rays gives the global table max(floor, c / (c + N))")
+                 "cache: a cell with N learning rays gives the floor max(floor, c / (c + N))")
       ->check(CLI::Range(0.0f, 1e6f))
       ->capture_default_str();
   cmd.add_option("--cache-neighbours", o.cache.neighbour_weight, "cache: weight of the neighbouring cells' mean")
@@ -391,7 +391,7 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   render->add_option("--resolution", ra.resolution, "Image size WIDTHxHEIGHT [scene setting, else 640x480]");
   render->add_option("--camera", o.camera, "Camera name [the scene's first camera]");
-  render->add_option("--camera-path", ra.camera_path, "Render a pose of this walkthrough (JSON scenes' camera_paths)");
+  render->add_option("--camera-path", ra.camera_path, "Render a pose of this walkthrough (JSON camera_paths, glTF camera animations)");
   render->add_option("--path-time", ra.path_time, "With --camera-path: time in seconds along the path [its start]");
   render->add_option("--path-frame", ra.path_frame, "With --camera-path: frame index (time = frame / the path's fps)")
       ->check(CLI::NonNegativeNumber);
@@ -442,6 +442,8 @@ int run(int argc, char** argv) {
   CLI::App* view = add_view_command(app, view_args);
   GenerateArgs generate_args;
   CLI::App* generate = add_generate_command(app, generate_args);
+  ExportArgs export_args;
+  CLI::App* export_pbrt = add_export_command(app, export_args);
   add_importance_options(*converge, converge_args.options);
   add_importance_options(*master, master_args.options);
 
@@ -461,6 +463,16 @@ int run(int argc, char** argv) {
       if (std::find(names.begin(), names.end(), std::string(argv[1])) == names.end()) {
         std::fprintf(stderr, "candela: unknown command '%s' (commands: %s; see candela --help)\n", argv[1],
                      fmt::format("{}", fmt::join(names, ", ")).c_str());
+        return 2;
+      }
+      // ... or its second word ("export mitsuba"), for the commands made of two
+      const CLI::App* cmd = app.get_subcommand(argv[1]);
+      std::vector<std::string> subs;
+      for (const CLI::App* sub : cmd->get_subcommands([](const CLI::App*) { return true; })) subs.push_back(sub->get_name());
+      if (!subs.empty() && (argc < 3 || std::find(subs.begin(), subs.end(), std::string(argv[2])) == subs.end())) {
+        const std::string list = fmt::format("{}", fmt::join(subs, ", "));
+        if (argc < 3) std::fprintf(stderr, "candela: %s needs one of: %s (see candela %s --help)\n", argv[1], list.c_str(), argv[1]);
+        else std::fprintf(stderr, "candela: %s: unknown kind '%s' (kinds: %s)\n", argv[1], argv[2], list.c_str());
         return 2;
       }
     }
@@ -484,6 +496,7 @@ int run(int argc, char** argv) {
     if (*converge) return run_converge(converge_args);
     if (*master) return run_master(master_args);
     if (*generate) return run_generate(generate_args);
+    if (*export_pbrt) return run_export(export_args);
     if (*walk) return run_walk(walk_args);
     if (*view) return run_view(view_args);
   } catch (const UserError& e) {

@@ -34,6 +34,8 @@ constexpr std::pair<std::string_view, std::string_view> kIgiKeys[] = {
     {"alpha", "--alpha"},                 {"estimate_floor", "--estimate-floor"},
     {"vpl_temper", "--vpl-temper"},       {"vpl_threshold", "--vpl-threshold"},
     {"vpl_floor", "--vpl-floor"},         {"vpl_counts", "--vpl-counts"},
+    {"vpl_whole", "--vpl-whole"},         {"vpl_hold", "--vpl-hold"},
+    {"reuse_frames", "--reuse-frames"},
     {"warmup", "--igi-warmup"},           {"clusters", "--vpl-clusters"}};
 
 void check_igi_settings(const JsonFields& f, const IgiSettings& s) {
@@ -81,6 +83,10 @@ void save_view_state(const std::string& path, const ViewState& v) {
               {"alpha", g.alpha},               {"estimate_floor", g.estimate_floor},
               {"vpl_temper", g.vpl_temper},     {"vpl_threshold", g.vpl_threshold},
               {"vpl_floor", g.vpl_floor},       {"vpl_counts", g.vpl_counts},
+              {"vpl_whole", g.vpl_whole},       {"vpl_hold", g.vpl_hold},
+              {"fast_attack", g.fast_attack},
+              {"still_average", g.still_average}, {"reuse", g.reuse},
+              {"reuse_frames", g.reuse_frames},
               {"clusters", g.clusters},         {"warmup", g.warmup}};
   j["lights_off"] = v.lights_off;
   nlohmann::json mats = nlohmann::json::array();
@@ -153,7 +159,8 @@ ViewState load_view_state(const std::string& path, const Scene* scene) {
   const auto& g = f.object(f.required(j, "", "igi"), "igi",
                            {"vpl_paths", "vpl_pdf", "interleave", "filter", "clamp_distance", "estimate_fraction",
                             "estimate_paths", "estimate_cache", "alpha", "estimate_floor", "vpl_temper", "vpl_threshold",
-                            "vpl_floor", "vpl_counts", "clusters", "warmup"});
+                            "vpl_floor", "vpl_counts", "vpl_whole", "vpl_hold", "fast_attack", "still_average", "reuse",
+                            "reuse_frames", "clusters", "warmup"});
   auto key = [&](const char* k) -> const nlohmann::json& { return f.required(g, "igi", k); };
   auto where = [](const char* k) { return JsonFields::dot("igi", k); };
   IgiSettings& s = o.igi;
@@ -171,6 +178,13 @@ ViewState load_view_state(const std::string& path, const Scene* scene) {
   s.vpl_threshold = f.real(key("vpl_threshold"), where("vpl_threshold"));
   s.vpl_floor = f.real(key("vpl_floor"), where("vpl_floor"));
   s.vpl_counts = f.string(key("vpl_counts"), where("vpl_counts"));
+  // Added with the frame loop's whole paths, held shares and temporal reuse (older views lack them)
+  if (g.contains("vpl_whole")) s.vpl_whole = f.real(g["vpl_whole"], where("vpl_whole"));
+  if (g.contains("vpl_hold")) s.vpl_hold = f.real(g["vpl_hold"], where("vpl_hold"));
+  if (g.contains("fast_attack")) s.fast_attack = f.boolean(g["fast_attack"], where("fast_attack"));
+  if (g.contains("still_average")) s.still_average = f.boolean(g["still_average"], where("still_average"));
+  if (g.contains("reuse")) s.reuse = f.boolean(g["reuse"], where("reuse"));
+  if (g.contains("reuse_frames")) s.reuse_frames = f.integer<int>(g["reuse_frames"], where("reuse_frames"));
   s.clusters = f.integer<uint32_t>(key("clusters"), where("clusters"));
   s.warmup = f.integer<int>(key("warmup"), where("warmup"));
   check_igi_settings(f, s);

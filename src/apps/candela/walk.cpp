@@ -57,11 +57,24 @@ void add_igi_options(CLI::App& cmd, IgiSettings& igi) {
   cmd.add_option("--vpl-threshold", igi.vpl_threshold, "IGI: lights below this PDF get VPLs from the floor only")
       ->capture_default_str();
   cmd.add_option("--vpl-floor", igi.vpl_floor, "IGI: VPL distribution, weight of the base distribution")->capture_default_str();
+  cmd.add_option("--vpl-whole", igi.vpl_whole, "IGI: lights with this share of the PDF get a whole path first")
+      ->capture_default_str();
+  cmd.add_option("--vpl-hold", igi.vpl_hold, "IGI: a light keeps the share its VPL count was dealt from while within this fraction")
+      ->capture_default_str();
+  cmd.add_flag_callback("--no-fast-attack", [&igi] { igi.fast_attack = false; },
+                        "IGI: no fast attack (lights newly significant in the estimate rise with the smoothing only)");
+  cmd.add_flag_callback("--no-still-average", [&igi] { igi.still_average = false; },
+                        "IGI: keep smoothing with --alpha at a still view instead of averaging the estimate");
   cmd.add_option("--vpl-counts", igi.vpl_counts, "IGI: paths per light by 'dither' (stable) or 'diffusion' (error diffusion)")
       ->capture_default_str();
   cmd.add_option("--vpl-clusters", igi.clusters, "IGI: deal paths over this many light-BVH clusters (0: per light)")
       ->capture_default_str();
   cmd.add_flag_callback("--refine", [&igi] { igi.refine = true; }, "IGI: average fresh VPL sets while nothing changes");
+  cmd.add_option("--reuse", igi.reuse,
+                 "IGI: temporal reuse (the previous frames' irradiance reprojected, interleave sets rotated, pixels jittered)")
+      ->capture_default_str();
+  cmd.add_option("--reuse-frames", igi.reuse_frames, "IGI: while moving, frames the reused history holds at most")
+      ->capture_default_str();
   cmd.add_flag_callback("--reseed-vpls", [&igi] { igi.reseed_vpls = true; }, "IGI: new VPLs every frame (flicker baseline)");
   cmd.add_option("--igi-warmup", igi.warmup, "render --integrator igi: frames before the one kept")->capture_default_str();
 }
@@ -70,7 +83,7 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
   RenderOptions& o = a.options;
   auto* walk = app.add_subcommand("walk", "Render a walkthrough with interactive global illumination (IGI frames)");
   walk->add_option("scene", a.scene, "Scene file or builtin:NAME")->capture_default_str();
-  walk->add_option("--camera-path", a.camera_path, "Walk this camera path (JSON scenes' camera_paths)");
+  walk->add_option("--camera-path", a.camera_path, "Walk this camera path (JSON camera_paths, glTF camera animations)");
   walk->add_option("--camera", a.camera, "Hold this camera still (flicker measurements)");
   walk->add_option("--frames", a.frames, "Frames A:B (half-open) [the whole path; 0:60 for a still camera]");
   walk->add_option("-o,--output", a.output, "Frame images: a pattern such as out/%04d.png (.png, .exr, .pfm)");
@@ -84,6 +97,12 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
       ->capture_default_str();
   walk->add_option("--tile-size", o.tile_size, "Tile size in pixels (multiple of 4)")->capture_default_str();
   walk->add_option("--exposure", a.exposure, "PNG and video exposure in stops")->check(CLI::Range(-kMaxExposureStops, kMaxExposureStops))->capture_default_str();
+  walk->add_option("--fps", a.fps, "Frames per second along the camera path (0: the path's own; the video's rate)")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  walk->add_option("--image-every", a.image_every, "-o writes every Nth frame only (the video and CSV get all)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
   add_igi_options(*walk, o.igi);
   return walk;
 }
@@ -197,6 +216,7 @@ class VideoEncoder {
   VideoEncoder(const std::string& path, int width, int height, double fps)
       : path_(path),
         tmp_((std::filesystem::path(path).parent_path() / fmt::format(".{}.tmp-{}-video", std::filesystem::path(path).filename().string(), ::getpid())).string()) {
+    std::signal(SIGPIPE, SIG_IGN);  // a failing ffmpeg is reported by write(), not by killing us
     int fds[2];
     if (::pipe2(fds, O_CLOEXEC) != 0) throw_user_error("--video: cannot start ffmpeg: {}", std::strerror(errno));
     const std::vector<std::string> args = {"ffmpeg", "-y", "-loglevel", "error", "-nostdin", "-f", "rawvideo", "-pix_fmt", "rgb24",
@@ -314,17 +334,18 @@ int run_walk(WalkArgs& a) {
   // Poses
   const CameraPath* path = a.camera_path.empty() ? nullptr : &scene.find_camera_path(a.camera_path);
   const CameraDesc* still = a.camera.empty() ? nullptr : &scene.cameras[scene.find_camera(a.camera)];
-  const int path_frames = path ? int(std::floor(double(path->duration()) * double(path->fps) + 1e-6)) + 1 : 60;
+  const double path_fps = path ? (a.fps > 0 ? a.fps : double(path->fps)) : 30.0;
+  const int path_frames = path ? path->frame_count(path_fps) : 60;
   int first = 0, last = path_frames;  // [first, last)
   if (frames) {
     std::tie(first, last) = *frames;
     if (path && last > path_frames)
       throw_user_error("--frames: camera path '{}' has {} frames ({:.3g} s at {:g} fps); {} is past its end", path->name,
-                       path_frames, path->duration(), path->fps, *a.frames);
+                       path_frames, path->duration(), path_fps, *a.frames);
   }
   auto pose_at = [&](int f) {
     if (!path) return *still;
-    return path->at(path->keys.front().time + float(f) / path->fps);
+    return path->at(path->start_time() + float(double(f) / path_fps));
   };
   // Keys are checked when the scene loads; a pose between two of them may still be degenerate
   if (path)
@@ -343,7 +364,7 @@ int run_walk(WalkArgs& a) {
   FrameRenderer fr(scene, o);
 
   std::optional<VideoEncoder> video;
-  if (!a.video.empty() && !worker) video.emplace(a.video, o.width, o.height, path ? double(path->fps) : 30.0);
+  if (!a.video.empty() && !worker) video.emplace(a.video, o.width, o.height, path_fps);
   std::string csv =
       "frame,time_s,ms_total,ms_estimate,ms_vpls,ms_shading,ms_filter,vpls,vpl_paths,active_lights,pdf_change,vpls_kept,"
       "rays,shadow_rays,estimate_rays,accumulated\n";
@@ -367,7 +388,7 @@ int run_walk(WalkArgs& a) {
       }
       const Image& img = fr.render_frame(pose_at(f));
       const FrameStats& st = fr.stats();
-      if (!worker && !a.output.empty()) {
+      if (!worker && !a.output.empty() && (f - first) % a.image_every == 0) {
         ImageWriteOptions wo;
         wo.exposure = a.exposure;
         write_image(frame_path(a.output, f), img, wo);
@@ -376,7 +397,7 @@ int run_walk(WalkArgs& a) {
       // The row once the frame is written: the CSV lists the frames that exist
       ms.push_back(st.ms_total);
       csv += fmt::format("{},{:.4f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{},{:.6g},{:.4f},{},{},{},{}\n", f,
-                         path ? double(f) / double(path->fps) : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
+                         path ? double(f) / path_fps : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
                          st.ms_shading, st.ms_filter, st.vpls, st.vpl_paths, st.active_lights, st.pdf_change,
                          st.vpls_kept, st.rays.total_rays(), st.rays.shadow_rays, st.estimate_rays.total_rays(),
                          st.accumulated);
@@ -413,9 +434,13 @@ int run_walk(WalkArgs& a) {
                 fs.run_seconds > 0 ? 100 * fs.server_busy_seconds / fs.run_seconds : 0.0);
   }
   std::vector<std::string> wrote;
-  if (!a.output.empty() && !ms.empty())
-    wrote.push_back(ms.size() > 1 ? frame_path(a.output, first) + " .. " + frame_path(a.output, first + int(ms.size()) - 1)
-                                  : frame_path(a.output, first));
+  if (!a.output.empty() && !ms.empty()) {
+    // Every --image-every-th frame from the first
+    const int last_written = first + (int(ms.size()) - 1) / a.image_every * a.image_every;
+    wrote.push_back(last_written > first ? fmt::format("{} .. {}{}", frame_path(a.output, first), frame_path(a.output, last_written),
+                                                       a.image_every > 1 ? fmt::format(" (every {})", a.image_every) : "")
+                                         : frame_path(a.output, first));
+  }
   if (!a.csv.empty()) wrote.push_back(a.csv);
   if (!a.video.empty()) wrote.push_back(a.video);
   if (!wrote.empty()) std::printf("  wrote %s\n", fmt::format("{}", fmt::join(wrote, ", ")).c_str());
