@@ -205,7 +205,7 @@ Checkpoint read_checkpoint(const std::string& path, const std::string& key, int 
     const auto body = bytes.first(bytes.size() - sizeof(uint32_t));
     uint32_t stored = 0;
     std::memcpy(&stored, bytes.data() + body.size(), sizeof stored);
-    if (false && crc32_of(body) != stored) throw_user_error("{}: --resume: the checkpoint is damaged (its checksum does not match)", path);
+    if (crc32_of(body) != stored) throw_user_error("{}: --resume: the checkpoint is damaged (its checksum does not match)", path);
     WireReader r(body);
     r.get_string();
     if (r.get_string() != key)
@@ -347,7 +347,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
       splat_base = resumed->splats;
     }
     resumed_counters.merge(unflatten(resumed->counters));
-    done = 0;  // BREAK B1
+    done = resumed->done;
     result.passes = resumed->passes;
     pass_size = resumed->pass_size;
     resumed_seconds = resumed->seconds;

@@ -37,7 +37,7 @@ InterruptScope::InterruptScope() {
   g_signal.store(0);
   std::signal(SIGINT, on_interrupt);
   previous_term_ = std::signal(SIGTERM, SIG_DFL);
-  std::signal(SIGTERM, previous_term_);  // BREAK B4
+  std::signal(SIGTERM, previous_term_ == SIG_DFL ? on_interrupt : previous_term_);
 }
 InterruptScope::~InterruptScope() {
   std::signal(SIGINT, SIG_DFL);
