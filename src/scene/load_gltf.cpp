@@ -744,6 +744,10 @@ class GltfImporter {
       const float fl = length(forward), ul = length(up);
       if (!(fl > 0 && ul > 0) || length(cross(forward / fl, up / ul)) < 1e-6f)
         throw_user_error("{}: {}: camera '{}' has no viewing direction at {:.4g} s (a zero scale?)", file_, label, camera, t);
+      // And the one check every pose goes through (scene.h), as CameraPath::at builds the pose
+      const CameraDesc pose{camera, eye, eye + forward / fl, up / ul, p.vfov_degrees};
+      if (const std::string problem = pose_problem(pose); !problem.empty())
+        throw_user_error("{}: {}: camera '{}' at {:.4g} s: {}", file_, label, camera, t, problem);
     }
   }
 
