@@ -218,12 +218,15 @@ TEST(FrameLoop, SetOptionsTakesEffectInTheNextFrameAndRefusesBadValues) {
   n.igi.interleave = 5;
   n.igi.vpl_paths = 50;
   n.igi.clusters = 4;
+  n.igi.vpl_hold = 0;  // counts dealt from the normalised PDF (no held shares), so the bound below holds
   n.width = 40;
   n.height = 32;
   fr.set_options(n);
   const Image& img = fr.render_frame(pose);
   EXPECT_EQ(fr.last_vpls().sets.size(), 25u);
-  EXPECT_EQ(fr.stats().vpl_paths, 50u);
+  // Dithered per cluster without fixing the sum (the total is the budget in expectation): each of the
+  // 4 clusters' counts is within one of its share, so the total is within 4 of 50 (and far from 32)
+  EXPECT_LT(std::abs(double(fr.stats().vpl_paths) - 50.0), 4.0) << fr.stats().vpl_paths;
   EXPECT_EQ(fr.last_vpls().cluster_paths.size(), 4u);
   EXPECT_EQ(img.width, 40);
   EXPECT_EQ(img.height, 32);
@@ -284,6 +287,7 @@ TEST(FrameLoop, VplDistributionIsTheTemperedPdfWithItsFloor) {
   o.igi.estimate_fraction = 1;
   o.igi.vpl_threshold = 0;  // every light switched on is active
   o.igi.vpl_paths = 8;      // fewer paths than lights: no whole path per light
+  o.igi.vpl_whole = 1;      // and none for a light with 1% of the PDF either (the whole-path rule): the pure tempered PDF
   o.igi.vpl_floor = 0;
   Settled s(o);
   FrameRenderer& fr = *s.fr;
