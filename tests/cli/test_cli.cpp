@@ -226,7 +226,8 @@ std::string view_with(std::initializer_list<std::pair<const char*, const char*>>
       "integrator": "path", "light_sampler": "power", "spp": 1, "seed": 0, "max_depth": 2, "exposure": 0,
       "igi": {"vpl_paths": 32, "vpl_pdf": "importance", "interleave": 3, "filter": true, "clamp_distance": 0.1,
               "estimate_fraction": 0, "estimate_paths": 4096, "alpha": 0.1, "estimate_floor": 0.1, "vpl_temper": 0.5,
-              "vpl_threshold": 0.001, "vpl_floor": 0.02, "vpl_counts": "dither", "clusters": 0, "warmup": 1},
+              "vpl_threshold": 0.001, "vpl_floor": 0.02, "vpl_counts": "dither", "vpl_whole": 0.01, "vpl_hold": 0.25,
+              "fast_attack": true, "still_average": true, "reuse": false, "reuse_frames": 8, "clusters": 0, "warmup": 1},
       "lights_off": [], "material_colors": []})");
   for (const auto& [pointer, value] : edits) v[nlohmann::json::json_pointer(pointer)] = nlohmann::json::parse(value);
   return v.dump();
@@ -252,6 +253,12 @@ std::string cornell_with_camera(const std::string& camera) {
 BadInput edits_case(const std::string& name, const std::string& edits, const std::string& mention) {
   return BadInput{name, "e.json", edits, "walk builtin:default --camera corridor --frames 0:2 --resolution 16x16 --edits e.json --csv f.csv",
                   mention};
+}
+
+// A short still walk of the built-in scene with one more option (its base renders: ViewOfTheBadInputRowsRenders)
+constexpr const char* kWalkBase = "walk builtin:default --camera corridor --frames 0:2 --resolution 16x16 --csv f.csv ";
+BadInput walk_option_case(const std::string& name, const std::string& option, const std::string& mention) {
+  return BadInput{name, "", "", kWalkBase + option, mention};
 }
 
 std::string base64(const std::string& bytes) {
@@ -563,9 +570,57 @@ f 1 2 3
                  "a.gltf: camera path 'shot' runs from 0 s to 1 s (31 frames at 30 fps); frame 31 is outside it"},
         BadInput{"export_bad_extension", "", "", "export pbrt builtin:default -o scene.txt", "-o: scene.txt: unknown output format '.txt'"},
         BadInput{"export_unknown_camera", "", "", "export pbrt builtin:default --camera attic -o s.pbrt", "builtin:default: no camera named 'attic'"},
-        BadInput{"export_dir_missing", "", "", "export pbrt builtin:default -o no/such/s.pbrt", "no/such"},
+        BadInput{"export_dir_missing", "", "", "export pbrt builtin:default -o no/such/s.pbrt", "-o: no/such/s.pbrt: directory 'no/such' does not exist"},
         BadInput{"export_unknown_format", "", "", "export mitsuba builtin:default -o s.xml", "candela: export: unknown kind 'mitsuba' (kinds: pbrt)"},
         BadInput{"export_no_format", "", "", "export", "candela: export needs one of: pbrt"},
+        // The surfaces main added since 53e0b2d: glTF camera paths in walk and export, walk --fps and
+        // --image-every, the frame loop's options, the light cache's cut floor
+        BadInput{"walk_gltf_frames_past_end", "a.gltf", animated_gltf("LINEAR", {0, 1}, std::vector<float>(6, 0)),
+                 "walk a.gltf --camera-path shot --frames 0:99 --resolution 8x8 --csv f.csv",
+                 "--frames: camera path 'shot' has 31 frames (1 s at 30 fps); 0:99 is past its end"},
+        BadInput{"walk_gltf_fps_frames_past_end", "a.gltf", animated_gltf("LINEAR", {0, 1}, std::vector<float>(6, 0)),
+                 "walk a.gltf --camera-path shot --fps 10 --frames 0:12 --resolution 8x8 --csv f.csv",
+                 "--frames: camera path 'shot' has 11 frames (1 s at 10 fps); 0:12 is past its end"},
+        BadInput{"walk_gltf_unknown_path", "a.gltf", animated_gltf("LINEAR", {0, 1}, std::vector<float>(6, 0)),
+                 "walk a.gltf --camera-path nope --resolution 8x8 --csv f.csv", "a.gltf: no camera path named 'nope' (paths: shot)"},
+        walk_option_case("walk_fps_negative", "--fps -1", "--fps: Value -1 not in range 0"),
+        walk_option_case("walk_fps_huge", "--fps 1e9", "--fps: Value 1e9 not in range 0"),
+        walk_option_case("walk_fps_nan", "--fps nan", "--fps: 'nan' is not a finite number"),
+        walk_option_case("walk_image_every_zero", "--image-every 0", "--image-every: Value 0 not in range 1"),
+        walk_option_case("walk_image_every_fraction", "--image-every 2.5", "--image-every: Value 2.5 not in range 1 to 1000000"),
+        walk_option_case("walk_reuse_not_bool", "--reuse maybe", "Could not convert: --reuse = maybe"),
+        walk_option_case("walk_reuse_frames_zero", "--reuse-frames 0", "--reuse-frames: 0 must be between 1 and 255"),
+        walk_option_case("walk_reuse_frames_huge", "--reuse-frames 256", "--reuse-frames: 256 must be between 1 and 255"),
+        walk_option_case("walk_vpl_whole_zero", "--vpl-whole 0", "--vpl-whole: 0 must be in (0, 1]"),
+        walk_option_case("walk_vpl_whole_above_one", "--vpl-whole 1.5", "--vpl-whole: 1.5 must be in (0, 1]"),
+        walk_option_case("walk_vpl_whole_nan", "--vpl-whole nan", "--vpl-whole: 'nan' is not a finite number"),
+        walk_option_case("walk_vpl_hold_one", "--vpl-hold 1", "--vpl-hold: 1 must be in [0, 1)"),
+        walk_option_case("walk_vpl_hold_negative", "--vpl-hold -0.5", "--vpl-hold: -0.5 must be in [0, 1)"),
+        option_case("cache_cut_zero", "--cache-cut 0", "--cache-cut: Value 0 not in range 1"),
+        option_case("cache_cut_huge", "--cache-cut 5000", "--cache-cut: Value 5000 not in range 1"),
+        option_case("cache_cut_negative", "--cache-cut -1", "--cache-cut: Value -1 not in range 1 to 4096"),
+        option_case("cache_floor_global_above_one", "--cache-floor-global 1.5", "--cache-floor-global: Value 1.5 not in range 0"),
+        option_case("cache_floor_global_nan", "--cache-floor-global nan", "--cache-floor-global: 'nan' is not a finite number"),
+        view_case("view_vpl_whole_zero", {{"/igi/vpl_whole", "0"}}, "v.json: igi.vpl_whole: 0 must be in (0, 1]"),
+        view_case("view_vpl_hold_one", {{"/igi/vpl_hold", "1"}}, "v.json: igi.vpl_hold: 1 must be in [0, 1)"),
+        view_case("view_reuse_not_bool", {{"/igi/reuse", "1"}}, "v.json: igi.reuse: expected true or false, found 1"),
+        view_case("view_reuse_frames_zero", {{"/igi/reuse_frames", "0"}}, "v.json: igi.reuse_frames: 0 must be between 1 and 255"),
+        view_case("view_reuse_frames_fraction", {{"/igi/reuse_frames", "2.5"}}, "v.json: igi.reuse_frames: 2.5 is not an integer"),
+        BadInput{"export_path_pose_between_keys", "s.json", kPathScene, "export pbrt s.json --camera-path p --path-time 0.5 -o s.pbrt",
+                 "s.json: camera path 'p' at 0.5 s: eye and target are the same point"},
+        BadInput{"export_gltf_path_frame_outside", "a.gltf", animated_gltf("LINEAR", {0, 1}, std::vector<float>(6, 0)),
+                 "export pbrt a.gltf --camera-path shot --path-frame 31 -o s.pbrt",
+                 "a.gltf: camera path 'shot' runs from 0 s to 1 s (31 frames at 30 fps); frame 31 is outside it"},
+        BadInput{"export_unknown_path", "", "", "export pbrt builtin:default --camera-path nope -o s.pbrt",
+                 "builtin:default: no camera path named 'nope'"},
+        BadInput{"export_camera_and_path", "", "", "export pbrt builtin:default --camera c --camera-path p -o s.pbrt",
+                 "--camera and --camera-path: give one of them"},
+        BadInput{"export_path_time_alone", "", "", "export pbrt builtin:default --path-time 1 -o s.pbrt",
+                 "--path-time and --path-frame need --camera-path"},
+        BadInput{"export_image_quote", "", "", "export pbrt builtin:default -o s.pbrt --image 'a\"b.exr'",
+                 "--image: 'a\"b.exr' holds a quote, a backslash or a control character, which a pbrt string cannot"},
+        BadInput{"export_resolution_zero", "", "", "export pbrt builtin:default -o s.pbrt --resolution 0x8",
+                 "--resolution: '0x8'"},
         BadInput{"mistyped_command", "", "", "renderr builtin:default", "unknown command 'renderr' (commands: render, compare, info, converge,"},
         BadInput{"no_subcommand", "", "", "", "A subcommand is required"}),
     [](const auto& param_info) { return param_info.param.name; });
@@ -579,6 +634,17 @@ TEST(Cli, ViewOfTheBadInputRowsRenders) {
   EXPECT_TRUE(fs::exists(dir / "o.png"));
   std::ofstream(dir / "e.json") << R"([{"frame": 1, "light": 0, "on": false}, {"frame": 1, "material": 0, "color": [1, 0, 0]}])";
   r = run("walk builtin:default --camera corridor --frames 0:2 --resolution 16x16 --edits e.json --csv f.csv", dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = run(kWalkBase, dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+  // The glTF and camera-path rows' bases: a walk at another rate, exports on a path's valid poses
+  std::ofstream(dir / "a.gltf") << animated_gltf("LINEAR", {0, 1}, std::vector<float>(6, 0));
+  r = run("walk a.gltf --camera-path shot --fps 10 --frames 0:11 --resolution 8x8 --csv f.csv", dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = run("export pbrt a.gltf --camera-path shot --path-frame 30 -o s.pbrt", dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+  std::ofstream(dir / "s.json") << kPathScene;
+  r = run("export pbrt s.json --camera-path p --path-time 0.25 -o s.pbrt", dir);
   EXPECT_EQ(r.code, 0) << r.err;
 }
 

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -69,6 +70,9 @@ int run_export(const ExportArgs& a) {
   else if (rs.light_sampler && (*rs.light_sampler == "power" || *rs.light_sampler == "uniform")) s.light_sampler = *rs.light_sampler;
   const std::filesystem::path out(a.output);
   s.image = a.image.empty() ? out.stem().string() + ".exr" : a.image;
+  // It goes into a pbrt string as it is: a quote or a control character would end or break it
+  if (std::any_of(s.image.begin(), s.image.end(), [](char c) { return c == '"' || c == '\\' || static_cast<unsigned char>(c) < 0x20; }))
+    throw_user_error("--image: '{}' holds a quote, a backslash or a control character, which a pbrt string cannot", s.image);
 
   const PbrtExportSummary sum = export_pbrt(scene, s, out);
   fmt::print("wrote {} ({} files in {}/): {} shapes, {} triangles; {} lights ({} area, {} point, {} spot); {} textures\n",
