@@ -211,7 +211,8 @@ TEST(FrameLoop, SetOptionsTakesEffectInTheNextFrameAndRefusesBadValues) {
   FrameRenderer fr(scene, o);
   fr.render_frame(pose);
   EXPECT_EQ(fr.last_vpls().sets.size(), 9u);
-  EXPECT_EQ(fr.stats().vpl_paths, o.igi.vpl_paths);
+  // Per-light counts are dithered with no sum fixing: the budget in expectation, within a few paths
+  EXPECT_NEAR(double(fr.stats().vpl_paths), double(o.igi.vpl_paths), 4.0);
   EXPECT_EQ(fr.last_vpls().cluster_paths.size(), scene.lights.size());
 
   RenderOptions n = o;
