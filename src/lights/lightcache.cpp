@@ -199,35 +199,26 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
     : LightCacheSampler(scene, grid, LearntCells::from_credits(credits), global,
                         std::make_shared<const BVHLightSampler>(scene, bvh_weights), settings) {}
 
-LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, const LearntCells& cells,
-                                     std::span<const float> global, std::shared_ptr<const BVHLightSampler> bvh,
-                                     const LightCacheSettings& settings)
-    : grid_(grid), global_w_(global.begin(), global.end()), global_(global), bvh_(std::move(bvh)),
-      floor_global_(std::clamp(settings.floor_global, 0.0f, 1.0f)), cut_floor_(settings.cut_floor) {
-  CANDELA_CHECK(global.size() == scene.lights.size() && bvh_);
-  // `cells` holds per cell its shadow rays and each light's mean credit per shadow ray aimed at it (what one ray
-  // towards the light gives there on average, visibility included), ascending by key
-  for (size_t i = 1; i < cells.cells.size(); ++i) CANDELA_CHECK(cells.cells[i - 1].key < cells.cells[i].key);
-  auto learnt = [&](uint64_t key) -> const LearntCells::Cell* {
-    auto it = std::lower_bound(cells.cells.begin(), cells.cells.end(), key,
-                               [](const LearntCells::Cell& c, uint64_t k) { return c.key < k; });
-    return it != cells.cells.end() && it->key == key ? &*it : nullptr;
-  };
-  std::vector<std::pair<uint32_t, double>> acc;
-  // Adds cell c's means (of lights that are on) scaled by `scale` to acc
-  auto gather = [&](const LearntCells::Cell& c, double scale) {
-    for (uint32_t k = 0; k < c.count; ++k) {
-      const auto& [light, m] = cells.means[c.first + k];
-      if (light < global.size() && global[light] > 0 && m > 0) acc.emplace_back(light, m * scale);
-    }
-  };
+namespace {
+
+using LightMeans = std::vector<std::pair<uint32_t, double>>;
+
+// The learnt cell with `key`, or null (`cells` ascending by key).
+const LearntCells::Cell* find_learnt(const LearntCells& cells, uint64_t key) {
+  auto it = std::lower_bound(cells.cells.begin(), cells.cells.end(), key,
+                             [](const LearntCells::Cell& c, uint64_t k) { return c.key < k; });
+  return it != cells.cells.end() && it->key == key ? &*it : nullptr;
+}
+
+// The keys the sampler builds cells for, ascending: the learnt cells and, with `dilate`, one ring more.
+std::vector<uint64_t> cell_keys(const LearntCells& cells, bool dilate) {
   std::vector<uint64_t> order;
   order.reserve(cells.cells.size());
   for (const LearntCells::Cell& c : cells.cells) order.push_back(c.key);
   // One ring of cells more around what was learnt, in the plane of each cell's surface (a floor cell's
   // neighbours to the sides, not above and below), from the neighbours' means: render paths wander a
   // little beyond the estimation paths.
-  if (settings.dilate) {
+  if (dilate) {
     const size_t learnt_cells = order.size();
     for (size_t c = 0; c < learnt_cells; ++c) {
       const uint32_t face = uint32_t(order[c] & 7);
@@ -238,136 +229,205 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
           if (a == 0 && b == 0) continue;
           const int d[3] = {axis == 0 ? 0 : a, axis == 1 ? 0 : (axis == 0 ? a : b), axis == 2 ? 0 : b};
           const uint64_t k = CellGrid::neighbour(order[c], d[0], d[1], d[2]);
-          if (k != kNoCell && !learnt(k)) order.push_back(k);
+          if (k != kNoCell && !find_learnt(cells, k)) order.push_back(k);
         }
     }
     std::sort(order.begin(), order.end());
     order.erase(std::unique(order.begin(), order.end()), order.end());
   }
+  return order;
+}
+
+// Adds cell c's means (of lights that are on: global weight > 0) scaled by `scale` to acc.
+void gather(const LearntCells& cells, const LearntCells::Cell& c, std::span<const float> global, double scale,
+            LightMeans& acc) {
+  for (uint32_t k = 0; k < c.count; ++k) {
+    const auto& [light, m] = cells.means[c.first + k];
+    if (light < global.size() && global[light] > 0 && m > 0) acc.emplace_back(light, m * scale);
+  }
+}
+
+// The means cell `key` is built from into acc, ascending by light, one entry per light: its own
+// (`own`, may be null) plus nw x the mean of its learnt neighbours' (each counted once), which go to
+// `neighbours`. Returns the neighbours' rays, summed.
+double gather_cell_means(const LearntCells& cells, uint64_t key, const LearntCells::Cell* own,
+                         std::span<const float> global, double nw, LightMeans& acc,
+                         std::vector<const LearntCells::Cell*>& neighbours) {
+  acc.clear();
+  if (own) gather(cells, *own, global, 1.0, acc);
+  // The neighbours' mean, each neighbour counted once
+  neighbours.clear();
+  double neighbour_rays = 0;
+  if (nw > 0)
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          if (dx == 0 && dy == 0 && dz == 0) continue;
+          if (const LearntCells::Cell* n = find_learnt(cells, CellGrid::neighbour(key, dx, dy, dz))) {
+            neighbours.push_back(n);
+            neighbour_rays += n->rays;
+          }
+        }
+  const size_t present = neighbours.size();
+  for (const LearntCells::Cell* n : neighbours) gather(cells, *n, global, nw / double(present), acc);
+  std::sort(acc.begin(), acc.end());
+  size_t out = 0;
+  for (size_t k = 0; k < acc.size(); ++k) {
+    if (out > 0 && acc[out - 1].first == acc[k].first) acc[out - 1].second += acc[k].second;
+    else acc[out++] = acc[k];
+  }
+  acc.resize(out);
+  return neighbour_rays;
+}
+
+// Keeps the strongest max_lights of acc (ties by light index), then ascending light for the pmf lookup.
+void keep_strongest(LightMeans& acc, uint32_t max_lights) {
+  if (acc.size() > max_lights) {
+    std::nth_element(acc.begin(), acc.begin() + max_lights, acc.end(), [](const auto& a, const auto& b) {
+      return a.second != b.second ? a.second > b.second : a.first < b.first;
+    });
+    acc.resize(max_lights);
+    std::sort(acc.begin(), acc.end());
+  }
+}
+
+}  // namespace
+
+// The buffers the cells' build reuses from cell to cell.
+struct LightCacheSampler::Scratch {
+  LightMeans acc;
+  std::vector<float> w, cut_w;
+  std::vector<const LearntCells::Cell*> neighbours;
+};
+
+LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, const LearntCells& cells,
+                                     std::span<const float> global, std::shared_ptr<const BVHLightSampler> bvh,
+                                     const LightCacheSettings& settings)
+    : grid_(grid), global_w_(global.begin(), global.end()), global_(global), bvh_(std::move(bvh)),
+      floor_global_(std::clamp(settings.floor_global, 0.0f, 1.0f)), cut_floor_(settings.cut_floor) {
+  CANDELA_CHECK(global.size() == scene.lights.size() && bvh_);
+  // `cells` holds per cell its shadow rays and each light's mean credit per shadow ray aimed at it (what one ray
+  // towards the light gives there on average, visibility included), ascending by key
+  for (size_t i = 1; i < cells.cells.size(); ++i) CANDELA_CHECK(cells.cells[i - 1].key < cells.cells[i].key);
+  // The cells: the learnt ones and the ring around them
+  const std::vector<uint64_t> order = cell_keys(cells, settings.dilate);
   cells_.reserve(order.size());
   tables_.reserve(order.size());
-  std::vector<float> w;
+  Scratch scratch;
+  for (uint64_t key : order) add_cell(key, cells, global, settings, scratch);
+  build_hash(order);
+}
+
+void LightCacheSampler::add_cell(uint64_t key, const LearntCells& cells, std::span<const float> global,
+                                 const LightCacheSettings& settings, Scratch& s) {
+  const LearntCells::Cell* own = find_learnt(cells, key);
+  // What the cell's table is built from: its own means and its neighbours' mean
   const double nw = std::max(0.0f, settings.neighbour_weight);
-  std::vector<const LearntCells::Cell*> neighbours;
-  // Chooses cell c's floor weight among its rule's and 0.25, 0.5, 0.75 and 1 (the floor alone), by the
-  // second moment each would give the cell's learning rays: for a light l with per-ray moments
-  // m1 = E[C^2 / p], m2 = E[C^2 / p^2] (p the learning BVH's pmf, standing in for the floor's, which
-  // follows the same tree) and in-cell probability t, the floor at weight f gives about
-  // sum m1 / ((1 - f) t + f p~) with p~ = m1 / m2 (exact when p is constant over the cell). A light the
-  // cell saw on one ray only is scored as if it had not seen it (its table weight without its own mean):
-  // it stands in for the lights the cell never saw (Good-Turing), so the table is not trusted for
-  // knowing what it could not know.
-  auto select = [&](Cell& c, const LearntCells::Cell& own, const std::vector<float>& kept, double kept_weight) {
-    const uint32_t* cl = lights_.data() + c.first;
-    constexpr float kFloors[] = {0.25f, 0.5f, 0.75f, 1.0f};
-    double score[5] = {0, 0, 0, 0, 0};
-    float floors[5] = {c.floor, 0, 0, 0, 0};
-    for (int k = 0; k < 4; ++k) floors[k + 1] = std::max(c.floor, kFloors[k]);
-    for (uint32_t k = 0; k < own.count; ++k) {
-      const uint32_t light = cells.means[own.first + k].first;
-      const LearntCells::Moments& m = cells.moments[own.first + k];
-      if (!(m.m1 > 0) || !(m.m2 > 0) || !(global_w_[light] > 0)) continue;
-      const uint32_t* it = std::lower_bound(cl, cl + c.count, light);
-      double t = it != cl + c.count && *it == light ? double(kept[size_t(it - cl)]) / kept_weight : 0.0;
-      if (m.samples < 1.5 && t > 0) t = std::max(0.0, t - cells.means[own.first + k].second / kept_weight);
-      const double p = m.m1 / m.m2;
-      for (int f = 0; f < 5; ++f) score[f] += m.m1 / ((1 - double(floors[f])) * t + double(floors[f]) * p);
-    }
-    int pick = 0;
-    for (int f = 1; f < 5; ++f)
-      if (score[f] < score[pick]) pick = f;
-    if (floors[pick] > c.floor) {
-      c.raised = true;
-      c.floor = floors[pick];
-    }
-  };
+  const double neighbour_rays = gather_cell_means(cells, key, own, global, nw, s.acc, s.neighbours);
+  const size_t present = s.neighbours.size();
+  double kept_weight = 0, all_weight = 0;
+  for (const auto& a : s.acc) all_weight += a.second;
+  keep_strongest(s.acc, settings.max_lights);
+
+  // The cell's table and its cut of the light BVH (the floor)
+  Cell c;
+  AliasTable table = add_table(c, s.acc, s.w, kept_weight);
+  AliasTable cut_table = add_cut(c, key, settings.cut_nodes, s.cut_w);
+
+  // The floor's weight: by what the cell knows, raised to its unseen share, then chosen by second moments
+  // How much the cell knows: its own rays and (weighted) its neighbours' mean
+  const double known = (own ? own->rays : 0.0) + (present > 0 ? nw * neighbour_rays / double(present) : 0.0);
+  const double conf = std::max(0.0f, settings.confidence);
+  c.floor = c.count == 0 ? 1.0f
+                         : float(std::clamp(std::max(double(settings.floor), conf / (conf + known)), 1e-4, 1.0));
+  // What the cell has not seen: the Good-Turing share of lights its rays never reached (lights aimed
+  // at once over all its rays) plus the weight max_lights cut. Above `unseen`, the floor is at least
+  // that share.
+  const double unseen = (own && own->rays > 0 ? own->singletons / own->rays : 0.0) +
+                        (all_weight > 0 ? std::max(0.0, 1.0 - kept_weight / all_weight) : 0.0);
+  if (c.count > 0 && unseen > double(settings.unseen) && unseen > double(c.floor)) {
+    c.raised = true;
+    c.floor = float(std::clamp(unseen, 1e-4, 1.0));
+  }
+  if (settings.select && c.count > 0 && own && own->rays >= kSelectRays && !cells.moments.empty())
+    select_floor(c, *own, cells, s.w, kept_weight);
+  cells_.push_back(c);
+  tables_.push_back(std::move(table));
+  cut_tables_.push_back(std::move(cut_table));
+}
+
+AliasTable LightCacheSampler::add_table(Cell& c, const LightMeans& acc, std::vector<float>& w, double& kept_weight) {
+  c.first = uint32_t(lights_.size());
+  w.clear();
+  for (const auto& [light, m] : acc) {
+    if (!(m > 0) || !std::isfinite(float(m))) continue;
+    lights_.push_back(light);
+    w.push_back(float(m));
+    kept_weight += m;
+  }
+  c.count = uint32_t(lights_.size() - c.first);
+  AliasTable table(w);
+  if (table.size() == 0) {
+    lights_.resize(c.first);
+    c.count = 0;
+  }
+  return table;
+}
+
+AliasTable LightCacheSampler::add_cut(Cell& c, uint64_t key, uint32_t nodes, std::vector<float>& cut_w) {
   // The cell's cut of the light BVH: the floor, by each subtree's bound over the cell's ball
   const float cell_radius = 0.5f * std::sqrt(3.0f) * grid_.size;
-  std::vector<float> cut_w;
-  for (uint64_t key : order) {
-    const LearntCells::Cell* own = learnt(key);
-    acc.clear();
-    if (own) gather(*own, 1.0);
-    // The neighbours' mean, each neighbour counted once
-    neighbours.clear();
-    double neighbour_rays = 0;
-    if (nw > 0)
-      for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dz = -1; dz <= 1; ++dz) {
-            if (dx == 0 && dy == 0 && dz == 0) continue;
-            if (const LearntCells::Cell* n = learnt(CellGrid::neighbour(key, dx, dy, dz))) {
-              neighbours.push_back(n);
-              neighbour_rays += n->rays;
-            }
-          }
-    const size_t present = neighbours.size();
-    for (const LearntCells::Cell* n : neighbours) gather(*n, nw / double(present));
-    std::sort(acc.begin(), acc.end());
-    size_t out = 0;
-    for (size_t k = 0; k < acc.size(); ++k) {
-      if (out > 0 && acc[out - 1].first == acc[k].first) acc[out - 1].second += acc[k].second;
-      else acc[out++] = acc[k];
+  c.cut_first = uint32_t(cut_nodes_.size());
+  cut_w.clear();
+  if (cut_floor_)
+    for (const BVHLightSampler::CutNode& n : bvh_->cut(grid_.center(key), cell_radius, std::max(1u, nodes))) {
+      cut_nodes_.push_back(n.node);
+      cut_w.push_back(n.weight);
     }
-    acc.resize(out);
-    double kept_weight = 0, all_weight = 0;
-    for (const auto& a : acc) all_weight += a.second;
-    // The strongest max_lights (ties by light index), then ascending light for the pmf lookup
-    if (acc.size() > settings.max_lights) {
-      std::nth_element(acc.begin(), acc.begin() + settings.max_lights, acc.end(), [](const auto& a, const auto& b) {
-        return a.second != b.second ? a.second > b.second : a.first < b.first;
-      });
-      acc.resize(settings.max_lights);
-      std::sort(acc.begin(), acc.end());
-    }
-    Cell c;
-    c.first = uint32_t(lights_.size());
-    w.clear();
-    for (const auto& [light, m] : acc) {
-      if (!(m > 0) || !std::isfinite(float(m))) continue;
-      lights_.push_back(light);
-      w.push_back(float(m));
-      kept_weight += m;
-    }
-    c.count = uint32_t(lights_.size() - c.first);
-    AliasTable table(w);
-    if (table.size() == 0) {
-      lights_.resize(c.first);
-      c.count = 0;
-    }
-    c.cut_first = uint32_t(cut_nodes_.size());
-    cut_w.clear();
-    if (cut_floor_)
-      for (const BVHLightSampler::CutNode& n : bvh_->cut(grid_.center(key), cell_radius, std::max(1u, settings.cut_nodes))) {
-        cut_nodes_.push_back(n.node);
-        cut_w.push_back(n.weight);
-      }
-    c.cut_count = uint32_t(cut_nodes_.size() - c.cut_first);
-    AliasTable cut_table(cut_w);
-    if (cut_table.size() == 0) {
-      cut_nodes_.resize(c.cut_first);
-      c.cut_count = 0;
-    }
-    // How much the cell knows: its own rays and (weighted) its neighbours' mean
-    const double known = (own ? own->rays : 0.0) + (present > 0 ? nw * neighbour_rays / double(present) : 0.0);
-    const double conf = std::max(0.0f, settings.confidence);
-    c.floor = c.count == 0 ? 1.0f
-                           : float(std::clamp(std::max(double(settings.floor), conf / (conf + known)), 1e-4, 1.0));
-    // What the cell has not seen: the Good-Turing share of lights its rays never reached (lights aimed
-    // at once over all its rays) plus the weight max_lights cut. Above `unseen`, the floor is at least
-    // that share.
-    const double unseen = (own && own->rays > 0 ? own->singletons / own->rays : 0.0) +
-                          (all_weight > 0 ? std::max(0.0, 1.0 - kept_weight / all_weight) : 0.0);
-    if (c.count > 0 && unseen > double(settings.unseen) && unseen > double(c.floor)) {
-      c.raised = true;
-      c.floor = float(std::clamp(unseen, 1e-4, 1.0));
-    }
-    if (settings.select && c.count > 0 && own && own->rays >= kSelectRays && !cells.moments.empty()) select(c, *own, w, kept_weight);
-    cells_.push_back(c);
-    tables_.push_back(std::move(table));
-    cut_tables_.push_back(std::move(cut_table));
+  c.cut_count = uint32_t(cut_nodes_.size() - c.cut_first);
+  AliasTable cut_table(cut_w);
+  if (cut_table.size() == 0) {
+    cut_nodes_.resize(c.cut_first);
+    c.cut_count = 0;
   }
+  return cut_table;
+}
 
+// Chooses cell c's floor weight among its rule's and 0.25, 0.5, 0.75 and 1 (the floor alone), by the
+// second moment each would give the cell's learning rays: for a light l with per-ray moments
+// m1 = E[C^2 / p], m2 = E[C^2 / p^2] (p the learning BVH's pmf, standing in for the floor's, which
+// follows the same tree) and in-cell probability t, the floor at weight f gives about
+// sum m1 / ((1 - f) t + f p~) with p~ = m1 / m2 (exact when p is constant over the cell). A light the
+// cell saw on one ray only is scored as if it had not seen it (its table weight without its own mean):
+// it stands in for the lights the cell never saw (Good-Turing), so the table is not trusted for
+// knowing what it could not know.
+void LightCacheSampler::select_floor(Cell& c, const LearntCells::Cell& own, const LearntCells& cells,
+                                     const std::vector<float>& kept, double kept_weight) const {
+  const uint32_t* cl = lights_.data() + c.first;
+  constexpr float kFloors[] = {0.25f, 0.5f, 0.75f, 1.0f};
+  double score[5] = {0, 0, 0, 0, 0};
+  float floors[5] = {c.floor, 0, 0, 0, 0};
+  for (int k = 0; k < 4; ++k) floors[k + 1] = std::max(c.floor, kFloors[k]);
+  for (uint32_t k = 0; k < own.count; ++k) {
+    const uint32_t light = cells.means[own.first + k].first;
+    const LearntCells::Moments& m = cells.moments[own.first + k];
+    if (!(m.m1 > 0) || !(m.m2 > 0) || !(global_w_[light] > 0)) continue;
+    const uint32_t* it = std::lower_bound(cl, cl + c.count, light);
+    double t = it != cl + c.count && *it == light ? double(kept[size_t(it - cl)]) / kept_weight : 0.0;
+    if (m.samples < 1.5 && t > 0) t = std::max(0.0, t - cells.means[own.first + k].second / kept_weight);
+    const double p = m.m1 / m.m2;
+    for (int f = 0; f < 5; ++f) score[f] += m.m1 / ((1 - double(floors[f])) * t + double(floors[f]) * p);
+  }
+  int pick = 0;
+  for (int f = 1; f < 5; ++f)
+    if (score[f] < score[pick]) pick = f;
+  if (floors[pick] > c.floor) {
+    c.raised = true;
+    c.floor = floors[pick];
+  }
+}
+
+void LightCacheSampler::build_hash(const std::vector<uint64_t>& order) {
   // The hash: open addressing with linear probing, at most half full
   size_t cap = 16;
   while (cap < 2 * cells_.size()) cap *= 2;

@@ -3,21 +3,35 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
+
 #include "core/error.h"
 
 namespace candela {
 
-namespace {
-
-std::vector<float> light_powers(const Scene& scene) {
+std::vector<float> scene_light_powers(const Scene& scene) {
   std::vector<float> w(scene.lights.size());
   for (size_t i = 0; i < w.size(); ++i) w[i] = light_power(scene, scene.lights[i]);
   return w;
 }
 
-}  // namespace
+std::vector<float> base_light_weights(std::span<const float> power, std::span<const uint8_t> enabled) {
+  CANDELA_CHECK(enabled.empty() || enabled.size() == power.size());
+  auto is_on = [&](size_t i) { return enabled.empty() || enabled[i] != 0; };
+  double total = 0;
+  size_t on = 0;
+  for (size_t i = 0; i < power.size(); ++i)
+    if (is_on(i)) {
+      total += double(power[i]);
+      ++on;
+    }
+  std::vector<float> w(power.size(), 0.0f);
+  for (size_t i = 0; i < power.size(); ++i)
+    if (is_on(i)) w[i] = float(0.5 * (total > 0 ? double(power[i]) / total : 0.0) + 0.5 / double(std::max<size_t>(on, 1)));
+  return w;
+}
 
-PowerLightSampler::PowerLightSampler(const Scene& scene) : TableLightSampler(light_powers(scene)) {}
+PowerLightSampler::PowerLightSampler(const Scene& scene) : TableLightSampler(scene_light_powers(scene)) {}
 
 std::vector<std::string> light_sampler_names() {
   return {"uniform", "power", "bvh", "importance", "importance-bvh", "cache"};
@@ -34,14 +48,10 @@ LightSampler create_light_sampler(const std::string& name, const Scene& scene, c
   if (name == "bvh") return LightSampler(name, BVHLightSampler(scene));
   if (light_sampler_needs_estimate(name)) {
     if (!inputs.estimate) throw_user_error("light sampler '{}' needs a view-importance estimate", name);
-    const std::vector<float> power = light_powers(scene);
+    const std::vector<float> power = scene_light_powers(scene);
     // The floor's base: half power, half uniform (the estimation pass's own distribution), so that
     // neither dim lights near the camera nor bright ones far away are starved.
-    std::vector<float> base(power.size());
-    double total = 0;
-    for (float p : power) total += double(p);
-    for (size_t i = 0; i < base.size(); ++i)
-      base[i] = float(0.5 * (total > 0 ? double(power[i]) / total : 0.0) + 0.5 / double(base.size()));
+    const std::vector<float> base = base_light_weights(power);
     if (name == "cache") {
       if (!inputs.cells) throw_user_error("--importance-in: the light sampler 'cache' learns its cells in its own pass and cannot use a saved estimate (use --light-sampler importance-bvh)");
       // The global table is the importance PDF in its unbiased mode (every light keeps the base's

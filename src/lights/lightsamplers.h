@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <variant>
 #include <vector>
@@ -134,6 +135,17 @@ struct LightSamplerInputs {
   CellGrid grid;
   LightCacheSettings cache;
 };
+
+// light_power(scene, light) of every light, in order.
+std::vector<float> scene_light_powers(const Scene& scene);
+// The estimation pass's base distribution over lights (Wald et al. 2003, sec. 4): half in proportion to
+// power, half uniform over the lights that are on, so that neither dim lights near the camera nor
+// bright ones far away are starved. `enabled` holds one flag per light (nonzero: on); empty means every
+// light is on. With total = the sum in double, in index order, of double(power[i]) over the lights that
+// are on and `on` their number: w[i] = float(0.5 * (total > 0 ? double(power[i]) / total : 0.0) +
+// 0.5 / double(max(on, 1))) for a light that is on, 0 for one that is off (its power is not read).
+// The one formula of the driver's floor base, the estimation sampler and the frame loop's base.
+std::vector<float> base_light_weights(std::span<const float> power, std::span<const uint8_t> enabled = {});
 
 // The names create_light_sampler accepts, for --help and error messages.
 std::vector<std::string> light_sampler_names();

@@ -14,14 +14,8 @@ LightSampler estimation_light_sampler(const Scene& scene, const std::string& for
   // Measured (docs/BENCHMARKS.md): importance-bvh against bvh on soda 1.09 -> 1.32, oacmpdm2 1.11 ->
   // 1.50, ellipse 1.08 -> 1.12; ties elsewhere.
   if (for_sampler == "importance-bvh" || for_sampler == "cache") return create_light_sampler("bvh", scene);
-  const size_t n = scene.lights.size();
-  std::vector<float> power(n);
-  double total = 0;
-  for (size_t i = 0; i < n; ++i) total += double(power[i] = light_power(scene, scene.lights[i]));
-  std::vector<float> w(n);
-  for (size_t i = 0; i < n; ++i)
-    w[i] = float(0.5 * (total > 0 ? double(power[i]) / total : 0.0) + 0.5 / double(n));
-  return LightSampler("estimation", TableLightSampler(w));
+  // Half power, half uniform (Wald et al. 2003, sec. 4)
+  return LightSampler("estimation", TableLightSampler(base_light_weights(scene_light_powers(scene))));
 }
 
 namespace {

@@ -130,36 +130,81 @@ uint64_t GuideCredit::samples() const {
 
 // ---- PathGuide ----
 
-PathGuide::PathGuide(const CellGrid& grid, const GuideCredit& credits, const GuideSettings& settings)
-    : grid_(grid), alpha_(std::clamp(settings.alpha, 0.0f, 0.99f)), rr_(settings.rr), rr_threshold_(settings.rr_threshold),
-      rr_min_(settings.rr_min) {
-  const std::span<const GuideCredit::Entry> e = credits.entries();
-  for (size_t i = 1; i < e.size(); ++i)
-    CANDELA_CHECK(e[i - 1].key < e[i].key || (e[i - 1].key == e[i].key && e[i - 1].bin < e[i].bin));
-  // The learnt cells: each one's range of entries
-  struct Range {
-    uint64_t key;
-    size_t first, last;
-  };
+namespace {
+
+// A learnt cell: its range of entries
+struct Range {
+  uint64_t key;
+  size_t first, last;
+};
+
+// The learnt cells of entries e (ascending by key, then bin), in order; adds their bounce samples
+// (arrivals left out) to `samples`.
+std::vector<Range> learnt_ranges(std::span<const GuideCredit::Entry> e, uint64_t& samples) {
   std::vector<Range> ranges;
   for (size_t i = 0; i < e.size();) {
     size_t j = i;
-    for (; j < e.size() && e[j].key == e[i].key; ++j) samples_ += e[j].bin == kGuideRadianceBin ? 0 : e[j].samples;
+    for (; j < e.size() && e[j].key == e[i].key; ++j) samples += e[j].bin == kGuideRadianceBin ? 0 : e[j].samples;
     ranges.push_back({e[i].key, i, j});
     i = j;
   }
-  learnt_cells_ = ranges.size();
-  auto learnt = [&](uint64_t key) -> const Range* {
-    auto it = std::lower_bound(ranges.begin(), ranges.end(), key, [](const Range& r, uint64_t k) { return r.key < k; });
-    return it != ranges.end() && it->key == key ? &*it : nullptr;
-  };
+  return ranges;
+}
 
-  // A cell's pooled histogram, dense, indexed by the bins' Morton codes (x's bit below y's at each
-  // level), so that every quadtree node is a contiguous range of codes; prefix sums give each node's sums
-  constexpr uint32_t kCodes = kGuideBins * kGuideBins;
-  std::vector<double> energy(kCodes + 1, 0.0), count(kCodes + 1, 0.0);  // then prefix sums: [code] = sum below code
-  const double nw = std::max(0.0f, settings.neighbour_weight);
-  std::vector<uint64_t> keys;
+const Range* find_range(const std::vector<Range>& ranges, uint64_t key) {
+  auto it = std::lower_bound(ranges.begin(), ranges.end(), key, [](const Range& r, uint64_t k) { return r.key < k; });
+  return it != ranges.end() && it->key == key ? &*it : nullptr;
+}
+
+// A cell's pooled histogram, dense, indexed by the bins' Morton codes (x's bit below y's at each
+// level), so that every quadtree node is a contiguous range of codes; prefix sums give each node's sums,
+// and the sums of the arrivals (the cell's radiance)
+constexpr uint32_t kCodes = kGuideBins * kGuideBins;
+struct Histogram {
+  std::vector<double> energy = std::vector<double>(kCodes + 1, 0.0);  // then prefix sums: [code] = sum below code
+  std::vector<double> count = std::vector<double>(kCodes + 1, 0.0);
+  double radiance_sum = 0, radiance_count = 0;  // the arrivals'
+};
+
+// Fills h for cell `own`: its samples and its neighbours' (same normal class) at weight nw each (`pool`
+// a reused buffer).
+void pool_samples(std::span<const GuideCredit::Entry> e, const std::vector<Range>& ranges, const Range& own,
+                  double nw, std::vector<const Range*>& pool, Histogram& h) {
+  pool.assign(1, &own);
+  if (nw > 0)
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz)
+          if (dx != 0 || dy != 0 || dz != 0)
+            if (const Range* n = find_range(ranges, CellGrid::neighbour(own.key, dx, dy, dz))) pool.push_back(n);
+  std::fill(h.energy.begin(), h.energy.end(), 0.0);
+  std::fill(h.count.begin(), h.count.end(), 0.0);
+  h.radiance_sum = 0;
+  h.radiance_count = 0;
+  for (const Range* r : pool) {
+    const double w = r == &own ? 1.0 : nw;
+    for (size_t k = r->first; k < r->last; ++k) {
+      const double v = w * double(e[k].sum) / kCreditScale, c = w * double(e[k].samples);
+      if (e[k].bin == kGuideRadianceBin) {
+        h.radiance_sum += v;
+        h.radiance_count += c;
+      } else {
+        const uint32_t code = morton_of_bin(e[k].bin);
+        h.energy[code + 1] += v;
+        h.count[code + 1] += c;
+      }
+    }
+  }
+  for (uint32_t k = 1; k <= kCodes; ++k) {
+    h.energy[k] += h.energy[k - 1];
+    h.count[k] += h.count[k - 1];
+  }
+}
+
+}  // namespace
+
+// The buffers the quadtrees' build reuses from cell to cell.
+struct PathGuide::TreeScratch {
   std::vector<float> leaf_w;
   std::vector<uint32_t> leaf_node;
   struct Todo {
@@ -168,88 +213,86 @@ PathGuide::PathGuide(const CellGrid& grid, const GuideCredit& credits, const Gui
     uint32_t prefix;  // the node's Morton prefix at its level: codes [prefix << shift, (prefix + 1) << shift)
   };
   std::vector<Todo> todo;
+};
+
+PathGuide::PathGuide(const CellGrid& grid, const GuideCredit& credits, const GuideSettings& settings)
+    : grid_(grid), alpha_(std::clamp(settings.alpha, 0.0f, 0.99f)), rr_(settings.rr), rr_threshold_(settings.rr_threshold),
+      rr_min_(settings.rr_min) {
+  const std::span<const GuideCredit::Entry> e = credits.entries();
+  for (size_t i = 1; i < e.size(); ++i)
+    CANDELA_CHECK(e[i - 1].key < e[i].key || (e[i - 1].key == e[i].key && e[i - 1].bin < e[i].bin));
+  // The learnt cells: each one's range of entries
+  const std::vector<Range> ranges = learnt_ranges(e, samples_);
+  learnt_cells_ = ranges.size();
+
+  const double nw = std::max(0.0f, settings.neighbour_weight);
+  std::vector<uint64_t> keys;
+  Histogram h;
   std::vector<const Range*> pool;
+  TreeScratch scratch;
   for (const Range& own : ranges) {
     // The cell's samples, and its neighbours' (same normal class) at weight nw each
-    pool.assign(1, &own);
-    if (nw > 0)
-      for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dz = -1; dz <= 1; ++dz)
-            if (dx != 0 || dy != 0 || dz != 0)
-              if (const Range* n = learnt(CellGrid::neighbour(own.key, dx, dy, dz))) pool.push_back(n);
-    std::fill(energy.begin(), energy.end(), 0.0);
-    std::fill(count.begin(), count.end(), 0.0);
-    double radiance_sum = 0, radiance_count = 0;
-    for (const Range* r : pool) {
-      const double w = r == &own ? 1.0 : nw;
-      for (size_t k = r->first; k < r->last; ++k) {
-        const double v = w * double(e[k].sum) / kCreditScale, c = w * double(e[k].samples);
-        if (e[k].bin == kGuideRadianceBin) {
-          radiance_sum += v;
-          radiance_count += c;
-        } else {
-          const uint32_t code = morton_of_bin(e[k].bin);
-          energy[code + 1] += v;
-          count[code + 1] += c;
-        }
-      }
-    }
-    for (uint32_t k = 1; k <= kCodes; ++k) {
-      energy[k] += energy[k - 1];
-      count[k] += count[k - 1];
-    }
+    pool_samples(e, ranges, own, nw, pool, h);
     Cell cell;
     cell.face = uint32_t(own.key & 7);
-    cell.radiance = radiance_count >= double(settings.min_radiance_samples) ? float(radiance_sum / radiance_count) : -1.0f;
-    const double total = energy[kCodes];
-    AliasTable table;
-    if (count[kCodes] >= double(settings.min_samples) && total > 0 && std::isfinite(total)) {
-      // Müller's quadtree (2017, sec. 5.2): split a node while it holds more than `split` of the energy
-      // and enough samples to say so, down to the bins
-      cell.root = uint32_t(nodes_.size());
-      cell.leaf_first = uint32_t(leaves_.size());
-      nodes_.push_back(Node{});
-      leaf_w.clear();
-      leaf_node.clear();
-      todo.assign(1, Todo{cell.root, 0, 0});
-      while (!todo.empty()) {
-        const Todo t = todo.back();
-        todo.pop_back();
-        const int shift = 2 * (kGuideLevels - t.level);
-        const uint32_t lo = t.prefix << shift, hi = (t.prefix + 1) << shift;
-        const double en = energy[hi] - energy[lo], cn = count[hi] - count[lo];
-        if (t.level < kGuideLevels && en > double(settings.split) * total && cn >= double(settings.split_samples)) {
-          const uint32_t first = uint32_t(nodes_.size());
-          nodes_[t.node].child = first;
-          nodes_.resize(nodes_.size() + 4);
-          for (uint32_t c = 0; c < 4; ++c) todo.push_back({first + c, t.level + 1, 4 * t.prefix + c});
-        } else if (en > 0) {
-          leaves_.push_back(Leaf{uint16_t(morton_x(lo)), uint16_t(morton_x(lo >> 1)), uint16_t(kGuideBins >> t.level)});
-          leaf_w.push_back(float(en / total));
-          leaf_node.push_back(t.node);
-        }
-      }
-      table = AliasTable(leaf_w);
-      if (table.size() == 0) {  // every weight rounded to zero: the cell guides nothing
-        nodes_.resize(cell.root);
-        leaves_.resize(cell.leaf_first);
-      } else {
-        cell.leaf_count = uint32_t(leaves_.size() - cell.leaf_first);
-        // A leaf's density in the square: its probability (the alias table's own) over its area
-        for (uint32_t k = 0; k < cell.leaf_count; ++k) {
-          const float side = float(leaves_[cell.leaf_first + k].size) / float(kGuideBins);
-          nodes_[leaf_node[k]].density = table.pmf(k) / (side * side);
-        }
-        ++guided_cells_;
-      }
-    }
+    cell.radiance = h.radiance_count >= double(settings.min_radiance_samples) ? float(h.radiance_sum / h.radiance_count) : -1.0f;
+    // Its directions' quadtree, once it has enough samples
+    AliasTable table = build_tree(cell, h.energy, h.count, settings, scratch);
     if (cell.leaf_count == 0 && cell.radiance < 0) continue;  // knows nothing yet
     keys.push_back(own.key);
     cells_.push_back(cell);
     tables_.push_back(std::move(table));
   }
+  build_hash(keys);
+}
 
+AliasTable PathGuide::build_tree(Cell& cell, const std::vector<double>& energy, const std::vector<double>& count,
+                                 const GuideSettings& settings, TreeScratch& h) {
+  const double total = energy[kCodes];
+  AliasTable table;
+  if (!(count[kCodes] >= double(settings.min_samples) && total > 0 && std::isfinite(total))) return table;
+  // Müller's quadtree (2017, sec. 5.2): split a node while it holds more than `split` of the energy
+  // and enough samples to say so, down to the bins
+  cell.root = uint32_t(nodes_.size());
+  cell.leaf_first = uint32_t(leaves_.size());
+  nodes_.push_back(Node{});
+  h.leaf_w.clear();
+  h.leaf_node.clear();
+  h.todo.assign(1, TreeScratch::Todo{cell.root, 0, 0});
+  while (!h.todo.empty()) {
+    const TreeScratch::Todo t = h.todo.back();
+    h.todo.pop_back();
+    const int shift = 2 * (kGuideLevels - t.level);
+    const uint32_t lo = t.prefix << shift, hi = (t.prefix + 1) << shift;
+    const double en = energy[hi] - energy[lo], cn = count[hi] - count[lo];
+    if (t.level < kGuideLevels && en > double(settings.split) * total && cn >= double(settings.split_samples)) {
+      const uint32_t first = uint32_t(nodes_.size());
+      nodes_[t.node].child = first;
+      nodes_.resize(nodes_.size() + 4);
+      for (uint32_t c = 0; c < 4; ++c) h.todo.push_back({first + c, t.level + 1, 4 * t.prefix + c});
+    } else if (en > 0) {
+      leaves_.push_back(Leaf{uint16_t(morton_x(lo)), uint16_t(morton_x(lo >> 1)), uint16_t(kGuideBins >> t.level)});
+      h.leaf_w.push_back(float(en / total));
+      h.leaf_node.push_back(t.node);
+    }
+  }
+  table = AliasTable(h.leaf_w);
+  if (table.size() == 0) {  // every weight rounded to zero: the cell guides nothing
+    nodes_.resize(cell.root);
+    leaves_.resize(cell.leaf_first);
+  } else {
+    cell.leaf_count = uint32_t(leaves_.size() - cell.leaf_first);
+    // A leaf's density in the square: its probability (the alias table's own) over its area
+    for (uint32_t k = 0; k < cell.leaf_count; ++k) {
+      const float side = float(leaves_[cell.leaf_first + k].size) / float(kGuideBins);
+      nodes_[h.leaf_node[k]].density = table.pmf(k) / (side * side);
+    }
+    ++guided_cells_;
+  }
+  return table;
+}
+
+void PathGuide::build_hash(const std::vector<uint64_t>& keys) {
   // The hash: open addressing with linear probing, at most half full
   size_t cap = 16;
   while (cap < 2 * cells_.size()) cap *= 2;

@@ -173,6 +173,14 @@ class PathGuide {
     uint32_t face = 6;
     float radiance = -1;           // see radiance()
   };
+  struct TreeScratch;  // the quadtrees' build buffers, reused from cell to cell (guide.cpp)
+  // Cell `cell`'s quadtree from its pooled histogram (prefix sums of energy and sample counts by Morton
+  // code) and its table over the leaves; an empty table (and no nodes kept) when the cell has too few
+  // samples or every weight rounds to zero.
+  AliasTable build_tree(Cell& cell, const std::vector<double>& energy, const std::vector<double>& count,
+                        const GuideSettings& settings, TreeScratch& scratch);
+  // The hash from the cells' keys (in cell order).
+  void build_hash(const std::vector<uint64_t>& keys);
   int64_t find(uint64_t key) const;
 
   CellGrid grid_;

@@ -47,83 +47,65 @@ Vec3f demodulate(const Vec3f& L, const Vec3f& albedo) {
           albedo.z > 0 ? L.z / albedo.z : 0.0f};
 }
 
-}  // namespace
-
-void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiShadeSettings& s, const TileRect& tile,
-                    GBuffer& gb, const RenderContext* est_ctx, TileCredit* credit, RayCounters& counters,
-                    RayCounters& est_counters, double& est_seconds) {
+// The pixel's G-buffer and shading point: follows its camera ray cs through mirrors (tracing the
+// reflected ray) to the first non-specular surface, adding the emission seen on the way, and adds that
+// surface, when there is one, to `points` and its index to its interleave set's list in by_set.
+inline void trace_to_shade_point(const RenderContext& ctx, const IgiShadeSettings& s, const CameraSample& cs,
+                                 GBuffer& gb, std::vector<ShadePoint>& points,
+                                 std::vector<std::vector<uint32_t>>& by_set, RayCounters& counters) {
   const Scene& scene = ctx.scene;
+  const size_t idx = gb.index(cs.x, cs.y);
+  gb.depth[idx] = kInfinity;
+  gb.normal[idx] = Vec3f(0.0f);
+  gb.material[idx] = kInvalidId;
+  gb.albedo[idx] = Vec3f(0.0f);
+  gb.irradiance[idx] = Vec3f(0.0f);
+  Vec3f emission(0.0f);
+  Ray ray = cs.ray;
+  Hit hit = cs.hit;
+  Vec3f T(1.0f);
+  float dist = 0;
+  for (int depth = 0;; ++depth) {
+    if (!hit.valid()) break;
+    dist += hit.t * length(ray.d);
+    SurfacePoint sp = surface_point(scene, hit.mesh, hit.triangle, hit.u, hit.v);
+    const Vec3f wo = normalize(-ray.d);
+    if (sp.is_emitter()) emission += T * area_emission(scene, sp.light, sp.ng, wo);
+    if (depth >= s.max_depth) break;
+    BSDF bsdf(scene, sp);
+    if (bsdf.is_specular()) {
+      // Mirrors: follow the reflected ray
+      auto bs = bsdf.sample(wo, Vec2f(0.5f, 0.5f));
+      if (!bs) break;
+      T *= bs->f * (absdot(bs->wi, sp.ns) / bs->pdf);
+      if (is_black(T)) break;
+      ray.o = offset_ray_origin(sp.p, face_forward(sp.ng, bs->wi));
+      ray.d = bs->wi;
+      ray.tmin = 0;
+      ray.tmax = kInfinity;
+      ++counters.bounce_rays;
+      hit = ctx.accel.intersect(ray);
+      continue;
+    }
+    gb.depth[idx] = dist;
+    gb.position[idx] = sp.p;
+    gb.normal[idx] = sp.ns;
+    gb.material[idx] = sp.material;
+    gb.albedo[idx] = T * bsdf.color();
+    const int set = interleave_set(cs.x, cs.y, s.interleave, s.set_offset);
+    by_set[size_t(set)].push_back(uint32_t(points.size()));
+    points.push_back(ShadePoint{idx, sp.p, sp.ng, sp.ns, wo, T, depth, bsdf, Vec3f(0.0f)});
+    break;
+  }
+  gb.emission[idx] = is_finite(emission) ? emission : Vec3f(0.0f);
+}
+
+// The VPL light of every shading point, into its L: for each set, each of its VPLs, shadow rays from
+// the set's pixels (by_set) in packets of 16.
+inline void add_vpl_light(const RenderContext& ctx, const VplFrame& vpls, const IgiShadeSettings& s,
+                          const std::vector<std::vector<uint32_t>>& by_set, std::vector<ShadePoint>& points,
+                          RayCounters& counters) {
   const int K = s.interleave;
-  thread_local std::vector<ShadePoint> points;
-  thread_local std::vector<std::vector<uint32_t>> by_set;
-  points.clear();
-  by_set.resize(size_t(K * K));
-  for (auto& l : by_set) l.clear();
-  std::optional<PathIntegrator> est_path;
-  if (est_ctx && credit && s.estimate_fraction > 0) est_path.emplace(*est_ctx);
-
-  // Camera rays (packets), mirror chains, G-buffer
-  for_each_camera_ray(ctx, tile, s.sample_index, [&](const CameraSample& cs) {
-    ++counters.camera_rays;
-    ++counters.samples;
-    const size_t idx = gb.index(cs.x, cs.y);
-    gb.depth[idx] = kInfinity;
-    gb.normal[idx] = Vec3f(0.0f);
-    gb.material[idx] = kInvalidId;
-    gb.albedo[idx] = Vec3f(0.0f);
-    gb.irradiance[idx] = Vec3f(0.0f);
-    Vec3f emission(0.0f);
-
-    // The estimate, from the same primary hit (Wald et al. 2003, sec. 5.3: no extra camera rays)
-    if (est_path && in_estimate_subset(s.estimate_seed, cs.x, cs.y, s.estimate_fraction)) {
-      const auto t0 = std::chrono::steady_clock::now();
-      Sampler sampler(s.estimate_seed, uint32_t(cs.x), uint32_t(cs.y), 0, 1);
-      credit->add_path();
-      ++est_counters.samples;
-      est_path->li(cs.ray, cs.hit, sampler, est_counters, credit);
-      est_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    }
-
-    Ray ray = cs.ray;
-    Hit hit = cs.hit;
-    Vec3f T(1.0f);
-    float dist = 0;
-    for (int depth = 0;; ++depth) {
-      if (!hit.valid()) break;
-      dist += hit.t * length(ray.d);
-      SurfacePoint sp = surface_point(scene, hit.mesh, hit.triangle, hit.u, hit.v);
-      const Vec3f wo = normalize(-ray.d);
-      if (sp.is_emitter()) emission += T * area_emission(scene, sp.light, sp.ng, wo);
-      if (depth >= s.max_depth) break;
-      BSDF bsdf(scene, sp);
-      if (bsdf.is_specular()) {
-        // Mirrors: follow the reflected ray
-        auto bs = bsdf.sample(wo, Vec2f(0.5f, 0.5f));
-        if (!bs) break;
-        T *= bs->f * (absdot(bs->wi, sp.ns) / bs->pdf);
-        if (is_black(T)) break;
-        ray.o = offset_ray_origin(sp.p, face_forward(sp.ng, bs->wi));
-        ray.d = bs->wi;
-        ray.tmin = 0;
-        ray.tmax = kInfinity;
-        ++counters.bounce_rays;
-        hit = ctx.accel.intersect(ray);
-        continue;
-      }
-      gb.depth[idx] = dist;
-      gb.position[idx] = sp.p;
-      gb.normal[idx] = sp.ns;
-      gb.material[idx] = sp.material;
-      gb.albedo[idx] = T * bsdf.color();
-      const int set = interleave_set(cs.x, cs.y, K, s.set_offset);
-      by_set[size_t(set)].push_back(uint32_t(points.size()));
-      points.push_back(ShadePoint{idx, sp.p, sp.ng, sp.ns, wo, T, depth, bsdf, Vec3f(0.0f)});
-      break;
-    }
-    gb.emission[idx] = is_finite(emission) ? emission : Vec3f(0.0f);
-  });
-
-  // VPL light: for each set, each of its VPLs, shadow rays from the set's pixels in packets of 16
   const float clamp2 = s.clamp_distance * s.clamp_distance;
   RayPacket<16> packet;
   Vec3f contrib[16];
@@ -152,7 +134,7 @@ void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiSha
         const Vec3f wi = d / std::sqrt(d2);
         const Vec3f f = sp.bsdf->f(sp.wo, wi) * absdot(wi, sp.ns);
         if (is_black(f)) continue;
-        const Vec3f I = vpl_intensity(scene, v, -wi);
+        const Vec3f I = vpl_intensity(ctx.scene, v, -wi);
         if (is_black(I)) continue;
         // The 1/d^2 singularity of VPLs: clamped below (not for point and spot lights, whose 1/d^2 is real)
         const float denom = delta_light ? d2 : std::max(d2, clamp2);
@@ -170,6 +152,40 @@ void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiSha
       if (n > 0) flush();
     }
   }
+}
+
+}  // namespace
+
+void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiShadeSettings& s, const TileRect& tile,
+                    GBuffer& gb, const RenderContext* est_ctx, TileCredit* credit, RayCounters& counters,
+                    RayCounters& est_counters, double& est_seconds) {
+  const int K = s.interleave;
+  thread_local std::vector<ShadePoint> points;
+  thread_local std::vector<std::vector<uint32_t>> by_set;
+  points.clear();
+  by_set.resize(size_t(K * K));
+  for (auto& l : by_set) l.clear();
+  std::optional<PathIntegrator> est_path;
+  if (est_ctx && credit && s.estimate_fraction > 0) est_path.emplace(*est_ctx);
+
+  // Camera rays (packets), mirror chains, G-buffer
+  for_each_camera_ray(ctx, tile, s.sample_index, [&](const CameraSample& cs) {
+    ++counters.camera_rays;
+    ++counters.samples;
+    // The estimate, from the same primary hit (Wald et al. 2003, sec. 5.3: no extra camera rays)
+    if (est_path && in_estimate_subset(s.estimate_seed, cs.x, cs.y, s.estimate_fraction)) {
+      const auto t0 = std::chrono::steady_clock::now();
+      Sampler sampler(s.estimate_seed, uint32_t(cs.x), uint32_t(cs.y), 0, 1);
+      credit->add_path();
+      ++est_counters.samples;
+      est_path->li(cs.ray, cs.hit, sampler, est_counters, credit);
+      est_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+    trace_to_shade_point(ctx, s, cs, gb, points, by_set, counters);
+  });
+
+  // VPL light: for each set, each of its VPLs, shadow rays from the set's pixels in packets of 16
+  add_vpl_light(ctx, vpls, s, by_set, points, counters);
   for (const ShadePoint& sp : points) gb.irradiance[sp.pixel] = demodulate(sp.L, gb.albedo[sp.pixel]);
 }
 

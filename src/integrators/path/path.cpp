@@ -32,6 +32,96 @@ struct GuideRecord {
   float weight;   // |cos theta_i| / pdf of the bounce; 1 for an arrival
 };
 
+// The steps of PathIntegrator::li_impl, inline: the per-path loop stays one function for the compiler.
+
+// Emission of the area light at sp hit by the camera or a BSDF-sampled ray: adds beta Le to L,
+// MIS-weighted against next-event estimation from prev_ctx when a non-specular bounce found it, and
+// credits the light with it (the frame loop's TileCredit not for emitters the camera sees directly).
+template <typename Credit>
+inline void add_emission(const RenderContext& ctx, const SurfacePoint& sp, const Vec3f& wo, int depth,
+                         bool specular_bounce, float prev_bsdf_pdf, const LightSampleContext& prev_ctx,
+                         const Vec3f& beta, Vec3f& L, Credit* credit) {
+  Vec3f Le = area_emission(ctx.scene, sp.light, sp.ng, wo);
+  if (!is_black(Le)) {
+    Vec3f contribution = beta * Le;
+    if (depth > 0 && !specular_bounce) {
+      float light_pdf = ctx.light_sampler.pmf(prev_ctx, sp.light) * pdf_li(ctx.scene, sp.light, prev_ctx, sp.p, sp.ng);
+      contribution *= power_heuristic(prev_bsdf_pdf, light_pdf);
+    }
+    L += contribution;
+    constexpr bool kCreditsDirectView = !std::is_same_v<Credit, TileCredit>;
+    if (credit && (kCreditsDirectView || depth > 0)) credit->add_hit(sp.light, double(luminance(contribution)));
+  }
+}
+
+// Russian roulette on arrival, by what the cell's paths brought back (Vorba & Křivánek 2016): a path
+// that can bring little against its pixel's estimate plays, one that can bring much goes on; cells
+// without an estimate keep the throughput rule (pbrt-v4's, from the third vertex on). At depth 0 it
+// takes the pixel's estimate; false when the path ends here.
+inline bool guided_roulette(const PathGuide& guide, int64_t cell, int depth, float u_rr, Vec3f& beta,
+                            float& pixel_estimate) {
+  if (depth == 0) {
+    pixel_estimate = guide.radiance(cell);
+  } else {
+    float survive = guide.survival(luminance(beta), cell, pixel_estimate);
+    if (survive < 0) survive = depth >= 2 ? std::min(1.0f, max_component(beta)) : 1.0f;
+    if (survive < 1) {
+      if (u_rr >= survive) return false;
+      beta /= survive;
+    }
+  }
+  return true;
+}
+
+// Next-event estimation at the non-specular vertex sp: one light from the light sampler, MIS-weighted
+// (power heuristic) against `sampling`'s density; adds the visible part to L and credits the sink with
+// the visible and unoccluded values (and, for the cache's sinks, the value at the vertex).
+template <typename Credit>
+inline void sample_direct(const RenderContext& ctx, const SurfacePoint& sp, const Vec3f& wo,
+                          const LightSampleContext& lctx, const BSDF& bsdf, const GuidedBSDF& sampling, float u_light,
+                          const Vec2f& u_light_point, const Vec3f& beta, Vec3f& L, RayCounters& counters,
+                          Credit* credit) {
+  if (auto sampled = ctx.light_sampler.sample(u_light, lctx)) {
+    if (sampled->light < counters.light_selected.size()) ++counters.light_selected[sampled->light];
+    if (auto ls = sample_li(ctx.scene, sampled->light, lctx, u_light_point)) {
+      Vec3f f = bsdf.f(wo, ls->wi) * absdot(ls->wi, sp.ns);
+      if (!is_black(f) && !is_black(ls->L)) {
+        ++counters.shadow_rays;
+        const bool visible = !ctx.accel.occluded(segment_ray(sp.p, sp.ng, ls->p_light, ls->n_light));
+        ++counters.nee_rays;
+        counters.nee_rays_unoccluded += visible;
+        if (visible || credit) {
+          float light_pdf = sampled->pmf * ls->pdf;
+          float w = ls->delta ? 1.0f : power_heuristic(light_pdf, sampling.pdf(wo, ls->wi));
+          Vec3f contribution = beta * f * ls->L * (w / light_pdf);
+          if (visible) L += contribution;
+          if (credit) {
+            double lum = double(luminance(contribution));
+            credit->add_nee(sampled->light, visible ? lum : 0.0, lum);
+            if constexpr (requires { credit->add_local(lctx, 0u, 0.0, 1.0); })
+              credit->add_local(lctx, sampled->light,
+                                visible ? double(luminance(f * ls->L)) / double(ls->pdf) : 0.0, double(sampled->pmf));
+          }
+        }
+      }
+    }
+  }
+}
+
+// Guide training: what came back after each bounce, over the throughput after it, is the incident
+// radiance along it (an unbiased estimate: Russian roulette's weight is in what came back), credited
+// as luminance(L_i) |cos| / pdf to its bin; what came back after each arrival, over the throughput
+// on arrival, to the cell's radiance (guide.h). L is the path's radiance.
+inline void train_guide(GuideCredit* training, const GuideRecord* records, int count, const Vec3f& L) {
+  for (int k = 0; k < count; ++k) {
+    const GuideRecord& v = records[k];
+    const Vec3f rest = L - v.L;
+    Vec3f li(0.0f);
+    for (int c = 0; c < 3; ++c) li[c] = v.beta[c] > 0 ? std::max(0.0f, rest[c]) / v.beta[c] : 0.0f;
+    training->add(v.key, v.bin, double(luminance(li)) * double(v.weight));
+  }
+}
+
 }  // namespace
 
 Vec3f PathIntegrator::li(const Ray& camera_ray, const Hit& first_hit, Sampler& sampler, RayCounters& counters,
@@ -82,19 +172,7 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
     Vec3f wo = normalize(-ray.d);
 
     // Emission of an area light hit by the camera or a BSDF-sampled ray
-    if (sp.is_emitter()) {
-      Vec3f Le = area_emission(scene, sp.light, sp.ng, wo);
-      if (!is_black(Le)) {
-        Vec3f contribution = beta * Le;
-        if (depth > 0 && !specular_bounce) {
-          float light_pdf = ctx_.light_sampler.pmf(prev_ctx, sp.light) * pdf_li(scene, sp.light, prev_ctx, sp.p, sp.ng);
-          contribution *= power_heuristic(prev_bsdf_pdf, light_pdf);
-        }
-        L += contribution;
-        constexpr bool kCreditsDirectView = !std::is_same_v<Credit, TileCredit>;
-        if (credit && (kCreditsDirectView || depth > 0)) credit->add_hit(sp.light, double(luminance(contribution)));
-      }
-    }
+    if (sp.is_emitter()) add_emission(ctx_, sp, wo, depth, specular_bounce, prev_bsdf_pdf, prev_ctx, beta, L, credit);
 
     // Depth limit, as pbrt-v4: maxdepth 1 gives emission plus direct light
     if (depth == max_depth) break;
@@ -113,52 +191,14 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
         if (key != kNoCell) trained[size_t(trained_count++)] = {key, kGuideRadianceBin, beta, L, 1.0f};
       }
     }
-    // Russian roulette on arrival, by what the cell's paths brought back (Vorba & Křivánek 2016): a path
-    // that can bring little against its pixel's estimate plays, one that can bring much goes on; cells
-    // without an estimate keep the throughput rule (pbrt-v4's, from the third vertex on)
-    if (guided_rr) {
-      if (depth == 0) {
-        pixel_estimate = guide->radiance(cell);
-      } else {
-        float survive = guide->survival(luminance(beta), cell, pixel_estimate);
-        if (survive < 0) survive = depth >= 2 ? std::min(1.0f, max_component(beta)) : 1.0f;
-        if (survive < 1) {
-          if (u_rr >= survive) break;
-          beta /= survive;
-        }
-      }
-    }
+    // Russian roulette on arrival, by the guide's learnt radiance
+    if (guided_rr && !guided_roulette(*guide, cell, depth, u_rr, beta, pixel_estimate)) break;
     // The bounce's distribution: the guide's mixture in a guided cell, else the BSDF (mirrors stay specular)
     const GuidedBSDF sampling(bsdf, guide, bsdf.is_specular() ? -1 : cell, guide ? guide->alpha() : 0.0f);
 
     // Next-event estimation: one light from the light sampler, MIS-weighted against BSDF sampling
-    if (!bsdf.is_specular()) {
-      if (auto sampled = ctx_.light_sampler.sample(u_light, lctx)) {
-        if (sampled->light < counters.light_selected.size()) ++counters.light_selected[sampled->light];
-        if (auto ls = sample_li(scene, sampled->light, lctx, u_light_point)) {
-          Vec3f f = bsdf.f(wo, ls->wi) * absdot(ls->wi, sp.ns);
-          if (!is_black(f) && !is_black(ls->L)) {
-            ++counters.shadow_rays;
-            const bool visible = !ctx_.accel.occluded(segment_ray(sp.p, sp.ng, ls->p_light, ls->n_light));
-            ++counters.nee_rays;
-            counters.nee_rays_unoccluded += visible;
-            if (visible || credit) {
-              float light_pdf = sampled->pmf * ls->pdf;
-              float w = ls->delta ? 1.0f : power_heuristic(light_pdf, sampling.pdf(wo, ls->wi));
-              Vec3f contribution = beta * f * ls->L * (w / light_pdf);
-              if (visible) L += contribution;
-              if (credit) {
-                double lum = double(luminance(contribution));
-                credit->add_nee(sampled->light, visible ? lum : 0.0, lum);
-                if constexpr (requires { credit->add_local(lctx, 0u, 0.0, 1.0); })
-                  credit->add_local(lctx, sampled->light,
-                                    visible ? double(luminance(f * ls->L)) / double(ls->pdf) : 0.0, double(sampled->pmf));
-              }
-            }
-          }
-        }
-      }
-    }
+    if (!bsdf.is_specular())
+      sample_direct(ctx_, sp, wo, lctx, bsdf, sampling, u_light, u_light_point, beta, L, counters, credit);
 
     // BSDF (or guided) sampling for the next direction
     float u_guide = 0;
@@ -197,17 +237,8 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
     ++counters.bounce_rays;
     hit = ctx_.accel.intersect(ray);
   }
-  // Guide training: what came back after each bounce, over the throughput after it, is the incident
-  // radiance along it (an unbiased estimate: Russian roulette's weight is in what came back), credited
-  // as luminance(L_i) |cos| / pdf to its bin; what came back after each arrival, over the throughput
-  // on arrival, to the cell's radiance (guide.h)
-  for (int k = 0; k < trained_count; ++k) {
-    const GuideRecord& v = trained[size_t(k)];
-    const Vec3f rest = L - v.L;
-    Vec3f li(0.0f);
-    for (int c = 0; c < 3; ++c) li[c] = v.beta[c] > 0 ? std::max(0.0f, rest[c]) / v.beta[c] : 0.0f;
-    training->add(v.key, v.bin, double(luminance(li)) * double(v.weight));
-  }
+  // Guide training: the incident radiance after each recorded bounce and arrival
+  train_guide(training, trained.data(), trained_count, L);
   return L;
 }
 
