@@ -1,6 +1,7 @@
 // tinygltf's header with its warnings silenced (the Debian library is not warning-clean under
-// Candela's flags). Private to the scene module: include only from load_gltf.cpp and save_gltf.cpp, the
-// only files that use tinygltf (its implementation comes from the Debian library).
+// Candela's flags). Private to the scene module: include only from the glTF importer (gltf_importer.h,
+// load_gltf*.cpp) and save_gltf.cpp, the only files that use tinygltf (its implementation comes from the
+// Debian library).
 #pragma once
 
 #pragma GCC diagnostic push
