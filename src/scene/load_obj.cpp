@@ -209,44 +209,46 @@ void print_warnings(const std::string& file, const std::string& text) {
   if (more > 0) importers::warn(fmt::format("{}: {} more warnings from the OBJ reader", file, more));
 }
 
-}  // namespace
-
-namespace importers {
-
-void append_obj(Scene& scene, const fs::path& path, const Transform& to_world) {
-  const std::string file = path.string();
-  const std::string text = read_text_file(path);
-  check_vertex_statements(text, file);
-
-  // Parse
+// A parsed OBJ file: tinyobjloader's output, its remarks, and where its materials' textures lie.
+struct ObjFile {
   tinyobj::attrib_t attrib;
   std::vector<tinyobj::shape_t> shapes;
   std::vector<tinyobj::material_t> materials;
   std::string warn_text, err;
+  fs::path texture_dir;  // the first MTL file's folder, else the OBJ's
+  std::string mtl_file;  // the first MTL file, else the OBJ (for messages)
+};
+
+// Parses `text`, the contents of `path`, with the MTL files it names; throws UserError naming the file
+// when it cannot be parsed or a material library is missing.
+ObjFile parse_obj(const fs::path& path, const std::string& text) {
+  const std::string file = path.string();
+  ObjFile obj;
   std::istringstream in(text);
   MtlReader mtl_reader(path.parent_path());
-  bool ok = tinyobj::LoadObj(&attrib, &shapes, &materials, &warn_text, &err, &in, &mtl_reader,
+  bool ok = tinyobj::LoadObj(&obj.attrib, &obj.shapes, &obj.materials, &obj.warn_text, &obj.err, &in, &mtl_reader,
                              /*triangulate=*/true, /*default_vcols_fallback=*/false);
-  if (!ok) throw_user_error("{}: {}", file, err.empty() ? "cannot be parsed" : one_line(err));
-  if (warn_text.find("Failed to load material file") != std::string::npos) {
+  if (!ok) throw_user_error("{}: {}", file, obj.err.empty() ? "cannot be parsed" : importers::one_line(obj.err));
+  if (obj.warn_text.find("Failed to load material file") != std::string::npos) {
     std::string names;
     for (const fs::path& m : mtl_reader.missing) names += (names.empty() ? "" : ", ") + m.string();
     throw_user_error("{}: material library not found: {}", file, names.empty() ? "(unnamed)" : names);
   }
+  obj.texture_dir = mtl_reader.loaded.empty() ? path.parent_path() : mtl_reader.loaded.front().parent_path();
+  obj.mtl_file = mtl_reader.loaded.empty() ? file : mtl_reader.loaded.front().string();
+  return obj;
+}
 
-  const size_t num_positions = attrib.vertices.size() / 3;
-  const size_t num_normals = attrib.normals.size() / 3;
-  const size_t num_uvs = attrib.texcoords.size() / 2;
-  const fs::path texture_dir = mtl_reader.loaded.empty() ? path.parent_path() : mtl_reader.loaded.front().parent_path();
-  const std::string mtl_file = mtl_reader.loaded.empty() ? file : mtl_reader.loaded.front().string();
+// An OBJ file's materials as Scene materials, created when first used; textures, loaded once per file.
+class ObjMaterials {
+ public:
+  ObjMaterials(Scene& scene, const ObjFile& obj) : scene_(scene), obj_(obj) {}
 
-  // Materials, created when first used; textures, loaded once per file.
-  std::unordered_map<int, uint32_t> material_index;
-  std::map<std::string, int32_t> texture_index;
-  bool warned_specular_texture = false;
-  auto scene_material = [&](int id) -> uint32_t {
+  // The Scene material of tinyobjloader's material `id` (the default material when out of range).
+  uint32_t operator()(int id) {
+    const std::vector<tinyobj::material_t>& materials = obj_.materials;
     if (id < 0 || size_t(id) >= materials.size()) id = -1;
-    if (auto it = material_index.find(id); it != material_index.end()) return it->second;
+    if (auto it = material_index_.find(id); it != material_index_.end()) return it->second;
     Material m;
     if (id < 0) {
       m.name = "default";
@@ -267,87 +269,123 @@ void append_obj(Scene& scene, const fs::path& path, const Transform& to_world) {
         m.type = MaterialType::Diffuse;
         m.base_color = kd;
       }
-      if (!mt.diffuse_texname.empty()) {
-        if (m.type != MaterialType::Diffuse) {
-          // base_color is Ks here: a diffuse texture would tint the specular reflectance.
-          if (!warned_specular_texture)
-            warn(fmt::format("{}: material '{}': map_Kd ignored on a specular (Ks > 0) material", mtl_file, m.name));
-          warned_specular_texture = true;
+      if (!mt.diffuse_texname.empty()) add_diffuse_texture(m, mt.diffuse_texname);
+    }
+    scene_.materials.push_back(std::move(m));
+    uint32_t index = uint32_t(scene_.materials.size() - 1);
+    material_index_.emplace(id, index);
+    return index;
+  }
+
+ private:
+  // map_Kd: the texture `texname` (loaded once) as m's base colour texture; ignored, with one warning per
+  // file, on a specular material.
+  void add_diffuse_texture(Material& m, const std::string& texname) {
+    if (m.type != MaterialType::Diffuse) {
+      // base_color is Ks here: a diffuse texture would tint the specular reflectance.
+      if (!warned_specular_texture_)
+        importers::warn(fmt::format("{}: material '{}': map_Kd ignored on a specular (Ks > 0) material", obj_.mtl_file, m.name));
+      warned_specular_texture_ = true;
+      return;
+    }
+    std::string name = texname;
+    for (char& c : name)
+      if (c == '\\') c = '/';
+    fs::path tp = fs::path(name).is_absolute() ? fs::path(name) : obj_.texture_dir / name;
+    auto [it, inserted] = texture_index_.try_emplace(tp.lexically_normal().string(), -1);
+    if (inserted) {
+      scene_.textures.push_back(load_texture_file(tp, fmt::format("{}: material '{}'", obj_.mtl_file, m.name)));
+      it->second = int32_t(scene_.textures.size() - 1);
+    }
+    m.base_color_texture = it->second;
+  }
+
+  Scene& scene_;
+  const ObjFile& obj_;
+  std::unordered_map<int, uint32_t> material_index_;
+  std::map<std::string, int32_t> texture_index_;
+  bool warned_specular_texture_ = false;
+};
+
+// One shape's triangles gathered into one MeshBuilder per material, in order of first use, with shared
+// vertices per (position, normal, uv) index triple; throws UserError naming `file` for an index out of range.
+std::vector<MeshBuilder> shape_meshes(const tinyobj::shape_t& shape, const tinyobj::attrib_t& attrib, const std::string& file) {
+  const size_t num_positions = attrib.vertices.size() / 3;
+  const size_t num_normals = attrib.normals.size() / 3;
+  const size_t num_uvs = attrib.texcoords.size() / 2;
+  std::vector<MeshBuilder> builders;
+  std::unordered_map<int, size_t> builder_of;
+  size_t offset = 0;
+  const auto& idx = shape.mesh.indices;
+  for (size_t f = 0; f < shape.mesh.num_face_vertices.size(); ++f) {
+    const size_t fv = shape.mesh.num_face_vertices[f];
+    const size_t first = offset;
+    offset += fv;
+    if (fv != 3 || first + 3 > idx.size()) continue;  // triangulation leaves only triangles; skip leftovers
+    const int mat = f < shape.mesh.material_ids.size() ? shape.mesh.material_ids[f] : -1;
+    auto [bit, inserted] = builder_of.try_emplace(mat, builders.size());
+    if (inserted) {
+      builders.emplace_back();
+      builders.back().material_id = mat;
+    }
+    MeshBuilder& b = builders[bit->second];
+    for (size_t k = 0; k < 3; ++k) {
+      const tinyobj::index_t& ix = idx[first + k];
+      if (ix.vertex_index < 0 || size_t(ix.vertex_index) >= num_positions)
+        throw_user_error("{}: shape '{}': a face refers to vertex {} of {}", file, shape.name,
+                         ix.vertex_index + 1, num_positions);
+      if (ix.normal_index >= 0 && size_t(ix.normal_index) >= num_normals)
+        throw_user_error("{}: shape '{}': a face refers to normal {} of {}", file, shape.name,
+                         ix.normal_index + 1, num_normals);
+      if (ix.texcoord_index >= 0 && size_t(ix.texcoord_index) >= num_uvs)
+        throw_user_error("{}: shape '{}': a face refers to texture coordinate {} of {}", file, shape.name,
+                         ix.texcoord_index + 1, num_uvs);
+      const VertexKey key{ix.vertex_index, ix.normal_index, ix.texcoord_index};
+      auto [vit, fresh] = b.vertex_of.try_emplace(key, uint32_t(b.mesh.positions.size()));
+      if (fresh) {
+        const size_t v = size_t(ix.vertex_index);
+        b.mesh.positions.emplace_back(float(attrib.vertices[3 * v]), float(attrib.vertices[3 * v + 1]),
+                                      float(attrib.vertices[3 * v + 2]));
+        if (ix.normal_index >= 0) {
+          const size_t n = size_t(ix.normal_index);
+          b.mesh.normals.emplace_back(float(attrib.normals[3 * n]), float(attrib.normals[3 * n + 1]),
+                                      float(attrib.normals[3 * n + 2]));
         } else {
-          std::string name = mt.diffuse_texname;
-          for (char& c : name)
-            if (c == '\\') c = '/';
-          fs::path tp = fs::path(name).is_absolute() ? fs::path(name) : texture_dir / name;
-          auto [it, inserted] = texture_index.try_emplace(tp.lexically_normal().string(), -1);
-          if (inserted) {
-            scene.textures.push_back(load_texture_file(tp, fmt::format("{}: material '{}'", mtl_file, m.name)));
-            it->second = int32_t(scene.textures.size() - 1);
-          }
-          m.base_color_texture = it->second;
+          b.all_normals = false;
+          b.mesh.normals.emplace_back();
+        }
+        if (ix.texcoord_index >= 0) {
+          const size_t t = size_t(ix.texcoord_index);
+          b.mesh.uvs.emplace_back(float(attrib.texcoords[2 * t]), float(attrib.texcoords[2 * t + 1]));
+        } else {
+          b.all_uvs = false;
+          b.mesh.uvs.emplace_back();
         }
       }
+      b.mesh.indices.push_back(vit->second);
     }
-    scene.materials.push_back(std::move(m));
-    uint32_t index = uint32_t(scene.materials.size() - 1);
-    material_index.emplace(id, index);
-    return index;
-  };
+  }
+  return builders;
+}
+
+}  // namespace
+
+namespace importers {
+
+void append_obj(Scene& scene, const fs::path& path, const Transform& to_world) {
+  const std::string file = path.string();
+  const std::string text = read_text_file(path);
+  check_vertex_statements(text, file);
+
+  // Parse
+  const ObjFile obj = parse_obj(path, text);
+
+  // Materials, created when first used; textures, loaded once per file.
+  ObjMaterials scene_material(scene, obj);
 
   // Meshes: one per (shape, material)
-  for (const tinyobj::shape_t& shape : shapes) {
-    std::vector<MeshBuilder> builders;
-    std::unordered_map<int, size_t> builder_of;
-    size_t offset = 0;
-    const auto& idx = shape.mesh.indices;
-    for (size_t f = 0; f < shape.mesh.num_face_vertices.size(); ++f) {
-      const size_t fv = shape.mesh.num_face_vertices[f];
-      const size_t first = offset;
-      offset += fv;
-      if (fv != 3 || first + 3 > idx.size()) continue;  // triangulation leaves only triangles; skip leftovers
-      const int mat = f < shape.mesh.material_ids.size() ? shape.mesh.material_ids[f] : -1;
-      auto [bit, inserted] = builder_of.try_emplace(mat, builders.size());
-      if (inserted) {
-        builders.emplace_back();
-        builders.back().material_id = mat;
-      }
-      MeshBuilder& b = builders[bit->second];
-      for (size_t k = 0; k < 3; ++k) {
-        const tinyobj::index_t& ix = idx[first + k];
-        if (ix.vertex_index < 0 || size_t(ix.vertex_index) >= num_positions)
-          throw_user_error("{}: shape '{}': a face refers to vertex {} of {}", file, shape.name,
-                           ix.vertex_index + 1, num_positions);
-        if (ix.normal_index >= 0 && size_t(ix.normal_index) >= num_normals)
-          throw_user_error("{}: shape '{}': a face refers to normal {} of {}", file, shape.name,
-                           ix.normal_index + 1, num_normals);
-        if (ix.texcoord_index >= 0 && size_t(ix.texcoord_index) >= num_uvs)
-          throw_user_error("{}: shape '{}': a face refers to texture coordinate {} of {}", file, shape.name,
-                           ix.texcoord_index + 1, num_uvs);
-        const VertexKey key{ix.vertex_index, ix.normal_index, ix.texcoord_index};
-        auto [vit, fresh] = b.vertex_of.try_emplace(key, uint32_t(b.mesh.positions.size()));
-        if (fresh) {
-          const size_t v = size_t(ix.vertex_index);
-          b.mesh.positions.emplace_back(float(attrib.vertices[3 * v]), float(attrib.vertices[3 * v + 1]),
-                                        float(attrib.vertices[3 * v + 2]));
-          if (ix.normal_index >= 0) {
-            const size_t n = size_t(ix.normal_index);
-            b.mesh.normals.emplace_back(float(attrib.normals[3 * n]), float(attrib.normals[3 * n + 1]),
-                                        float(attrib.normals[3 * n + 2]));
-          } else {
-            b.all_normals = false;
-            b.mesh.normals.emplace_back();
-          }
-          if (ix.texcoord_index >= 0) {
-            const size_t t = size_t(ix.texcoord_index);
-            b.mesh.uvs.emplace_back(float(attrib.texcoords[2 * t]), float(attrib.texcoords[2 * t + 1]));
-          } else {
-            b.all_uvs = false;
-            b.mesh.uvs.emplace_back();
-          }
-        }
-        b.mesh.indices.push_back(vit->second);
-      }
-    }
-
+  for (const tinyobj::shape_t& shape : obj.shapes) {
+    std::vector<MeshBuilder> builders = shape_meshes(shape, obj.attrib, file);
     for (MeshBuilder& b : builders) {
       if (!b.all_normals) b.mesh.normals.clear();
       if (!b.all_uvs) b.mesh.uvs.clear();
@@ -360,8 +398,8 @@ void append_obj(Scene& scene, const fs::path& path, const Transform& to_world) {
   }
 
   // The reader's remarks, once the file has proved usable (out-of-range indices threw above).
-  if (!err.empty()) print_warnings(file, err);
-  if (!warn_text.empty()) print_warnings(file, warn_text);
+  if (!obj.err.empty()) print_warnings(file, obj.err);
+  if (!obj.warn_text.empty()) print_warnings(file, obj.warn_text);
 }
 
 }  // namespace importers
