@@ -270,18 +270,233 @@ struct LabelSpacer {
   }
 };
 
-}  // namespace
-
-Vec3f plot_series_colour(size_t i) { return from_srgb8(kTableau10[i % 10]); }
-
-Image plot_lines(const std::vector<PlotSeries>& series, const PlotOptions& o) {
+// Throws UserError for a size or font size out of range, or a series whose x and y differ in length.
+void check_plot_input(const std::vector<PlotSeries>& series, const PlotOptions& o) {
   if (o.width < 64 || o.height < 48 || o.width > 16384 || o.height > 16384)
     throw_user_error("plot: {}x{} is not a valid plot size (64x48 to 16384x16384)", o.width, o.height);
   if (!(o.font_size >= 0) || o.font_size > 1000) throw_user_error("plot: font size {} is not in [0, 1000]", o.font_size);
   for (const PlotSeries& s : series)
     if (s.x.size() != s.y.size())
       throw_user_error("plot series '{}': {} x values but {} y values", s.name, s.x.size(), s.y.size());
+}
 
+// Sets cr's font; returns its size in pixels.
+double set_font(cairo_t* cr, const PlotOptions& o) {
+  // Font: grey-scale anti-aliasing (sub-pixel rendering would put coloured fringes on black text)
+  const double font_size = o.font_size > 0 ? o.font_size : std::max(9.0, 14.0 * std::min(o.width / 800.0, o.height / 600.0));
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, font_size);
+  std::unique_ptr<cairo_font_options_t, decltype(&cairo_font_options_destroy)> fo(cairo_font_options_create(),
+                                                                                   &cairo_font_options_destroy);
+  cairo_font_options_set_antialias(fo.get(), CAIRO_ANTIALIAS_GRAY);
+  cairo_font_options_set_hint_metrics(fo.get(), CAIRO_HINT_METRICS_ON);
+  cairo_set_font_options(cr, fo.get());
+  return font_size;
+}
+
+// What the drawing steps share: the context and its font's sizes, the axes and the frame's layout.
+struct Canvas {
+  // Once cr's font is set (font_px pixels).
+  Canvas(cairo_t* context, const PlotOptions& options, double font_px, const AxisMap& x, const AxisMap& y)
+      : cr(context), o(options), font_size(font_px), text(context), text_h(text.height()),
+        gap(std::max(2, int(std::lround(0.35 * font_size)))), tick_major(std::max(3, int(std::lround(0.4 * font_size)))),
+        tick_minor(std::max(2, tick_major * 3 / 5)), lw(std::max(1, o.line_width)), xm(x), ym(y) {}
+
+  cairo_t* cr;
+  const PlotOptions& o;
+  double font_size;
+  TextPen text;
+  int text_h, gap, tick_major, tick_minor, lw;
+  AxisMap xm, ym;     // their pixel ends set by lay_out
+  PixelRect area;     // inside the frame
+  std::vector<Tick> xticks, yticks;
+
+  int column(double t) const { return int(std::lround(xm.to_pixel(t))); }
+  int row(double t) const { return int(std::lround(ym.to_pixel(t))); }
+};
+
+// The frame's place in the image (margins for the title, tick labels and axis titles), the axes' pixel
+// ends, and the ticks.
+void lay_out(Canvas& c) {
+  const PlotOptions& o = c.o;
+  const int gap = c.gap, text_h = c.text_h, tick_major = c.tick_major;
+  // Layout: the y tick labels decide the left margin, so make the y ticks from a first guess of the
+  // plot height, then the x ticks from the width that is left.
+  const int top = o.title.empty() ? 2 * gap : gap + text_h + gap;
+  const int bottom = tick_major + gap + text_h + (o.x.title.empty() ? gap : gap + text_h + gap);
+  const int plot_h = std::max(1, o.height - top - bottom);
+  c.yticks = make_ticks(c.ym, plot_h, 3 * text_h);
+  int ylabel_w = 0;
+  for (const Tick& t : c.yticks) ylabel_w = std::max(ylabel_w, c.text.width(t.label));
+  const int left = gap + (o.y.title.empty() ? 0 : text_h + gap) + ylabel_w + gap + tick_major;
+  const int right = std::max(2 * gap, c.text.width("0.0001") / 2 + gap);
+  c.area = PixelRect{left, top, std::max(left + 1, o.width - right), top + plot_h};
+  // Pixel indices: the range runs from the centre of the first pixel inside the frame to the last's.
+  c.xm.p0 = c.area.x0;
+  c.xm.p1 = c.area.x1 - 1;
+  c.ym.p0 = c.area.y1 - 1;  // y grows upwards
+  c.ym.p1 = c.area.y0;
+  c.xticks = make_ticks(c.xm, c.area.width(), c.text.width("0.0001") + 4 * gap);
+}
+
+// Grid lines at the major ticks
+void draw_grid(const Canvas& c) {
+  const PixelRect& area = c.area;
+  for (const Tick& t : c.xticks)
+    if (t.major) fill_rect(c.cr, {std::max(c.column(t.t), area.x0), area.y0, std::min(c.column(t.t) + 1, area.x1), area.y1}, kGrid);
+  for (const Tick& t : c.yticks)
+    if (t.major) fill_rect(c.cr, {area.x0, std::max(c.row(t.t), area.y0), area.x1, std::min(c.row(t.t) + 1, area.y1)}, kGrid);
+}
+
+// Series i's line through its drawable points (then stroked in its colour) and its markers.
+void draw_one_series(const Canvas& c, const PlotSeries& ser, size_t i) {
+  cairo_t* cr = c.cr;
+  const AxisMap &xm = c.xm, &ym = c.ym;
+  const PixelRect& area = c.area;
+  const int lw = c.lw;
+  const double pad = lw + 2;  // segments are cut a little outside the frame, so their ends stay hidden
+  // The pixel position of point j, when it can be drawn.
+  auto position = [&](size_t j) -> std::optional<Point> {
+    auto tx = xm.transform(ser.x[j]), ty = ym.transform(ser.y[j]);
+    if (!tx || !ty) return std::nullopt;
+    const Point p{xm.to_pixel(*tx), ym.to_pixel(*ty)};
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) return std::nullopt;
+    return p;
+  };
+  std::optional<Point> prev;  // the last drawable point, while the line is unbroken
+  bool continues = false;     // whether the path's current point is `pen`, so the next segment joins it
+  Point pen;
+  for (size_t j = 0; j < ser.x.size(); ++j) {
+    const std::optional<Point> p = position(j);
+    if (!p) {
+      prev.reset();  // the line breaks at a point that cannot be shown
+      continues = false;
+      continue;
+    }
+    // From the previous point; a lone point is a segment of length 0, drawn as a dot by the round cap.
+    const Point a{(prev ? *prev : *p).x + 0.5, (prev ? *prev : *p).y + 0.5}, b{p->x + 0.5, p->y + 0.5};
+    prev = p;
+    auto seg = clip_segment(a, b, area.x0 - pad, area.x1 + pad, area.y0 - pad, area.y1 + pad);
+    if (!seg) {
+      continues = false;
+      continue;
+    }
+    if (!continues || !(seg->first == pen)) cairo_move_to(cr, seg->first.x, seg->first.y);
+    cairo_line_to(cr, seg->second.x, seg->second.y);
+    continues = true;
+    pen = seg->second;
+  }
+  set_colour(cr, kTableau10[i % 10]);
+  cairo_stroke(cr);
+  if (!c.o.markers) return;
+  for (size_t j = 0; j < ser.x.size(); ++j) {
+    const std::optional<Point> p = position(j);
+    if (!p || std::abs(p->x) > 1e6 || std::abs(p->y) > 1e6) continue;
+    const double cx = std::round(p->x), cy = std::round(p->y);  // whole pixels: an exact-colour square
+    cairo_rectangle(cr, cx - lw, cy - lw, 2 * lw + 1, 2 * lw + 1);
+  }
+  cairo_fill(cr);
+}
+
+// Series, clipped to the inside of the frame: lines between consecutive drawable points, then markers
+void draw_series(const Canvas& c, const std::vector<PlotSeries>& series) {
+  cairo_t* cr = c.cr;
+  cairo_save(cr);
+  cairo_rectangle(cr, c.area.x0, c.area.y0, c.area.width(), c.area.height());
+  cairo_clip(cr);
+  cairo_set_line_width(cr, c.lw);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  for (size_t i = 0; i < series.size(); ++i) draw_one_series(c, series[i], i);
+  cairo_restore(cr);
+}
+
+// Frame, ticks and tick labels (ticks point outwards, so they never hide data)
+void draw_axes(const Canvas& c) {
+  cairo_t* cr = c.cr;
+  const PixelRect& area = c.area;
+  const TextPen& text = c.text;
+  const int gap = c.gap, text_h = c.text_h, tick_major = c.tick_major, tick_minor = c.tick_minor;
+  outline_rect(cr, {area.x0 - 1, area.y0 - 1, area.x1 + 1, area.y1 + 1}, kBlack);
+  LabelSpacer xspace{2 * gap, {}}, yspace{std::max(1, gap / 2), {}};
+  for (const Tick& t : c.xticks) {
+    const int px = c.column(t.t);
+    fill_rect(cr, {px, area.y1, px + 1, area.y1 + (t.major ? tick_major : tick_minor)}, kBlack);
+    const int w = text.width(t.label), x0 = int(std::lround(px + 0.5 - w / 2.0));
+    if (!t.label.empty() && xspace.admit(x0, x0 + w))
+      text.draw(x0, area.y1 + tick_major + gap + text.ascent, t.label, kBlack);
+  }
+  for (const Tick& t : c.yticks) {  // upwards: from the bottom of the axis
+    const int py = c.row(t.t);
+    fill_rect(cr, {area.x0 - (t.major ? tick_major : tick_minor), py, area.x0, py + 1}, kBlack);
+    const int y0 = py - text_h / 2;
+    if (!t.label.empty() && yspace.admit(-(y0 + text_h), -y0))
+      text.draw(area.x0 - tick_major - gap - text.width(t.label), py + 0.5 - text.digit_mid, t.label, kBlack);
+  }
+}
+
+// Titles
+void draw_titles(const Canvas& c) {
+  const PlotOptions& o = c.o;
+  const PixelRect& area = c.area;
+  const TextPen& text = c.text;
+  const int gap = c.gap;
+  if (!o.title.empty()) text.draw((o.width - text.width(o.title)) / 2.0, gap + text.ascent, o.title, kBlack);
+  if (!o.x.title.empty())
+    text.draw((area.x0 + area.x1 - text.width(o.x.title)) / 2.0, o.height - gap - text.descent, o.x.title, kBlack);
+  if (!o.y.title.empty()) text.draw_up(gap, (area.y0 + area.y1) / 2.0, o.y.title, kBlack);
+}
+
+// Legend: top right inside the axes, a swatch and the name per series
+void draw_legend(const Canvas& c, const std::vector<PlotSeries>& series) {
+  cairo_t* cr = c.cr;
+  const PixelRect& area = c.area;
+  const TextPen& text = c.text;
+  const int gap = c.gap, text_h = c.text_h, lw = c.lw;
+  const int swatch = int(std::lround(2 * c.font_size)) * std::max(1, lw / 2), row_h = text_h + gap / 2;
+  int name_w = 0;
+  for (const PlotSeries& ser : series) name_w = std::max(name_w, text.width(ser.name));
+  const int box_w = gap + swatch + gap + name_w + gap, box_h = gap + int(series.size()) * row_h - (row_h - text_h) + gap;
+  const PixelRect box{area.x1 - gap - box_w, area.y0 + gap, area.x1 - gap, area.y0 + gap + box_h};
+  fill_rect(cr, box, kWhite);
+  outline_rect(cr, box, kBlack);
+  for (size_t i = 0; i < series.size(); ++i) {
+    const int y = box.y0 + gap + int(i) * row_h;
+    const double baseline = std::round(y + text.ascent);
+    const int ly = int(std::lround(baseline + text.digit_mid)) - (lw - 1) / 2;  // level with the digits' middle
+    fill_rect(cr, {box.x0 + gap, ly, box.x0 + gap + swatch, ly + lw}, kTableau10[i % 10]);
+    text.draw(box.x0 + gap + swatch + gap, baseline, series[i].name, kBlack);
+  }
+}
+
+// To the Image: 8-bit sRGB to linear, through the same conversion as plot_series_colour, so a pixel
+// drawn fully in a palette colour equals that colour exactly. std::runtime_error if cairo failed.
+Image to_image(cairo_t* cr, cairo_surface_t* surface, int width, int height) {
+  if (cairo_status(cr) != CAIRO_STATUS_SUCCESS)
+    throw std::runtime_error(fmt::format("plot: cairo: {}", cairo_status_to_string(cairo_status(cr))));
+  cairo_surface_flush(surface);
+  float to_linear[256];
+  for (int v = 0; v < 256; ++v) to_linear[v] = srgb_to_linear(float(v) / 255.0f);
+  const unsigned char* data = cairo_image_surface_get_data(surface);
+  const int stride = cairo_image_surface_get_stride(surface);
+  Image img(width, height);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      uint32_t v;
+      std::memcpy(&v, data + std::size_t(y) * std::size_t(stride) + 4 * std::size_t(x), 4);
+      img.at(x, y) = {to_linear[(v >> 16) & 0xFF], to_linear[(v >> 8) & 0xFF], to_linear[v & 0xFF]};
+    }
+  return img;
+}
+
+}  // namespace
+
+Vec3f plot_series_colour(size_t i) { return from_srgb8(kTableau10[i % 10]); }
+
+Image plot_lines(const std::vector<PlotSeries>& series, const PlotOptions& o) {
+  check_plot_input(series, o);
+
+  // The axes' ranges
   AxisMap xm, ym;
   xm.log = o.x.log;
   ym.log = o.y.log;
@@ -294,164 +509,20 @@ Image plot_lines(const std::vector<PlotSeries>& series, const PlotOptions& o) {
   std::unique_ptr<cairo_t, decltype(&cairo_destroy)> context(cairo_create(surface.get()), &cairo_destroy);
   cairo_t* cr = context.get();
 
-  // Font: grey-scale anti-aliasing (sub-pixel rendering would put coloured fringes on black text)
-  const double font_size = o.font_size > 0 ? o.font_size : std::max(9.0, 14.0 * std::min(o.width / 800.0, o.height / 600.0));
-  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  cairo_set_font_size(cr, font_size);
-  {
-    std::unique_ptr<cairo_font_options_t, decltype(&cairo_font_options_destroy)> fo(cairo_font_options_create(),
-                                                                                     &cairo_font_options_destroy);
-    cairo_font_options_set_antialias(fo.get(), CAIRO_ANTIALIAS_GRAY);
-    cairo_font_options_set_hint_metrics(fo.get(), CAIRO_HINT_METRICS_ON);
-    cairo_set_font_options(cr, fo.get());
-  }
-  const TextPen text(cr);
-  const int text_h = text.height();
-  const int gap = std::max(2, int(std::lround(0.35 * font_size)));
-  const int tick_major = std::max(3, int(std::lround(0.4 * font_size))), tick_minor = std::max(2, tick_major * 3 / 5);
-  const int lw = std::max(1, o.line_width);
+  // Font and layout
+  const double font_size = set_font(cr, o);
+  Canvas canvas(cr, o, font_size, xm, ym);
+  lay_out(canvas);
 
-  // Layout: the y tick labels decide the left margin, so make the y ticks from a first guess of the
-  // plot height, then the x ticks from the width that is left.
-  const int top = o.title.empty() ? 2 * gap : gap + text_h + gap;
-  const int bottom = tick_major + gap + text_h + (o.x.title.empty() ? gap : gap + text_h + gap);
-  const int plot_h = std::max(1, o.height - top - bottom);
-  std::vector<Tick> yticks = make_ticks(ym, plot_h, 3 * text_h);
-  int ylabel_w = 0;
-  for (const Tick& t : yticks) ylabel_w = std::max(ylabel_w, text.width(t.label));
-  const int left = gap + (o.y.title.empty() ? 0 : text_h + gap) + ylabel_w + gap + tick_major;
-  const int right = std::max(2 * gap, text.width("0.0001") / 2 + gap);
-  const PixelRect area{left, top, std::max(left + 1, o.width - right), top + plot_h};
-  // Pixel indices: the range runs from the centre of the first pixel inside the frame to the last's.
-  xm.p0 = area.x0;
-  xm.p1 = area.x1 - 1;
-  ym.p0 = area.y1 - 1;  // y grows upwards
-  ym.p1 = area.y0;
-  std::vector<Tick> xticks = make_ticks(xm, area.width(), text.width("0.0001") + 4 * gap);
-  auto column = [&](double t) { return int(std::lround(xm.to_pixel(t))); };
-  auto row = [&](double t) { return int(std::lround(ym.to_pixel(t))); };
-
+  // Background, grid, series, axes, titles, legend
   fill_rect(cr, {0, 0, o.width, o.height}, kWhite);
+  draw_grid(canvas);
+  draw_series(canvas, series);
+  draw_axes(canvas);
+  draw_titles(canvas);
+  if (o.legend && !series.empty()) draw_legend(canvas, series);
 
-  // Grid lines at the major ticks
-  for (const Tick& t : xticks)
-    if (t.major) fill_rect(cr, {std::max(column(t.t), area.x0), area.y0, std::min(column(t.t) + 1, area.x1), area.y1}, kGrid);
-  for (const Tick& t : yticks)
-    if (t.major) fill_rect(cr, {area.x0, std::max(row(t.t), area.y0), area.x1, std::min(row(t.t) + 1, area.y1)}, kGrid);
-
-  // Series, clipped to the inside of the frame: lines between consecutive drawable points, then markers
-  cairo_save(cr);
-  cairo_rectangle(cr, area.x0, area.y0, area.width(), area.height());
-  cairo_clip(cr);
-  cairo_set_line_width(cr, lw);
-  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
-  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
-  const double pad = lw + 2;  // segments are cut a little outside the frame, so their ends stay hidden
-  for (size_t i = 0; i < series.size(); ++i) {
-    const PlotSeries& ser = series[i];
-    // The pixel position of point j, when it can be drawn.
-    auto position = [&](size_t j) -> std::optional<Point> {
-      auto tx = xm.transform(ser.x[j]), ty = ym.transform(ser.y[j]);
-      if (!tx || !ty) return std::nullopt;
-      const Point p{xm.to_pixel(*tx), ym.to_pixel(*ty)};
-      if (!std::isfinite(p.x) || !std::isfinite(p.y)) return std::nullopt;
-      return p;
-    };
-    std::optional<Point> prev;  // the last drawable point, while the line is unbroken
-    bool continues = false;     // whether the path's current point is `pen`, so the next segment joins it
-    Point pen;
-    for (size_t j = 0; j < ser.x.size(); ++j) {
-      const std::optional<Point> p = position(j);
-      if (!p) {
-        prev.reset();  // the line breaks at a point that cannot be shown
-        continues = false;
-        continue;
-      }
-      // From the previous point; a lone point is a segment of length 0, drawn as a dot by the round cap.
-      const Point a{(prev ? *prev : *p).x + 0.5, (prev ? *prev : *p).y + 0.5}, b{p->x + 0.5, p->y + 0.5};
-      prev = p;
-      auto seg = clip_segment(a, b, area.x0 - pad, area.x1 + pad, area.y0 - pad, area.y1 + pad);
-      if (!seg) {
-        continues = false;
-        continue;
-      }
-      if (!continues || !(seg->first == pen)) cairo_move_to(cr, seg->first.x, seg->first.y);
-      cairo_line_to(cr, seg->second.x, seg->second.y);
-      continues = true;
-      pen = seg->second;
-    }
-    set_colour(cr, kTableau10[i % 10]);
-    cairo_stroke(cr);
-    if (!o.markers) continue;
-    for (size_t j = 0; j < ser.x.size(); ++j) {
-      const std::optional<Point> p = position(j);
-      if (!p || std::abs(p->x) > 1e6 || std::abs(p->y) > 1e6) continue;
-      const double cx = std::round(p->x), cy = std::round(p->y);  // whole pixels: an exact-colour square
-      cairo_rectangle(cr, cx - lw, cy - lw, 2 * lw + 1, 2 * lw + 1);
-    }
-    cairo_fill(cr);
-  }
-  cairo_restore(cr);
-
-  // Frame, ticks and tick labels (ticks point outwards, so they never hide data)
-  outline_rect(cr, {area.x0 - 1, area.y0 - 1, area.x1 + 1, area.y1 + 1}, kBlack);
-  LabelSpacer xspace{2 * gap, {}}, yspace{std::max(1, gap / 2), {}};
-  for (const Tick& t : xticks) {
-    const int px = column(t.t);
-    fill_rect(cr, {px, area.y1, px + 1, area.y1 + (t.major ? tick_major : tick_minor)}, kBlack);
-    const int w = text.width(t.label), x0 = int(std::lround(px + 0.5 - w / 2.0));
-    if (!t.label.empty() && xspace.admit(x0, x0 + w))
-      text.draw(x0, area.y1 + tick_major + gap + text.ascent, t.label, kBlack);
-  }
-  for (const Tick& t : yticks) {  // upwards: from the bottom of the axis
-    const int py = row(t.t);
-    fill_rect(cr, {area.x0 - (t.major ? tick_major : tick_minor), py, area.x0, py + 1}, kBlack);
-    const int y0 = py - text_h / 2;
-    if (!t.label.empty() && yspace.admit(-(y0 + text_h), -y0))
-      text.draw(area.x0 - tick_major - gap - text.width(t.label), py + 0.5 - text.digit_mid, t.label, kBlack);
-  }
-
-  // Titles
-  if (!o.title.empty()) text.draw((o.width - text.width(o.title)) / 2.0, gap + text.ascent, o.title, kBlack);
-  if (!o.x.title.empty())
-    text.draw((area.x0 + area.x1 - text.width(o.x.title)) / 2.0, o.height - gap - text.descent, o.x.title, kBlack);
-  if (!o.y.title.empty()) text.draw_up(gap, (area.y0 + area.y1) / 2.0, o.y.title, kBlack);
-
-  // Legend: top right inside the axes, a swatch and the name per series
-  if (o.legend && !series.empty()) {
-    const int swatch = int(std::lround(2 * font_size)) * std::max(1, lw / 2), row_h = text_h + gap / 2;
-    int name_w = 0;
-    for (const PlotSeries& ser : series) name_w = std::max(name_w, text.width(ser.name));
-    const int box_w = gap + swatch + gap + name_w + gap, box_h = gap + int(series.size()) * row_h - (row_h - text_h) + gap;
-    const PixelRect box{area.x1 - gap - box_w, area.y0 + gap, area.x1 - gap, area.y0 + gap + box_h};
-    fill_rect(cr, box, kWhite);
-    outline_rect(cr, box, kBlack);
-    for (size_t i = 0; i < series.size(); ++i) {
-      const int y = box.y0 + gap + int(i) * row_h;
-      const double baseline = std::round(y + text.ascent);
-      const int ly = int(std::lround(baseline + text.digit_mid)) - (lw - 1) / 2;  // level with the digits' middle
-      fill_rect(cr, {box.x0 + gap, ly, box.x0 + gap + swatch, ly + lw}, kTableau10[i % 10]);
-      text.draw(box.x0 + gap + swatch + gap, baseline, series[i].name, kBlack);
-    }
-  }
-
-  // To the Image: 8-bit sRGB to linear, through the same conversion as plot_series_colour, so a pixel
-  // drawn fully in a palette colour equals that colour exactly.
-  if (cairo_status(cr) != CAIRO_STATUS_SUCCESS)
-    throw std::runtime_error(fmt::format("plot: cairo: {}", cairo_status_to_string(cairo_status(cr))));
-  cairo_surface_flush(surface.get());
-  float to_linear[256];
-  for (int v = 0; v < 256; ++v) to_linear[v] = srgb_to_linear(float(v) / 255.0f);
-  const unsigned char* data = cairo_image_surface_get_data(surface.get());
-  const int stride = cairo_image_surface_get_stride(surface.get());
-  Image img(o.width, o.height);
-  for (int y = 0; y < o.height; ++y)
-    for (int x = 0; x < o.width; ++x) {
-      uint32_t v;
-      std::memcpy(&v, data + std::size_t(y) * std::size_t(stride) + 4 * std::size_t(x), 4);
-      img.at(x, y) = {to_linear[(v >> 16) & 0xFF], to_linear[(v >> 8) & 0xFF], to_linear[v & 0xFF]};
-    }
-  return img;
+  return to_image(cr, surface.get(), o.width, o.height);
 }
 
 }  // namespace candela
