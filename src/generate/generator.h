@@ -1,7 +1,8 @@
 // The building generator's private header (building.h is the public one), shared by its parts:
 // building.cpp (materials, meshes, spaces, walls, lights), building_layout.cpp (the office block's storeys,
 // corridors, rooms and stair tower; the conference hall), building_furnish.cpp (each room's door, panels,
-// desks, chairs, lamps and bookcases) and building_cameras.cpp (named cameras and walkthrough paths).
+// desks, chairs, lamps and bookcases) and building_cameras.cpp (named cameras and walkthrough paths);
+// the presets are in building_presets.cpp.
 // Everything is axis-aligned boxes, prisms and quads appended to one mesh per (storey, material); all
 // randomness comes from one splitmix64 stream per building (and one per room, for its furniture), so the
 // output depends on the parameters and the seed only.
@@ -130,7 +131,6 @@ class Generator {
   float tower_z_ = 0;  // south edge of the stair tower's interior
   float tower_len_ = 0;
   float row_len_ = 0;  // a row of rooms along a corridor, end to end
-
 
   // ---- Materials and meshes (building.cpp) ----
   uint32_t material(const std::string& name, Vec3f color, MaterialType type = MaterialType::Diffuse, float roughness = 0.5f,
