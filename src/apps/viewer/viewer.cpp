@@ -194,6 +194,7 @@ bool take_frame(Ui& ui, SDL_Renderer* sdl, float dt, bool& photon) {
     photon = ui.pending_input && ui.shown.req_version >= ui.pending_version;
   }
   ui.display_ms.push_back(1000.0 * double(dt));
+  // A new frame (or a new exposure): to 8-bit sRGB, into the texture
   if ((fresh || ui.shown_exposure != ui.a.exposure) && ui.shown.image.width > 0) {
     ui.shown_exposure = ui.a.exposure;
     const Image& img = ui.shown.image;
@@ -235,13 +236,13 @@ void present(Ui& ui, SDL_Renderer* sdl, bool photon) {
 
 // --log: the displayed frame times, render frame times and input-to-photon latencies as JSON.
 void write_log(const std::string& path, const Ui& ui) {
-  std::string j = "{\n \"display_ms\": [";
-  for (size_t i = 0; i < ui.display_ms.size(); ++i) j += fmt::format("{}{:.2f}", i ? ", " : "", ui.display_ms[i]);
-  j += "],\n \"render_ms\": [";
-  for (size_t i = 0; i < ui.render_ms.size(); ++i) j += fmt::format("{}{:.2f}", i ? ", " : "", ui.render_ms[i]);
-  j += "],\n \"latency_ms\": [";
-  for (size_t i = 0; i < ui.latencies_ms.size(); ++i) j += fmt::format("{}{:.2f}", i ? ", " : "", ui.latencies_ms[i]);
-  j += "]\n}\n";
+  auto list = [](const std::vector<double>& v) {
+    std::string l;
+    for (size_t i = 0; i < v.size(); ++i) l += fmt::format("{}{:.2f}", i ? ", " : "", v[i]);
+    return l;
+  };
+  const std::string j = "{\n \"display_ms\": [" + list(ui.display_ms) + "],\n \"render_ms\": [" + list(ui.render_ms) +
+                        "],\n \"latency_ms\": [" + list(ui.latencies_ms) + "]\n}\n";
   write_file_atomic(path, j);
 }
 
