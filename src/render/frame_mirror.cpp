@@ -186,28 +186,27 @@ void FrameMirror::path_tiles(const CameraDesc& pose, const RenderOptions& o, uin
   IntegratorSettings is;
   is.max_depth = o.max_depth;
   is.seed = o.seed;
-  is.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
+  is.packet_width = o.packet_width != 0 ? o.packet_width : (Accel::native_packet_width() >= 16 ? 16 : 8);
   RenderContext ctx{*scene_, fr_->accel(), cam, *bvh_, is};
   PathIntegrator path(ctx);
   const auto tiles = make_tiles(o.width, o.height, o.tile_size);
-  if (farm_) {
-    farm_->run(
-        tiles.size(), [&](size_t i) { return film.tile_bytes(tiles[i]); },
-        [&](size_t i, std::span<const std::byte> in) {
-          enable_flush_to_zero();
-          film.set_tile_bytes(tiles[i], in);
-          RayCounters rc(0);
-          path.render_tile(tiles[i], spp, spp + 1, film, rc);
-          return film.tile_bytes(tiles[i]);
-        },
-        [&](size_t i, std::span<const std::byte> out) { film.set_tile_bytes(tiles[i], out); }, [] { return false; });
-    return;
-  }
-  tbb::parallel_for(size_t(0), tiles.size(), [&](size_t i) {
-    enable_flush_to_zero();
-    RayCounters rc(0);
-    path.render_tile(tiles[i], spp, spp + 1, film, rc);
-  });
+  // Distributed, a tile's pixels go to the worker and come back; in one process they render in place
+  ThreadFarm local;
+  TileFarm& farm = farm_or_local(farm_, local);
+  const bool ship = farm.distributed();
+  farm.run(
+      tiles.size(), [&](size_t i) { return film.tile_bytes(tiles[i]); },
+      [&](size_t i, std::span<const std::byte> in) {
+        enable_flush_to_zero();
+        if (ship) film.set_tile_bytes(tiles[i], in);
+        RayCounters rc(0);
+        path.render_tile(tiles[i], spp, spp + 1, film, rc);
+        return ship ? film.tile_bytes(tiles[i]) : Bytes{};
+      },
+      [&](size_t i, std::span<const std::byte> out) {
+        if (ship) film.set_tile_bytes(tiles[i], out);
+      },
+      [] { return false; });
 }
 
 void FrameMirror::follow(Scene& scene, TileFarm& farm) {

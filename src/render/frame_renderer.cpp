@@ -1,7 +1,5 @@
 #include "render/frame_renderer.h"
 
-#include "render/wire.h"
-
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
@@ -241,27 +239,55 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
   return p;
 }
 
+// What the steps of one frame share: whether the view is still, the refinement, the estimate's part
+struct FrameRenderer::FramePlan {
+  bool still = false;        // the pose and scene of the last frame
+  bool same_view = false;    // still, with refinement on and the same size: this frame refines
+  uint32_t refinement = 0;   // the refinement index (0: a fresh frame)
+  uint32_t vpl_seed_index = 0;
+  bool estimating = false;   // estimation paths run in this frame's tiles
+  bool use_cache = false;    // and pick their lights with the estimate's light cache
+};
+
 const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   const auto t_frame = Clock::now();
-  const RenderOptions& o = options_;
-  const IgiSettings& s = o.igi;
-  const int w = o.width, h = o.height;
-  const int K = s.interleave;
   stats_ = FrameStats();
   stats_.frame = frame_;
   stats_.rays = RayCounters(0);
   stats_.estimate_rays = RayCounters(0);
+  FramePlan plan = plan_frame(pose);
+  place_vpls(plan);                                    // 1-2
+  const Camera camera(pose, options_.width, options_.height);
+  std::vector<TileCredit> credits = shade_tiles(camera, plan);  // 3
+  filter_frame(camera, pose, plan);                    // 4
+  fold_estimate(plan, credits);                        // 5
+  average_refinement(plan);
+  have_last_ = true;
+  last_pose_ = pose;
+  last_version_ = scene_version_;
+  ++frame_;
+  stats_.ms_total = ms_since(t_frame);
+  return image_;
+}
 
-  // Refinement: the same view as the last frame accumulates fresh VPL sets
-  const bool still = have_last_ && same_pose(pose, last_pose_) && last_version_ == scene_version_;
-  still_frames_ = still ? still_frames_ + 1 : 0;
-  const bool same_view = s.refine && still && image_.width == w && image_.height == h;
-  const uint32_t refinement = same_view ? accum_count_ : 0;
-  uint32_t vpl_seed_index = refinement;
-  if (s.reseed_vpls) vpl_seed_index = uint32_t(frame_ + 1);
+// Refinement: the same view as the last frame accumulates fresh VPL sets
+FrameRenderer::FramePlan FrameRenderer::plan_frame(const CameraDesc& pose) {
+  const IgiSettings& s = options_.igi;
+  FramePlan plan;
+  plan.still = have_last_ && same_pose(pose, last_pose_) && last_version_ == scene_version_;
+  still_frames_ = plan.still ? still_frames_ + 1 : 0;
+  plan.same_view = s.refine && plan.still && image_.width == options_.width && image_.height == options_.height;
+  plan.refinement = plan.same_view ? accum_count_ : 0;
+  plan.vpl_seed_index = plan.refinement;
+  if (s.reseed_vpls) plan.vpl_seed_index = uint32_t(frame_ + 1);
+  return plan;
+}
 
-  // 1-2. VPLs from the PDF the previous frames left
-  auto t = Clock::now();
+// 1-2. VPLs from the PDF the previous frames left
+void FrameRenderer::place_vpls(const FramePlan& plan) {
+  const RenderOptions& o = options_;
+  const IgiSettings& s = o.igi;
+  const auto t = Clock::now();
   std::vector<double> p = vpl_distribution(&active_, &whole_);
   // Hold each light's share while it stays within vpl_hold of the share its count was dealt from: the
   // estimate's noise then moves no count at all (the counts are dealt from p as it is, unnormalised,
@@ -273,15 +299,15 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   held_p_ = hold ? p : std::vector<double>{};
   VplSettings vs;
   vs.paths = s.vpl_paths;
-  vs.sets = K * K;
+  vs.sets = s.interleave * s.interleave;
   vs.max_depth = o.max_depth;
   vs.seed = o.seed;
-  vs.refinement = vpl_seed_index;
+  vs.refinement = plan.vpl_seed_index;
   vs.counts = s.vpl_counts == "diffusion" ? VplCounts::ErrorDiffusion : VplCounts::Dithered;
   vs.p_as_is = hold;
   // Hysteresis against the previous frame's counts, when its VPLs came from the same seeds
   const std::vector<uint32_t> previous = vpls_.cluster_paths;
-  if (vpl_seed_index == prev_refinement_ && previous.size() == clusters_.size()) vs.previous_counts = previous;
+  if (plan.vpl_seed_index == prev_refinement_ && previous.size() == clusters_.size()) vs.previous_counts = previous;
   // Inside a cluster, lights are chosen by power (static), so that a path stays on its light and keeps
   // its weight while the PDF moves
   vpls_ = generate_vpls(scene_, *accel_, clusters_, p, vs, s.clusters > 0 ? enabled_power() : std::vector<double>{});
@@ -290,21 +316,24 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   for (uint32_t c : vpls_.cluster_paths) stats_.vpl_paths += c;
   for (uint32_t c : vpls_.light_paths) stats_.active_lights += c > 0 ? 1 : 0;
   stats_.rays.bounce_rays += vpls_.rays;
-  {
-    size_t kept = 0;
-    if (vpl_seed_index == prev_refinement_ && prev_path_lights_.size() == vpls_.path_lights.size())
-      for (size_t c = 0; c < vpls_.path_lights.size(); ++c) {
-        const auto &a = vpls_.path_lights[c], &b = prev_path_lights_[c];
-        for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) kept += a[k] == b[k] ? 1 : 0;
-      }
-    stats_.vpls_kept = stats_.vpl_paths > 0 ? double(kept) / double(stats_.vpl_paths) : 0.0;
-    prev_path_lights_ = vpls_.path_lights;
-    prev_refinement_ = vpl_seed_index;
-  }
+  // The paths kept from the last frame (same light, same seed)
+  size_t kept = 0;
+  if (plan.vpl_seed_index == prev_refinement_ && prev_path_lights_.size() == vpls_.path_lights.size())
+    for (size_t c = 0; c < vpls_.path_lights.size(); ++c) {
+      const auto &a = vpls_.path_lights[c], &b = prev_path_lights_[c];
+      for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) kept += a[k] == b[k] ? 1 : 0;
+    }
+  stats_.vpls_kept = stats_.vpl_paths > 0 ? double(kept) / double(stats_.vpl_paths) : 0.0;
+  prev_path_lights_ = vpls_.path_lights;
+  prev_refinement_ = plan.vpl_seed_index;
+}
 
-  // 3. Tiles: shading, and the estimate from the same primary hits
-  t = Clock::now();
-  Camera camera(pose, w, h);
+// 3. Tiles: shading, and the estimate from the same primary hits; returns the tiles' credits
+std::vector<TileCredit> FrameRenderer::shade_tiles(const Camera& camera, FramePlan& plan) {
+  const auto t = Clock::now();
+  const RenderOptions& o = options_;
+  const IgiSettings& s = o.igi;
+  const int w = o.width, h = o.height;
   IntegratorSettings is;
   is.max_depth = o.max_depth;
   is.seed = hash_values(o.seed, 0x161ull);
@@ -313,101 +342,94 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   RenderContext ctx{scene_, *accel_, camera, none, is};
   const double est_fraction =
       s.estimate_fraction > 0 ? s.estimate_fraction : std::min(1.0, double(s.estimate_paths) / (double(w) * double(h)));
-  const bool estimating = s.vpl_pdf == "importance" && est_fraction > 0;
+  plan.estimating = s.vpl_pdf == "importance" && est_fraction > 0;
   // The estimate's light choice: importance-sampled from the previous PDF, mixed with the light BVH
   // (weight estimate_floor), which gives every light that can reach the point a minimum probability
   // so that none stays unseen forever (sec. 5.3), and the lights near it a real one
   std::vector<float> est_w(scene_.lights.size(), 0.0f);
-  if (estimating) {
+  if (plan.estimating) {
     const auto P = pdf_.p();
     for (size_t i = 0; i < est_w.size(); ++i) est_w[i] = enabled_[i] ? float(P[i]) : 0.0f;
   }
   const LightSampler mixture("estimation", MixtureLightSampler(est_w, *light_bvh_, float(s.estimate_floor)));
   // With the light cache: from the second frame on, the cells learnt so far choose (their floor mixes
   // the same PDF and the BVH); the grid is fixed at the first frame, relative to what it sees
-  const bool use_cache = estimating && s.estimate_cache;
-  if (use_cache && !(cache_grid_.size > 0)) {
+  plan.use_cache = plan.estimating && s.estimate_cache;
+  if (plan.use_cache && !(cache_grid_.size > 0)) {
     RenderContext probe{scene_, *accel_, camera, mixture, is};
     const float d = median_first_hit_distance(probe);
     cache_grid_.size = o.cache.cell_size > 0 ? o.cache.cell_size : (d > 0 ? o.cache.cell_factor * d : 0.0f);
   }
-  const LightSampler& est_sampler = use_cache && cache_sampler_ ? *cache_sampler_ : mixture;
+  const LightSampler& est_sampler = plan.use_cache && cache_sampler_ ? *cache_sampler_ : mixture;
   IntegratorSettings es = is;
   es.seed = hash_values(o.seed, 0xe57ull, frame_);
   RenderContext est_ctx{scene_, *accel_, camera, est_sampler, es};
   IgiShadeSettings ss;
-  ss.interleave = K;
+  ss.interleave = s.interleave;
   ss.clamp_distance = s.clamp_distance;
   ss.max_depth = o.max_depth;
-  ss.sample_index = refinement;
+  ss.sample_index = plan.refinement;
   if (s.reuse) {
     // The history covers every interleave set and every position inside the pixel: rotate the sets
     // and jitter the camera frame by frame (refinement frames jitter by their own index)
-    ss.set_offset = int(frame_ % uint64_t(K * K));
-    if (refinement == 0) ss.sample_index = uint32_t(frame_ % 64) + 1;
+    ss.set_offset = int(frame_ % uint64_t(s.interleave * s.interleave));
+    if (plan.refinement == 0) ss.sample_index = uint32_t(frame_ % 64) + 1;
   }
-  ss.estimate_fraction = estimating ? est_fraction : 0.0;
+  ss.estimate_fraction = plan.estimating ? est_fraction : 0.0;
   ss.estimate_seed = es.seed;
   if (gbuffer_.width != w || gbuffer_.height != h) gbuffer_.resize(w, h);
   const std::vector<TileRect> tiles = make_tiles(w, h, o.tile_size);
   std::vector<TileCredit> credits(tiles.size());
-  if (use_cache)
+  if (plan.use_cache)
     for (TileCredit& c : credits) c.grid = cache_grid_;
   struct Local {
     RayCounters rays = RayCounters(0), est_rays = RayCounters(0);
     double est_seconds = 0;
   };
   tbb::enumerable_thread_specific<Local> locals;
-  // Distributed (render/tile_farm.h): the workers shade the tiles and send back their G-buffer pixels,
-  // credits and counters; the server filters and merges. Every rank places the same VPLs and keeps the
-  // same frame state (the merged estimate is broadcast below), so the frame equals one process's.
-  TileFarm* farm = o.farm && o.farm->distributed() ? o.farm : nullptr;
-  if (farm) {
-    Local server_local;
-    farm->run(
-        tiles.size(), [](size_t) { return Bytes{}; },
-        [&](size_t i, std::span<const std::byte>) {
-          enable_flush_to_zero();
-          Local l;
-          TileCredit credit;
-          credit.grid = use_cache ? cache_grid_ : CellGrid{};
-          igi_shade_tile(ctx, vpls_, ss, tiles[i], gbuffer_, estimating ? &est_ctx : nullptr, &credit, l.rays, l.est_rays,
-                         l.est_seconds);
-          credit.finish();
-          WireWriter out;
-          write_gbuffer_tile(out, gbuffer_, tiles[i]);
-          write_tile_credit(out, credit);
-          out.put_vector(flatten(l.rays));
-          out.put_vector(flatten(l.est_rays));
-          out.put(l.est_seconds);
-          return out.take();
-        },
-        [&](size_t i, std::span<const std::byte> b) {
-          WireReader r(b);
-          read_gbuffer_tile(r, gbuffer_, tiles[i]);
-          credits[i] = read_tile_credit(r);
-          server_local.rays.merge(unflatten(r.get_vector<uint64_t>()));
-          server_local.est_rays.merge(unflatten(r.get_vector<uint64_t>()));
-          server_local.est_seconds += r.get<double>();
-        },
-        [] { return false; });
-    // The workers' estimation time, spread as if over the server's threads (for the stats)
-    locals.local() = server_local;
-  } else {
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, tiles.size(), 1),
-        [&](const tbb::blocked_range<size_t>& range) {
-          enable_flush_to_zero();
+  // The tiles on the farm. Distributed (render/tile_farm.h), the workers shade the tiles and send back
+  // their G-buffer pixels, credits and counters, and the server filters and merges. Every rank places
+  // the same VPLs and keeps the same frame state (the merged estimate is broadcast in step 5), so the
+  // frame equals one process's. In one process the tiles write the G-buffer and credits directly.
+  TileFarm& farm = farm_or_local(o.farm, local_farm_);
+  const bool ship = farm.distributed();
+  const RenderContext* est = plan.estimating ? &est_ctx : nullptr;
+  Local server_local;
+  farm.run(
+      tiles.size(), [](size_t) { return Bytes{}; },
+      [&](size_t i, std::span<const std::byte>) {
+        enable_flush_to_zero();
+        if (!ship) {
           Local& l = locals.local();
-          for (size_t i = range.begin(); i != range.end(); ++i) {
-            igi_shade_tile(ctx, vpls_, ss, tiles[i], gbuffer_, estimating ? &est_ctx : nullptr, &credits[i], l.rays,
-                           l.est_rays, l.est_seconds);
-            credits[i].finish();
-          }
-        },
-        tbb::simple_partitioner());
-  }
-  const bool server = !farm || farm->server();
+          igi_shade_tile(ctx, vpls_, ss, tiles[i], gbuffer_, est, &credits[i], l.rays, l.est_rays, l.est_seconds);
+          credits[i].finish();
+          return Bytes{};
+        }
+        Local l;
+        TileCredit credit;
+        credit.grid = plan.use_cache ? cache_grid_ : CellGrid{};
+        igi_shade_tile(ctx, vpls_, ss, tiles[i], gbuffer_, est, &credit, l.rays, l.est_rays, l.est_seconds);
+        credit.finish();
+        WireWriter out;
+        write_gbuffer_tile(out, gbuffer_, tiles[i]);
+        write_tile_credit(out, credit);
+        out.put_vector(flatten(l.rays));
+        out.put_vector(flatten(l.est_rays));
+        out.put(l.est_seconds);
+        return out.take();
+      },
+      [&](size_t i, std::span<const std::byte> b) {
+        if (!ship) return;
+        WireReader r(b);
+        read_gbuffer_tile(r, gbuffer_, tiles[i]);
+        credits[i] = read_tile_credit(r);
+        server_local.rays.merge(unflatten(r.get_vector<uint64_t>()));
+        server_local.est_rays.merge(unflatten(r.get_vector<uint64_t>()));
+        server_local.est_seconds += r.get<double>();
+      },
+      [] { return false; });
+  // The workers' estimation time, spread as if over the server's threads (for the stats)
+  if (ship) locals.local() = server_local;
   const double shade_ms = ms_since(t);
   double est_thread_seconds = 0;
   size_t threads = 0;
@@ -420,48 +442,57 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   // Estimation runs inside the tiles; its wall share is its thread time over the threads that worked.
   stats_.ms_estimate = threads > 0 ? std::min(shade_ms, 1000 * est_thread_seconds / double(threads)) : 0.0;
   stats_.ms_shading = shade_ms - stats_.ms_estimate;
+  return credits;
+}
 
-  // 4. The discontinuity filter, and the temporal reuse
-  t = Clock::now();
+// 4. The discontinuity filter, and the temporal reuse (on the server, which has the whole G-buffer)
+void FrameRenderer::filter_frame(const Camera& camera, const CameraDesc& pose, const FramePlan& plan) {
+  const auto t = Clock::now();
+  const IgiSettings& s = options_.igi;
+  const int w = options_.width, h = options_.height;
   if (image_.width != w || image_.height != h) image_ = Image(w, h);
   FilterSettings fs;
-  fs.n = s.filter ? K : 1;
+  fs.n = s.filter ? s.interleave : 1;
   const size_t npix = size_t(w) * size_t(h);
   if (s.reuse) {
     extras_.mean.resize(npix);
     extras_.lo.resize(npix);
     extras_.hi.resize(npix);
   }
-  if (server) {
+  if (farm_or_local(options_.farm, local_farm_).server()) {
     tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {
       enable_flush_to_zero();
       discontinuity_filter(gbuffer_, fs, r.begin(), r.end(), image_, s.reuse ? &extras_ : nullptr);
     });
-    if (s.reuse) reuse_history(camera, pose, still, same_view);
+    if (s.reuse) reuse_history(camera, pose, plan.still, plan.same_view);
   }
   if (!s.reuse) history_.clear();
   stats_.ms_filter = ms_since(t);
+}
 
-  // 5. Merge the per-tile estimates in tile order, smooth into the PDF for the next frame
-  t = Clock::now();
+// 5. Merge the per-tile estimates in tile order, smooth into the PDF for the next frame
+void FrameRenderer::fold_estimate(const FramePlan& plan, const std::vector<TileCredit>& credits) {
+  const auto t = Clock::now();
+  const IgiSettings& s = options_.igi;
   estimate_ = FrameEstimate(scene_.lights.size());
   for (const TileCredit& c : credits) estimate_.merge(c);
-  const bool with_cells = use_cache && cache_grid_.size > 0;
+  const bool with_cells = plan.use_cache && cache_grid_.size > 0;
   CellCredit frame_cells;
   if (with_cells) {
     // The cells: this frame's tiles merged (fixed point: any order gives the same sums)
     for (const TileCredit& c : credits) frame_cells.merge(c.cells);
     frame_cells.finish();
   }
-  if (farm) {
+  TileFarm& farm = farm_or_local(options_.farm, local_farm_);
+  if (farm.distributed()) {
     // The server's merged estimate (and cells) to every rank: the next frame's PDF and cache everywhere
     WireWriter out;
-    if (server) {
+    if (farm.server()) {
       write_frame_estimate(out, estimate_);
       write_cells(out, frame_cells);
     }
     Bytes b = out.take();
-    farm->broadcast(b);
+    farm.broadcast(b);
     WireReader r(b);
     estimate_ = read_frame_estimate(r, scene_.lights.size());
     frame_cells = read_cells(r);
@@ -474,46 +505,53 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   PdfAttack attack;
   const bool settle = s.still_average && still_frames_ > 0;
   if (settle) alpha = 1.0 / (1.0 / s.alpha + double(still_frames_));
-  if (estimating) stats_.pdf_change = pdf_.update(estimate_, alpha, s.fast_attack && !settle ? &attack : nullptr);
+  if (plan.estimating) stats_.pdf_change = pdf_.update(estimate_, alpha, s.fast_attack && !settle ? &attack : nullptr);
   // While the view moves, a light enters the whole-path set on its fresh share too (with as many hits as
   // the attack asks for): the next frame gives it a path even when its smoothed share lags below
   fresh_.clear();
-  if (estimating && s.fast_attack && !settle && estimate_.total() > 0) {
+  if (plan.estimating && s.fast_attack && !settle && estimate_.total() > 0) {
     fresh_.assign(scene_.lights.size(), 0.0);
     const double inv = 1.0 / double(estimate_.total());
     for (size_t i = 0; i < fresh_.size(); ++i)
       if (estimate_.hits[i] >= attack.min_hits) fresh_[i] = double(estimate_.sum[i]) * inv;
   }
-  stats_.lights_lifted = estimating ? pdf_.lifted() : 0;
+  stats_.lights_lifted = plan.estimating ? pdf_.lifted() : 0;
   stats_.ms_cache = 0;
-  if (with_cells) {
-    const auto t_cache = Clock::now();
-    // Smoothed into the cells' means with the PDF's alpha, and the sampler for the next frame built from them
-    cache_cells_.blend(LearntCells::from_credits(frame_cells), alpha, 64);
-    std::vector<float> g(scene_.lights.size(), 0.0f);
-    const std::vector<float> base = base_weights();
-    double base_total = 0;
-    for (float b : base) base_total += double(b);
-    const auto P = pdf_.p();
-    for (size_t i = 0; i < g.size(); ++i)
-      if (enabled_[i])
-        g[i] = float((1 - s.estimate_floor) * P[i] + s.estimate_floor * (base_total > 0 ? double(base[i]) / base_total : 0.0));
-    LightCacheSettings cs = o.cache;
-    cs.floor_global = 0.5f;  // half the floor from the PDF: the lights the view needs (the other half, the cell's cut,
-                             // finds those a cell has not seen yet: a light switched on, a door)
-    cs.dilate = false;    // only the estimation paths use it, and they are where the cells are
-    cs.cut_floor = false;  // rebuilt every frame: the floor's tree part from the whole tree, no per-cell cuts
-    cs.floor = std::max(cs.floor, float(s.estimate_floor));
-    cache_sampler_.emplace("cache", LightCacheSampler(scene_, cache_grid_, cache_cells_, g, light_bvh_, cs));
-    stats_.ms_cache = ms_since(t_cache);
-  }
+  if (with_cells) rebuild_estimate_cache(frame_cells, alpha);
   stats_.ms_estimate += ms_since(t);
+}
 
-  // Refinement average (with the temporal reuse, the history averages instead)
+// The estimate's light cache for the next frame: this frame's cells smoothed into the cells' means
+// with the PDF's alpha, and the sampler built from them
+void FrameRenderer::rebuild_estimate_cache(const CellCredit& frame_cells, double alpha) {
+  const auto t_cache = Clock::now();
+  const RenderOptions& o = options_;
+  const IgiSettings& s = o.igi;
+  cache_cells_.blend(LearntCells::from_credits(frame_cells), alpha, 64);
+  std::vector<float> g(scene_.lights.size(), 0.0f);
+  const std::vector<float> base = base_weights();
+  double base_total = 0;
+  for (float b : base) base_total += double(b);
+  const auto P = pdf_.p();
+  for (size_t i = 0; i < g.size(); ++i)
+    if (enabled_[i])
+      g[i] = float((1 - s.estimate_floor) * P[i] + s.estimate_floor * (base_total > 0 ? double(base[i]) / base_total : 0.0));
+  LightCacheSettings cs = o.cache;
+  cs.floor_global = 0.5f;  // half the floor from the PDF: the lights the view needs (the other half, the cell's cut,
+                           // finds those a cell has not seen yet: a light switched on, a door)
+  cs.dilate = false;    // only the estimation paths use it, and they are where the cells are
+  cs.cut_floor = false;  // rebuilt every frame: the floor's tree part from the whole tree, no per-cell cuts
+  cs.floor = std::max(cs.floor, float(s.estimate_floor));
+  cache_sampler_.emplace("cache", LightCacheSampler(scene_, cache_grid_, cache_cells_, g, light_bvh_, cs));
+  stats_.ms_cache = ms_since(t_cache);
+}
+
+// Refinement average (with the temporal reuse, the history averages instead)
+void FrameRenderer::average_refinement(const FramePlan& plan) {
   frame_image_ = image_;
-  if (same_view && s.reuse) {
+  if (plan.same_view && options_.igi.reuse) {
     ++accum_count_;  // the refinement index of the next fresh VPL set; the history holds the average
-  } else if (same_view) {
+  } else if (plan.same_view) {
     for (size_t i = 0; i < accum_.pixels.size(); ++i) accum_.pixels[i] += image_.pixels[i];
     ++accum_count_;
     const float inv = 1.0f / float(accum_count_);
@@ -523,12 +561,6 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
     accum_count_ = 1;
   }
   stats_.accumulated = accum_count_;
-  have_last_ = true;
-  last_pose_ = pose;
-  last_version_ = scene_version_;
-  ++frame_;
-  stats_.ms_total = ms_since(t_frame);
-  return image_;
 }
 
 void FrameRenderer::reuse_history(const Camera& camera, const CameraDesc& pose, bool still, bool refining) {
@@ -606,13 +638,11 @@ RenderResult render_igi(Scene& scene, const RenderOptions& options, const std::f
   result.light_sampler = "vpl-" + options.igi.vpl_pdf;
   std::optional<tbb::global_control> limit;
   if (options.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
+  // The stable frame starts the refinement: the frames after it average fresh VPL sets
   RenderOptions o = options;
-  o.igi.refine = false;
+  o.igi.refine = true;
   FrameRenderer fr(scene, o);
-  if (prepare) {
-    prepare(fr);
-    fr.reset();
-  }
+  if (prepare) prepare(fr);
   result.accel_seconds = fr.accel_seconds();
   const auto t0 = Clock::now();
   result.counters = RayCounters(scene.lights.size());
@@ -624,29 +654,27 @@ RenderResult render_igi(Scene& scene, const RenderOptions& options, const std::f
     result.active_lights = fr.stats().active_lights;
   };
   // Distributed: rank 0 decides whether to go on (its Ctrl-C, its clock) and every rank follows
-  TileFarm* farm = options.farm && options.farm->distributed() ? options.farm : nullptr;
+  ThreadFarm local;
+  TileFarm& farm = farm_or_local(options.farm, local);
   auto agreed = [&](bool go) {
-    if (farm) farm->broadcast_value(go);
+    farm.broadcast_value(go);
     return go;
   };
   auto cancelled_here = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
   auto cancelled = [&] { return !agreed(!cancelled_here()); };
-  for (int i = 0; i < o.igi.warmup && !cancelled(); ++i) {
-    fr.render_frame(pose);
-    account();
-  }
-  // Refinement frames: the stable frame first, then fresh VPL sets
-  o.igi.refine = true;
-  fr.set_options(o);
+  const Image* img = &render_stable_frame(fr, pose, [&] { return !cancelled(); }, account);
+  // Refinement frames after the stable one
   const uint32_t frames = options.spp > 0 ? uint32_t(options.spp) : 0xffffffffu;  // 0: until --time
-  const Image* img = nullptr;
+  auto out_of_time = [&] { return options.time_seconds > 0 && std::chrono::duration<double>(Clock::now() - t0).count() >= options.time_seconds; };
   for (uint32_t i = 0; i < frames; ++i) {
-    if (i > 0 && cancelled()) break;
-    img = &fr.render_frame(pose);
-    account();
+    if (i > 0) {
+      if (cancelled()) break;
+      img = &fr.render_frame(pose);
+      account();
+    }
     result.spp_completed = fr.stats().accumulated;
     ++result.passes;
-    if (!agreed(!(options.time_seconds > 0 && std::chrono::duration<double>(Clock::now() - t0).count() >= options.time_seconds))) break;
+    if (!agreed(!out_of_time())) break;
   }
   result.render_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   result.interrupted = cancelled_here();

@@ -28,6 +28,7 @@
 #include "integrators/igi/vpl.h"
 #include "lights/frame_estimate.h"
 #include "lights/lightbvh.h"
+#include "render/local_farm.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
 
@@ -96,9 +97,19 @@ class FrameRenderer {
   std::vector<double> enabled_power() const;  // light_power of the enabled lights, 0 for the others
   // The next frame's VPL distribution; the active and whole-path sets it used (hysteresis state)
   std::vector<double> vpl_distribution(std::vector<uint8_t>* active_out, std::vector<uint8_t>* whole_out) const;
+  // The steps of render_frame, in order (the header's list)
+  struct FramePlan;
+  FramePlan plan_frame(const CameraDesc& pose);
+  void place_vpls(const FramePlan& plan);
+  std::vector<TileCredit> shade_tiles(const Camera& camera, FramePlan& plan);
+  void filter_frame(const Camera& camera, const CameraDesc& pose, const FramePlan& plan);
+  void fold_estimate(const FramePlan& plan, const std::vector<TileCredit>& credits);
+  void rebuild_estimate_cache(const CellCredit& frame_cells, double alpha);
+  void average_refinement(const FramePlan& plan);
 
   Scene& scene_;
   RenderOptions options_;
+  ThreadFarm local_farm_;  // the tiles' farm without a distributed one
   std::unique_ptr<Accel> accel_;
   double accel_seconds_ = 0;
   std::shared_ptr<const BVHLightSampler> light_bvh_;  // the estimate's local light choice (static, by power)
@@ -151,6 +162,30 @@ Light switched_off(Light light);
 
 // The IGI options every command takes, checked: throws UserError naming the option.
 void validate_igi_settings(const IgiSettings& s);
+
+// The stable frame at `pose`, what `render --integrator igi` keeps and the viewer's screenshots save
+// (so that `render --view` reproduces a screenshot bit for bit): from a fresh frame state (reset; the
+// scene edits stay), options.igi.warmup frames without refinement let the estimate settle, then the
+// stable frame is rendered with `fr`'s own options and returned. `next` runs before each warm-up frame
+// (false: no more warm-up; the stable frame still comes); `rendered` after every frame. `Frames` is a
+// FrameRenderer or the viewer's FrameMirror.
+template <typename Frames>
+const Image& render_stable_frame(Frames& fr, const CameraDesc& pose, const std::function<bool()>& next = {},
+                                 const std::function<void()>& rendered = {}) {
+  const RenderOptions given = fr.options();
+  RenderOptions warm = given;
+  warm.igi.refine = false;
+  fr.set_options(warm);
+  fr.reset();
+  for (int i = 0; i < given.igi.warmup && (!next || next()); ++i) {
+    fr.render_frame(pose);
+    if (rendered) rendered();
+  }
+  fr.set_options(given);
+  const Image& img = fr.render_frame(pose);
+  if (rendered) rendered();
+  return img;
+}
 
 // render --integrator igi: `warmup` frames at the pose (the estimate settles), then `spp` frames
 // averaged with refinement (spp = 1: the stable frame after the warm-up, the same frame `walk` shows

@@ -5,8 +5,6 @@
 #include <tbb/parallel_for.h>
 #include <sys/resource.h>
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -28,6 +26,8 @@
 #include "integrators/estimate/estimate.h"
 #include "lights/lightsamplers.h"
 #include "core/sampling.h"
+#include "render/checkpoint.h"
+#include "render/local_farm.h"
 #include "render/wire.h"
 
 namespace candela {
@@ -110,57 +110,59 @@ void validate_options(const RenderOptions& o) {
 
 namespace {
 
-// Format 3 holds the guide's training sums (2 added them, or the CRC, on two branches) and ends with
-// the CRC-32 (zlib) of every byte before it: a damaged file is refused, not resumed into wrong pixels.
-constexpr const char* kCheckpointMagic = "candela-checkpoint-3";
-
-uint32_t crc32_of(std::span<const std::byte> bytes) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  // zlib takes at most 4 GB per call
-  for (size_t at = 0; at < bytes.size();) {
-    const size_t n = std::min<size_t>(bytes.size() - at, 1u << 30);
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + at), uInt(n));
-    at += n;
-  }
-  return uint32_t(crc);
-}
-
-// The estimation pass on the farm's workers: each tile's part comes back to the server, which adds
-// the parts in tile order (as the single-process pass does) and sends the merged estimate, and the
-// cache's credits, to everyone.
-LightImportance distributed_estimate(TileFarm& farm, const RenderContext& ctx, const EstimatePlan& plan,
-                                     CellCredit* cells, RayCounters& counters) {
+// The estimation pass (Wald et al. 2003, sec. 4 step 1) as tile jobs on the farm: each tile's part
+// is added to the total in tile order, as the single-process pass does (integrators/estimate), so the
+// estimate does not depend on which thread or process ran a tile. In one process the tiles go in
+// chunks of 8, which keeps a few dense estimates in memory even for tens of thousands of lights;
+// distributed, all at once, and the merged estimate (and the cache's credits) go to every process.
+LightImportance estimate_on_farm(TileFarm& farm, const RenderContext& ctx, const EstimatePlan& plan, CellCredit* cells,
+                                 RayCounters& counters) {
   const size_t lights = ctx.scene.lights.size();
+  const bool ship = farm.distributed();
   LightImportance total(lights);
-  std::vector<std::optional<EstimatePart>> pending(plan.tiles.size());
+  const size_t chunk = ship ? std::max<size_t>(plan.tiles.size(), 1) : 8;
+  std::vector<std::optional<EstimatePart>> parts(plan.tiles.size());
+  std::vector<uint8_t> ready(plan.tiles.size(), 0);
   size_t next = 0;
-  farm.run(
-      plan.tiles.size(), [](size_t) { return Bytes{}; },
-      [&](size_t t, std::span<const std::byte>) {
-        const EstimatePart part = estimate_part(ctx, plan, t);
-        WireWriter w;
-        write_importance(w, part.importance);
-        write_cells(w, part.cells);
-        w.put_vector(flatten(part.counters));
-        return w.take();
-      },
-      [&](size_t t, std::span<const std::byte> bytes) {
-        WireReader r(bytes);
-        EstimatePart part;
-        part.importance = read_importance(r, lights);
-        part.cells = read_cells(r);
-        part.counters = unflatten(r.get_vector<uint64_t>());
-        pending[t] = std::move(part);
-        for (; next < pending.size() && pending[next]; ++next) {
-          merge_part(*pending[next], total, cells, counters);
-          pending[next].reset();
-        }
-      },
-      [] { return false; });
+  for (size_t first = 0; first < plan.tiles.size(); first += chunk) {
+    const size_t count = std::min(chunk, plan.tiles.size() - first);
+    farm.run(
+        count, [](size_t) { return Bytes{}; },
+        [&](size_t k, std::span<const std::byte>) {
+          EstimatePart part = estimate_part(ctx, plan, first + k);
+          if (!ship) {
+            parts[first + k] = std::move(part);
+            return Bytes{};
+          }
+          WireWriter w;
+          write_importance(w, part.importance);
+          write_cells(w, part.cells);
+          w.put_vector(flatten(part.counters));
+          return w.take();
+        },
+        [&](size_t k, std::span<const std::byte> bytes) {
+          const size_t t = first + k;
+          if (ship) {
+            WireReader r(bytes);
+            EstimatePart part;
+            part.importance = read_importance(r, lights);
+            part.cells = read_cells(r);
+            part.counters = unflatten(r.get_vector<uint64_t>());
+            parts[t] = std::move(part);
+          }
+          ready[t] = 1;
+          for (; next < parts.size() && ready[next]; ++next) {
+            merge_part(*parts[next], total, cells, counters);
+            parts[next].reset();
+          }
+        },
+        [] { return false; });
+  }
   if (cells) cells->finish();
+  if (!ship) return total;
   WireWriter w;
   if (farm.server()) {
-    CANDELA_CHECK(next == pending.size());
+    CANDELA_CHECK(next == parts.size());
     write_importance(w, total);
     if (cells) write_cells(w, *cells);
   }
@@ -175,443 +177,430 @@ LightImportance distributed_estimate(TileFarm& farm, const RenderContext& ctx, c
   return total;
 }
 
-struct Checkpoint {
-  uint32_t done = 0, passes = 0, pass_size = 1;
-  double seconds = 0;
-  Bytes film;
-  std::vector<uint64_t> splats;
-  std::vector<uint64_t> counters;
-  std::vector<GuideCredit::Entry> guide;  // the guide's training sums so far (empty without guiding)
-};
-
-void write_checkpoint(const std::string& path, const std::string& key, int width, int height, const Checkpoint& c) {
+// The server's guide sums to every process (nothing in one process).
+void share_guide_sums(TileFarm& farm, GuideCredit& credit) {
+  if (!farm.distributed()) return;
   WireWriter w;
-  w.put_string(kCheckpointMagic);
-  w.put_string(key);
-  w.put(int32_t(width));
-  w.put(int32_t(height));
-  w.put(c.done);
-  w.put(c.passes);
-  w.put(c.pass_size);
-  w.put(c.seconds);
-  w.put_bytes(c.film);
-  w.put_vector(c.splats);
-  w.put_vector(c.counters);
-  w.put_vector(c.guide);
-  w.put(crc32_of(w.bytes()));
-  const Bytes& b = w.bytes();
-  write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(b.data()), b.size()));
+  w.put_vector(std::vector<GuideCredit::Entry>(credit.entries().begin(), credit.entries().end()));
+  Bytes b = w.take();
+  farm.broadcast(b);
+  WireReader r(b);
+  credit.clear();
+  for (const GuideCredit::Entry& e : r.get_vector<GuideCredit::Entry>()) credit.append(e);
 }
 
-Checkpoint read_checkpoint(const std::string& path, const std::string& key, int width, int height) {
-  const std::string data = read_regular_file(path, "the --resume checkpoint");
-  const auto bytes = std::as_bytes(std::span<const char>(data.data(), data.size()));
-  try {
-    std::string magic;
-    try {
-      magic = WireReader(bytes).get_string();
-    } catch (const std::runtime_error&) {
+// One offline render, as the steps render() lists; the members are what the steps hand on.
+class RenderJob {
+ public:
+  RenderJob(const Scene& scene, const RenderOptions& options)
+      : scene_(scene),
+        o_(options),
+        farm_(farm_or_local(options.farm, local_farm_)),
+        server_(farm_.server()),
+        counters_([n = scene.lights.size()] { return RayCounters(n); }) {}
+
+  void check_options();
+  void build();
+  void choose_lights();
+  void prepare_guide();
+  void restore_checkpoint();
+  void run_passes();
+  RenderResult finish();
+
+ private:
+  bool plan_pass(uint32_t& n);
+  size_t render_tiles(uint32_t n, bool refine_pass, bool guide_pass);
+  void rebuild_guide(bool whole_pass);
+  void refine_cache();
+  void after_pass(bool whole_pass);
+  double elapsed() const { return resumed_seconds_ + seconds_since(t0_) - callback_seconds_; }
+  bool out_of_time() const { return o_.time_seconds > 0 && elapsed() >= o_.time_seconds; }
+  bool cancelled() const { return o_.cancel && o_.cancel->load(std::memory_order_relaxed); }
+  void gather_splats();
+  RayCounters gather_counters();
+
+  const Scene& scene_;
+  const RenderOptions& o_;
+  ThreadFarm local_farm_;
+  TileFarm& farm_;
+  const bool server_;
+  RenderResult result_;
+  FarmStats farm_before_;
+  const CameraDesc* cam_desc_ = nullptr;
+  std::optional<Checkpoint> resumed_;
+  std::optional<tbb::global_control> limit_;
+  std::optional<Accel> accel_;
+  std::optional<Camera> camera_;
+  IntegratorSettings settings_;
+  Clock::time_point t0_;
+  double cpu0_ = 0;
+  // Light selection
+  LightSamplerInputs inputs_;
+  LightImportance estimate_;
+  CacheLearning learning_;
+  std::optional<LightSampler> light_sampler_;
+  std::optional<RenderContext> ctx_;
+  // Path guiding (integrators/guide/guide.h)
+  bool guiding_ = false;
+  PathGuide guide_;
+  GuideCredit guide_credit_;  // every training pass's sums
+  std::vector<GuideCredit> pass_guide_;
+  CellGrid guide_grid_;
+  std::unique_ptr<Integrator> integrator_;
+  // The light cache's refinement
+  bool refine_ = false;
+  std::vector<CellCredit> pass_cells_;
+  CellCredit learnt_only_;
+  // Passes
+  std::vector<TileRect> tiles_;
+  tbb::enumerable_thread_specific<RayCounters> counters_;
+  uint32_t done_ = 0, pass_size_ = 1;
+  double resumed_seconds_ = 0;
+  std::vector<uint64_t> splat_base_;  // the resumed checkpoint's splats (a server that renders none adds the workers')
+  std::optional<RayCounters> resumed_counters_;
+  std::optional<Progress> progress_;
+  double callback_seconds_ = 0;  // time spent in on_pass and checkpoints, excluded from the time limit and the stats
+  Clock::time_point last_checkpoint_;
+  bool stop_ = false;
+};
+
+// Option cross-checks, and the checkpoint to resume (read on the server)
+void RenderJob::check_options() {
+  validate_options(o_);
+  result_.processes = farm_.size();
+  farm_before_ = farm_.stats();
+  cam_desc_ = o_.camera.empty() ? &scene_.cameras.at(0) : &scene_.cameras[scene_.find_camera(o_.camera)];
+  result_.camera = cam_desc_->name;
+  if (!light_sampler_needs_estimate(o_.light_sampler)) create_light_sampler(o_.light_sampler, scene_);  // name check
+  result_.integrator = o_.integrator;
+  if (farm_.distributed() && o_.cache.refine_spp > 0 && o_.light_sampler == "cache")
+    throw_user_error("--cache-refine: not available in a distributed render yet");
+  if (!o_.resume.empty() && o_.cache.refine_spp > 0 && o_.light_sampler == "cache")
+    throw_user_error("--resume: cannot continue a render with --cache-refine (its cells are not in the checkpoint)");
+  if (o_.light_sampler == "cache" && !o_.importance_in.empty())
+    throw_user_error("--importance-in: the light sampler 'cache' learns its cells in its own pass and cannot use a saved "
+                     "estimate (use --light-sampler importance-bvh)");
+  if (!o_.resume.empty() && server_) resumed_ = read_checkpoint(o_.resume, o_.checkpoint_key, o_.width, o_.height);
+}
+
+// The threads, the ray-tracing structure, the camera and the integrator's settings
+void RenderJob::build() {
+  if (o_.threads > 0) limit_.emplace(tbb::global_control::max_allowed_parallelism, size_t(o_.threads));
+  const auto t_build = Clock::now();
+  accel_.emplace(scene_);
+  result_.accel_seconds = seconds_since(t_build);
+  camera_.emplace(*cam_desc_, o_.width, o_.height);
+  settings_.max_depth = o_.max_depth;
+  settings_.seed = o_.seed;
+  settings_.packet_width = o_.packet_width != 0 ? o_.packet_width : (Accel::native_packet_width() >= 16 ? 16 : 8);
+}
+
+// Light selection. The view-importance strategies first run the estimation pass (Wald et al. 2003,
+// sec. 4 step 1), which counts towards the render time; the cache learns its cells in the same pass.
+void RenderJob::choose_lights() {
+  t0_ = Clock::now();
+  cpu0_ = process_cpu_seconds();
+  inputs_.importance = o_.importance;
+  result_.estimate_counters = RayCounters(0);
+  if (light_sampler_needs_estimate(o_.light_sampler)) {
+    if (!o_.importance_in.empty()) {
+      estimate_ = LightImportance::load(o_.importance_in, scene_.lights.size());
+    } else {
+      LightSampler estimation = estimation_light_sampler(scene_, o_.light_sampler);
+      IntegratorSettings est_settings = settings_;
+      est_settings.seed = hash_values(o_.seed, 0xe5717a7eull);  // independent of the render's samples
+      RenderContext est_ctx{scene_, *accel_, *camera_, estimation, est_settings};
+      EstimateSettings es;
+      es.paths_per_pixel = o_.importance.paths_per_pixel;
+      es.tile_size = o_.tile_size;
+      const bool cache = o_.light_sampler == "cache";
+      const EstimatePlan plan = plan_estimate(est_ctx, es, cache ? &o_.cache : nullptr);
+      learning_.grid = plan.grid;
+      estimate_ = estimate_on_farm(farm_, est_ctx, plan, plan.cells ? &learning_.cells : nullptr, result_.estimate_counters);
+      if (cache && !plan.cells) learning_.cells.finish();  // no cells to learn (one light): finished empty
+      if (cache) {
+        inputs_.cells = &learning_.cells;
+        inputs_.grid = learning_.grid;
+        inputs_.cache = o_.cache;
+      }
     }
-    if (magic == "candela-checkpoint-1")
-      throw_user_error("{}: --resume: the checkpoint was written by an older Candela, without a checksum; render again", path);
-    if (magic == "candela-checkpoint-2")
-      throw_user_error("{}: --resume: the checkpoint was written by an older Candela (format 2); render again", path);
-    if (magic != kCheckpointMagic) throw_user_error("{}: --resume: not a Candela checkpoint (format '{}')", path, kCheckpointMagic);
-    // The checksum before anything else is believed
-    if (bytes.size() < sizeof(uint32_t)) throw std::runtime_error("too short");
-    const auto body = bytes.first(bytes.size() - sizeof(uint32_t));
-    uint32_t stored = 0;
-    std::memcpy(&stored, bytes.data() + body.size(), sizeof stored);
-    if (crc32_of(body) != stored) throw_user_error("{}: --resume: the checkpoint is damaged (its checksum does not match)", path);
-    WireReader r(body);
-    r.get_string();
-    if (r.get_string() != key)
-      throw_user_error("{}: --resume: the checkpoint is of another render (scene, camera, size, seed or sampling options differ)", path);
-    const int32_t w = r.get<int32_t>(), h = r.get<int32_t>();
-    if (w != width || h != height) throw_user_error("{}: --resume: the checkpoint is {}x{}, the render {}x{}", path, w, h, width, height);
-    Checkpoint c;
-    c.done = r.get<uint32_t>();
-    c.passes = r.get<uint32_t>();
-    c.pass_size = r.get<uint32_t>();
-    c.seconds = r.get<double>();
-    const auto film = r.get_bytes();
-    c.film.assign(film.begin(), film.end());
-    c.splats = r.get_vector<uint64_t>();
-    c.counters = r.get_vector<uint64_t>();
-    c.guide = r.get_vector<GuideCredit::Entry>();
-    if (!r.done() || c.film.size() != size_t(width) * size_t(height) * Film::kPixelBytes || c.pass_size == 0 || c.pass_size > 16)
-      throw std::runtime_error("malformed");
-    return c;
-  } catch (const std::runtime_error& e) {
-    if (dynamic_cast<const UserError*>(&e)) throw;
-    throw_user_error("{}: --resume: the checkpoint is damaged ({})", path, e.what());
+    result_.estimate_seconds = seconds_since(t0_);
+    if (!o_.importance_out.empty() && server_) estimate_.save(o_.importance_out);
+    inputs_.estimate = &estimate_;
   }
+  ImportanceWeights kept;
+  const auto t_cache = Clock::now();
+  light_sampler_.emplace(create_light_sampler(o_.light_sampler, scene_, inputs_, &kept));
+  if (const LightCacheSampler* cache = light_sampler_->cache()) {
+    result_.cache_build_seconds = seconds_since(t_cache);
+    result_.cache = cache->stats();
+  }
+  result_.light_sampler = light_sampler_->name();
+  result_.active_lights = inputs_.estimate ? kept.active : scene_.lights.size();
+  result_.cut_share = kept.cut_share;
+  ctx_.emplace(RenderContext{scene_, *accel_, *camera_, *light_sampler_, settings_});
+}
+
+// Path guiding (integrators/guide/guide.h): the render's first train_spp samples per pixel train the
+// guide, rebuilt after every whole pass; the integrator sees `guide` through ctx. As with the cache's
+// refinement, every pass samples a guide fixed before it and built from other samples, so every pass
+// is unbiased, and the fixed-point sums make it independent of the tile order and the processes.
+// Then the integrator, and the cache's progressive refinement: the render's shadow rays of its first
+// refine_spp samples per pixel are added to the learnt cells after every whole pass, and the next pass
+// samples from the rebuilt cache (the integrator sees light_sampler by reference).
+void RenderJob::prepare_guide() {
+  guiding_ = o_.guide.enabled && o_.integrator == "path";
+  if (guiding_) {
+    const auto t_guide = Clock::now();
+    guide_grid_.size = o_.guide.cell_size > 0 ? o_.guide.cell_size : o_.guide.cell_factor * median_first_hit_distance(*ctx_);
+    if (!(guide_grid_.size > 0)) guide_grid_.size = 1;  // nothing in view: any size
+    guide_ = PathGuide(guide_grid_, guide_credit_, o_.guide);
+    if (resumed_) {
+      for (const GuideCredit::Entry& e : resumed_->guide) guide_credit_.append(e);
+      guide_credit_.finish();
+    }
+    if (farm_.distributed()) {  // the resumed sums to every process
+      share_guide_sums(farm_, guide_credit_);
+      guide_credit_.finish();
+    }
+    if (!guide_credit_.empty()) guide_ = PathGuide(guide_grid_, guide_credit_, o_.guide);
+    result_.guide_build_seconds = seconds_since(t_guide);
+    result_.guide = guide_.stats();
+  }
+  ctx_->guide = &guide_;
+  integrator_ = create_integrator(o_.integrator, *ctx_);
+  refine_ = light_sampler_->cache() && o_.cache.refine_spp > 0 && o_.integrator == "path";
+  if (refine_) learnt_only_ = learning_.cells;
+}
+
+// The film, and what a resumed checkpoint had: film, splats, counters, samples and passes
+void RenderJob::restore_checkpoint() {
+  result_.film = Film(o_.width, o_.height);
+  tiles_ = make_tiles(o_.width, o_.height, o_.tile_size);
+  resumed_counters_.emplace(scene_.lights.size());
+  if (resumed_) {
+    result_.film.set_tile_bytes(TileRect{0, 0, o_.width, o_.height}, resumed_->film);
+    if (SplatFilm* sf = integrator_->splat_film()) {
+      if (resumed_->splats.size() != 3 * size_t(o_.width) * size_t(o_.height))
+        throw_user_error("{}: --resume: the checkpoint has no splats for this integrator", o_.resume);
+      sf->set_raw(resumed_->splats);
+      splat_base_ = resumed_->splats;
+    }
+    resumed_counters_->merge(unflatten(resumed_->counters));
+    done_ = resumed_->done;
+    result_.passes = resumed_->passes;
+    pass_size_ = resumed_->pass_size;
+    resumed_seconds_ = resumed_->seconds;
+    result_.resumed_spp = done_;
+  }
+  const uint64_t pixels = uint64_t(o_.width) * uint64_t(o_.height);
+  progress_.emplace(o_.progress && server_, o_.time_seconds, o_.spp > 0 ? pixels * uint64_t(std::max(0, o_.spp - int(done_))) : 0);
+  last_checkpoint_ = Clock::now();
+}
+
+// Progressive passes of 1, 1, 2, 4, ... samples (at most 16), so a time limit or Ctrl-C stops soon
+// and an interrupted render still has every pixel sampled about equally.
+void RenderJob::run_passes() {
+  uint32_t n = 0;
+  while (plan_pass(n)) {
+    const bool refine_pass = refine_ && done_ < o_.cache.refine_spp;
+    const bool guide_pass = guiding_ && done_ < o_.guide.train_spp;
+    const size_t tiles_done = render_tiles(n, refine_pass, guide_pass);
+    ++result_.passes;
+    const bool whole_pass = tiles_done == tiles_.size();
+    if (whole_pass) done_ += n;
+    if (guide_pass) rebuild_guide(whole_pass);
+    if (refine_pass && whole_pass && !stop_) refine_cache();
+    if (pass_size_ < 16 && result_.passes >= 2) pass_size_ *= 2;
+    after_pass(whole_pass);
+  }
+}
+
+// The pass plan, decided by the server and followed by every process: go on?, the samples done, the
+// pass size. Sets the pass's samples per pixel.
+bool RenderJob::plan_pass(uint32_t& n) {
+  uint32_t plan[3] = {(o_.spp == 0 || done_ < uint32_t(o_.spp)) && !stop_ && !cancelled() && !out_of_time(), done_, pass_size_};
+  farm_.broadcast_value(plan);
+  done_ = plan[1];
+  pass_size_ = plan[2];
+  n = pass_size_;
+  if (o_.spp > 0) n = std::min(n, uint32_t(o_.spp) - done_);
+  return plan[0] != 0;
+}
+
+// One pass's tiles on the farm; returns the tiles done (on the server). Distributed, a tile's film
+// pixels go to the worker and come back with, in a training pass, its guide sums (no cache refinement
+// there: refused in check_options); in one process the tiles render into the film directly.
+size_t RenderJob::render_tiles(uint32_t n, bool refine_pass, bool guide_pass) {
+  const bool ship = farm_.distributed();
+  Film& film = result_.film;
+  if (refine_pass) pass_cells_.assign(tiles_.size(), CellCredit{});
+  if (guide_pass) pass_guide_.assign(tiles_.size(), GuideCredit{});
+  const uint32_t s0 = done_;
+  const size_t tiles_done = farm_.run(
+      tiles_.size(), [&](size_t t) { return film.tile_bytes(tiles_[t]); },
+      [&](size_t t, std::span<const std::byte> in) {
+        enable_flush_to_zero();
+        if (ship) film.set_tile_bytes(tiles_[t], in);
+        GuideCredit shipped;
+        if (refine_pass || guide_pass) {
+          // What tile t's samples learn in this pass
+          PassLearning l;
+          if (refine_pass) {
+            l.cells = &pass_cells_[t];
+            l.cell_grid = inputs_.grid;
+          }
+          l.guide = guide_pass ? (ship ? &shipped : &pass_guide_[t]) : nullptr;
+          l.guide_grid = guide_grid_;
+          integrator_->render_tile_learning(tiles_[t], s0, s0 + n, film, counters_.local(), l);
+        } else {
+          integrator_->render_tile(tiles_[t], s0, s0 + n, film, counters_.local());
+        }
+        if (!ship) return Bytes{};
+        WireWriter w;
+        w.put_bytes(film.tile_bytes(tiles_[t]));
+        if (guide_pass) w.put_vector(std::vector<GuideCredit::Entry>(shipped.entries().begin(), shipped.entries().end()));
+        return w.take();
+      },
+      [&](size_t t, std::span<const std::byte> out) {
+        if (ship) {
+          WireReader r(out);
+          film.set_tile_bytes(tiles_[t], r.get_bytes());
+          if (guide_pass)
+            for (const GuideCredit::Entry& e : r.get_vector<GuideCredit::Entry>()) pass_guide_[t].append(e);
+        }
+        progress_->advance(uint64_t(tiles_[t].width()) * uint64_t(tiles_[t].height()) * n);
+      },
+      [&] { return cancelled() || out_of_time(); });
+  if (server_ && tiles_done < tiles_.size()) stop_ = true;
+  return tiles_done;
+}
+
+// The pass's sums into the guide's, and the guide rebuilt for the next pass (on every process: the
+// server's merged part goes to all)
+void RenderJob::rebuild_guide(bool whole_pass) {
+  const auto t_guide = Clock::now();
+  uint32_t rebuild = whole_pass && !stop_;
+  GuideCredit part;
+  if (server_)
+    for (const GuideCredit& c : pass_guide_) part.merge(c);
+  part.finish();
+  if (farm_.distributed()) {
+    farm_.broadcast_value(rebuild);
+    if (rebuild) share_guide_sums(farm_, part);
+  }
+  pass_guide_.clear();
+  if (rebuild) {
+    guide_credit_.merge_finished(part);
+    guide_ = PathGuide(guide_grid_, guide_credit_, o_.guide);
+    result_.guide = guide_.stats();
+  }
+  result_.guide_build_seconds += seconds_since(t_guide);
+}
+
+// The pass's shadow rays into the learnt cells, and the cache rebuilt for the next pass. Each pass's
+// samples use a distribution fixed before the pass, built from other samples: every pass is unbiased,
+// and so is their average. Credits are fixed point, so the result does not depend on the tile order.
+void RenderJob::refine_cache() {
+  const auto t_refine = Clock::now();
+  for (const CellCredit& c : pass_cells_) learning_.cells.merge(c);
+  learning_.cells.finish();
+  pass_cells_.clear();
+  *light_sampler_ = LightSampler(light_sampler_->name(),
+                                 light_sampler_->cache()->with_cells(scene_, LearntCells::from_credits(learning_.cells, &learnt_only_), o_.cache));
+  result_.cache_build_seconds += seconds_since(t_refine);
+  result_.cache = light_sampler_->cache()->stats();
+}
+
+// After a whole pass: the image so far to on_pass, and a checkpoint when one is due
+void RenderJob::after_pass(bool whole_pass) {
+  const bool checkpoint_due = !o_.checkpoint.empty() && whole_pass && seconds_since(last_checkpoint_) >= o_.checkpoint_seconds;
+  uint32_t after[2] = {o_.on_pass != nullptr, checkpoint_due};
+  farm_.broadcast_value(after);
+  if (!after[0] && !after[1]) return;
+  const auto t_cb = Clock::now();
+  gather_splats();
+  RayCounters all = after[1] ? gather_counters() : RayCounters(0);
+  if (server_ && after[1]) {
+    all.merge(*resumed_counters_);
+    Checkpoint c;
+    c.done = done_;
+    c.passes = result_.passes;
+    c.pass_size = pass_size_;
+    c.seconds = elapsed();
+    c.film = result_.film.tile_bytes(TileRect{0, 0, o_.width, o_.height});
+    if (SplatFilm* sf = integrator_->splat_film()) c.splats = sf->raw();
+    c.counters = flatten(all);
+    c.guide.assign(guide_credit_.entries().begin(), guide_credit_.entries().end());
+    write_checkpoint(o_.checkpoint, o_.checkpoint_key, o_.width, o_.height, c);
+    last_checkpoint_ = Clock::now();
+  }
+  if (server_ && after[0]) {
+    result_.splats = integrator_->splat_image_for_samples(result_.film.total_samples());
+    o_.on_pass(result_.image(), done_, elapsed());
+  }
+  callback_seconds_ += seconds_since(t_cb);
+}
+
+// The farm's splats on the server: the workers' sums plus what the checkpoint had
+void RenderJob::gather_splats() {
+  SplatFilm* sf = integrator_->splat_film();
+  if (!farm_.distributed() || !sf) return;
+  std::vector<uint64_t> sums = server_ ? std::vector<uint64_t>(3 * size_t(o_.width) * size_t(o_.height), 0) : sf->raw();
+  farm_.sum_to_server(sums);
+  if (server_) {
+    for (size_t i = 0; i < splat_base_.size(); ++i) sums[i] += splat_base_[i];
+    sf->set_raw(sums);
+  }
+}
+
+// Every process's counters, summed on the server
+RayCounters RenderJob::gather_counters() {
+  RayCounters mine(scene_.lights.size());
+  counters_.combine_each([&](const RayCounters& c) { mine.merge(c); });
+  if (!farm_.distributed()) return mine;
+  std::vector<uint64_t> v = flatten(mine);
+  farm_.sum_to_server(v);
+  return unflatten(v);
+}
+
+// The image (film plus splats), the counters, and what the farm did
+RenderResult RenderJob::finish() {
+  progress_->finish();
+  result_.render_seconds = elapsed();
+  result_.cpu_seconds = process_cpu_seconds() - cpu0_;
+  gather_splats();
+  result_.splats = integrator_->splat_image_for_samples(result_.film.total_samples());
+  result_.spp_completed = done_;
+  result_.interrupted = cancelled();
+  result_.counters = gather_counters();
+  result_.camera_rays_this_run = result_.counters.camera_rays;
+  result_.counters.merge(*resumed_counters_);
+  if (farm_.distributed()) {
+    const FarmStats now = farm_.stats();
+    result_.farm.tiles = now.tiles - farm_before_.tiles;
+    result_.farm.tiles_by_rank = now.tiles_by_rank;
+    for (size_t k = 0; k < std::min(now.tiles_by_rank.size(), farm_before_.tiles_by_rank.size()); ++k)
+      result_.farm.tiles_by_rank[k] -= farm_before_.tiles_by_rank[k];
+    result_.farm.bytes_to_workers = now.bytes_to_workers - farm_before_.bytes_to_workers;
+    result_.farm.bytes_to_server = now.bytes_to_server - farm_before_.bytes_to_server;
+    result_.farm.run_seconds = now.run_seconds - farm_before_.run_seconds;
+    result_.farm.server_busy_seconds = now.server_busy_seconds - farm_before_.server_busy_seconds;
+  }
+  return std::move(result_);
 }
 
 }  // namespace
 
 RenderResult render(const Scene& scene, const RenderOptions& options) {
-  validate_options(options);
-  TileFarm* farm = options.farm && options.farm->distributed() ? options.farm : nullptr;
-  const bool server = !farm || farm->server();
-  RenderResult result;
-  result.processes = farm ? farm->size() : 1;
-  const FarmStats farm_before = farm ? farm->stats() : FarmStats{};
-  const CameraDesc& cam_desc = options.camera.empty() ? scene.cameras.at(0) : scene.cameras[scene.find_camera(options.camera)];
-  result.camera = cam_desc.name;
-  if (!light_sampler_needs_estimate(options.light_sampler)) create_light_sampler(options.light_sampler, scene);  // name check
-  result.integrator = options.integrator;
-  if (farm && options.cache.refine_spp > 0 && options.light_sampler == "cache")
-    throw_user_error("--cache-refine: not available in a distributed render yet");
-  if (!options.resume.empty() && options.cache.refine_spp > 0 && options.light_sampler == "cache")
-    throw_user_error("--resume: cannot continue a render with --cache-refine (its cells are not in the checkpoint)");
-  if (options.light_sampler == "cache" && !options.importance_in.empty())
-    throw_user_error("--importance-in: the light sampler 'cache' learns its cells in its own pass and cannot use a saved "
-                     "estimate (use --light-sampler importance-bvh)");
-  std::optional<Checkpoint> resumed;
-  if (!options.resume.empty() && server)
-    resumed = read_checkpoint(options.resume, options.checkpoint_key, options.width, options.height);
-
-  std::optional<tbb::global_control> limit;
-  if (options.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
-
-  auto t_build = Clock::now();
-  Accel accel(scene);
-  result.accel_seconds = seconds_since(t_build);
-
-  Camera camera(cam_desc, options.width, options.height);
-  IntegratorSettings settings;
-  settings.max_depth = options.max_depth;
-  settings.seed = options.seed;
-  settings.packet_width = options.packet_width != 0 ? options.packet_width : (Accel::native_packet_width() >= 16 ? 16 : 8);
-
-  // Light selection. The view-importance strategies first run the estimation pass (Wald et al. 2003,
-  // sec. 4 step 1), which counts towards the render time.
-  auto t0 = Clock::now();
-  const double cpu0 = process_cpu_seconds();
-  LightSamplerInputs inputs;
-  inputs.importance = options.importance;
-  LightImportance estimate;
-  CacheLearning learning;
-  result.estimate_counters = RayCounters(0);
-  if (light_sampler_needs_estimate(options.light_sampler)) {
-    if (!options.importance_in.empty()) {
-      estimate = LightImportance::load(options.importance_in, scene.lights.size());
-    } else {
-      LightSampler estimation = estimation_light_sampler(scene, options.light_sampler);
-      IntegratorSettings est_settings = settings;
-      est_settings.seed = hash_values(options.seed, 0xe5717a7eull);  // independent of the render's samples
-      RenderContext est_ctx{scene, accel, camera, estimation, est_settings};
-      EstimateSettings es;
-      es.paths_per_pixel = options.importance.paths_per_pixel;
-      es.tile_size = options.tile_size;
-      const bool cache = options.light_sampler == "cache";
-      if (farm) {
-        const EstimatePlan plan = plan_estimate(est_ctx, es, cache ? &options.cache : nullptr);
-        learning.grid = plan.grid;
-        estimate = distributed_estimate(*farm, est_ctx, plan, plan.cells ? &learning.cells : nullptr, result.estimate_counters);
-      } else if (cache) {
-        learning = learn_light_cache(est_ctx, es, options.cache, result.estimate_counters);
-        estimate = std::move(learning.global);
-      } else {
-        estimate = estimate_light_importance(est_ctx, es, result.estimate_counters);
-      }
-      if (cache) {
-        inputs.cells = &learning.cells;
-        inputs.grid = learning.grid;
-        inputs.cache = options.cache;
-      }
-    }
-    result.estimate_seconds = seconds_since(t0);
-    if (!options.importance_out.empty() && server) estimate.save(options.importance_out);
-    inputs.estimate = &estimate;
-  }
-  ImportanceWeights kept;
-  const auto t_cache = Clock::now();
-  LightSampler light_sampler = create_light_sampler(options.light_sampler, scene, inputs, &kept);
-  if (const LightCacheSampler* cache = light_sampler.cache()) {
-    result.cache_build_seconds = seconds_since(t_cache);
-    result.cache = cache->stats();
-  }
-  result.light_sampler = light_sampler.name();
-  result.active_lights = inputs.estimate ? kept.active : scene.lights.size();
-  result.cut_share = kept.cut_share;
-  RenderContext ctx{scene, accel, camera, light_sampler, settings};
-  // Path guiding (integrators/guide/guide.h): the render's first train_spp samples per pixel train the
-  // guide, rebuilt after every whole pass; the integrator sees `guide` through ctx. As with the cache's
-  // refinement, every pass samples a guide fixed before it and built from other samples, so every pass
-  // is unbiased, and the fixed-point sums make it independent of the tile order and the processes.
-  const bool guiding = options.guide.enabled && options.integrator == "path";
-  PathGuide guide;
-  GuideCredit guide_credit;  // every training pass's sums
-  std::vector<GuideCredit> pass_guide;
-  CellGrid guide_grid;
-  if (guiding) {
-    const auto t_guide = Clock::now();
-    guide_grid.size = options.guide.cell_size > 0 ? options.guide.cell_size : options.guide.cell_factor * median_first_hit_distance(ctx);
-    if (!(guide_grid.size > 0)) guide_grid.size = 1;  // nothing in view: any size
-    guide = PathGuide(guide_grid, guide_credit, options.guide);
-    if (resumed) {
-      for (const GuideCredit::Entry& e : resumed->guide) guide_credit.append(e);
-      guide_credit.finish();
-    }
-    if (farm) {  // the resumed sums to every process
-      WireWriter w;
-      w.put_vector(std::vector<GuideCredit::Entry>(guide_credit.entries().begin(), guide_credit.entries().end()));
-      Bytes b = w.take();
-      farm->broadcast(b);
-      WireReader r(b);
-      guide_credit.clear();
-      for (const GuideCredit::Entry& e : r.get_vector<GuideCredit::Entry>()) guide_credit.append(e);
-      guide_credit.finish();
-    }
-    if (!guide_credit.empty()) guide = PathGuide(guide_grid, guide_credit, options.guide);
-    result.guide_build_seconds = seconds_since(t_guide);
-    result.guide = guide.stats();
-  }
-  ctx.guide = &guide;
-  std::unique_ptr<Integrator> integrator = create_integrator(options.integrator, ctx);
-  // The light cache's progressive refinement: the render's shadow rays of its first refine_spp samples
-  // per pixel are added to the learnt cells after every whole pass, and the next pass samples from the
-  // rebuilt cache (the integrator sees light_sampler by reference). Each pass's samples use a
-  // distribution fixed before the pass, built from other samples: every pass is unbiased, and so is
-  // their average. Credits are fixed point, so the result does not depend on the tile order.
-  const bool refine = light_sampler.cache() && options.cache.refine_spp > 0 && options.integrator == "path";
-  std::vector<CellCredit> pass_cells;
-  const CellCredit learnt_only = refine ? learning.cells : CellCredit{};
-
-  result.film = Film(options.width, options.height);
-  const std::vector<TileRect> tiles = make_tiles(options.width, options.height, options.tile_size);
-  tbb::enumerable_thread_specific<RayCounters> counters([&] { return RayCounters(scene.lights.size()); });
-
-  // Progressive passes of 1, 1, 2, 4, ... samples (at most 16), so a time limit or Ctrl-C stops soon
-  // and an interrupted render still has every pixel sampled about equally.
-  uint32_t done = 0, pass_size = 1;
-  double resumed_seconds = 0;
-  std::vector<uint64_t> splat_base;  // the resumed checkpoint's splats (a server that renders none adds the workers')
-  RayCounters resumed_counters(scene.lights.size());
-  if (resumed) {
-    result.film.set_tile_bytes(TileRect{0, 0, options.width, options.height}, resumed->film);
-    if (SplatFilm* sf = integrator->splat_film()) {
-      if (resumed->splats.size() != 3 * size_t(options.width) * size_t(options.height))
-        throw_user_error("{}: --resume: the checkpoint has no splats for this integrator", options.resume);
-      sf->set_raw(resumed->splats);
-      splat_base = resumed->splats;
-    }
-    resumed_counters.merge(unflatten(resumed->counters));
-    done = resumed->done;
-    result.passes = resumed->passes;
-    pass_size = resumed->pass_size;
-    resumed_seconds = resumed->seconds;
-    result.resumed_spp = done;
-  }
-
-  const uint64_t pixels = uint64_t(options.width) * uint64_t(options.height);
-  Progress progress(options.progress && server, options.time_seconds,
-                    options.spp > 0 ? pixels * uint64_t(std::max(0, options.spp - int(done))) : 0);
-  double callback_seconds = 0;  // time spent in on_pass and checkpoints, excluded from the time limit and the stats
-  auto elapsed = [&] { return resumed_seconds + seconds_since(t0) - callback_seconds; };
-  auto out_of_time = [&] { return options.time_seconds > 0 && elapsed() >= options.time_seconds; };
-  auto cancelled = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
-  auto last_checkpoint = Clock::now();
-
-  // The farm's splats on the server: the workers' sums plus what the checkpoint had
-  auto gather_splats = [&] {
-    SplatFilm* sf = integrator->splat_film();
-    if (!farm || !sf) return;
-    std::vector<uint64_t> sums = server ? std::vector<uint64_t>(3 * pixels, 0) : sf->raw();
-    farm->sum_to_server(sums);
-    if (server) {
-      for (size_t i = 0; i < splat_base.size(); ++i) sums[i] += splat_base[i];
-      sf->set_raw(sums);
-    }
-  };
-  // Every process's counters, summed on the server
-  auto gather_counters = [&] {
-    RayCounters mine(scene.lights.size());
-    counters.combine_each([&](const RayCounters& c) { mine.merge(c); });
-    if (!farm) return mine;
-    std::vector<uint64_t> v = flatten(mine);
-    farm->sum_to_server(v);
-    return unflatten(v);
-  };
-
-  std::atomic<bool> stop{false};
-  while (true) {
-    // The pass plan, decided by the server: go on?, the samples, the pass size
-    uint32_t plan[3] = {(options.spp == 0 || done < uint32_t(options.spp)) && !stop && !cancelled() && !out_of_time(), done, pass_size};
-    if (farm) {
-      farm->broadcast_value(plan);
-      done = plan[1];
-      pass_size = plan[2];
-    }
-    if (!plan[0]) break;
-    uint32_t n = pass_size;
-    if (options.spp > 0) n = std::min(n, uint32_t(options.spp) - done);
-    size_t tiles_done = 0;
-    const bool refine_pass = refine && done < options.cache.refine_spp;
-    const bool guide_pass = guiding && done < options.guide.train_spp;
-    const bool learning_pass = refine_pass || guide_pass;
-    if (refine_pass) pass_cells.assign(tiles.size(), CellCredit{});
-    if (guide_pass) pass_guide.assign(tiles.size(), GuideCredit{});
-    // What tile t's samples learn in this pass
-    auto learning_of = [&](size_t t, GuideCredit* guide_part) {
-      PassLearning l;
-      if (refine_pass) {
-        l.cells = &pass_cells[t];
-        l.cell_grid = inputs.grid;
-      }
-      l.guide = guide_part;
-      l.guide_grid = guide_grid;
-      return l;
-    };
-    if (farm) {
-      // A training pass's tiles come back with their guide sums (no refinement here: refused above)
-      tiles_done = farm->run(
-          tiles.size(), [&](size_t t) { return result.film.tile_bytes(tiles[t]); },
-          [&](size_t t, std::span<const std::byte> in) {
-            enable_flush_to_zero();
-            result.film.set_tile_bytes(tiles[t], in);
-            if (!guide_pass) {
-              integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
-              return result.film.tile_bytes(tiles[t]);
-            }
-            GuideCredit part;
-            integrator->render_tile_learning(tiles[t], done, done + n, result.film, counters.local(), learning_of(t, &part));
-            WireWriter w;
-            w.put_bytes(result.film.tile_bytes(tiles[t]));
-            w.put_vector(std::vector<GuideCredit::Entry>(part.entries().begin(), part.entries().end()));
-            return w.take();
-          },
-          [&](size_t t, std::span<const std::byte> out) {
-            if (guide_pass) {
-              WireReader r(out);
-              result.film.set_tile_bytes(tiles[t], r.get_bytes());
-              for (const GuideCredit::Entry& e : r.get_vector<GuideCredit::Entry>()) pass_guide[t].append(e);
-            } else {
-              result.film.set_tile_bytes(tiles[t], out);
-            }
-            progress.advance(uint64_t(tiles[t].width()) * uint64_t(tiles[t].height()) * n);
-          },
-          [&] { return cancelled() || out_of_time(); });
-      if (server && tiles_done < tiles.size()) stop = true;
-    } else {
-      std::atomic<size_t> finished{0};
-      tbb::parallel_for(
-          tbb::blocked_range<size_t>(0, tiles.size(), 1),
-          [&](const tbb::blocked_range<size_t>& range) {
-            enable_flush_to_zero();
-            for (size_t t = range.begin(); t != range.end(); ++t) {
-              if (stop.load(std::memory_order_relaxed)) return;
-              if (cancelled() || out_of_time()) {
-                stop = true;
-                return;
-              }
-              if (learning_pass)
-                integrator->render_tile_learning(tiles[t], done, done + n, result.film, counters.local(),
-                                                 learning_of(t, guide_pass ? &pass_guide[t] : nullptr));
-              else integrator->render_tile(tiles[t], done, done + n, result.film, counters.local());
-              finished.fetch_add(1);
-              progress.advance(uint64_t(tiles[t].width()) * uint64_t(tiles[t].height()) * n);
-            }
-          },
-          tbb::simple_partitioner());
-      tiles_done = finished;
-    }
-    ++result.passes;
-    const bool whole_pass = tiles_done == tiles.size();
-    if (whole_pass) done += n;
-    if (guide_pass) {
-      // The pass's sums into the guide's, and the guide rebuilt for the next pass (on every process: the
-      // server's merged part goes to all)
-      const auto t_guide = Clock::now();
-      uint32_t rebuild = whole_pass && !stop;
-      GuideCredit part;
-      if (server)
-        for (const GuideCredit& c : pass_guide) part.merge(c);
-      part.finish();
-      if (farm) {
-        farm->broadcast_value(rebuild);
-        if (rebuild) {
-          WireWriter w;
-          w.put_vector(std::vector<GuideCredit::Entry>(part.entries().begin(), part.entries().end()));
-          Bytes b = w.take();
-          farm->broadcast(b);
-          WireReader r(b);
-          part.clear();
-          for (const GuideCredit::Entry& e : r.get_vector<GuideCredit::Entry>()) part.append(e);
-        }
-      }
-      pass_guide.clear();
-      if (rebuild) {
-        guide_credit.merge_finished(part);
-        guide = PathGuide(guide_grid, guide_credit, options.guide);
-        result.guide = guide.stats();
-      }
-      result.guide_build_seconds += seconds_since(t_guide);
-    }
-    if (refine_pass && whole_pass && !stop) {
-      const auto t_refine = Clock::now();
-      for (const CellCredit& c : pass_cells) learning.cells.merge(c);
-      learning.cells.finish();
-      pass_cells.clear();
-      light_sampler = LightSampler(light_sampler.name(), light_sampler.cache()->with_cells(scene, LearntCells::from_credits(learning.cells, &learnt_only), options.cache));
-      result.cache_build_seconds += seconds_since(t_refine);
-      result.cache = light_sampler.cache()->stats();
-    }
-    if (pass_size < 16 && result.passes >= 2) pass_size *= 2;
-    // After a whole pass: the image so far to on_pass, and a checkpoint when one is due
-    const bool checkpoint_due = !options.checkpoint.empty() && whole_pass &&
-                                seconds_since(last_checkpoint) >= options.checkpoint_seconds;
-    uint32_t after[2] = {options.on_pass != nullptr, checkpoint_due};
-    if (farm) farm->broadcast_value(after);
-    if (after[0] || after[1]) {
-      auto t_cb = Clock::now();
-      gather_splats();
-      RayCounters all = after[1] ? gather_counters() : RayCounters(0);
-      if (server && after[1]) {
-        all.merge(resumed_counters);
-        Checkpoint c;
-        c.done = done;
-        c.passes = result.passes;
-        c.pass_size = pass_size;
-        c.seconds = elapsed();
-        c.film = result.film.tile_bytes(TileRect{0, 0, options.width, options.height});
-        if (SplatFilm* sf = integrator->splat_film()) c.splats = sf->raw();
-        c.counters = flatten(all);
-        c.guide.assign(guide_credit.entries().begin(), guide_credit.entries().end());
-        write_checkpoint(options.checkpoint, options.checkpoint_key, options.width, options.height, c);
-        last_checkpoint = Clock::now();
-      }
-      if (server && after[0]) {
-        result.splats = integrator->splat_image_for_samples(result.film.total_samples());
-        options.on_pass(result.image(), done, elapsed());
-      }
-      callback_seconds += seconds_since(t_cb);
-    }
-  }
-  progress.finish();
-  result.render_seconds = elapsed();
-  result.cpu_seconds = process_cpu_seconds() - cpu0;
-  gather_splats();
-  result.splats = integrator->splat_image_for_samples(result.film.total_samples());
-  result.spp_completed = done;
-  result.interrupted = cancelled();
-  result.counters = gather_counters();
-  result.camera_rays_this_run = result.counters.camera_rays;
-  result.counters.merge(resumed_counters);
-  if (farm) {
-    const FarmStats now = farm->stats();
-    result.farm.tiles = now.tiles - farm_before.tiles;
-    result.farm.tiles_by_rank = now.tiles_by_rank;
-    for (size_t k = 0; k < std::min(now.tiles_by_rank.size(), farm_before.tiles_by_rank.size()); ++k)
-      result.farm.tiles_by_rank[k] -= farm_before.tiles_by_rank[k];
-    result.farm.bytes_to_workers = now.bytes_to_workers - farm_before.bytes_to_workers;
-    result.farm.bytes_to_server = now.bytes_to_server - farm_before.bytes_to_server;
-    result.farm.run_seconds = now.run_seconds - farm_before.run_seconds;
-    result.farm.server_busy_seconds = now.server_busy_seconds - farm_before.server_busy_seconds;
-  }
-  return result;
+  RenderJob job(scene, options);
+  job.check_options();
+  job.build();
+  job.choose_lights();
+  job.prepare_guide();
+  job.restore_checkpoint();
+  job.run_passes();
+  return job.finish();
 }
 
 void write_stats_json(const std::string& path, const Scene& scene, const RenderOptions& options,
