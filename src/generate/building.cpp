@@ -167,7 +167,11 @@ void Generator::ceiling_panels(float x0, float x1, float z0, float z1, float c, 
 
 Vec3f Generator::panel_radiance() {
   static const Vec3f tints[] = {{1.0f, 0.86f, 0.70f}, {1.0f, 0.95f, 0.88f}, {0.90f, 0.95f, 1.0f}};
-  return tints[rng_.range(0, 2)] * rng_.uniform(6.0f, 14.0f);
+  // Named draws: the order of a call's arguments or an operator's operands is unspecified in C++; these
+  // are in the order the buildings have always been generated with (GCC's), so the files stay the same
+  const float strength = rng_.uniform(6.0f, 14.0f);
+  const int tint = rng_.range(0, 2);
+  return tints[tint] * strength;
 }
 
 }  // namespace generator

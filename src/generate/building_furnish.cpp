@@ -119,7 +119,9 @@ void Generator::desk(const RoomFrame& f, float u, float d, bool lit) {
   put(lamp_, f.box(mu + 0.3f, mu + 0.36f, h, h + 0.025f, d - 0.22f, d - 0.12f));
   const int papers = rng_.range(0, 3);
   for (int i = 0; i < papers; ++i) {
-    const Vec3f c = f.at(u0 + rng_.uniform(0.2f, 0.35f), h + 0.001f + 0.002f * float(i), d + rng_.uniform(-0.15f, 0.15f));
+    const float dd = rng_.uniform(-0.15f, 0.15f);  // named draws in GCC's argument order (right to left), as always
+    const float du = rng_.uniform(0.2f, 0.35f);
+    const Vec3f c = f.at(u0 + du, h + 0.001f + 0.002f * float(i), d + dd);
     Geo::box_yaw(mesh(paper_), c + Vec3f(0, 0.001f, 0), {0.105f, 0.001f, 0.148f}, rng_.uniform(-0.4f, 0.4f));
   }
   // Pencil cup with pencils
@@ -152,7 +154,9 @@ void Generator::desk(const RoomFrame& f, float u, float d, bool lit) {
     b_.scene.lights.emplace_back(s);
   }
   // Chair on the door side of the desk, turned a little
-  chair(f.at(u + rng_.uniform(-0.2f, 0.2f), 0, d0 - 0.4f), (f.dir > 0 ? 0.0f : kPi) + rng_.uniform(-0.5f, 0.5f));
+  const float turn = rng_.uniform(-0.5f, 0.5f);  // named draws in GCC's argument order (right to left), as always
+  const float du = rng_.uniform(-0.2f, 0.2f);
+  chair(f.at(u + du, 0, d0 - 0.4f), (f.dir > 0 ? 0.0f : kPi) + turn);
 }
 
 // An office chair at floor point p; its back is on the side of `yaw`'s +z.

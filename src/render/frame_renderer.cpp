@@ -137,18 +137,7 @@ std::vector<double> FrameRenderer::enabled_power() const {
 }
 
 std::vector<float> FrameRenderer::base_weights() const {
-  const size_t n = scene_.lights.size();
-  const std::vector<double> power = enabled_power();
-  double total = 0;
-  size_t on = 0;
-  for (size_t i = 0; i < n; ++i) {
-    total += power[i];
-    on += enabled_[i] ? 1 : 0;
-  }
-  std::vector<float> w(n, 0.0f);
-  for (size_t i = 0; i < n; ++i)
-    if (enabled_[i]) w[i] = float(0.5 * (total > 0 ? power[i] / total : 0.0) + 0.5 / double(std::max<size_t>(on, 1)));
-  return w;
+  return base_light_weights(scene_light_powers(scene_), enabled_);
 }
 
 std::vector<double> FrameRenderer::vpl_distribution() const { return vpl_distribution(nullptr, nullptr); }

@@ -13,7 +13,8 @@
 # screenshot 2 equals `candela render --view` of its JSON bit for bit; screenshots 1 and 2 differ (the
 # filter changed what the viewer rendered, not just a flag), and the headless render of screenshot 2's
 # view with the filter on is screenshot 1, bit for bit; with the light back on the same view is
-# brighter where that light shone; without a display the viewer says so in one line, exit 2.
+# brighter where that light shone; without a display, or with an unknown --camera, the viewer says so in
+# one line, exit 2.
 # Usage: test_viewer.sh CANDELA_BINARY
 set -euo pipefail
 BIN=$1
@@ -53,6 +54,14 @@ Xvfb :$DNUM -screen 0 1280x800x24 -nolisten tcp > "$T/xvfb.log" 2>&1 &
 XPID=$!
 export DISPLAY=:$DNUM XDG_RUNTIME_DIR=$T
 wait_for 10 xdotool getmouselocation > /dev/null 2>&1 || fail "Xvfb did not start: $(cat "$T/xvfb.log")"
+
+# An unknown camera: one line naming it, exit 2 (the window opens, then the viewer stops)
+set +e
+timeout 60 "$BIN" view builtin:default --camera nosuch --window 320x240 > "$T/nocam.out" 2> "$T/nocam.err"
+code=$?
+set -e
+[ "$code" = 2 ] || fail "unknown camera: exit $code, expected 2: $(cat "$T/nocam.err")"
+[ "$(wc -l < "$T/nocam.err")" = 1 ] && grep -q "no camera named 'nosuch'" "$T/nocam.err" || fail "unknown camera: $(cat "$T/nocam.err")"
 
 "$BIN" view builtin:default --camera corridor --window 800x600 --resolution-scale 0.5 --screenshot-dir "$T" \
   --threads 2 > "$T/view.out" 2> "$T/view.err" &

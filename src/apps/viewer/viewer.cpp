@@ -152,7 +152,7 @@ void take_render_state(Ui& ui) {
     for (size_t i = 0; i < ui.cameras.size(); ++i)
       if (ui.cameras[i].name == a.camera) ci = i;
     if (!a.camera.empty() && ui.cameras[ci].name != a.camera) {
-      sh.error = fmt::format("{}: no camera named '{}'", a.scene, a.camera);
+      sh.error = ui.error = fmt::format("{}: no camera named '{}'", a.scene, a.camera);
       ui.quit = true;
     }
     for (size_t i = 0; i < ui.paths.size(); ++i)

@@ -201,11 +201,11 @@ void screenshot(Shared& sh, Session& s, const Request& r, const std::string& dir
   if (r.mode == Mode::Igi) {
     v.options.integrator = "igi";
     v.options.spp = 1;
+    // The stable frame `render --view` gives (the one function both call), then the viewer's settings again
     RenderOptions o = r.options;
     o.igi.refine = false;
     s.fr->set_options(o);
-    s.fr->reset();
-    for (int i = 0; i <= o.igi.warmup; ++i) img = s.fr->render_frame(r.pose);
+    img = render_stable_frame(*s.fr, r.pose);
     s.fr->set_options(r.options);
   } else {
     v.options.integrator = "path";
