@@ -3,6 +3,8 @@
 #include <tbb/parallel_for.h>
 
 #include <functional>
+#include <string>
+#include <type_traits>
 
 #include "core/error.h"
 #include "core/fpmode.h"
@@ -42,31 +44,11 @@ void put_options(WireWriter& w, const RenderOptions& o) {
   w.put(o.max_depth);
   w.put(o.packet_width);
   w.put(o.cache);
-  const IgiSettings& g = o.igi;
-  w.put(g.vpl_paths);
-  w.put_string(g.vpl_pdf);
-  w.put(g.interleave);
-  w.put(g.filter);
-  w.put(g.clamp_distance);
-  w.put(g.estimate_paths);
-  w.put(g.estimate_fraction);
-  w.put(g.alpha);
-  w.put(g.estimate_floor);
-  w.put(g.estimate_cache);
-  w.put(g.vpl_temper);
-  w.put(g.vpl_threshold);
-  w.put(g.vpl_floor);
-  w.put(g.vpl_whole);
-  w.put(g.vpl_hold);
-  w.put(g.fast_attack);
-  w.put(g.still_average);
-  w.put_string(g.vpl_counts);
-  w.put(g.clusters);
-  w.put(g.refine);
-  w.put(g.reuse);
-  w.put(g.reuse_frames);
-  w.put(g.reseed_vpls);
-  w.put(g.warmup);
+  // The IGI settings in visit_igi_fields' order
+  visit_igi_fields(o.igi, [&w](const auto& v, const IgiField&) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::string>) w.put_string(v);
+    else w.put(v);
+  });
 }
 
 RenderOptions get_options(WireReader& r, TileFarm* farm) {
@@ -78,31 +60,11 @@ RenderOptions get_options(WireReader& r, TileFarm* farm) {
   o.max_depth = r.get<int>();
   o.packet_width = r.get<int>();
   o.cache = r.get<LightCacheSettings>();
-  IgiSettings& g = o.igi;
-  g.vpl_paths = r.get<uint32_t>();
-  g.vpl_pdf = r.get_string();
-  g.interleave = r.get<int>();
-  g.filter = r.get<bool>();
-  g.clamp_distance = r.get<float>();
-  g.estimate_paths = r.get<uint32_t>();
-  g.estimate_fraction = r.get<double>();
-  g.alpha = r.get<double>();
-  g.estimate_floor = r.get<double>();
-  g.estimate_cache = r.get<bool>();
-  g.vpl_temper = r.get<double>();
-  g.vpl_threshold = r.get<double>();
-  g.vpl_floor = r.get<double>();
-  g.vpl_whole = r.get<double>();
-  g.vpl_hold = r.get<double>();
-  g.fast_attack = r.get<bool>();
-  g.still_average = r.get<bool>();
-  g.vpl_counts = r.get_string();
-  g.clusters = r.get<uint32_t>();
-  g.refine = r.get<bool>();
-  g.reuse = r.get<bool>();
-  g.reuse_frames = r.get<int>();
-  g.reseed_vpls = r.get<bool>();
-  g.warmup = r.get<int>();
+  visit_igi_fields(o.igi, [&r](auto& v, const IgiField&) {
+    using T = std::decay_t<decltype(v)>;
+    if constexpr (std::is_same_v<T, std::string>) v = r.get_string();
+    else v = r.get<T>();
+  });
   o.integrator = "igi";
   o.farm = farm;
   return o;

@@ -41,32 +41,6 @@ Light switched_off(Light l) {
   return l;
 }
 
-void validate_igi_settings(const IgiSettings& s) {
-  if (s.vpl_paths < 1 || s.vpl_paths > 1u << 20) throw_user_error("--vpl-paths: {} must be between 1 and 1048576", s.vpl_paths);
-  if (s.vpl_pdf != "importance" && s.vpl_pdf != "power")
-    throw_user_error("--vpl-pdf: '{}' must be 'importance' or 'power'", s.vpl_pdf);
-  if (s.vpl_counts != "dither" && s.vpl_counts != "diffusion")
-    throw_user_error("--vpl-counts: '{}' must be 'dither' or 'diffusion'", s.vpl_counts);
-  if (s.interleave != 1 && s.interleave != 3 && s.interleave != 5)
-    throw_user_error("--interleave: {} must be 1, 3 or 5", s.interleave);
-  if (!(s.clamp_distance >= 0) || !std::isfinite(s.clamp_distance))
-    throw_user_error("--vpl-clamp: {} must be a finite distance >= 0", s.clamp_distance);
-  if (!(s.estimate_fraction >= 0 && s.estimate_fraction <= 1))
-    throw_user_error("--estimate-fraction: {} must be in [0, 1]", s.estimate_fraction);
-  if (s.estimate_paths > 1u << 26) throw_user_error("--estimate-paths: {} is more than 2^26", s.estimate_paths);
-  if (!(s.alpha > 0 && s.alpha <= 1)) throw_user_error("--alpha: {} must be in (0, 1]", s.alpha);
-  if (!(s.estimate_floor > 0 && s.estimate_floor <= 1))
-    throw_user_error("--estimate-floor: {} must be in (0, 1]", s.estimate_floor);
-  if (!(s.vpl_temper > 0 && s.vpl_temper <= 1)) throw_user_error("--vpl-temper: {} must be in (0, 1]", s.vpl_temper);
-  if (!(s.vpl_floor >= 0 && s.vpl_floor <= 1)) throw_user_error("--vpl-floor: {} must be in [0, 1]", s.vpl_floor);
-  if (!(s.vpl_threshold >= 0 && s.vpl_threshold < 1))
-    throw_user_error("--vpl-threshold: {} must be in [0, 1)", s.vpl_threshold);
-  if (!(s.vpl_whole > 0 && s.vpl_whole <= 1)) throw_user_error("--vpl-whole: {} must be in (0, 1]", s.vpl_whole);
-  if (!(s.vpl_hold >= 0 && s.vpl_hold < 1)) throw_user_error("--vpl-hold: {} must be in [0, 1)", s.vpl_hold);
-  if (s.warmup < 0 || s.warmup > 100000) throw_user_error("--igi-warmup: {} must be between 0 and 100000", s.warmup);
-  if (s.reuse_frames < 1 || s.reuse_frames > 255) throw_user_error("--reuse-frames: {} must be between 1 and 255", s.reuse_frames);
-}
-
 FrameRenderer::FrameRenderer(Scene& scene, const RenderOptions& options) : scene_(scene), options_(options) {
   validate_options(options_);
   validate_igi_settings(options_.igi);

@@ -149,9 +149,6 @@ class FrameRenderer {
 // The light with its emission set to zero (what FrameRenderer::set_light_enabled(l, false) puts in).
 Light switched_off(Light light);
 
-// The IGI options every command takes, checked: throws UserError naming the option.
-void validate_igi_settings(const IgiSettings& s);
-
 // render --integrator igi: `warmup` frames at the pose (the estimate settles), then `spp` frames
 // averaged with refinement (spp = 1: the stable frame after the warm-up, the same frame `walk` shows
 // at that pose after as many frames).

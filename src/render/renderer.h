@@ -10,44 +10,11 @@
 #include "integrators/guide/guide.h"
 #include "integrators/integrator.h"
 #include "lights/importance.h"
+#include "render/igi_settings.h"
 #include "render/tile_farm.h"
 #include "scene/scene.h"
 
 namespace candela {
-
-// Instant Global Illumination (--integrator igi; render/frame_renderer.h). Defaults measured in
-// docs/BENCHMARKS.md.
-struct IgiSettings {
-  uint32_t vpl_paths = 32;           // light paths per frame over all interleave sets (each leaves ~3 VPLs)
-  std::string vpl_pdf = "importance";  // which lights start paths: "importance" (2003) or "power" (the 2002 system)
-  int interleave = 3;                // N x N VPL sets: 1, 3 or 5
-  bool filter = true;                // discontinuity filter over each N x N block
-  float clamp_distance = 0.1f;       // metres: a VPL's squared distance is clamped below by its square (0: off)
-  uint32_t estimate_paths = 4096;    // estimation paths per frame, from a hashed share of the pixels (any resolution)
-  double estimate_fraction = 0;      // > 0: this share of the pixels instead of estimate_paths
-  double alpha = 0.1;                // temporal smoothing: P_new = alpha P_est + (1 - alpha) P_old
-  double estimate_floor = 0.1;       // estimation light choice: weight of the base distribution (every light > 0)
-  bool estimate_cache = true;        // the estimate picks lights with a light cache learnt (and smoothed) frame by frame
-  double vpl_temper = 0.5;           // VPL distribution ~ P^temper, so small lights keep VPLs at low budgets
-  double vpl_threshold = 1e-3;       // lights whose PDF is below this get VPLs from the floor only (no tempering of the tail)
-  double vpl_floor = 0.02;           // VPL distribution: weight of the base distribution (half power, half uniform)
-  double vpl_whole = 0.01;           // lights with at least this share of the PDF get a whole path first (they leave
-                                     // below half of it), when there are more active lights than paths
-  double vpl_hold = 0.25;            // a light's VPL count is dealt from the share it had when its count was last
-                                     // decided while its share stays within this fraction of it (0: every frame)
-  bool fast_attack = true;           // while the view moves, a light whose fresh estimate is significantly above its
-                                     // smoothed share is lifted to it at once (a room's lights arrive in a frame)
-  bool still_average = true;         // while pose and scene stay the same, the estimate averages frames (alpha falls
-                                     // as 1 / (1 / alpha + k)): the PDF, and so the VPLs, settle
-  std::string vpl_counts = "dither";  // per-light dithered rounding, or "diffusion" (error diffusion, as the paper)
-  uint32_t clusters = 0;             // > 0: deal paths over this many clusters of the light BVH (0: per light)
-  bool refine = false;               // average fresh VPL sets while pose and scene stay unchanged
-  bool reuse = false;                // temporal reuse: the previous frames' filtered irradiance reprojected through the
-                                     // G-buffer and blended in, the interleave sets rotated and the pixels jittered
-  int reuse_frames = 8;              // while moving, the history holds at most this many frames
-  bool reseed_vpls = false;          // new VPLs every frame (the flicker baseline of the benchmarks)
-  int warmup = 8;                    // render --integrator igi: frames before the one kept
-};
 
 struct RenderOptions {
   int width = 640, height = 480;

@@ -24,6 +24,11 @@ std::string JsonFields::describe(const json& j) {
 
 const JsonFields::json& JsonFields::object(const json& j, const std::string& where,
                                            std::initializer_list<std::string_view> keys) const {
+  return object(j, where, std::span<const std::string_view>(keys.begin(), keys.size()));
+}
+
+const JsonFields::json& JsonFields::object(const json& j, const std::string& where,
+                                           std::span<const std::string_view> keys) const {
   if (!j.is_object()) fail(where, "expected an object, found " + describe(j));
   for (const auto& [key, value] : j.items()) {
     bool known = false;

@@ -11,6 +11,7 @@
 #include <concepts>
 #include <initializer_list>
 #include <limits>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -34,6 +35,7 @@ class JsonFields {
   // `j`, which must be an object whose keys are all among `keys` (an unknown key fails, naming it
   // and listing the known ones).
   const json& object(const json& j, const std::string& where, std::initializer_list<std::string_view> keys) const;
+  const json& object(const json& j, const std::string& where, std::span<const std::string_view> keys) const;
   // j[key] of an object; fails with 'missing "key"' when absent.
   const json& required(const json& j, const std::string& where, const char* key) const;
   const json& array(const json& j, const std::string& where) const;

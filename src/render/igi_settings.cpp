@@ -1,0 +1,91 @@
+#include "render/igi_settings.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <type_traits>
+
+#include "core/error.h"
+
+namespace candela {
+
+namespace {
+
+// "1, 3 or 5", "'dither' or 'diffusion'"
+std::string choice_list(const IgiRange& r, bool quoted) {
+  std::string list;
+  size_t n = 0;
+  while (n < r.choices.size() && r.choices[n]) ++n;
+  for (size_t i = 0; i < n; ++i) {
+    if (i > 0) list += i + 1 == n ? " or " : ", ";
+    list += quoted ? fmt::format("'{}'", r.choices[i]) : std::string(r.choices[i]);
+  }
+  return list;
+}
+
+template <class T>
+bool is_choice(const IgiRange& r, const T& value) {
+  const std::string v = fmt::format("{}", value);
+  for (const char* c : r.choices)
+    if (c && v == c) return true;
+  return false;
+}
+
+}  // namespace
+
+template <class T>
+std::string igi_range_problem(const IgiRange& r, const T& value) {
+  using Kind = IgiRange::Kind;
+  if constexpr (std::is_same_v<T, std::string>) {
+    if (r.kind == Kind::OneOf && !is_choice(r, value)) return fmt::format("'{}' must be {}", value, choice_list(r, true));
+    return "";
+  } else if constexpr (std::is_same_v<T, bool>) {
+    return "";
+  } else {
+    const double v = double(value);
+    switch (r.kind) {
+      case Kind::Any:
+        return "";
+      case Kind::Between:
+        if (v < r.lo || v > r.hi) return fmt::format("{} must be between {} and {}", value, int64_t(r.lo), int64_t(r.hi));
+        return "";
+      case Kind::Interval:
+        // Written so that NaN fails
+        if (!((r.lo_open ? v > r.lo : v >= r.lo) && (r.hi_open ? v < r.hi : v <= r.hi)))
+          return fmt::format("{} must be in {}{}, {}{}", value, r.lo_open ? '(' : '[', r.lo, r.hi, r.hi_open ? ')' : ']');
+        return "";
+      case Kind::Distance:
+        if (!(v >= 0) || !std::isfinite(v)) return fmt::format("{} must be a finite distance >= 0", value);
+        return "";
+      case Kind::AtMost:
+        if (v > r.hi) return fmt::format("{} is more than {}", value, r.hi_name);
+        return "";
+      case Kind::OneOf:
+        if (!is_choice(r, value)) return fmt::format("{} must be {}", value, choice_list(r, false));
+        return "";
+    }
+    return "";
+  }
+}
+
+template std::string igi_range_problem(const IgiRange&, const uint32_t&);
+template std::string igi_range_problem(const IgiRange&, const int&);
+template std::string igi_range_problem(const IgiRange&, const float&);
+template std::string igi_range_problem(const IgiRange&, const double&);
+template std::string igi_range_problem(const IgiRange&, const bool&);
+template std::string igi_range_problem(const IgiRange&, const std::string&);
+
+std::optional<IgiProblem> igi_settings_problem(const IgiSettings& s) {
+  std::optional<IgiProblem> first;
+  visit_igi_fields(s, [&](const auto& value, const IgiField& field) {
+    if (first) return;
+    if (std::string what = igi_range_problem(field.range, value); !what.empty()) first = IgiProblem{field, std::move(what)};
+  });
+  return first;
+}
+
+void validate_igi_settings(const IgiSettings& s) {
+  if (const std::optional<IgiProblem> p = igi_settings_problem(s)) throw_user_error("{}: {}", p->field.option, p->what);
+}
+
+}  // namespace candela
