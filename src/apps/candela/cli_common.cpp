@@ -14,9 +14,11 @@
 #include <cstring>
 #include <optional>
 #include <string_view>
+#include <type_traits>
 
 #include "core/error.h"
 #include "core/parse.h"
+#include "render/renderer.h"
 #include "scene/scene.h"
 
 namespace candela {
@@ -97,6 +99,42 @@ std::pair<int, int> parse_size(const std::string& s) {
   if (w == 0 || h == 0)
     throw_user_error("--resolution: '{}' is not WIDTHxHEIGHT with sides from 1 to {} (for example 640x480)", s, kMaxImageSide);
   return {w, h};
+}
+
+std::optional<std::pair<int, int>> parse_resolution(const std::string& resolution) {
+  if (resolution.empty()) return std::nullopt;
+  return parse_size(resolution);
+}
+
+std::pair<int, int> image_size(const std::optional<std::pair<int, int>>& given, const Scene& scene,
+                               std::pair<int, int> defaults) {
+  if (given) return *given;
+  return {scene.settings.width.value_or(defaults.first), scene.settings.height.value_or(defaults.second)};
+}
+
+void add_resolution_option(CLI::App& cmd, std::string& resolution, const std::string& help) {
+  cmd.add_option("--resolution", resolution, help);
+}
+
+void add_seed_threads_depth_options(CLI::App& cmd, RenderOptions& o) {
+  cmd.add_option("--seed", o.seed, "Random seed")->capture_default_str();
+  cmd.add_option("--threads", o.threads, "Worker threads (0: all cores)")->capture_default_str();
+  cmd.add_option("--max-depth", o.max_depth, "Maximum path depth, as pbrt-v4's maxdepth (1: direct light only)")
+      ->capture_default_str();
+}
+
+void add_igi_options(CLI::App& cmd, IgiSettings& igi) {
+  visit_igi_fields(igi, [&cmd](auto& value, const IgiField& field) {
+    using T = std::decay_t<decltype(value)>;
+    if (field.flag == IgiFlag::Value) {
+      cmd.add_option(field.option, value, field.help)->capture_default_str();
+    } else if constexpr (std::is_same_v<T, bool>) {
+      const bool on = field.flag == IgiFlag::On;
+      cmd.add_flag_callback(field.option, [&value, on] { value = on; }, field.help);
+    } else {
+      CANDELA_CHECK(field.flag == IgiFlag::Value);  // only a bool setting can be a flag
+    }
+  });
 }
 
 void reject_non_finite_options(const CLI::App& app) {

@@ -15,6 +15,8 @@ class App;
 namespace candela {
 
 struct CameraDesc;
+struct IgiSettings;
+struct RenderOptions;
 struct Scene;
 
 // The light sampler `candela render` uses unless told otherwise: the light cache, which measured best on
@@ -64,6 +66,22 @@ void check_output_file(const std::string& option, const std::string& path, std::
 
 // "WIDTHxHEIGHT" (both positive); UserError naming --resolution otherwise.
 std::pair<int, int> parse_size(const std::string& s);
+// --resolution as a command has it: nullopt when not given (""), else parse_size's. Parsed before the
+// scene loads, so that a typo fails at once.
+std::optional<std::pair<int, int>> parse_resolution(const std::string& resolution);
+// The size a command renders at: the --resolution given, else the scene's render settings, else
+// `defaults` (RenderOptions': 640x480).
+std::pair<int, int> image_size(const std::optional<std::pair<int, int>>& given, const Scene& scene,
+                               std::pair<int, int> defaults);
+
+// Options registered alike by every command that has them (render, walk, converge, master, export).
+// --resolution WIDTHxHEIGHT, with its command's `help`.
+void add_resolution_option(CLI::App& cmd, std::string& resolution,
+                           const std::string& help = "Image size WIDTHxHEIGHT [scene setting, else 640x480]");
+// --seed, --threads and --max-depth.
+void add_seed_threads_depth_options(CLI::App& cmd, RenderOptions& o);
+// The IGI settings (render, walk, view), from their one list (visit_igi_fields, render/igi_settings.h).
+void add_igi_options(CLI::App& cmd, IgiSettings& igi);
 
 // The pose of `--camera-path NAME` at `--path-time SECONDS` or `--path-frame N` (time = the path's start +
 // N / its fps; neither: its start). UserError for an unknown path, both given, or a time or frame

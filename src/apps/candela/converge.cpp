@@ -296,15 +296,14 @@ std::string format_duration(double seconds) {
 
 namespace {
 
+// The render options converge and master share: --integrator, --camera, --resolution (with its help),
+// --seed, --threads, --max-depth.
 void add_shared_render_options(CLI::App* c, std::string& resolution, RenderOptions& o, const std::string& resolution_help) {
   c->add_option("--integrator", o.integrator, "Integrator: " + fmt::format("{}", fmt::join(integrator_names(), ", ")))
       ->capture_default_str();
   c->add_option("--camera", o.camera, "Camera name [the scene's first camera]");
-  c->add_option("--resolution", resolution, resolution_help);
-  c->add_option("--seed", o.seed, "Random seed")->capture_default_str();
-  c->add_option("--threads", o.threads, "Worker threads (0: all cores)")->capture_default_str();
-  c->add_option("--max-depth", o.max_depth, "Maximum path depth, as pbrt-v4's maxdepth (1: direct light only)")
-      ->capture_default_str();
+  add_resolution_option(*c, resolution, resolution_help);
+  add_seed_threads_depth_options(*c, o);
 }
 
 }  // namespace
@@ -427,12 +426,9 @@ int run_master(MasterArgs& a) {
   check_output_file("-o", a.output, {".exr", ".pfm"});
   if (a.spp < 1) throw_user_error("--spp: {} must be at least 1", a.spp);
   check_strategy_names({o.light_sampler}, o.integrator, "--light-sampler");
-  if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_size(a.resolution);
+  const std::optional<std::pair<int, int>> size = parse_resolution(a.resolution);
   Scene scene = load_scene(a.scene);
-  if (a.resolution.empty()) {
-    o.width = scene.settings.width.value_or(o.width);
-    o.height = scene.settings.height.value_or(o.height);
-  }
+  std::tie(o.width, o.height) = image_size(size, scene, {o.width, o.height});
   o.spp = a.spp;
   o.time_seconds = 0;
   validate_options(o);

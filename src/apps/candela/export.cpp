@@ -26,7 +26,7 @@ CLI::App* add_export_command(CLI::App& app, ExportArgs& a) {
   p->add_option("--path-time", a.path_time, "With --camera-path: time in seconds along the path [its start]");
   p->add_option("--path-frame", a.path_frame, "With --camera-path: frame index (time = frame / the path's fps)")
       ->check(CLI::NonNegativeNumber);
-  p->add_option("--resolution", a.resolution, "Image size WIDTHxHEIGHT [scene setting, else 640x480]");
+  add_resolution_option(*p, a.resolution);
   p->add_option("--spp", a.spp, "Samples per pixel [scene setting, else 16]")->check(CLI::Range(1, 1 << 24));
   p->add_option("--max-depth", a.max_depth, "pbrt-v4's maxdepth, as Candela's --max-depth [scene setting, else 5]")
       ->check(CLI::Range(0, 1000));
@@ -54,8 +54,7 @@ int run_export(const ExportArgs& a) {
 
   // The scene's render section where the command line is silent, as for `render`
   const RenderSettings& rs = scene.settings;
-  if (!a.resolution.empty()) std::tie(s.width, s.height) = parse_size(a.resolution);
-  else s.width = rs.width.value_or(s.width), s.height = rs.height.value_or(s.height);
+  std::tie(s.width, s.height) = image_size(parse_resolution(a.resolution), scene, {s.width, s.height});
   s.spp = a.spp.value_or(rs.spp.value_or(s.spp));
   s.max_depth = a.max_depth.value_or(rs.max_depth.value_or(s.max_depth));
   if (s.max_depth > 1000) throw_user_error("{}: render.max_depth {} is more than 1000", scene.source, s.max_depth);

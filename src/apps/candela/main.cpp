@@ -65,12 +65,14 @@ struct RenderArgs {
   RenderOptions options;
   std::optional<int> spp;
   bool checkpoint_every_given = false;
+  bool no_progress = false;
 };
 
-int run_render(RenderArgs& a) {
-  RenderOptions& o = a.options;
+// -o, --stats, --checkpoint: fail before rendering when an output could not be written afterwards.
+// Only rank 0 writes (MPI): the workers' machines need not have the output folders.
+void check_render_outputs(RenderArgs& a) {
+  const RenderOptions& o = a.options;
   if (a.outputs.empty()) a.outputs = {"candela.exr", "candela.png"};
-  // Only rank 0 writes (MPI): the workers' machines need not have the output folders
   if (!is_worker()) {
     for (const auto& out : a.outputs) check_output_file("-o", out, {".exr", ".pfm", ".png"});
     if (!a.stats.empty()) check_output_file("--stats", a.stats, {".json"});
@@ -79,62 +81,52 @@ int run_render(RenderArgs& a) {
   }
   if (a.checkpoint_every_given && o.checkpoint.empty())
     throw_user_error("--checkpoint-every: needs --checkpoint FILE (where to save)");
-  if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_size(a.resolution);
+}
 
-  std::optional<ViewState> view;
-  if (!a.view.empty() && !a.scene_given) {
-    const std::string named = load_view_scene(a.view);
-    if (!named.empty()) a.scene = named;
-  }
-  const auto t_load = std::chrono::steady_clock::now();
-  Scene scene = load_scene(a.scene);
-  const double load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
+// --camera-path: a pose on a walkthrough becomes one more camera, the one rendered.
+void add_camera_path_pose(RenderArgs& a, Scene& scene) {
+  RenderOptions& o = a.options;
   if (!a.camera_path.empty()) {
-    // A pose on a walkthrough becomes one more camera.
     if (!o.camera.empty()) throw_user_error("--camera and --camera-path: give one of them");
     scene.cameras.push_back(camera_path_pose(scene, a.camera_path, a.path_time, a.path_frame));
     o.camera = scene.cameras.back().name;
   } else if (a.path_time || a.path_frame) {
     throw_user_error("--path-time and --path-frame need --camera-path");
   }
-  std::function<void(FrameRenderer&)> prepare;
-  if (!a.view.empty()) {
-    // The view's pose, settings and edits replace the command line's; checked against the scene as
-    // loaded, before any edit
-    view = load_view_state(a.view, &scene);
-    if (!o.camera.empty() || !a.camera_path.empty()) throw_user_error("--view and --camera / --camera-path: give one of them");
-    scene.cameras.push_back(view->pose);
-    o.camera = view->pose.name;
-    const RenderOptions& v = view->options;
-    o.width = v.width;
-    o.height = v.height;
-    o.integrator = v.integrator;
-    o.light_sampler = v.light_sampler;
-    o.igi = v.igi;
-    o.seed = v.seed;
-    o.max_depth = v.max_depth;
-    a.spp = v.integrator == "igi" ? 1 : v.spp;
-    a.resolution = "view";
-    if (a.exposure == 0) a.exposure = view->exposure;
-    if (o.integrator == "igi") {
-      prepare = [lights = view->lights_off, mats = view->material_colors](FrameRenderer& fr) {
-        for (uint32_t l : lights) fr.set_light_enabled(l, false);
-        for (const auto& [m, c] : mats) fr.set_material_color(m, c);
-      };
-    } else {
-      for (uint32_t l : view->lights_off) scene.lights[l] = switched_off(scene.lights[l]);
-      for (const auto& [m, c] : view->material_colors) scene.materials[m].base_color = c;
-    }
-  }
-  // Scene settings apply where the command line is silent.
-  if (a.resolution.empty()) {
-    o.width = scene.settings.width.value_or(o.width);
-    o.height = scene.settings.height.value_or(o.height);
-  }
+}
+
+// --view: the view's pose, settings and edits replace the command line's; checked against the scene
+// as loaded, before any edit. Its size becomes `size`; its edits go on the scene, or for IGI into
+// `prepare` (the frame loop keeps every light's emission as loaded).
+ViewState apply_view(RenderArgs& a, Scene& scene, std::optional<std::pair<int, int>>& size,
+                     std::function<void(FrameRenderer&)>& prepare) {
+  RenderOptions& o = a.options;
+  ViewState view = load_view_state(a.view, &scene);
+  if (!o.camera.empty() || !a.camera_path.empty()) throw_user_error("--view and --camera / --camera-path: give one of them");
+  scene.cameras.push_back(view.pose);
+  o.camera = view.pose.name;
+  const RenderOptions& v = view.options;
+  size = {v.width, v.height};
+  o.integrator = v.integrator;
+  o.light_sampler = v.light_sampler;
+  o.igi = v.igi;
+  o.seed = v.seed;
+  o.max_depth = v.max_depth;
+  a.spp = v.integrator == "igi" ? 1 : v.spp;
+  if (a.exposure == 0) a.exposure = view.exposure;
+  if (o.integrator == "igi") prepare = [edits = view.edits](FrameRenderer& fr) { apply_scene_edits(edits, fr); };
+  else apply_scene_edits(view.edits, scene);
+  return view;
+}
+
+// The scene's render section where the command line (or the view) is silent: size, spp, and without
+// a view its integrator, light sampler and depth (docs/SCENE_FORMAT.md), checked like options.
+void apply_scene_settings(RenderArgs& a, const Scene& scene, const std::optional<std::pair<int, int>>& size, bool view) {
+  RenderOptions& o = a.options;
+  std::tie(o.width, o.height) = image_size(size, scene, {o.width, o.height});
   if (a.spp) o.spp = *a.spp;
   else if (o.time_seconds > 0) o.spp = 0;
   else o.spp = scene.settings.spp.value_or(o.spp);
-  // ... and so do its integrator, light sampler and depth (docs/SCENE_FORMAT.md), checked like options
   const RenderSettings& rs = scene.settings;
   if (!view && !a.integrator_given && rs.integrator) {
     const auto names = integrator_names();
@@ -149,35 +141,11 @@ int run_render(RenderArgs& a) {
     o.light_sampler = *rs.light_sampler;
   }
   if (!view && !a.max_depth_given && rs.max_depth) o.max_depth = *rs.max_depth;  // range-checked by the loader
-  validate_options(o);
-  if (!o.camera.empty()) scene.find_camera(o.camera);  // fail before building anything
-  o.progress = o.progress && ::isatty(STDERR_FILENO);
-  // Distributed (mpirun): every rank must render the same thing; rank 0 alone writes and prints
-  check_ranks_agree(scene, command_line());
-  o.farm = distributed_farm();
-  if (!o.checkpoint.empty() || !o.resume.empty()) {
-    if (o.integrator == "igi") throw_user_error("--checkpoint / --resume: only for the path tracer and BDPT");
-    o.checkpoint_key = render_checkpoint_key(scene, command_line());
-  }
+}
 
-  RenderResult r;
-  {
-    InterruptScope interrupt;
-    o.cancel = &g_cancel;
-    r = o.integrator == "igi" ? render_igi(scene, o, prepare) : render(scene, o);
-  }
-  r.load_seconds = load_seconds;
-  if (is_worker()) return 0;  // the server writes the outputs
-
-  Image img = r.image();
-  for (const auto& out : a.outputs) {
-    ImageWriteOptions wo;
-    wo.exposure = a.exposure;
-    size_t bad = write_image(out, img, wo);
-    if (bad) std::fprintf(stderr, "candela: warning: %s: %zu non-finite pixels written as black\n", out.c_str(), bad);
-  }
-  if (!a.stats.empty()) write_stats_json(a.stats, scene, o, r);
-
+// The summary on stdout: size, scene, time, rays, and what the estimate, the cache and the guide did.
+void print_render_summary(const RenderArgs& a, const Scene& scene, const RenderResult& r) {
+  const RenderOptions& o = a.options;
   LightCounts lc = count_lights(scene);
   const RayCounters& c = r.counters;
   // Rays per second over the whole render time, the estimation pass's rays included.
@@ -188,7 +156,7 @@ int run_render(RenderArgs& a) {
               o.max_depth);
   std::printf("  %zu triangles, %zu lights (%zu area, %zu point, %zu spot); loaded in %.2f s, BVH built in %.2f s, "
               "peak memory %.0f MB\n",
-              scene.triangle_count(), lc.total(), lc.area, lc.point, lc.spot, load_seconds, r.accel_seconds,
+              scene.triangle_count(), lc.total(), lc.area, lc.point, lc.spot, r.load_seconds, r.accel_seconds,
               double(peak_memory_bytes()) / 1e6);
   if (r.processes > 1)
     std::printf("  rendered by %d processes (rank 0 the server): %llu tiles, %.1f MB to the workers, %.1f MB back, "
@@ -225,6 +193,60 @@ int run_render(RenderArgs& a) {
     std::printf("\n  light-sampler shadow rays: %s, %.1f%% reached their light", human_count(double(c.nee_rays)).c_str(),
                 100.0 * double(c.nee_rays_unoccluded) / double(c.nee_rays));
   std::printf("\n  wrote %s\n", fmt::format("{}", fmt::join(a.outputs, ", ")).c_str());
+}
+
+int run_render(RenderArgs& a) {
+  RenderOptions& o = a.options;
+
+  // Options and outputs, checked before anything is loaded
+  check_render_outputs(a);
+  std::optional<std::pair<int, int>> size = parse_resolution(a.resolution);
+  if (!a.view.empty() && !a.scene_given) {
+    const std::string named = load_view_scene(a.view);
+    if (!named.empty()) a.scene = named;
+  }
+
+  // Scene, view and settings
+  const auto t_load = std::chrono::steady_clock::now();
+  Scene scene = load_scene(a.scene);
+  const double load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
+  add_camera_path_pose(a, scene);
+  std::optional<ViewState> view;
+  std::function<void(FrameRenderer&)> prepare;
+  if (!a.view.empty()) view = apply_view(a, scene, size, prepare);
+  apply_scene_settings(a, scene, size, view.has_value());
+  validate_options(o);
+  if (!o.camera.empty()) scene.find_camera(o.camera);  // fail before building anything
+  o.progress = o.progress && ::isatty(STDERR_FILENO);
+
+  // Distributed (mpirun): every rank must render the same thing; rank 0 alone writes and prints
+  check_ranks_agree(scene, command_line());
+  o.farm = distributed_farm();
+  if (!o.checkpoint.empty() || !o.resume.empty()) {
+    if (o.integrator == "igi") throw_user_error("--checkpoint / --resume: only for the path tracer and BDPT");
+    o.checkpoint_key = render_checkpoint_key(scene, command_line());
+  }
+
+  // Render
+  RenderResult r;
+  {
+    InterruptScope interrupt;
+    o.cancel = &g_cancel;
+    r = o.integrator == "igi" ? render_igi(scene, o, prepare) : render(scene, o);
+  }
+  r.load_seconds = load_seconds;
+  if (is_worker()) return 0;  // the server writes the outputs
+
+  // Outputs and the summary
+  Image img = r.image();
+  for (const auto& out : a.outputs) {
+    ImageWriteOptions wo;
+    wo.exposure = a.exposure;
+    size_t bad = write_image(out, img, wo);
+    if (bad) std::fprintf(stderr, "candela: warning: %s: %zu non-finite pixels written as black\n", out.c_str(), bad);
+  }
+  if (!a.stats.empty()) write_stats_json(a.stats, scene, o, r);
+  print_render_summary(a, scene, r);
   if (!r.interrupted) return 0;
   std::fflush(stdout);
   report_interrupt(fmt::format("wrote the {} spp rendered to {}{}", r.spp_completed, fmt::join(a.outputs, ", "),
@@ -419,14 +441,9 @@ void fail(const std::string& message) {
   mpi->abort(fmt::format("rank {} ({}): {}", mpi->rank(), mpi->host(), message), 2);
 }
 
-int run(int argc, char** argv) {
-  CLI::App app{"Candela: global illumination for complex, highly occluded scenes with many lights"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", "candela 0.1");
-
-  RenderArgs ra;
+// `candela render`, its options bound to `ra` (and the MPI session's to `mpi`).
+CLI::App* add_render_command(CLI::App& app, RenderArgs& ra, MpiSettings& mpi) {
   RenderOptions& o = ra.options;
-  MpiSettings mpi_settings;
   // The CLI's default (cli_common.h): the light cache.
   o.light_sampler = kCliLightSampler;
   auto* render = app.add_subcommand("render", "Render a scene to EXR/PFM/PNG images");
@@ -442,16 +459,13 @@ int run(int argc, char** argv) {
   render->add_option("--light-sampler", o.light_sampler,
                      "Light selection: " + fmt::format("{}", fmt::join(light_sampler_names(), ", ")))
       ->capture_default_str();
-  render->add_option("--resolution", ra.resolution, "Image size WIDTHxHEIGHT [scene setting, else 640x480]");
+  add_resolution_option(*render, ra.resolution);
   render->add_option("--camera", o.camera, "Camera name [the scene's first camera]");
   render->add_option("--camera-path", ra.camera_path, "Render a pose of this walkthrough (JSON camera_paths, glTF camera animations)");
   render->add_option("--path-time", ra.path_time, "With --camera-path: time in seconds along the path [its start]");
   render->add_option("--path-frame", ra.path_frame, "With --camera-path: frame index (time = frame / the path's fps)")
       ->check(CLI::NonNegativeNumber);
-  render->add_option("--seed", o.seed, "Random seed")->capture_default_str();
-  render->add_option("--threads", o.threads, "Worker threads (0: all cores)")->capture_default_str();
-  render->add_option("--max-depth", o.max_depth, "Maximum path depth, as pbrt-v4's maxdepth (1: direct light only)")
-      ->capture_default_str();
+  add_seed_threads_depth_options(*render, o);
   render->add_option("--tile-size", o.tile_size, "Tile size in pixels (multiple of 4)")->capture_default_str();
   render->add_option("--packet", o.packet_width, "Camera-ray packet width: 8 or 16 (0: widest native)")->capture_default_str();
   render->add_option("--exposure", ra.exposure, "PNG exposure in stops")->check(CLI::Range(-kMaxExposureStops, kMaxExposureStops))->capture_default_str();
@@ -462,47 +476,43 @@ int run(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e9))
       ->capture_default_str();
   render->add_option("--resume", o.resume, "Continue the render saved in this checkpoint (same scene and options; a larger --spp goes on)");
-  render->add_option("--mpi-timeout", mpi_settings.timeout_seconds,
+  render->add_option("--mpi-timeout", mpi.timeout_seconds,
                      "Distributed: a rank silent this long (hung or dead) stops the job with a message (0: wait forever)")
       ->check(CLI::Range(0.0, 1e9))
       ->capture_default_str();
   add_importance_options(*render, o);
   add_guide_options(*render, o);
   add_igi_options(*render, o.igi);
-  bool no_progress = false;
-  render->add_flag("--no-progress", no_progress, "Do not draw the progress bar");
+  render->add_flag("--no-progress", ra.no_progress, "Do not draw the progress bar");
+  return render;
+}
 
-  std::string cmp_a, cmp_b, error_png;
+// `candela compare` and `candela info`.
+struct CompareArgs {
+  std::string a, b, error_png;
   float max_error = 0;
+};
+CLI::App* add_compare_command(CLI::App& app, CompareArgs& c) {
   auto* compare = app.add_subcommand("compare", "Compare two images: RMSE, relMSE, means");
-  compare->add_option("image", cmp_a, "Test image (.exr, .pfm, .png)")->required();
-  compare->add_option("reference", cmp_b, "Reference image")->required();
-  compare->add_option("--error-image", error_png, "Write a false-colour per-pixel error image (.png)");
-  compare->add_option("--max-error", max_error, "Error shown as the top colour (0: 99th percentile)");
-
-  std::string info_scene, info_camera;
+  compare->add_option("image", c.a, "Test image (.exr, .pfm, .png)")->required();
+  compare->add_option("reference", c.b, "Reference image")->required();
+  compare->add_option("--error-image", c.error_png, "Write a false-colour per-pixel error image (.png)");
+  compare->add_option("--max-error", c.max_error, "Error shown as the top colour (0: 99th percentile)");
+  return compare;
+}
+struct InfoArgs {
+  std::string scene, camera;
+};
+CLI::App* add_info_command(CLI::App& app, InfoArgs& i) {
   auto* info = app.add_subcommand("info", "Print a scene's triangles, lights by kind, cameras and bounds");
-  info->add_option("scene", info_scene, "Scene file or builtin:NAME")->required();
-  info->add_option("--camera", info_camera, "Also count the lights unoccluded from this camera's eye (shadow rays)");
+  info->add_option("scene", i.scene, "Scene file or builtin:NAME")->required();
+  info->add_option("--camera", i.camera, "Also count the lights unoccluded from this camera's eye (shadow rays)");
+  return info;
+}
 
-  ConvergeArgs converge_args;
-  CLI::App* converge = add_converge_command(app, converge_args);
-  MasterArgs master_args;
-  CLI::App* master = add_master_command(app, master_args);
-  WalkArgs walk_args;
-  walk_args.options.light_sampler = o.light_sampler;
-  CLI::App* walk = add_walk_command(app, walk_args);
-  ViewArgs view_args;
-  CLI::App* view = add_view_command(app, view_args);
-  GenerateArgs generate_args;
-  CLI::App* generate = add_generate_command(app, generate_args);
-  ExportArgs export_args;
-  CLI::App* export_pbrt = add_export_command(app, export_args);
-  add_importance_options(*converge, converge_args.options);
-  add_importance_options(*master, master_args.options);
-  add_guide_options(*converge, converge_args.options);
-  add_guide_options(*master, master_args.options);
-
+// Parses the command line into the commands' arguments; nullopt to go on, else the exit code: after
+// --help or --version (0), or a bad command line (2, one line on stderr naming the mistyped command).
+std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -535,20 +545,55 @@ int run(int argc, char** argv) {
     std::fprintf(stderr, "candela: %s (see candela --help)\n", e.what());
     return 2;
   }
+  return std::nullopt;
+}
 
+int run(int argc, char** argv) {
+  // The commands and their options
+  CLI::App app{"Candela: global illumination for complex, highly occluded scenes with many lights"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "candela 0.1");
+  RenderArgs ra;
+  MpiSettings mpi_settings;
+  CLI::App* render = add_render_command(app, ra, mpi_settings);
+  CompareArgs compare_args;
+  CLI::App* compare = add_compare_command(app, compare_args);
+  InfoArgs info_args;
+  CLI::App* info = add_info_command(app, info_args);
+  ConvergeArgs converge_args;
+  CLI::App* converge = add_converge_command(app, converge_args);
+  MasterArgs master_args;
+  CLI::App* master = add_master_command(app, master_args);
+  WalkArgs walk_args;
+  walk_args.options.light_sampler = ra.options.light_sampler;
+  CLI::App* walk = add_walk_command(app, walk_args);
+  ViewArgs view_args;
+  CLI::App* view = add_view_command(app, view_args);
+  GenerateArgs generate_args;
+  CLI::App* generate = add_generate_command(app, generate_args);
+  ExportArgs export_args;
+  CLI::App* export_pbrt = add_export_command(app, export_args);
+  add_importance_options(*converge, converge_args.options);
+  add_importance_options(*master, master_args.options);
+  add_guide_options(*converge, converge_args.options);
+  add_guide_options(*master, master_args.options);
+
+  if (const std::optional<int> code = parse_command_line(app, argc, argv)) return *code;
+
+  // The command given
   try {
     reject_non_finite_options(app);
     if (mpi_session()) mpi_session()->set(mpi_settings);
     if (*render) {
-      o.progress = !no_progress;
+      ra.options.progress = !ra.no_progress;
       ra.integrator_given = render->count("--integrator") > 0;
       ra.light_sampler_given = render->count("--light-sampler") > 0;
       ra.max_depth_given = render->count("--max-depth") > 0;
       ra.checkpoint_every_given = render->count("--checkpoint-every") > 0;
       return run_render(ra);
     }
-    if (*compare) return run_compare(cmp_a, cmp_b, error_png, max_error);
-    if (*info) return run_info(info_scene, info_camera);
+    if (*compare) return run_compare(compare_args.a, compare_args.b, compare_args.error_png, compare_args.max_error);
+    if (*info) return run_info(info_args.scene, info_args.camera);
     if (*converge) return run_converge(converge_args);
     if (*master) return run_master(master_args);
     if (*generate) return run_generate(generate_args);

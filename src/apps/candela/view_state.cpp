@@ -5,6 +5,8 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string_view>
+#include <type_traits>
+#include <vector>
 
 #include "apps/candela/cli_common.h"
 #include "apps/candela/distributed.h"
@@ -12,7 +14,7 @@
 #include "core/files.h"
 #include "integrators/integrator.h"
 #include "lights/lightsamplers.h"
-#include "render/frame_renderer.h"
+#include "render/igi_settings.h"
 #include "scene/json_fields.h"
 
 namespace candela {
@@ -24,31 +26,42 @@ constexpr const char* kFormatWithoutScene = "candela-view-1";  // before the sce
 
 nlohmann::json vec(const Vec3f& v) { return {v.x, v.y, v.z}; }
 
-// The view file's igi keys and the options they mirror. validate_igi_settings (the one range check
-// of the IGI settings, shared with the command line) names the option; a view file's message must
-// name its key instead.
-constexpr std::pair<std::string_view, std::string_view> kIgiKeys[] = {
-    {"vpl_paths", "--vpl-paths"},         {"vpl_pdf", "--vpl-pdf"},
-    {"interleave", "--interleave"},       {"clamp_distance", "--vpl-clamp"},
-    {"estimate_fraction", "--estimate-fraction"}, {"estimate_paths", "--estimate-paths"},
-    {"alpha", "--alpha"},                 {"estimate_floor", "--estimate-floor"},
-    {"vpl_temper", "--vpl-temper"},       {"vpl_threshold", "--vpl-threshold"},
-    {"vpl_floor", "--vpl-floor"},         {"vpl_counts", "--vpl-counts"},
-    {"vpl_whole", "--vpl-whole"},         {"vpl_hold", "--vpl-hold"},
-    {"reuse_frames", "--reuse-frames"},
-    {"warmup", "--igi-warmup"},           {"clusters", "--vpl-clusters"}};
+// The view file's "igi" object: every setting with a key (visit_igi_fields), written as its type is.
+nlohmann::json igi_json(const IgiSettings& s) {
+  nlohmann::json g = nlohmann::json::object();
+  visit_igi_fields(s, [&g](const auto& value, const IgiField& field) {
+    if (*field.key) g[field.key] = value;
+  });
+  return g;
+}
 
-void check_igi_settings(const JsonFields& f, const IgiSettings& s) {
-  try {
-    validate_igi_settings(s);
-  } catch (const UserError& e) {
-    const std::string_view m = e.what();
-    const size_t colon = m.find(": ");
-    for (const auto& [key, option] : kIgiKeys)
-      if (colon != std::string_view::npos && m.substr(0, colon) == option)
-        f.fail(JsonFields::dot("igi", key), std::string(m.substr(colon + 2)));
-    f.fail("igi", std::string(m));
-  }
+// One setting from a view file, read with the strictness of its type.
+template <class T>
+T igi_value(const JsonFields& f, const nlohmann::json& j, const std::string& where) {
+  if constexpr (std::is_same_v<T, std::string>) return f.string(j, where);
+  else if constexpr (std::is_same_v<T, bool>) return f.boolean(j, where);
+  else if constexpr (std::is_same_v<T, float>) return f.number(j, where);
+  else if constexpr (std::is_same_v<T, double>) return f.real(j, where);
+  else return f.integer<T>(j, where);
+}
+
+// The "igi" object: its keys (those of visit_igi_fields), read in that order, then the ranges checked,
+// a setting out of its range named by its key ("igi.interleave: 4 must be 1, 3 or 5").
+IgiSettings read_igi_settings(const JsonFields& f, const nlohmann::json& j) {
+  IgiSettings s;
+  std::vector<std::string_view> keys;
+  visit_igi_fields(s, [&keys](const auto&, const IgiField& field) {
+    if (*field.key) keys.push_back(field.key);
+  });
+  const auto& g = f.object(f.required(j, "", "igi"), "igi", keys);
+  visit_igi_fields(s, [&](auto& value, const IgiField& field) {
+    if (!*field.key) return;
+    // The keys a view need not hold came later (older views lack them): their defaults stay
+    if (field.key_required || g.contains(field.key))
+      value = igi_value<std::decay_t<decltype(value)>>(f, f.required(g, "igi", field.key), JsonFields::dot("igi", field.key));
+  });
+  if (const std::optional<IgiProblem> p = igi_settings_problem(s)) f.fail(JsonFields::dot("igi", p->field.key), p->what);
+  return s;
 }
 
 // One of `names`, else a message listing them.
@@ -63,7 +76,6 @@ std::string one_of(const JsonFields& f, const nlohmann::json& j, const std::stri
 
 void save_view_state(const std::string& path, const ViewState& v) {
   const RenderOptions& o = v.options;
-  const IgiSettings& g = o.igi;
   nlohmann::json j;
   j["format"] = kFormat;
   j["scene"] = v.scene;
@@ -76,21 +88,10 @@ void save_view_state(const std::string& path, const ViewState& v) {
   j["seed"] = o.seed;
   j["max_depth"] = o.max_depth;
   j["exposure"] = v.exposure;
-  j["igi"] = {{"vpl_paths", g.vpl_paths},       {"vpl_pdf", g.vpl_pdf},
-              {"interleave", g.interleave},     {"filter", g.filter},
-              {"clamp_distance", g.clamp_distance}, {"estimate_fraction", g.estimate_fraction},
-              {"estimate_paths", g.estimate_paths}, {"estimate_cache", g.estimate_cache},
-              {"alpha", g.alpha},               {"estimate_floor", g.estimate_floor},
-              {"vpl_temper", g.vpl_temper},     {"vpl_threshold", g.vpl_threshold},
-              {"vpl_floor", g.vpl_floor},       {"vpl_counts", g.vpl_counts},
-              {"vpl_whole", g.vpl_whole},       {"vpl_hold", g.vpl_hold},
-              {"fast_attack", g.fast_attack},
-              {"still_average", g.still_average}, {"reuse", g.reuse},
-              {"reuse_frames", g.reuse_frames},
-              {"clusters", g.clusters},         {"warmup", g.warmup}};
-  j["lights_off"] = v.lights_off;
+  j["igi"] = igi_json(o.igi);
+  j["lights_off"] = v.edits.lights_off();
   nlohmann::json mats = nlohmann::json::array();
-  for (const auto& [m, c] : v.material_colors) mats.push_back({{"material", m}, {"color", vec(c)}});
+  for (const auto& [m, c] : v.edits.material_colors) mats.push_back({{"material", m}, {"color", vec(c)}});
   j["material_colors"] = mats;
   write_file_atomic(path, j.dump(1) + "\n");
 }
@@ -156,38 +157,7 @@ ViewState load_view_state(const std::string& path, const Scene* scene) {
   if (j.contains("exposure"))
     v.exposure = float(f.number_in(j["exposure"], "exposure", -double(kMaxExposureStops), double(kMaxExposureStops)));
 
-  const auto& g = f.object(f.required(j, "", "igi"), "igi",
-                           {"vpl_paths", "vpl_pdf", "interleave", "filter", "clamp_distance", "estimate_fraction",
-                            "estimate_paths", "estimate_cache", "alpha", "estimate_floor", "vpl_temper", "vpl_threshold",
-                            "vpl_floor", "vpl_counts", "vpl_whole", "vpl_hold", "fast_attack", "still_average", "reuse",
-                            "reuse_frames", "clusters", "warmup"});
-  auto key = [&](const char* k) -> const nlohmann::json& { return f.required(g, "igi", k); };
-  auto where = [](const char* k) { return JsonFields::dot("igi", k); };
-  IgiSettings& s = o.igi;
-  s.vpl_paths = f.integer<uint32_t>(key("vpl_paths"), where("vpl_paths"));
-  s.vpl_pdf = f.string(key("vpl_pdf"), where("vpl_pdf"));
-  s.interleave = f.integer<int>(key("interleave"), where("interleave"));
-  s.filter = f.boolean(key("filter"), where("filter"));
-  s.clamp_distance = f.number(key("clamp_distance"), where("clamp_distance"));
-  s.estimate_fraction = f.real(key("estimate_fraction"), where("estimate_fraction"));
-  if (g.contains("estimate_paths")) s.estimate_paths = f.integer<uint32_t>(g["estimate_paths"], where("estimate_paths"));
-  if (g.contains("estimate_cache")) s.estimate_cache = f.boolean(g["estimate_cache"], where("estimate_cache"));
-  s.alpha = f.real(key("alpha"), where("alpha"));
-  s.estimate_floor = f.real(key("estimate_floor"), where("estimate_floor"));
-  s.vpl_temper = f.real(key("vpl_temper"), where("vpl_temper"));
-  s.vpl_threshold = f.real(key("vpl_threshold"), where("vpl_threshold"));
-  s.vpl_floor = f.real(key("vpl_floor"), where("vpl_floor"));
-  s.vpl_counts = f.string(key("vpl_counts"), where("vpl_counts"));
-  // Added with the frame loop's whole paths, held shares and temporal reuse (older views lack them)
-  if (g.contains("vpl_whole")) s.vpl_whole = f.real(g["vpl_whole"], where("vpl_whole"));
-  if (g.contains("vpl_hold")) s.vpl_hold = f.real(g["vpl_hold"], where("vpl_hold"));
-  if (g.contains("fast_attack")) s.fast_attack = f.boolean(g["fast_attack"], where("fast_attack"));
-  if (g.contains("still_average")) s.still_average = f.boolean(g["still_average"], where("still_average"));
-  if (g.contains("reuse")) s.reuse = f.boolean(g["reuse"], where("reuse"));
-  if (g.contains("reuse_frames")) s.reuse_frames = f.integer<int>(g["reuse_frames"], where("reuse_frames"));
-  s.clusters = f.integer<uint32_t>(key("clusters"), where("clusters"));
-  s.warmup = f.integer<int>(key("warmup"), where("warmup"));
-  check_igi_settings(f, s);
+  o.igi = read_igi_settings(f, j);
 
   // Edits, with colours a material can have
   // Indices read as 64-bit, so that one beyond 2^32 is named, not wrapped onto a light that exists
@@ -197,7 +167,7 @@ ViewState load_view_state(const std::string& path, const Scene* scene) {
     const std::string w = JsonFields::at("lights_off", i);
     const uint64_t id = f.integer<uint64_t>(off[i], w);
     if (id >= lights) f.fail(w, fmt::format("light {} does not exist (the scene has {})", id, lights));
-    v.lights_off.push_back(uint32_t(id));
+    v.edits.lights.emplace_back(uint32_t(id), false);
   }
   const auto& mats = f.array(f.required(j, "", "material_colors"), "material_colors");
   for (size_t i = 0; i < mats.size(); ++i) {
@@ -206,7 +176,7 @@ ViewState load_view_state(const std::string& path, const Scene* scene) {
     const uint64_t id = f.integer<uint64_t>(f.required(m, w, "material"), JsonFields::dot(w, "material"));
     if (id >= materials)
       f.fail(JsonFields::dot(w, "material"), fmt::format("material {} does not exist (the scene has {})", id, materials));
-    v.material_colors.emplace_back(uint32_t(id), f.color(f.required(m, w, "color"), JsonFields::dot(w, "color"), 1.0f));
+    v.edits.material_colors.emplace_back(uint32_t(id), f.color(f.required(m, w, "color"), JsonFields::dot(w, "color"), 1.0f));
   }
 
   return v;

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "apps/candela/scene_edits.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
 
@@ -21,8 +22,7 @@ struct ViewState {
   CameraDesc pose;
   RenderOptions options;  // width, height, seed, max_depth, integrator ("igi" or "path"), light_sampler, igi, spp
   float exposure = 0;
-  std::vector<uint32_t> lights_off;
-  std::vector<std::pair<uint32_t, Vec3f>> material_colors;
+  SceneEdits edits;  // the file's lights_off and material_colors (apply_scene_edits)
 };
 
 // Written atomically (format candela-view-2).

@@ -34,51 +34,6 @@ extern char** environ;
 
 namespace candela {
 
-void add_igi_options(CLI::App& cmd, IgiSettings& igi) {
-  cmd.add_option("--vpl-paths", igi.vpl_paths, "IGI: light paths per frame (each leaves a VPL per diffuse hit)")
-      ->capture_default_str();
-  cmd.add_option("--vpl-pdf", igi.vpl_pdf, "IGI: which lights start paths: importance (2003) or power (2002)")
-      ->capture_default_str();
-  cmd.add_option("--interleave", igi.interleave, "IGI: N x N interleaved VPL sets (1, 3 or 5)")->capture_default_str();
-  cmd.add_flag_callback("--no-filter", [&igi] { igi.filter = false; }, "IGI: no discontinuity filter");
-  cmd.add_option("--vpl-clamp", igi.clamp_distance, "IGI: VPL distance clamp in metres (0: off, unbiased)")
-      ->capture_default_str();
-  cmd.add_option("--estimate-paths", igi.estimate_paths, "IGI: estimation paths per frame (from the frame's primary hits)")
-      ->capture_default_str();
-  cmd.add_option("--estimate-fraction", igi.estimate_fraction, "IGI: share of pixels tracing an estimation path (overrides --estimate-paths)")
-      ->capture_default_str();
-  cmd.add_option("--alpha", igi.alpha, "IGI: temporal smoothing of the light PDF (1: no smoothing)")->capture_default_str();
-  cmd.add_option("--estimate-floor", igi.estimate_floor, "IGI: estimation light choice, weight of the base distribution")
-      ->capture_default_str();
-  cmd.add_option("--estimate-cache", igi.estimate_cache,
-                 "IGI: the estimate picks lights with a light cache learnt frame by frame (else the PDF and the BVH)")
-      ->capture_default_str();
-  cmd.add_option("--vpl-temper", igi.vpl_temper, "IGI: VPL distribution ~ PDF^temper")->capture_default_str();
-  cmd.add_option("--vpl-threshold", igi.vpl_threshold, "IGI: lights below this PDF get VPLs from the floor only")
-      ->capture_default_str();
-  cmd.add_option("--vpl-floor", igi.vpl_floor, "IGI: VPL distribution, weight of the base distribution")->capture_default_str();
-  cmd.add_option("--vpl-whole", igi.vpl_whole, "IGI: lights with this share of the PDF get a whole path first")
-      ->capture_default_str();
-  cmd.add_option("--vpl-hold", igi.vpl_hold, "IGI: a light keeps the share its VPL count was dealt from while within this fraction")
-      ->capture_default_str();
-  cmd.add_flag_callback("--no-fast-attack", [&igi] { igi.fast_attack = false; },
-                        "IGI: no fast attack (lights newly significant in the estimate rise with the smoothing only)");
-  cmd.add_flag_callback("--no-still-average", [&igi] { igi.still_average = false; },
-                        "IGI: keep smoothing with --alpha at a still view instead of averaging the estimate");
-  cmd.add_option("--vpl-counts", igi.vpl_counts, "IGI: paths per light by 'dither' (stable) or 'diffusion' (error diffusion)")
-      ->capture_default_str();
-  cmd.add_option("--vpl-clusters", igi.clusters, "IGI: deal paths over this many light-BVH clusters (0: per light)")
-      ->capture_default_str();
-  cmd.add_flag_callback("--refine", [&igi] { igi.refine = true; }, "IGI: average fresh VPL sets while nothing changes");
-  cmd.add_option("--reuse", igi.reuse,
-                 "IGI: temporal reuse (the previous frames' irradiance reprojected, interleave sets rotated, pixels jittered)")
-      ->capture_default_str();
-  cmd.add_option("--reuse-frames", igi.reuse_frames, "IGI: while moving, frames the reused history holds at most")
-      ->capture_default_str();
-  cmd.add_flag_callback("--reseed-vpls", [&igi] { igi.reseed_vpls = true; }, "IGI: new VPLs every frame (flicker baseline)");
-  cmd.add_option("--igi-warmup", igi.warmup, "render --integrator igi: frames before the one kept")->capture_default_str();
-}
-
 CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
   RenderOptions& o = a.options;
   auto* walk = app.add_subcommand("walk", "Render a walkthrough with interactive global illumination (IGI frames)");
@@ -90,11 +45,8 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
   walk->add_option("--csv", a.csv, "Per-frame CSV [frames.csv beside the frames]");
   walk->add_option("--video", a.video, "Also encode the frames as an .mp4 (Debian's ffmpeg)");
   walk->add_option("--edits", a.edits, "JSON list of timed scene edits (lights on/off, material colours)");
-  walk->add_option("--resolution", a.resolution, "Frame size WIDTHxHEIGHT [scene setting, else 640x480]");
-  walk->add_option("--seed", o.seed, "Random seed")->capture_default_str();
-  walk->add_option("--threads", o.threads, "Worker threads (0: all cores)")->capture_default_str();
-  walk->add_option("--max-depth", o.max_depth, "Maximum path depth, as pbrt-v4's maxdepth (1: direct light only)")
-      ->capture_default_str();
+  add_resolution_option(*walk, a.resolution, "Frame size WIDTHxHEIGHT [scene setting, else 640x480]");
+  add_seed_threads_depth_options(*walk, o);
   walk->add_option("--tile-size", o.tile_size, "Tile size in pixels (multiple of 4)")->capture_default_str();
   walk->add_option("--exposure", a.exposure, "PNG and video exposure in stops")->check(CLI::Range(-kMaxExposureStops, kMaxExposureStops))->capture_default_str();
   walk->add_option("--fps", a.fps, "Frames per second along the camera path (0: the path's own; the video's rate)")
@@ -107,7 +59,7 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
   return walk;
 }
 
-std::vector<SceneEdit> load_scene_edits(const std::string& path, const Scene& scene) {
+std::vector<TimedSceneEdits> load_scene_edits(const std::string& path, const Scene& scene) {
   const std::string text = read_regular_file(path, "the edits");
   const JsonFields f(path);
   nlohmann::json j;
@@ -117,42 +69,43 @@ std::vector<SceneEdit> load_scene_edits(const std::string& path, const Scene& sc
     f.fail("", fmt::format("malformed JSON: {}", e.what()));
   }
   if (!j.is_array()) f.fail("", "edits must be a JSON array of objects, found " + JsonFields::describe(j));
-  std::vector<SceneEdit> edits;
+  std::vector<TimedSceneEdits> edits;
   for (size_t i = 0; i < j.size(); ++i) {
     const std::string w = JsonFields::at("", i);
     const auto& e = j[i];
-    SceneEdit ed;
+    TimedSceneEdits ed;
     if (e.is_object() && e.contains("light")) {
       f.object(e, w, {"frame", "light", "on"});
       ed.frame = f.integer<int>(f.required(e, w, "frame"), JsonFields::dot(w, "frame"), 0);
       const uint64_t l = f.integer<uint64_t>(e["light"], JsonFields::dot(w, "light"));
       if (l >= scene.lights.size())
         f.fail(JsonFields::dot(w, "light"), fmt::format("light {} does not exist (the scene has {})", l, scene.lights.size()));
-      ed.light = uint32_t(l);
-      ed.on = f.boolean(f.required(e, w, "on"), JsonFields::dot(w, "on"));
+      ed.edits.lights.emplace_back(uint32_t(l), f.boolean(f.required(e, w, "on"), JsonFields::dot(w, "on")));
     } else if (e.is_object() && e.contains("material")) {
       f.object(e, w, {"frame", "material", "color"});
       ed.frame = f.integer<int>(f.required(e, w, "frame"), JsonFields::dot(w, "frame"), 0);
       const auto& m = e["material"];
       const std::string wm = JsonFields::dot(w, "material");
+      std::optional<uint32_t> material;
       if (m.is_string()) {
         const std::string name = f.string(m, wm);
         for (size_t k = 0; k < scene.materials.size(); ++k)
-          if (scene.materials[k].name == name) ed.material = uint32_t(k);
-        if (!ed.material) f.fail(wm, fmt::format("no material named '{}'", name));
+          if (scene.materials[k].name == name) material = uint32_t(k);
+        if (!material) f.fail(wm, fmt::format("no material named '{}'", name));
       } else {
         const uint64_t k = f.integer<uint64_t>(m, wm);
         if (k >= scene.materials.size())
           f.fail(wm, fmt::format("material {} does not exist (the scene has {})", k, scene.materials.size()));
-        ed.material = uint32_t(k);
+        material = uint32_t(k);
       }
-      ed.color = f.color(f.required(e, w, "color"), JsonFields::dot(w, "color"), 1.0f);
+      ed.edits.material_colors.emplace_back(*material, f.color(f.required(e, w, "color"), JsonFields::dot(w, "color"), 1.0f));
     } else {
       f.fail(w, "needs \"light\" (with \"frame\" and \"on\") or \"material\" (with \"frame\" and \"color\")");
     }
     edits.push_back(ed);
   }
-  std::stable_sort(edits.begin(), edits.end(), [](const SceneEdit& x, const SceneEdit& y) { return x.frame < y.frame; });
+  std::stable_sort(edits.begin(), edits.end(),
+                   [](const TimedSceneEdits& x, const TimedSceneEdits& y) { return x.frame < y.frame; });
   return edits;
 }
 
@@ -294,20 +247,11 @@ class VideoEncoder {
   int fd_ = -1;
 };
 
-}  // namespace
-
-int run_walk(WalkArgs& a) {
-  RenderOptions& o = a.options;
-  o.spp = 1;
-  if (!a.resolution.empty()) std::tie(o.width, o.height) = parse_size(a.resolution);
-  if (a.camera_path.empty() == a.camera.empty()) throw_user_error("walk: give one of --camera-path and --camera");
-  std::optional<std::pair<int, int>> frames;
-  if (a.frames) frames = parse_frames(*a.frames);
-  // Outputs, checked before anything is rendered
-  MadeFolder made;
+// -o, --csv and --video, checked before anything is rendered; only rank 0 writes (MPI). -o's folder
+// is made when missing (its parent must exist), into `made`; --csv defaults to frames.csv beside the frames.
+void check_walk_outputs(WalkArgs& a, MadeFolder& made) {
   if (!a.output.empty()) {
     check_frame_pattern(a.output);
-    // The frames' folder is made when missing (its parent must exist); only rank 0 writes (MPI)
     const std::filesystem::path dir = std::filesystem::path(frame_path(a.output, 0)).parent_path();
     if (!is_worker() && !dir.empty() && !std::filesystem::exists(dir) &&
         std::filesystem::is_directory(dir.parent_path().empty() ? "." : dir.parent_path())) {
@@ -323,104 +267,109 @@ int run_walk(WalkArgs& a) {
     if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0)
       throw_user_error("--video: ffmpeg is not installed (Debian: apt-get install ffmpeg; scripts/setup.sh installs it)");
   }
-  validate_igi_settings(o.igi);
+}
 
-  Scene scene = load_scene(a.scene);
-  if (a.resolution.empty()) {
-    o.width = scene.settings.width.value_or(o.width);
-    o.height = scene.settings.height.value_or(o.height);
-  }
-  validate_options(o);
-  // Poses
-  const CameraPath* path = a.camera_path.empty() ? nullptr : &scene.find_camera_path(a.camera_path);
-  const CameraDesc* still = a.camera.empty() ? nullptr : &scene.cameras[scene.find_camera(a.camera)];
-  const double path_fps = path ? (a.fps > 0 ? a.fps : double(path->fps)) : 30.0;
-  const int path_frames = path ? path->frame_count(path_fps) : 60;
-  int first = 0, last = path_frames;  // [first, last)
-  if (frames) {
-    std::tie(first, last) = *frames;
-    if (path && last > path_frames)
-      throw_user_error("--frames: camera path '{}' has {} frames ({:.3g} s at {:g} fps); {} is past its end", path->name,
-                       path_frames, path->duration(), path_fps, *a.frames);
-  }
-  auto pose_at = [&](int f) {
+// The walk's poses: frames [first, last) along a camera path at `fps`, or of a still camera.
+struct WalkPoses {
+  const CameraPath* path = nullptr;
+  const CameraDesc* still = nullptr;
+  double fps = 30;
+  int first = 0, last = 60;
+  CameraDesc at(int f) const {
     if (!path) return *still;
-    return path->at(path->start_time() + float(double(f) / path_fps));
-  };
+    return path->at(path->start_time() + float(double(f) / fps));
+  }
+};
+
+// UserError for --frames past the path's end, or a pose between two keys the camera cannot use.
+WalkPoses walk_poses(const Scene& scene, const WalkArgs& a, const std::optional<std::pair<int, int>>& frames) {
+  WalkPoses p;
+  p.path = a.camera_path.empty() ? nullptr : &scene.find_camera_path(a.camera_path);
+  p.still = a.camera.empty() ? nullptr : &scene.cameras[scene.find_camera(a.camera)];
+  p.fps = p.path ? (a.fps > 0 ? a.fps : double(p.path->fps)) : 30.0;
+  const int path_frames = p.path ? p.path->frame_count(p.fps) : 60;
+  p.last = path_frames;
+  if (frames) {
+    std::tie(p.first, p.last) = *frames;
+    if (p.path && p.last > path_frames)
+      throw_user_error("--frames: camera path '{}' has {} frames ({:.3g} s at {:g} fps); {} is past its end", p.path->name,
+                       path_frames, p.path->duration(), p.fps, *a.frames);
+  }
   // Keys are checked when the scene loads; a pose between two of them may still be degenerate
-  if (path)
-    for (int f = first; f < last; ++f)
-      if (const std::string problem = pose_problem(pose_at(f)); !problem.empty())
-        throw_user_error("{}: camera path '{}' at frame {}: {}", scene.source, path->name, f, problem);
-  std::vector<SceneEdit> edits = a.edits.empty() ? std::vector<SceneEdit>{} : load_scene_edits(a.edits, scene);
+  if (p.path)
+    for (int f = p.first; f < p.last; ++f)
+      if (const std::string problem = pose_problem(p.at(f)); !problem.empty())
+        throw_user_error("{}: camera path '{}' at frame {}: {}", scene.source, p.path->name, f, problem);
+  return p;
+}
 
-  // Distributed (mpirun): every rank renders the same walk; rank 0 alone writes and prints
-  check_ranks_agree(scene, command_line());
-  o.farm = distributed_farm();
-  const bool worker = is_worker();
-
-  std::optional<tbb::global_control> limit;
-  if (o.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
-  FrameRenderer fr(scene, o);
-
-  std::optional<VideoEncoder> video;
-  if (!a.video.empty() && !worker) video.emplace(a.video, o.width, o.height, path_fps);
+// What the frames left: the CSV so far and every frame's time.
+struct WalkRecord {
   std::string csv =
       "frame,time_s,ms_total,ms_estimate,ms_vpls,ms_shading,ms_filter,vpls,vpl_paths,active_lights,pdf_change,vpls_kept,"
       "rays,shadow_rays,estimate_rays,accumulated\n";
   std::vector<double> ms;
-  size_t next_edit = 0;
   bool interrupted = false;
-  made.keep = true;  // from here on the folder holds what the walk wrote (the CSV at least)
+};
+
+// Renders the frames, applying the timed edits as their frames come, writing the images (rank 0) and
+// feeding the video; stops at Ctrl-C (every rank at the same frame). A frame or the video that cannot
+// be written throws UserError, after writing the CSV of the frames so far.
+WalkRecord render_walk_frames(const WalkArgs& a, const WalkPoses& poses, const std::vector<TimedSceneEdits>& edits,
+                              FrameRenderer& fr, TileFarm* farm, std::optional<VideoEncoder>& video) {
+  const bool worker = is_worker();
+  WalkRecord rec;
+  size_t next_edit = 0;
   try {
     InterruptScope interrupt;
-    for (int f = first; f < last; ++f) {
+    for (int f = poses.first; f < poses.last; ++f) {
       bool cancel = g_cancel.load();
-      if (o.farm) o.farm->broadcast_value(cancel);  // the server's Ctrl-C stops every rank at the same frame
+      if (farm) farm->broadcast_value(cancel);  // the server's Ctrl-C stops every rank at the same frame
       if (cancel) {
-        interrupted = true;
+        rec.interrupted = true;
         break;
       }
-      while (next_edit < edits.size() && edits[next_edit].frame <= f) {
-        const SceneEdit& e = edits[next_edit++];
-        if (e.light) fr.set_light_enabled(*e.light, e.on);
-        if (e.material) fr.set_material_color(*e.material, e.color);
-      }
-      const Image& img = fr.render_frame(pose_at(f));
+      while (next_edit < edits.size() && edits[next_edit].frame <= f) apply_scene_edits(edits[next_edit++].edits, fr);
+      const Image& img = fr.render_frame(poses.at(f));
       const FrameStats& st = fr.stats();
-      if (!worker && !a.output.empty() && (f - first) % a.image_every == 0) {
+      if (!worker && !a.output.empty() && (f - poses.first) % a.image_every == 0) {
         ImageWriteOptions wo;
         wo.exposure = a.exposure;
         write_image(frame_path(a.output, f), img, wo);
       }
       if (video) video->write(encode_srgb8(img.pixels, a.exposure));
       // The row once the frame is written: the CSV lists the frames that exist
-      ms.push_back(st.ms_total);
-      csv += fmt::format("{},{:.4f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{},{:.6g},{:.4f},{},{},{},{}\n", f,
-                         path ? double(f) / path_fps : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
-                         st.ms_shading, st.ms_filter, st.vpls, st.vpl_paths, st.active_lights, st.pdf_change,
-                         st.vpls_kept, st.rays.total_rays(), st.rays.shadow_rays, st.estimate_rays.total_rays(),
-                         st.accumulated);
+      rec.ms.push_back(st.ms_total);
+      rec.csv += fmt::format("{},{:.4f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{},{:.6g},{:.4f},{},{},{},{}\n", f,
+                             poses.path ? double(f) / poses.fps : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
+                             st.ms_shading, st.ms_filter, st.vpls, st.vpl_paths, st.active_lights, st.pdf_change,
+                             st.vpls_kept, st.rays.total_rays(), st.rays.shadow_rays, st.estimate_rays.total_rays(),
+                             st.accumulated);
     }
   } catch (const UserError&) {
     // A frame or the video could not be written: the frames so far and their CSV are kept
     if (!worker && !a.csv.empty()) {
       try {
-        write_file_atomic(a.csv, csv);
+        write_file_atomic(a.csv, rec.csv);
       } catch (const UserError&) {
       }
     }
     throw;
   }
-  if (worker) return 0;
-  if (video) video->finish();
-  if (!a.csv.empty()) write_file_atomic(a.csv, csv);
+  return rec;
+}
 
+// The summary lines (frame times, the distribution's traffic, what was written); returns what was written.
+std::vector<std::string> print_walk_summary(const WalkArgs& a, const Scene& scene, const WalkPoses& poses,
+                                            const FrameRenderer& fr, const WalkRecord& rec) {
+  const RenderOptions& o = a.options;
+  const std::vector<double>& ms = rec.ms;
   std::vector<double> fps;
   for (double m : ms) fps.push_back(m > 0 ? 1000.0 / m : 0.0);
   std::printf("%s%s: %zu frames at %dx%d (%s), igi with %u paths (%s), %dx%d interleave%s\n",
-              interrupted ? "interrupted: " : "", scene.source.c_str(), ms.size(), o.width, o.height,
-              path ? fmt::format("camera path '{}'", path->name).c_str() : fmt::format("camera '{}'", still->name).c_str(),
+              rec.interrupted ? "interrupted: " : "", scene.source.c_str(), ms.size(), o.width, o.height,
+              poses.path ? fmt::format("camera path '{}'", poses.path->name).c_str()
+                         : fmt::format("camera '{}'", poses.still->name).c_str(),
               o.igi.vpl_paths, o.igi.vpl_pdf.c_str(), o.igi.interleave, o.igi.interleave, o.igi.filter ? " + filter" : "");
   std::printf("  BVH built in %.2f s; frame time median %.1f ms, 95th percentile %.1f ms; fps median %.2f, 5th percentile %.2f\n",
               fr.accel_seconds(), percentile(ms, 0.5), percentile(ms, 0.95), percentile(fps, 0.5), percentile(fps, 0.05));
@@ -436,6 +385,7 @@ int run_walk(WalkArgs& a) {
   std::vector<std::string> wrote;
   if (!a.output.empty() && !ms.empty()) {
     // Every --image-every-th frame from the first
+    const int first = poses.first;
     const int last_written = first + (int(ms.size()) - 1) / a.image_every * a.image_every;
     wrote.push_back(last_written > first ? fmt::format("{} .. {}{}", frame_path(a.output, first), frame_path(a.output, last_written),
                                                        a.image_every > 1 ? fmt::format(" (every {})", a.image_every) : "")
@@ -444,9 +394,54 @@ int run_walk(WalkArgs& a) {
   if (!a.csv.empty()) wrote.push_back(a.csv);
   if (!a.video.empty()) wrote.push_back(a.video);
   if (!wrote.empty()) std::printf("  wrote %s\n", fmt::format("{}", fmt::join(wrote, ", ")).c_str());
-  if (!interrupted) return 0;
+  return wrote;
+}
+
+}  // namespace
+
+int run_walk(WalkArgs& a) {
+  RenderOptions& o = a.options;
+  o.spp = 1;
+
+  // Options and outputs, checked before anything is loaded or rendered
+  const std::optional<std::pair<int, int>> size = parse_resolution(a.resolution);
+  if (a.camera_path.empty() == a.camera.empty()) throw_user_error("walk: give one of --camera-path and --camera");
+  std::optional<std::pair<int, int>> frames;
+  if (a.frames) frames = parse_frames(*a.frames);
+  MadeFolder made;
+  check_walk_outputs(a, made);
+  validate_igi_settings(o.igi);
+
+  // Scene, poses and edits
+  Scene scene = load_scene(a.scene);
+  std::tie(o.width, o.height) = image_size(size, scene, {o.width, o.height});
+  validate_options(o);
+  const WalkPoses poses = walk_poses(scene, a, frames);
+  const std::vector<TimedSceneEdits> edits =
+      a.edits.empty() ? std::vector<TimedSceneEdits>{} : load_scene_edits(a.edits, scene);
+
+  // Distributed (mpirun): every rank renders the same walk; rank 0 alone writes and prints
+  check_ranks_agree(scene, command_line());
+  o.farm = distributed_farm();
+  const bool worker = is_worker();
+
+  // The frame loop and the frames
+  std::optional<tbb::global_control> limit;
+  if (o.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
+  FrameRenderer fr(scene, o);
+  std::optional<VideoEncoder> video;
+  if (!a.video.empty() && !worker) video.emplace(a.video, o.width, o.height, poses.fps);
+  made.keep = true;  // from here on the folder holds what the walk wrote (the CSV at least)
+  const WalkRecord rec = render_walk_frames(a, poses, edits, fr, o.farm, video);
+  if (worker) return 0;
+
+  // Outputs and the summary
+  if (video) video->finish();
+  if (!a.csv.empty()) write_file_atomic(a.csv, rec.csv);
+  const std::vector<std::string> wrote = print_walk_summary(a, scene, poses, fr, rec);
+  if (!rec.interrupted) return 0;
   std::fflush(stdout);
-  report_interrupt(fmt::format("kept the {} frame(s) rendered{}", ms.size(),
+  report_interrupt(fmt::format("kept the {} frame(s) rendered{}", rec.ms.size(),
                                wrote.empty() ? "" : fmt::format(" ({})", fmt::join(wrote, ", "))));
   return interrupted_exit_code();
 }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/candela/scene_edits.h"
 #include "render/renderer.h"
 
 namespace CLI {
@@ -30,26 +31,20 @@ struct WalkArgs {
   RenderOptions options;
 };
 
-// The IGI switches, shared by render and walk (and later the viewer).
-void add_igi_options(CLI::App& cmd, IgiSettings& igi);
-
 CLI::App* add_walk_command(CLI::App& app, WalkArgs& args);
 int run_walk(WalkArgs& args);
 
-// A timed scene edit (walk --edits): at frame `frame`, switch `light` on or off, or set the base
-// colour of `material` (by name or index).
-struct SceneEdit {
+// A timed scene edit (walk --edits): at frame `frame`, switch a light on or off, or set the base
+// colour of a material (by name or index): `edits` holds that one change.
+struct TimedSceneEdits {
   int frame = 0;
-  std::optional<uint32_t> light;
-  bool on = true;
-  std::optional<uint32_t> material;
-  Vec3f color;
+  SceneEdits edits;
 };
 // Reads the edits file: [{"frame": 10, "light": 3, "on": false}, {"frame": 20, "material": "wall",
 // "color": [0.8, 0.2, 0.2]}], which must be a regular file (a FIFO is refused without waiting), with the
 // scene JSON's strictness (scene/json_fields.h): unknown keys, frames and indices that are not integers
 // the types hold (no wrap, no truncation), colours outside [0, 1] fail with one UserError naming the
 // file and the entry ("e.json: [2].frame: 4294967296 is not an integer from 0 to 2147483647").
-std::vector<SceneEdit> load_scene_edits(const std::string& path, const Scene& scene);
+std::vector<TimedSceneEdits> load_scene_edits(const std::string& path, const Scene& scene);
 
 }  // namespace candela

@@ -303,8 +303,8 @@ void screenshot(Shared& sh, Session& s, const Request& r, const std::string& dir
   v.pose.name = "view";
   v.options = r.options;
   v.exposure = exposure;
-  v.lights_off = s.lights_off;
-  v.material_colors = s.material_colors;
+  for (uint32_t l : s.lights_off) v.edits.lights.emplace_back(l, false);
+  v.edits.material_colors = s.material_colors;
   Image img;
   if (r.mode == Mode::Igi) {
     v.options.integrator = "igi";
