@@ -160,9 +160,6 @@ class FrameRenderer {
 // The light with its emission set to zero (what FrameRenderer::set_light_enabled(l, false) puts in).
 Light switched_off(Light light);
 
-// The IGI options every command takes, checked: throws UserError naming the option.
-void validate_igi_settings(const IgiSettings& s);
-
 // The stable frame at `pose`, what `render --integrator igi` keeps and the viewer's screenshots save
 // (so that `render --view` reproduces a screenshot bit for bit): from a fresh frame state (reset; the
 // scene edits stay), options.igi.warmup frames without refinement let the estimate settle, then the

@@ -31,12 +31,6 @@ namespace {
 // ---------------------------------------------------------------------------------------------------
 // Helpers
 
-double image_mean(const Image& img) {
-  double s = 0;
-  for (const Vec3f& p : img.pixels) s += double(average(p));
-  return s / double(img.pixels.size());
-}
-
 bool same_bits(float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); }
 bool same_bits(const Vec3f& a, const Vec3f& b) { return same_bits(a.x, b.x) && same_bits(a.y, b.y) && same_bits(a.z, b.z); }
 
