@@ -48,3 +48,8 @@ set_tests_properties(viewer.xvfb_input_screenshot PROPERTIES TIMEOUT 300 LABELS 
 # The same viewer on three ranks (tests/viewer/test_viewer_mpi.sh).
 add_test(NAME viewer.mpi_xvfb_screenshots COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer/test_viewer_mpi.sh ${CMAKE_BINARY_DIR}/candela)
 set_tests_properties(viewer.mpi_xvfb_screenshots PROPERTIES TIMEOUT 300 LABELS no-lsan)
+
+# The source's shape (docs/ARCHITECTURE.md): no function in src/ over 120 lines, no source file over 700;
+# and the checker itself on made-up sources it must pass and fail.
+add_test(NAME shape.function_and_file_sizes COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/shape_check.py ${CMAKE_SOURCE_DIR}/src)
+add_test(NAME shape.checker_self_test COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/shape_check.py --self-test)
