@@ -11,7 +11,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <atomic>
 #include <deque>
+#include <exception>
+#include <mutex>
 #include <functional>
 #include <limits>
 #include <thread>
@@ -68,6 +71,82 @@ extern "C" void on_terminate(int) {
   std::_Exit(3);
 }
 
+// The tiles of one run, handed out in order until they run out or the run's stop() holds (checked
+// before every hand-out, under the lock: the server's thread and its render threads both take tiles).
+class TileQueue {
+ public:
+  TileQueue(size_t count, const std::function<bool()>& stop) : count_(count), stop_(stop) {}
+  // Up to `n` tiles (none: the run is over for whoever asked)
+  std::vector<size_t> take(size_t n) {
+    std::lock_guard lock(m_);
+    std::vector<size_t> out;
+    if (!stopped_) stopped_ = stop_();
+    while (!stopped_ && next_ < count_ && out.size() < n) out.push_back(next_++);
+    return out;
+  }
+
+ private:
+  std::mutex m_;
+  const size_t count_;
+  const std::function<bool()>& stop_;
+  size_t next_ = 0;
+  bool stopped_ = false;
+};
+
+// The server's share of a run's tiles: `threads` threads take tiles from the queue, render them with
+// the run's work (its input taken here, as a worker would receive it) and leave the results for the
+// serving thread to collect. A tile that throws stops this share and rethrows on the serving thread.
+class LocalShare {
+ public:
+  using Bytes = TileFarm::Bytes;
+  LocalShare(TileQueue& queue, const std::function<Bytes(size_t)>& input,
+             const std::function<Bytes(size_t, std::span<const std::byte>)>& work, int threads) {
+    running_ = threads;
+    for (int i = 0; i < threads; ++i)
+      threads_.emplace_back([this, &queue, &input, &work] {
+        try {
+          for (std::vector<size_t> t = queue.take(1); !t.empty() && !failed_; t = queue.take(1)) {
+            const Bytes in = input(t[0]);
+            Bytes out = work(t[0], in);
+            std::lock_guard lock(m_);
+            done_.emplace_back(t[0], std::move(out));
+          }
+        } catch (...) {
+          std::lock_guard lock(m_);
+          if (!error_) error_ = std::current_exception();
+          failed_ = true;
+        }
+        --running_;
+      });
+  }
+  ~LocalShare() {
+    failed_ = true;
+    for (std::thread& t : threads_)
+      if (t.joinable()) t.join();
+  }
+  bool running() const { return running_.load() > 0; }
+  std::vector<std::pair<size_t, Bytes>> take_done() {
+    std::lock_guard lock(m_);
+    if (error_) std::rethrow_exception(error_);
+    std::vector<std::pair<size_t, Bytes>> out(std::make_move_iterator(done_.begin()), std::make_move_iterator(done_.end()));
+    done_.clear();
+    return out;
+  }
+  // Waits for the threads; the results not taken yet
+  std::vector<std::pair<size_t, Bytes>> finish() {
+    for (std::thread& t : threads_) t.join();
+    return take_done();
+  }
+
+ private:
+  std::mutex m_;
+  std::deque<std::pair<size_t, Bytes>> done_;
+  std::vector<std::thread> threads_;
+  std::atomic<int> running_{0};
+  std::atomic<bool> failed_{false};
+  std::exception_ptr error_;
+};
+
 class MpiFarm final : public TileFarm {
  public:
   MpiFarm(int rank, int size, std::vector<std::string> hosts) : rank_(rank), size_(size), hosts_(std::move(hosts)) {
@@ -82,7 +161,7 @@ class MpiFarm final : public TileFarm {
              const std::function<void(size_t, std::span<const std::byte>)>& collect,
              const std::function<bool()>& stop) override {
     const auto t0 = Clock::now();
-    const size_t n = rank_ == 0 ? serve(count, input, collect, stop) : render(work);
+    const size_t n = rank_ == 0 ? serve(count, input, work, collect, stop) : render(work);
     stats_.run_seconds += seconds_since(t0);
     return n;
   }
@@ -171,21 +250,34 @@ class MpiFarm final : public TileFarm {
     }
   }
 
+  // The server: hands tiles to the workers as they ask, and renders tiles itself on `local` threads of
+  // its own (the threads serving leaves idle: the serving thread mostly waits), all from one queue, so
+  // a faster rank takes more; every result is collected on this thread, in arrival order.
   size_t serve(size_t count, const std::function<Bytes(size_t)>& input,
+               const std::function<Bytes(size_t, std::span<const std::byte>)>& work,
                const std::function<void(size_t, std::span<const std::byte>)>& collect, const std::function<bool()>& stop) {
     std::vector<size_t> outstanding(size_t(size_), 0);
     std::vector<uint8_t> done(size_t(size_), 0);
-    std::vector<int> owner(count, 0);  // the worker each tile was handed to (0: none, or collected)
+    std::vector<int> owner(count, 0);  // the worker each tile was handed to (0: none, the server, or collected)
     std::deque<Send> sends;
     std::vector<Clock::time_point> since(size_t(size_), Clock::now());
-    size_t next = 0, collected = 0;
+    size_t collected = 0;
     int finished = 0;
-    bool stopped = false;
+    TileQueue queue{count, stop};
+    LocalShare local(queue, input, work, local_threads());
     auto idle_since = Clock::now();
-    while (finished < size_ - 1) {
+    while (finished < size_ - 1 || local.running()) {
+      // The server's own tiles that are done
+      for (auto& [t, b] : local.take_done()) {
+        collect(t, b);
+        ++collected;
+        ++stats_.tiles;
+        ++stats_.tiles_by_rank[0];
+        idle_since = Clock::now();
+      }
       MPI_Status st;
       int flag = 0;
-      MPI_Iprobe(MPI_ANY_SOURCE, kTagResult, MPI_COMM_WORLD, &flag, &st);
+      if (finished < size_ - 1) MPI_Iprobe(MPI_ANY_SOURCE, kTagResult, MPI_COMM_WORLD, &flag, &st);
       if (!flag) {
         reap(sends, false);
         // A worker not done with this run that has been silent too long: rendering tiles it never
@@ -230,14 +322,14 @@ class MpiFarm final : public TileFarm {
         ++stats_.tiles;
         ++stats_.tiles_by_rank[size_t(w)];
       }
-      if (!stopped) stopped = stop();
-      const uint32_t give = !stopped && next < count ? uint32_t(std::min<size_t>(std::max(want, 1u), count - next)) : 0;
+      const std::vector<size_t> given = queue.take(std::max(want, 1u));
+      const uint32_t give = uint32_t(given.size());
       WireWriter out;
       out.put(give);
-      for (uint32_t k = 0; k < give; ++k, ++next) {
-        owner[next] = w;
-        out.put(uint64_t(next));
-        out.put_bytes(input(next));
+      for (size_t t : given) {
+        owner[t] = w;
+        out.put(uint64_t(t));
+        out.put_bytes(input(t));
       }
       outstanding[size_t(w)] += give;
       since[size_t(w)] = Clock::now();
@@ -255,7 +347,18 @@ class MpiFarm final : public TileFarm {
       reap(sends, false);
     }
     reap(sends, true);
+    for (auto& [t, b] : local.finish()) {  // what the server's threads finished after the loop's last look
+      collect(t, b);
+      ++collected;
+      ++stats_.tiles;
+      ++stats_.tiles_by_rank[0];
+    }
     return collected;
+  }
+
+  // The server's render threads: as many as this rank may use (--threads, else its cores).
+  static int local_threads() {
+    return int(std::max<size_t>(1, tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
   }
 
   struct Send {

@@ -256,7 +256,9 @@ class RenderJob {
   tbb::enumerable_thread_specific<RayCounters> counters_;
   uint32_t done_ = 0, pass_size_ = 1;
   double resumed_seconds_ = 0;
-  std::vector<uint64_t> splat_base_;  // the resumed checkpoint's splats (a server that renders none adds the workers')
+  // Distributed splats on the server: what it last set its splat film to (the resumed checkpoint's at first),
+  // and the splats of its own tiles so far, apart from the workers' (which come as their running sums)
+  std::vector<uint64_t> splat_set_, splat_mine_;
   std::optional<RayCounters> resumed_counters_;
   std::optional<Progress> progress_;
   double callback_seconds_ = 0;  // time spent in on_pass and checkpoints, excluded from the time limit and the stats
@@ -384,7 +386,6 @@ void RenderJob::restore_checkpoint() {
       if (resumed_->splats.size() != 3 * size_t(o_.width) * size_t(o_.height))
         throw_user_error("{}: --resume: the checkpoint has no splats for this integrator", o_.resume);
       sf->set_raw(resumed_->splats);
-      splat_base_ = resumed_->splats;
     }
     resumed_counters_->merge(unflatten(resumed_->counters));
     done_ = resumed_->done;
@@ -542,15 +543,27 @@ void RenderJob::after_pass(bool whole_pass) {
   callback_seconds_ += seconds_since(t_cb);
 }
 
-// The farm's splats on the server: the workers' sums plus what the checkpoint had
+// The farm's splats on the server: the checkpoint's, the server's own tiles' and the workers' running
+// sums (fixed point: integer sums in any order give the same film). The server's film holds what was set
+// last plus what its own tiles splatted since, so its own part grows by the difference.
 void RenderJob::gather_splats() {
   SplatFilm* sf = integrator_->splat_film();
   if (!farm_.distributed() || !sf) return;
-  std::vector<uint64_t> sums = server_ ? std::vector<uint64_t>(3 * size_t(o_.width) * size_t(o_.height), 0) : sf->raw();
+  std::vector<uint64_t> sums = sf->raw();
+  if (server_) {
+    if (splat_set_.empty()) {
+      splat_set_ = resumed_ && !resumed_->splats.empty() ? resumed_->splats : std::vector<uint64_t>(sums.size(), 0);
+      splat_mine_.assign(sums.size(), 0);
+    }
+    for (size_t i = 0; i < sums.size(); ++i) {
+      splat_mine_[i] += sums[i] - splat_set_[i];
+      sums[i] = (resumed_ && !resumed_->splats.empty() ? resumed_->splats[i] : 0) + splat_mine_[i];
+    }
+  }
   farm_.sum_to_server(sums);
   if (server_) {
-    for (size_t i = 0; i < splat_base_.size(); ++i) sums[i] += splat_base_[i];
     sf->set_raw(sums);
+    splat_set_ = std::move(sums);
   }
 }
 

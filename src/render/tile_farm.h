@@ -21,7 +21,8 @@ namespace candela {
 // What a farm did, for the stats and the benchmarks (counted on the server).
 struct FarmStats {
   uint64_t tiles = 0;             // tiles collected
-  std::vector<uint64_t> tiles_by_rank;  // of those, how many each rank rendered (index: rank; rank 0 renders none)
+  std::vector<uint64_t> tiles_by_rank;  // of those, how many each rank rendered (index: rank; the MPI farm's rank 0
+                                        // renders on the threads serving leaves idle, the loopback farm's none)
   uint64_t bytes_to_workers = 0;  // tile messages sent (inputs), plus broadcasts once per worker
   uint64_t bytes_to_server = 0;   // tile messages received (results), plus sums
   double run_seconds = 0;         // wall time inside run()

@@ -1,7 +1,7 @@
 // Distributed rendering (dist/, docs/DISTRIBUTED.md) through the real binary under
 // `mpirun --oversubscribe` on this machine: images bit-identical to one process for 1, 2 and 3 ranks
 // (path tracer with the default light cache, BDPT, importance-bvh) with the work split (every worker
-// renders tiles, rank 0 none, and the camera rays summed over the ranks are W x H x spp, not a
+// renders tiles, rank 0 too, and the camera rays summed over the ranks are W x H x spp, not a
 // multiple), the merged estimate equal to one process's, a mismatch between ranks reported by rank 0
 // in one line, a killed rank and a hung rank stopping the job with a message within a bounded time
 // (and the killed job's checkpoint resumed); checkpoints: kill -9, then --resume (alone or on several
@@ -51,7 +51,7 @@ const std::string kScene = "render builtin:default --resolution 64x48 --spp 6 --
 
 // The work of a render of `ranks` processes (its --stats) was split: the camera rays summed over the
 // ranks are one per pixel and sample (no rank rendered the image a second time), and with several
-// ranks every worker rendered tiles and the server none (it did not render alone).
+// ranks every rank rendered tiles, the server too on the threads serving leaves idle (none rendered alone).
 void expect_split(const fs::path& stats, int ranks, uint64_t width, uint64_t height, uint64_t spp) {
   const nlohmann::json j = nlohmann::json::parse(test::slurp(stats));
   EXPECT_EQ(j["spp"].get<uint64_t>(), spp) << stats;
@@ -65,7 +65,7 @@ void expect_split(const fs::path& stats, int ranks, uint64_t width, uint64_t hei
   EXPECT_EQ(j["distributed"]["processes"], ranks);
   const std::vector<uint64_t> tiles = j["distributed"]["tiles_by_rank"].get<std::vector<uint64_t>>();
   ASSERT_EQ(tiles.size(), size_t(ranks)) << stats;
-  EXPECT_EQ(tiles[0], 0u) << "the server renders no tiles";
+  EXPECT_GT(tiles[0], 0u) << "the server renders tiles too";
   uint64_t total = 0;
   for (int r = 0; r < ranks; ++r) {
     if (r > 0) {
