@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Distributed rendering on this machine (docs/BENCHMARKS.md, "Distributed rendering"): one process with
-2 threads against mpirun with 1 worker x 2 threads and 2 workers x 1 thread (rank 0 is the server and
-renders nothing), for an offline path-traced render and an IGI walk; tiles per second, efficiency,
+2 threads against mpirun with 2 ranks x 1 thread and 3 ranks x 1 thread (rank 0 serves and renders on
+its threads; 3 ranks oversubscribe the 2 cores), for an offline path-traced render and an IGI walk,
+the configurations interleaved run by run; tiles per second, efficiency,
 bytes per tile and per frame, the server's share of the time; then a model of how the IGI frame rate
 scales to 16 and 64 nodes on a 10 Gbit network, from the measured per-tile costs and message sizes.
 
@@ -30,8 +31,8 @@ scene = os.path.join(OUT, "building.json")
 if not os.path.exists(scene):
     run([BIN, "generate", "building", "--preset", "small", "-o", scene])
 
-CONFIGS = [("1 process x 2 threads", [], 2), ("2 ranks: 1 worker x 2 threads", MPI + ["-n", "2"], 2),
-           ("3 ranks: 2 workers x 1 thread", MPI + ["-n", "3"], 1)]
+CONFIGS = [("1 process x 2 threads", [], 2), ("2 ranks x 1 thread", MPI + ["-n", "2"], 1),
+           ("3 ranks x 1 thread", MPI + ["-n", "3"], 1)]
 RENDER = ["render", scene, "--camera", "office", "--resolution", "320x240", "--spp", "32", "--no-progress",
           "-o", "r.exr", "--stats", "r.json"]
 WALK = ["walk", scene, "--camera-path", "tour", "--frames", "0:60", "--resolution", "320x240", "--csv", "w.csv"]
@@ -42,9 +43,12 @@ offline, walk = {}, {}
 measured = os.path.join(OUT, "measured.json")
 if args.model_only:
     offline, walk = json.load(open(measured))
-for name, prefix, threads in ([] if args.model_only else CONFIGS):
-    rs, ws = [], []
-    for _ in range(args.runs):
+for name, _, _ in CONFIGS:
+    offline.setdefault(name, [])
+    walk.setdefault(name, [])
+for _ in range(0 if args.model_only else args.runs):
+    for name, prefix, threads in CONFIGS:
+        rs, ws = offline[name], walk[name]
         run(prefix + [BIN] + RENDER + ["--threads", str(threads)])
         rs.append(json.load(open(os.path.join(OUT, "r.json"))))
         out = run(prefix + [BIN] + WALK + ["--threads", str(threads)])
@@ -54,7 +58,6 @@ for name, prefix, threads in ([] if args.model_only else CONFIGS):
         ws.append({"ms": med(ms[5:]), "filter": med([float(r.split(",")[6]) for r in rows[5:]]),
                    "to": float(m.group(1)) if m else 0, "back": float(m.group(2)) if m else 0,
                    "tile_kb": float(m.group(3)) if m else 0, "busy": float(m.group(4)) if m else 0})
-    offline[name], walk[name] = rs, ws
 if not args.model_only:
     json.dump([offline, walk], open(measured, "w"))
 
