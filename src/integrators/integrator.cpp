@@ -21,13 +21,23 @@ void RayCounters::merge(const RayCounters& o) {
   for (size_t i = 0; i < o.light_selected.size(); ++i) light_selected[i] += o.light_selected[i];
 }
 
-std::vector<std::string> integrator_names() { return {"path", "bdpt", "igi"}; }
+std::vector<std::string> integrator_names() { return enum_names<IntegratorKind>(); }
 
-std::unique_ptr<Integrator> create_integrator(const std::string& name, const RenderContext& ctx) {
-  if (name == "path") return std::make_unique<PathIntegrator>(ctx);
-  if (name == "bdpt") return std::make_unique<BDPTIntegrator>(ctx);
-  if (name == "igi") throw_user_error("integrator 'igi' renders frames through the frame loop (render_igi), not tiles of samples");
+IntegratorKind parse_integrator(std::string_view name) {
+  if (const std::optional<IntegratorKind> kind = find_enum<IntegratorKind>(name)) return *kind;
   throw_user_error("unknown integrator '{}' (choose one of: {})", name, fmt::join(integrator_names(), ", "));
+}
+
+std::unique_ptr<Integrator> create_integrator(IntegratorKind kind, const RenderContext& ctx) {
+  switch (kind) {
+    case IntegratorKind::Path:
+      return std::make_unique<PathIntegrator>(ctx);
+    case IntegratorKind::Bdpt:
+      return std::make_unique<BDPTIntegrator>(ctx);
+    case IntegratorKind::Igi:
+      break;
+  }
+  throw_user_error("integrator 'igi' renders frames through the frame loop (render_igi), not tiles of samples");
 }
 
 }  // namespace candela

@@ -9,6 +9,7 @@
 
 #include "accel/accel.h"
 #include "camera/camera.h"
+#include "core/enum_names.h"
 #include "film/film.h"
 #include "film/splat.h"
 #include "lights/lightsamplers.h"
@@ -93,9 +94,21 @@ class Integrator {
   }
 };
 
+// The integrators (--integrator): the path tracer, BDPT, and Instant Global Illumination (which renders
+// frames through the frame loop, render/frame_renderer.h, not tiles of samples).
+enum class IntegratorKind : uint8_t { Path, Bdpt, Igi };
+template <>
+struct EnumNames<IntegratorKind> {
+  static constexpr std::array<EnumName<IntegratorKind>, 3> table{
+      {{IntegratorKind::Path, "path"}, {IntegratorKind::Bdpt, "bdpt"}, {IntegratorKind::Igi, "igi"}}};
+};
+
+// "path", "bdpt", "igi": the names --integrator accepts, for --help and error messages.
 std::vector<std::string> integrator_names();
-// Throws UserError for an unknown name.
-std::unique_ptr<Integrator> create_integrator(const std::string& name, const RenderContext& ctx);
+// The integrator named `name`; throws UserError "unknown integrator 'x' (choose one of: path, bdpt, igi)".
+IntegratorKind parse_integrator(std::string_view name);
+// Throws UserError for igi (it renders frames, not tiles).
+std::unique_ptr<Integrator> create_integrator(IntegratorKind kind, const RenderContext& ctx);
 
 // Camera rays for one sample index over a tile, traced in packets of 4x4 (16) or 4x2 (8) pixels aligned
 // to the image grid, so the packets, and so the hits, do not depend on the tile size (which must be a

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
+
 namespace candela {
 
 struct LightImportance {
@@ -68,6 +70,18 @@ enum class ImportanceMode {
 // visibility from this view (the BVH then adds distance and orientation), or its estimated share of the
 // image (which already holds an average distance, so the BVH counts distance twice).
 enum class ImportanceBVHWeights { Visibility, Share };
+
+// --importance-mode's and --importance-bvh-weights' names.
+template <>
+struct EnumNames<ImportanceMode> {
+  static constexpr std::array<EnumName<ImportanceMode>, 2> table{
+      {{ImportanceMode::Unbiased, "unbiased"}, {ImportanceMode::Threshold, "threshold"}}};
+};
+template <>
+struct EnumNames<ImportanceBVHWeights> {
+  static constexpr std::array<EnumName<ImportanceBVHWeights>, 2> table{
+      {{ImportanceBVHWeights::Visibility, "visibility"}, {ImportanceBVHWeights::Share, "share"}}};
+};
 
 struct ImportanceOptions {
   ImportanceMode mode = ImportanceMode::Unbiased;

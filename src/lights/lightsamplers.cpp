@@ -33,53 +33,55 @@ std::vector<float> base_light_weights(std::span<const float> power, std::span<co
 
 PowerLightSampler::PowerLightSampler(const Scene& scene) : TableLightSampler(scene_light_powers(scene)) {}
 
-std::vector<std::string> light_sampler_names() {
-  return {"uniform", "power", "bvh", "importance", "importance-bvh", "cache"};
+std::vector<std::string> light_sampler_names() { return enum_names<LightSamplerKind>(); }
+
+LightSamplerKind parse_light_sampler(std::string_view name) {
+  if (const std::optional<LightSamplerKind> kind = find_enum<LightSamplerKind>(name)) return *kind;
+  throw_user_error("unknown light sampler '{}' (choose one of: {})", name, fmt::join(light_sampler_names(), ", "));
 }
 
-bool light_sampler_needs_estimate(const std::string& name) {
-  return name == "importance" || name == "importance-bvh" || name == "cache";
+bool light_sampler_needs_estimate(LightSamplerKind kind) {
+  return kind == LightSamplerKind::Importance || kind == LightSamplerKind::ImportanceBvh || kind == LightSamplerKind::Cache;
 }
 
-LightSampler create_light_sampler(const std::string& name, const Scene& scene, const LightSamplerInputs& inputs,
+LightSampler create_light_sampler(LightSamplerKind kind, const Scene& scene, const LightSamplerInputs& inputs,
                                   ImportanceWeights* weights_used) {
-  if (name == "uniform") return LightSampler(name, UniformLightSampler(scene.lights.size()));
-  if (name == "power") return LightSampler(name, PowerLightSampler(scene));
-  if (name == "bvh") return LightSampler(name, BVHLightSampler(scene));
-  if (light_sampler_needs_estimate(name)) {
-    if (!inputs.estimate) throw_user_error("light sampler '{}' needs a view-importance estimate", name);
-    const std::vector<float> power = scene_light_powers(scene);
-    // The floor's base: half power, half uniform (the estimation pass's own distribution), so that
-    // neither dim lights near the camera nor bright ones far away are starved.
-    const std::vector<float> base = base_light_weights(power);
-    if (name == "cache") {
-      if (!inputs.cells) throw_user_error("--importance-in: the light sampler 'cache' learns its cells in its own pass and cannot use a saved estimate (use --light-sampler importance-bvh)");
-      // The global table is the importance PDF in its unbiased mode (every light keeps the base's
-      // share of the floor); the fallback BVH is importance-bvh's.
-      ImportanceOptions unbiased = inputs.importance;
-      unbiased.mode = ImportanceMode::Unbiased;
-      unbiased.floor = inputs.cache.global_floor;
-      ImportanceWeights g = importance_weights(*inputs.estimate, base, unbiased);
-      ImportanceWeights v = visibility_weights(*inputs.estimate, power, unbiased);
-      LightSampler s(name, LightCacheSampler(scene, inputs.grid, *inputs.cells, g.weights, v.weights, inputs.cache));
-      if (weights_used) *weights_used = std::move(g);
-      return s;
-    }
-    if (name == "importance") {
-      ImportanceWeights w = importance_weights(*inputs.estimate, base, inputs.importance);
-      LightSampler s(name, TableLightSampler(w.weights));
-      if (weights_used) *weights_used = std::move(w);
-      return s;
-    }
-    // importance-bvh: the light BVH over per-light weights that carry what the estimate knows.
-    ImportanceWeights w = inputs.importance.bvh_weights == ImportanceBVHWeights::Share
-                              ? importance_weights(*inputs.estimate, power, inputs.importance)
-                              : visibility_weights(*inputs.estimate, power, inputs.importance);
-    LightSampler s(name, BVHLightSampler(scene, w.weights));
+  const std::string label = name(kind);
+  if (kind == LightSamplerKind::Uniform) return LightSampler(label, UniformLightSampler(scene.lights.size()));
+  if (kind == LightSamplerKind::Power) return LightSampler(label, PowerLightSampler(scene));
+  if (kind == LightSamplerKind::Bvh) return LightSampler(label, BVHLightSampler(scene));
+  // The strategies built from a view-importance estimate
+  if (!inputs.estimate) throw_user_error("light sampler '{}' needs a view-importance estimate", label);
+  const std::vector<float> power = scene_light_powers(scene);
+  // The floor's base: half power, half uniform (the estimation pass's own distribution), so that
+  // neither dim lights near the camera nor bright ones far away are starved.
+  const std::vector<float> base = base_light_weights(power);
+  if (kind == LightSamplerKind::Cache) {
+    if (!inputs.cells) throw_user_error("--importance-in: the light sampler 'cache' learns its cells in its own pass and cannot use a saved estimate (use --light-sampler importance-bvh)");
+    // The global table is the importance PDF in its unbiased mode (every light keeps the base's
+    // share of the floor); the fallback BVH is importance-bvh's.
+    ImportanceOptions unbiased = inputs.importance;
+    unbiased.mode = ImportanceMode::Unbiased;
+    unbiased.floor = inputs.cache.global_floor;
+    ImportanceWeights g = importance_weights(*inputs.estimate, base, unbiased);
+    ImportanceWeights v = visibility_weights(*inputs.estimate, power, unbiased);
+    LightSampler s(label, LightCacheSampler(scene, inputs.grid, *inputs.cells, g.weights, v.weights, inputs.cache));
+    if (weights_used) *weights_used = std::move(g);
+    return s;
+  }
+  if (kind == LightSamplerKind::Importance) {
+    ImportanceWeights w = importance_weights(*inputs.estimate, base, inputs.importance);
+    LightSampler s(label, TableLightSampler(w.weights));
     if (weights_used) *weights_used = std::move(w);
     return s;
   }
-  throw_user_error("unknown light sampler '{}' (choose one of: {})", name, fmt::join(light_sampler_names(), ", "));
+  // importance-bvh: the light BVH over per-light weights that carry what the estimate knows.
+  ImportanceWeights w = inputs.importance.bvh_weights == ImportanceBVHWeights::Share
+                            ? importance_weights(*inputs.estimate, power, inputs.importance)
+                            : visibility_weights(*inputs.estimate, power, inputs.importance);
+  LightSampler s(label, BVHLightSampler(scene, w.weights));
+  if (weights_used) *weights_used = std::move(w);
+  return s;
 }
 
 std::optional<SampledLight> MixtureLightSampler::sample(float u, const LightSampleContext& ctx) const {

@@ -3,7 +3,8 @@
 // One interface with sample / pmf twins (pbrt-v4's LightSampler): sample(u, ctx) returns a light and the
 // probability it was chosen with, and pmf(ctx, light) returns that same probability for any light.
 // Failure is an empty optional, never a silent zero. Strategies form a closed set held in a
-// std::variant; adding one means adding an alternative and a name in create_light_sampler.
+// std::variant; adding one means adding an alternative, a LightSamplerKind with its name, and a case in
+// create_light_sampler.
 #pragma once
 
 #include <cstdint>
@@ -13,6 +14,7 @@
 #include <variant>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/sampling.h"
 #include "lights/importance.h"
 #include "lights/lightbvh.h"
@@ -147,14 +149,27 @@ std::vector<float> scene_light_powers(const Scene& scene);
 // The one formula of the driver's floor base, the estimation sampler and the frame loop's base.
 std::vector<float> base_light_weights(std::span<const float> power, std::span<const uint8_t> enabled = {});
 
-// The names create_light_sampler accepts, for --help and error messages.
+// The light-selection strategies (--light-sampler).
+enum class LightSamplerKind : uint8_t { Uniform, Power, Bvh, Importance, ImportanceBvh, Cache };
+template <>
+struct EnumNames<LightSamplerKind> {
+  static constexpr std::array<EnumName<LightSamplerKind>, 6> table{{{LightSamplerKind::Uniform, "uniform"},
+                                                                    {LightSamplerKind::Power, "power"},
+                                                                    {LightSamplerKind::Bvh, "bvh"},
+                                                                    {LightSamplerKind::Importance, "importance"},
+                                                                    {LightSamplerKind::ImportanceBvh, "importance-bvh"},
+                                                                    {LightSamplerKind::Cache, "cache"}}};
+};
+
+// The names --light-sampler accepts, for --help and error messages.
 std::vector<std::string> light_sampler_names();
+// The strategy named `name`; throws UserError "unknown light sampler 'x' (choose one of: uniform, ...)".
+LightSamplerKind parse_light_sampler(std::string_view name);
 // True for the strategies that need a view-importance estimate (importance, importance-bvh, cache).
-bool light_sampler_needs_estimate(const std::string& name);
-// Builds the named strategy for the scene; throws UserError for an unknown name, or when the strategy
-// needs an estimate and inputs has none. `weights_used`, when given, receives what the importance
-// strategies kept (active lights, share cut).
-LightSampler create_light_sampler(const std::string& name, const Scene& scene, const LightSamplerInputs& inputs = {},
+bool light_sampler_needs_estimate(LightSamplerKind kind);
+// Builds the strategy for the scene; throws UserError when it needs an estimate and inputs has none.
+// `weights_used`, when given, receives what the importance strategies kept (active lights, share cut).
+LightSampler create_light_sampler(LightSamplerKind kind, const Scene& scene, const LightSamplerInputs& inputs = {},
                                   ImportanceWeights* weights_used = nullptr);
 
 }  // namespace candela

@@ -45,10 +45,7 @@ void put_options(WireWriter& w, const RenderOptions& o) {
   w.put(o.packet_width);
   w.put(o.cache);
   // The IGI settings in visit_igi_fields' order
-  visit_igi_fields(o.igi, [&w](const auto& v, const IgiField&) {
-    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::string>) w.put_string(v);
-    else w.put(v);
-  });
+  visit_igi_fields(o.igi, [&w](const auto& v, const IgiField&) { w.put(v); });  // an enum as its integer
 }
 
 RenderOptions get_options(WireReader& r, TileFarm* farm) {
@@ -60,12 +57,8 @@ RenderOptions get_options(WireReader& r, TileFarm* farm) {
   o.max_depth = r.get<int>();
   o.packet_width = r.get<int>();
   o.cache = r.get<LightCacheSettings>();
-  visit_igi_fields(o.igi, [&r](auto& v, const IgiField&) {
-    using T = std::decay_t<decltype(v)>;
-    if constexpr (std::is_same_v<T, std::string>) v = r.get_string();
-    else v = r.get<T>();
-  });
-  o.integrator = "igi";
+  visit_igi_fields(o.igi, [&r](auto& v, const IgiField&) { v = r.get<std::decay_t<decltype(v)>>(); });
+  o.integrator = IntegratorKind::Igi;
   o.farm = farm;
   return o;
 }
@@ -143,7 +136,7 @@ void FrameMirror::path_pass(const CameraDesc& pose, const RenderOptions& options
 }
 
 void FrameMirror::path_tiles(const CameraDesc& pose, const RenderOptions& o, uint32_t spp, Film& film) {
-  if (!bvh_) bvh_.emplace(create_light_sampler("bvh", *scene_));
+  if (!bvh_) bvh_.emplace(create_light_sampler(LightSamplerKind::Bvh, *scene_));
   Camera cam(pose, o.width, o.height);
   IntegratorSettings is;
   is.max_depth = o.max_depth;

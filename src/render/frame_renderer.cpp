@@ -120,7 +120,7 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
   const IgiSettings& s = options_.igi;
   const size_t n = scene_.lights.size();
   std::vector<double> p(n, 0.0);
-  if (s.vpl_pdf == "power") return enabled_power();  // the original system: lights in proportion to their power
+  if (s.vpl_pdf == VplPdf::Power) return enabled_power();  // the original system: lights in proportion to their power
   // Tempered importance, mixed with a small floor of the base distribution (Wald et al. 2003, sec. 5.1:
   // a light with 80% of the image must not take 16 of 20 VPLs). Only lights above the threshold are
   // tempered: tempering the long tail of tiny probabilities (tens of thousands of lights behind walls)
@@ -255,7 +255,7 @@ void FrameRenderer::place_vpls(const FramePlan& plan) {
   // Hold each light's share while it stays within vpl_hold of the share its count was dealt from: the
   // estimate's noise then moves no count at all (the counts are dealt from p as it is, unnormalised,
   // so one light's share does not move another's; the weights follow the same p, unbiased)
-  const bool hold = s.vpl_counts != "diffusion" && s.vpl_hold > 0 && s.vpl_pdf == "importance";
+  const bool hold = s.vpl_counts != VplCounts::ErrorDiffusion && s.vpl_hold > 0 && s.vpl_pdf == VplPdf::Importance;
   if (hold && held_p_.size() == p.size())
     for (size_t i = 0; i < p.size(); ++i)
       if (held_p_[i] > 0 && std::abs(p[i] - held_p_[i]) <= s.vpl_hold * held_p_[i]) p[i] = held_p_[i];
@@ -266,7 +266,7 @@ void FrameRenderer::place_vpls(const FramePlan& plan) {
   vs.max_depth = o.max_depth;
   vs.seed = o.seed;
   vs.refinement = plan.vpl_seed_index;
-  vs.counts = s.vpl_counts == "diffusion" ? VplCounts::ErrorDiffusion : VplCounts::Dithered;
+  vs.counts = s.vpl_counts;
   vs.p_as_is = hold;
   // Hysteresis against the previous frame's counts, when its VPLs came from the same seeds
   const std::vector<uint32_t> previous = vpls_.cluster_paths;
@@ -305,7 +305,7 @@ std::vector<TileCredit> FrameRenderer::shade_tiles(const Camera& camera, FramePl
   RenderContext ctx{scene_, *accel_, camera, none, is};
   const double est_fraction =
       s.estimate_fraction > 0 ? s.estimate_fraction : std::min(1.0, double(s.estimate_paths) / (double(w) * double(h)));
-  plan.estimating = s.vpl_pdf == "importance" && est_fraction > 0;
+  plan.estimating = s.vpl_pdf == VplPdf::Importance && est_fraction > 0;
   // The estimate's light choice: importance-sampled from the previous PDF, mixed with the light BVH
   // (weight estimate_floor), which gives every light that can reach the point a minimum probability
   // so that none stays unseen forever (sec. 5.3), and the lights near it a real one
@@ -505,7 +505,7 @@ void FrameRenderer::rebuild_estimate_cache(const CellCredit& frame_cells, double
   cs.dilate = false;    // only the estimation paths use it, and they are where the cells are
   cs.cut_floor = false;  // rebuilt every frame: the floor's tree part from the whole tree, no per-cell cuts
   cs.floor = std::max(cs.floor, float(s.estimate_floor));
-  cache_sampler_.emplace("cache", LightCacheSampler(scene_, cache_grid_, cache_cells_, g, light_bvh_, cs));
+  cache_sampler_.emplace(name(LightSamplerKind::Cache), LightCacheSampler(scene_, cache_grid_, cache_cells_, g, light_bvh_, cs));
   stats_.ms_cache = ms_since(t_cache);
 }
 
@@ -597,8 +597,8 @@ RenderResult render_igi(Scene& scene, const RenderOptions& options, const std::f
   RenderResult result;
   const CameraDesc& pose = options.camera.empty() ? scene.cameras.at(0) : scene.cameras[scene.find_camera(options.camera)];
   result.camera = pose.name;
-  result.integrator = "igi";
-  result.light_sampler = "vpl-" + options.igi.vpl_pdf;
+  result.integrator = name(IntegratorKind::Igi);
+  result.light_sampler = std::string("vpl-") + name(options.igi.vpl_pdf);
   std::optional<tbb::global_control> limit;
   if (options.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
   // The stable frame starts the refinement: the frames after it average fresh VPL sets

@@ -12,15 +12,21 @@ namespace candela {
 namespace {
 
 // "1, 3 or 5", "'dither' or 'diffusion'"
-std::string choice_list(const IgiRange& r, bool quoted) {
+std::string choice_list(const std::vector<std::string>& choices, bool quoted) {
   std::string list;
-  size_t n = 0;
-  while (n < r.choices.size() && r.choices[n]) ++n;
+  const size_t n = choices.size();
   for (size_t i = 0; i < n; ++i) {
     if (i > 0) list += i + 1 == n ? " or " : ", ";
-    list += quoted ? fmt::format("'{}'", r.choices[i]) : std::string(r.choices[i]);
+    list += quoted ? fmt::format("'{}'", choices[i]) : choices[i];
   }
   return list;
+}
+
+std::string choice_list(const IgiRange& r, bool quoted) {
+  std::vector<std::string> choices;
+  for (const char* c : r.choices)
+    if (c) choices.emplace_back(c);
+  return choice_list(choices, quoted);
 }
 
 template <class T>
@@ -36,10 +42,7 @@ bool is_choice(const IgiRange& r, const T& value) {
 template <class T>
 std::string igi_range_problem(const IgiRange& r, const T& value) {
   using Kind = IgiRange::Kind;
-  if constexpr (std::is_same_v<T, std::string>) {
-    if (r.kind == Kind::OneOf && !is_choice(r, value)) return fmt::format("'{}' must be {}", value, choice_list(r, true));
-    return "";
-  } else if constexpr (std::is_same_v<T, bool>) {
+  if constexpr (NamedEnum<T> || std::is_same_v<T, bool>) {
     return "";
   } else {
     const double v = double(value);
@@ -73,19 +76,27 @@ template std::string igi_range_problem(const IgiRange&, const int&);
 template std::string igi_range_problem(const IgiRange&, const float&);
 template std::string igi_range_problem(const IgiRange&, const double&);
 template std::string igi_range_problem(const IgiRange&, const bool&);
-template std::string igi_range_problem(const IgiRange&, const std::string&);
+template std::string igi_range_problem(const IgiRange&, const VplPdf&);
+template std::string igi_range_problem(const IgiRange&, const VplCounts&);
 
-std::optional<IgiProblem> igi_settings_problem(const IgiSettings& s) {
+std::string igi_name_problem(std::string_view text, const std::vector<std::string>& names) {
+  return fmt::format("'{}' must be {}", text, choice_list(names, true));
+}
+
+std::optional<IgiProblem> igi_settings_problem(const IgiSettings& s, const std::optional<IgiBadName>& bad_name) {
   std::optional<IgiProblem> first;
+  size_t index = 0;
   visit_igi_fields(s, [&](const auto& value, const IgiField& field) {
+    const size_t i = index++;
     if (first) return;
-    if (std::string what = igi_range_problem(field.range, value); !what.empty()) first = IgiProblem{field, std::move(what)};
+    if (bad_name && bad_name->index == i) first = bad_name->problem;
+    else if (std::string what = igi_range_problem(field.range, value); !what.empty()) first = IgiProblem{field, std::move(what)};
   });
   return first;
 }
 
-void validate_igi_settings(const IgiSettings& s) {
-  if (const std::optional<IgiProblem> p = igi_settings_problem(s)) throw_user_error("{}: {}", p->field.option, p->what);
+void validate_igi_settings(const IgiSettings& s, const std::optional<IgiBadName>& bad_name) {
+  if (const std::optional<IgiProblem> p = igi_settings_problem(s, bad_name)) throw_user_error("{}: {}", p->field.option, p->what);
 }
 
 }  // namespace candela

@@ -10,14 +10,26 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
+
+#include "core/enum_names.h"
+#include "integrators/igi/vpl.h"
 
 namespace candela {
+
+// Which lights start the VPL paths (--vpl-pdf): the view-importance PDF (Wald et al. 2003) or their
+// power (the 2002 system).
+enum class VplPdf : uint8_t { Importance, Power };
+template <>
+struct EnumNames<VplPdf> {
+  static constexpr std::array<EnumName<VplPdf>, 2> table{{{VplPdf::Importance, "importance"}, {VplPdf::Power, "power"}}};
+};
 
 // Instant Global Illumination (--integrator igi; render/frame_renderer.h). Defaults measured in
 // docs/BENCHMARKS.md.
 struct IgiSettings {
   uint32_t vpl_paths = 32;           // light paths per frame over all interleave sets (each leaves ~3 VPLs)
-  std::string vpl_pdf = "importance";  // which lights start paths: "importance" (2003) or "power" (the 2002 system)
+  VplPdf vpl_pdf = VplPdf::Importance;  // which lights start paths: "importance" (2003) or "power" (the 2002 system)
   int interleave = 3;                // N x N VPL sets: 1, 3 or 5
   bool filter = true;                // discontinuity filter over each N x N block
   float clamp_distance = 0.1f;       // metres: a VPL's squared distance is clamped below by its square (0: off)
@@ -37,7 +49,7 @@ struct IgiSettings {
                                      // smoothed share is lifted to it at once (a room's lights arrive in a frame)
   bool still_average = true;         // while pose and scene stay the same, the estimate averages frames (alpha falls
                                      // as 1 / (1 / alpha + k)): the PDF, and so the VPLs, settle
-  std::string vpl_counts = "dither";  // per-light dithered rounding, or "diffusion" (error diffusion, as the paper)
+  VplCounts vpl_counts = VplCounts::Dithered;  // per-light dithered rounding, or "diffusion" (error diffusion, as the paper)
   uint32_t clusters = 0;             // > 0: deal paths over this many clusters of the light BVH (0: per light)
   bool refine = false;               // average fresh VPL sets while pose and scene stay unchanged
   bool reuse = false;                // temporal reuse: the previous frames' filtered irradiance reprojected through the
@@ -55,7 +67,7 @@ struct IgiRange {
     Interval,  // numbers in [lo, hi], (lo, hi] or [lo, hi), NaN outside: "0 must be in (0, 1]"
     Distance,  // a finite number >= 0: "-1 must be a finite distance >= 0"
     AtMost,    // at most hi, which the message calls hi_name: "67108865 is more than 2^26"
-    OneOf,     // one of choices (strings quoted): "4 must be 1, 3 or 5", "'x' must be 'dither' or 'diffusion'"
+    OneOf,     // one of choices: "4 must be 1, 3 or 5" (an enum's names: igi_name_problem)
   };
   Kind kind = Kind::Any;
   double lo = 0, hi = 0;
@@ -118,7 +130,7 @@ void visit_igi_fields(Settings& s, Visitor&& visit) {
   visit(s.vpl_paths, IgiField{"vpl_paths", true, "--vpl-paths", F::Value,
                               "IGI: light paths per frame (each leaves a VPL per diffuse hit)", between(1, 1 << 20)});
   visit(s.vpl_pdf, IgiField{"vpl_pdf", true, "--vpl-pdf", F::Value,
-                            "IGI: which lights start paths: importance (2003) or power (2002)", one_of("importance", "power")});
+                            "IGI: which lights start paths: importance (2003) or power (2002)", kAnyValue});
   visit(s.interleave, IgiField{"interleave", true, "--interleave", F::Value, "IGI: N x N interleaved VPL sets (1, 3 or 5)",
                                one_of("1", "3", "5")});
   visit(s.filter, IgiField{"filter", true, "--no-filter", F::Off, "IGI: no discontinuity filter", kAnyValue});
@@ -156,7 +168,7 @@ void visit_igi_fields(Settings& s, Visitor&& visit) {
                                   kAnyValue});
   visit(s.vpl_counts, IgiField{"vpl_counts", true, "--vpl-counts", F::Value,
                                "IGI: paths per light by 'dither' (stable) or 'diffusion' (error diffusion)",
-                               one_of("dither", "diffusion")});
+                               kAnyValue});
   visit(s.clusters, IgiField{"clusters", true, "--vpl-clusters", F::Value,
                              "IGI: deal paths over this many light-BVH clusters (0: per light)", kAnyValue});
   visit(s.refine, IgiField{"", false, "--refine", F::On, "IGI: average fresh VPL sets while nothing changes", kAnyValue});
@@ -172,19 +184,41 @@ void visit_igi_fields(Settings& s, Visitor&& visit) {
 }
 
 // Why `value` is outside `range` ("0 must be between 1 and 1048576", the value as its type prints), or
-// "" when it is inside. For the types of IgiSettings' members.
+// "" when it is inside. For the types of IgiSettings' members (an enum setting is always inside: its
+// names are checked where they are read, igi_name_problem).
 template <class T>
 std::string igi_range_problem(const IgiRange& range, const T& value);
 
-// The first setting of `s` outside its range, in visit_igi_fields' order: its field and the problem.
+// A setting with a problem: its field and the problem.
 struct IgiProblem {
   IgiField field;
   std::string what;
 };
-std::optional<IgiProblem> igi_settings_problem(const IgiSettings& s);
+
+// Why `text` names none of an enum setting's `names` ("'x' must be 'dither' or 'diffusion'").
+std::string igi_name_problem(std::string_view text, const std::vector<std::string>& names);
+
+// A name read for an enum setting that is none of its table's: the setting's index in visit_igi_fields'
+// order and the problem. Kept where the settings are read (the command line, a view file) and told
+// when they are checked, in field order with the range problems, as a setting outside its range is.
+struct IgiBadName {
+  size_t index;
+  IgiProblem problem;
+};
+
+// Reads the setting at `index` (an enum E) from its name into `value`; a name outside E's table leaves
+// `value` as it is and is kept in `bad_name` unless a setting before it already is.
+template <NamedEnum E>
+void read_igi_name(std::string_view text, E& value, const IgiField& field, size_t index, std::optional<IgiBadName>& bad_name) {
+  if (const std::optional<E> named = find_enum<E>(text)) value = *named;
+  else if (!bad_name || index < bad_name->index) bad_name = IgiBadName{index, IgiProblem{field, igi_name_problem(text, enum_names<E>())}};
+}
+
+// The first problem in visit_igi_fields' order: a setting outside its range, or `bad_name` at its setting.
+std::optional<IgiProblem> igi_settings_problem(const IgiSettings& s, const std::optional<IgiBadName>& bad_name = {});
 
 // The IGI options every command takes, checked: throws UserError naming the option
 // ("--vpl-paths: 0 must be between 1 and 1048576").
-void validate_igi_settings(const IgiSettings& s);
+void validate_igi_settings(const IgiSettings& s, const std::optional<IgiBadName>& bad_name = {});
 
 }  // namespace candela

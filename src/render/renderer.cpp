@@ -271,13 +271,12 @@ void RenderJob::check_options() {
   farm_before_ = farm_.stats();
   cam_desc_ = o_.camera.empty() ? &scene_.cameras.at(0) : &scene_.cameras[scene_.find_camera(o_.camera)];
   result_.camera = cam_desc_->name;
-  if (!light_sampler_needs_estimate(o_.light_sampler)) create_light_sampler(o_.light_sampler, scene_);  // name check
-  result_.integrator = o_.integrator;
-  if (farm_.distributed() && o_.cache.refine_spp > 0 && o_.light_sampler == "cache")
+  result_.integrator = name(o_.integrator);
+  if (farm_.distributed() && o_.cache.refine_spp > 0 && o_.light_sampler == LightSamplerKind::Cache)
     throw_user_error("--cache-refine: not available in a distributed render yet");
-  if (!o_.resume.empty() && o_.cache.refine_spp > 0 && o_.light_sampler == "cache")
+  if (!o_.resume.empty() && o_.cache.refine_spp > 0 && o_.light_sampler == LightSamplerKind::Cache)
     throw_user_error("--resume: cannot continue a render with --cache-refine (its cells are not in the checkpoint)");
-  if (o_.light_sampler == "cache" && !o_.importance_in.empty())
+  if (o_.light_sampler == LightSamplerKind::Cache && !o_.importance_in.empty())
     throw_user_error("--importance-in: the light sampler 'cache' learns its cells in its own pass and cannot use a saved "
                      "estimate (use --light-sampler importance-bvh)");
   if (!o_.resume.empty() && server_) resumed_ = read_checkpoint(o_.resume, o_.checkpoint_key, o_.width, o_.height);
@@ -313,7 +312,7 @@ void RenderJob::choose_lights() {
       EstimateSettings es;
       es.paths_per_pixel = o_.importance.paths_per_pixel;
       es.tile_size = o_.tile_size;
-      const bool cache = o_.light_sampler == "cache";
+      const bool cache = o_.light_sampler == LightSamplerKind::Cache;
       const EstimatePlan plan = plan_estimate(est_ctx, es, cache ? &o_.cache : nullptr);
       learning_.grid = plan.grid;
       estimate_ = estimate_on_farm(farm_, est_ctx, plan, plan.cells ? &learning_.cells : nullptr, result_.estimate_counters);
@@ -349,7 +348,7 @@ void RenderJob::choose_lights() {
 // refine_spp samples per pixel are added to the learnt cells after every whole pass, and the next pass
 // samples from the rebuilt cache (the integrator sees light_sampler by reference).
 void RenderJob::prepare_guide() {
-  guiding_ = o_.guide.enabled && o_.integrator == "path";
+  guiding_ = o_.guide.enabled && o_.integrator == IntegratorKind::Path;
   if (guiding_) {
     const auto t_guide = Clock::now();
     guide_grid_.size = o_.guide.cell_size > 0 ? o_.guide.cell_size : o_.guide.cell_factor * median_first_hit_distance(*ctx_);
@@ -369,7 +368,7 @@ void RenderJob::prepare_guide() {
   }
   ctx_->guide = &guide_;
   integrator_ = create_integrator(o_.integrator, *ctx_);
-  refine_ = light_sampler_->cache() && o_.cache.refine_spp > 0 && o_.integrator == "path";
+  refine_ = light_sampler_->cache() && o_.cache.refine_spp > 0 && o_.integrator == IntegratorKind::Path;
   if (refine_) learnt_only_ = learning_.cells;
 }
 
@@ -633,7 +632,7 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
   j["light_shadow_rays"] = {{"total", c.nee_rays},
                             {"unoccluded", c.nee_rays_unoccluded},
                             {"unoccluded_share", c.nee_rays > 0 ? double(c.nee_rays_unoccluded) / double(c.nee_rays) : 0.0}};
-  if (r.light_sampler == "cache")
+  if (r.light_sampler == name(LightSamplerKind::Cache))
     j["cache"] = {{"cells", r.cache.cells},
                   {"raised_floor_cells", r.cache.raised_floor_cells},
                   {"floor_only_cells", r.cache.floor_only_cells},
@@ -643,7 +642,7 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
                   {"bytes_per_cell", r.cache.cells > 0 ? double(r.cache.bytes) / double(r.cache.cells) : 0.0},
                   {"cell_size", r.cache.cell_size},
                   {"build_seconds", r.cache_build_seconds}};
-  if (options.guide.enabled && r.integrator == "path")
+  if (options.guide.enabled && r.integrator == name(IntegratorKind::Path))
     j["guide"] = {{"cells", r.guide.cells},
                   {"radiance_cells", r.guide.radiance_cells},
                   {"learnt_cells", r.guide.learnt_cells},

@@ -24,8 +24,8 @@ struct RenderOptions {
   int threads = 0;            // 0: all hardware threads
   uint64_t seed = 0;
   int max_depth = 5;          // pbrt-v4's maxdepth
-  std::string integrator = "path";
-  std::string light_sampler = "power";
+  IntegratorKind integrator = IntegratorKind::Path;
+  LightSamplerKind light_sampler = LightSamplerKind::Power;
   std::string camera;         // camera name; empty: the scene's first camera
   int packet_width = 0;       // 8 or 16; 0: the widest Embree runs natively (16 falls back to 8)
   // View-importance light selection (importance, importance-bvh): PDF mode and estimation rate.
@@ -83,6 +83,8 @@ struct RenderResult {
   int processes = 1;             // processes that rendered (the farm's size)
   FarmStats farm;                // distributed: what the farm sent and how busy the server was (this render's share)
   std::string camera;
+  // What ran, as the stats and the summary print it: the kinds' names, or for IGI "igi" and "vpl-" and
+  // the VPL PDF's name
   std::string light_sampler, integrator;
 };
 

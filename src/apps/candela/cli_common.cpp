@@ -123,10 +123,19 @@ void add_seed_threads_depth_options(CLI::App& cmd, RenderOptions& o) {
       ->capture_default_str();
 }
 
-void add_igi_options(CLI::App& cmd, IgiSettings& igi) {
-  visit_igi_fields(igi, [&cmd](auto& value, const IgiField& field) {
+void add_igi_options(CLI::App& cmd, IgiSettings& igi, std::optional<IgiBadName>& bad_name) {
+  size_t index = 0;
+  visit_igi_fields(igi, [&cmd, &bad_name, &index](auto& value, const IgiField& field) {
     using T = std::decay_t<decltype(value)>;
-    if (field.flag == IgiFlag::Value) {
+    const size_t i = index++;
+    if constexpr (NamedEnum<T>) {
+      // By name, its default shown as its name; a name outside the table is told when the settings are checked
+      cmd.add_option_function<std::string>(
+             field.option,
+             [&value, &bad_name, field, i](const std::string& text) { read_igi_name(text, value, field, i, bad_name); },
+             field.help)
+          ->default_str(name(value));
+    } else if (field.flag == IgiFlag::Value) {
       cmd.add_option(field.option, value, field.help)->capture_default_str();
     } else if constexpr (std::is_same_v<T, bool>) {
       const bool on = field.flag == IgiFlag::On;

@@ -4,9 +4,14 @@
 #include <atomic>
 #include <filesystem>
 #include <initializer_list>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
+
+#include "core/enum_names.h"
+#include "lights/lightsamplers.h"
+#include "render/igi_settings.h"
 
 namespace CLI {
 class App;
@@ -23,11 +28,19 @@ struct Scene;
 // 8 of the 10 suite scenes at equal time (3.5x importance-bvh on soda's office) and within 1.25x of the
 // best on the other two (oacmpdm2, conference; docs/BENCHMARKS.md, docs/LIGHT_CACHE.md). The library's
 // RenderOptions default is "power" (no estimation pass).
-inline constexpr const char* kCliLightSampler = "cache";
+inline constexpr LightSamplerKind kCliLightSampler = LightSamplerKind::Cache;
 // Whether `candela render` (and converge, master) guide the path tracer's bounces unless told otherwise
 // (--guide / --no-guide). Off: on soda's office guiding was 3% worse at equal samples and 1.65x the CPU
 // time per sample (docs/GUIDING.md). The library's GuideSettings default is off too.
 inline constexpr bool kCliGuide = false;
+
+// E's table as a name -> value map, for a CLI::CheckedTransformer (which lists it in --help).
+template <NamedEnum E>
+std::map<std::string, E> name_map() {
+  std::map<std::string, E> m;
+  for (const EnumName<E>& n : EnumNames<E>::table) m.emplace(n.name, n.value);
+  return m;
+}
 
 // The most exposure (--exposure, a view file's "exposure") in stops either way: 2^64 already takes any
 // float pixel to overflow or to zero.
@@ -81,7 +94,9 @@ void add_resolution_option(CLI::App& cmd, std::string& resolution,
 // --seed, --threads and --max-depth.
 void add_seed_threads_depth_options(CLI::App& cmd, RenderOptions& o);
 // The IGI settings (render, walk, view), from their one list (visit_igi_fields, render/igi_settings.h).
-void add_igi_options(CLI::App& cmd, IgiSettings& igi);
+// A mode given by a name outside its table goes to `bad_name`, for validate_igi_settings to tell when
+// the command checks its IGI settings (as it tells a setting outside its range).
+void add_igi_options(CLI::App& cmd, IgiSettings& igi, std::optional<IgiBadName>& bad_name);
 
 // The pose of `--camera-path NAME` at `--path-time SECONDS` or `--path-frame N` (time = the path's start +
 // N / its fps; neither: its start). UserError for an unknown path, both given, or a time or frame

@@ -27,23 +27,13 @@ namespace candela {
 namespace {
 
 
-bool contains(const std::vector<std::string>& v, const std::string& s) {
-  return std::find(v.begin(), v.end(), s) != v.end();
-}
-
-// Unknown names fail here, before anything is loaded or rendered. `option` names the sampler option.
-void check_strategy_names(const std::vector<std::string>& samplers, const std::string& integrator,
-                          const char* option = "--light-samplers") {
-  const std::vector<std::string> known = light_sampler_names();
+// No strategies, or one listed twice, fail here, before anything is loaded or rendered. `option` names
+// the sampler option.
+void check_strategies(const std::vector<LightSamplerKind>& samplers, const char* option = "--light-samplers") {
   if (samplers.empty()) throw_user_error("{}: no light samplers to compare", option);
-  for (size_t i = 0; i < samplers.size(); ++i) {
-    if (!contains(known, samplers[i]))
-      throw_user_error("{}: unknown light sampler '{}' (choose from: {})", option, samplers[i], fmt::join(known, ", "));
+  for (size_t i = 0; i < samplers.size(); ++i)
     if (std::find(samplers.begin(), samplers.begin() + std::ptrdiff_t(i), samplers[i]) != samplers.begin() + std::ptrdiff_t(i))
-      throw_user_error("{}: '{}' is listed twice", option, samplers[i]);
-  }
-  if (!contains(integrator_names(), integrator))
-    throw_user_error("--integrator: unknown integrator '{}' (choose from: {})", integrator, fmt::join(integrator_names(), ", "));
+      throw_user_error("{}: '{}' is listed twice", option, name(samplers[i]));
 }
 
 std::string camera_name(const Scene& scene, const RenderOptions& o) {
@@ -191,10 +181,30 @@ Image plot_convergence(const std::vector<ConvergeCurve>& curves, const std::stri
   return plot_lines(series, o);
 }
 
+// Names
+
+std::vector<LightSamplerKind> parse_light_sampler_list(const std::vector<std::string>& names, const char* option) {
+  if (names.empty()) throw_user_error("{}: no light samplers to compare", option);
+  std::vector<LightSamplerKind> kinds;
+  for (const std::string& n : names) {
+    const std::optional<LightSamplerKind> kind = find_enum<LightSamplerKind>(n);
+    if (!kind)
+      throw_user_error("{}: unknown light sampler '{}' (choose from: {})", option, n, fmt::join(light_sampler_names(), ", "));
+    if (std::find(kinds.begin(), kinds.end(), *kind) != kinds.end()) throw_user_error("{}: '{}' is listed twice", option, n);
+    kinds.push_back(*kind);
+  }
+  return kinds;
+}
+
+IntegratorKind parse_converge_integrator(const std::string& text) {
+  if (const std::optional<IntegratorKind> kind = find_enum<IntegratorKind>(text)) return *kind;
+  throw_user_error("--integrator: unknown integrator '{}' (choose from: {})", text, fmt::join(integrator_names(), ", "));
+}
+
 // Measuring
 
 ConvergeResult measure_convergence(const Scene& scene, const Image& reference, const ConvergeSettings& s) {
-  check_strategy_names(s.light_samplers, s.render.integrator);
+  check_strategies(s.light_samplers);
   if (!(s.seconds > 0) || !std::isfinite(s.seconds)) throw_user_error("--time: {} is not a positive number of seconds", s.seconds);
   if (reference.width != s.render.width || reference.height != s.render.height)
     throw_user_error("reference image is {}x{} but the render is {}x{}", reference.width, reference.height, s.render.width,
@@ -202,15 +212,16 @@ ConvergeResult measure_convergence(const Scene& scene, const Image& reference, c
   auto user_cancelled = [&] { return s.cancel && s.cancel->load(); };
 
   ConvergeResult result;
-  for (const std::string& name : s.light_samplers) {
+  for (const LightSamplerKind kind : s.light_samplers) {
     if (user_cancelled()) {
       result.interrupted = true;
       break;
     }
-    ConvergeCurve curve{name, s.render.integrator, {}};
+    const std::string name = candela::name(kind);
+    ConvergeCurve curve{name, candela::name(s.render.integrator), {}};
     std::atomic<bool> stop{false};
     RenderOptions ro = s.render;
-    ro.light_sampler = name;
+    ro.light_sampler = kind;
     ro.spp = 1 << 30;  // no sample limit: the time decides, at pass ends
     ro.time_seconds = 0;
     ro.progress = false;
@@ -298,8 +309,9 @@ namespace {
 
 // The render options converge and master share: --integrator, --camera, --resolution (with its help),
 // --seed, --threads, --max-depth.
-void add_shared_render_options(CLI::App* c, std::string& resolution, RenderOptions& o, const std::string& resolution_help) {
-  c->add_option("--integrator", o.integrator, "Integrator: " + fmt::format("{}", fmt::join(integrator_names(), ", ")))
+void add_shared_render_options(CLI::App* c, std::string& integrator, std::string& resolution, RenderOptions& o,
+                               const std::string& resolution_help) {
+  c->add_option("--integrator", integrator, "Integrator: " + fmt::format("{}", fmt::join(integrator_names(), ", ")))
       ->capture_default_str();
   c->add_option("--camera", o.camera, "Camera name [the scene's first camera]");
   add_resolution_option(*c, resolution, resolution_help);
@@ -319,7 +331,7 @@ CLI::App* add_converge_command(CLI::App& app, ConvergeArgs& a) {
                     "]")
       ->delimiter(',');
   c->add_option("--time", a.seconds, "Seconds of rendering per light sampler (whole passes, at least two)")->required();
-  add_shared_render_options(c, a.resolution, a.options, "Image size WIDTHxHEIGHT; must match the reference [its size]");
+  add_shared_render_options(c, a.integrator, a.resolution, a.options, "Image size WIDTHxHEIGHT; must match the reference [its size]");
   c->add_option("--csv", a.csv, "Write every pass' error to this .csv file");
   c->add_option("--plot", a.plot, "Write a log-log plot of RMSE over time to this .png file");
   c->add_option("--images", a.images_dir, "Write each light sampler's final image to DIR/NAME.exr and .png");
@@ -330,7 +342,8 @@ int run_converge(ConvergeArgs& a) {
   RenderOptions& o = a.options;
   // Check everything cheap before loading anything: a typo costs nothing.
   if (a.light_samplers.empty()) a.light_samplers = light_sampler_names();
-  check_strategy_names(a.light_samplers, o.integrator);
+  const std::vector<LightSamplerKind> samplers = parse_light_sampler_list(a.light_samplers);
+  o.integrator = parse_converge_integrator(a.integrator);
   if (!(a.seconds > 0) || !std::isfinite(a.seconds)) throw_user_error("--time: {} is not a positive number of seconds", a.seconds);
   if (!a.csv.empty()) check_output_file("--csv", a.csv, {".csv"});
   if (!a.plot.empty()) check_output_file("--plot", a.plot, {".png"});
@@ -356,12 +369,12 @@ int run_converge(ConvergeArgs& a) {
   }
 
   std::printf("converge %s: %dx%d, camera '%s', %s integrator, max depth %d, %s per light sampler\n", scene.source.c_str(),
-              o.width, o.height, camera.c_str(), o.integrator.c_str(), o.max_depth, format_duration(a.seconds).c_str());
+              o.width, o.height, camera.c_str(), name(o.integrator), o.max_depth, format_duration(a.seconds).c_str());
   std::fflush(stdout);
 
   ConvergeSettings s;
   s.render = o;
-  s.light_samplers = a.light_samplers;
+  s.light_samplers = samplers;
   s.reference_variance = reference_variance;
   if (reference_variance >= 0)
     std::printf("  rmse corrected for the master's own noise (%s: mean variance %.3g)\n",
@@ -388,7 +401,7 @@ int run_converge(ConvergeArgs& a) {
     written.push_back(a.csv);
   }
   if (!a.plot.empty()) {
-    const std::string title = fmt::format("RMSE over time: {}, {}, {}x{}", short_scene_name(scene.source), o.integrator,
+    const std::string title = fmt::format("RMSE over time: {}, {}, {}x{}", short_scene_name(scene.source), name(o.integrator),
                                           o.width, o.height);
     write_image(a.plot, plot_convergence(r.curves, title));
     written.push_back(a.plot);
@@ -402,14 +415,14 @@ int run_converge(ConvergeArgs& a) {
 
 CLI::App* add_master_command(CLI::App& app, MasterArgs& a) {
   auto* c = app.add_subcommand("master", "Render a high-sample reference image, after estimating how long it takes");
-  a.options.light_sampler = "cache";  // render's default too (any unbiased sampler converges to the same image)
+  a.light_sampler = name(kCliLightSampler);  // render's default too (any unbiased sampler converges to the same image)
   c->add_option("scene", a.scene, "Scene file (.obj, .gltf, .glb, .json) or builtin:NAME")->required();
   c->add_option("-o,--output", a.output, "Reference image to write (.exr or .pfm)")->required();
   c->add_option("--spp", a.spp, "Samples per pixel")->capture_default_str();
-  c->add_option("--light-sampler", a.options.light_sampler,
+  c->add_option("--light-sampler", a.light_sampler,
                 "Light selection: " + fmt::format("{}", fmt::join(light_sampler_names(), ", ")))
       ->capture_default_str();
-  add_shared_render_options(c, a.resolution, a.options, "Image size WIDTHxHEIGHT [scene setting, else 640x480]");
+  add_shared_render_options(c, a.integrator, a.resolution, a.options, "Image size WIDTHxHEIGHT [scene setting, else 640x480]");
   c->add_option("--batches", a.batches,
                  "Independent renders (seeds) the samples are split into; their spread gives the variance image "
                  "that converge uses to correct for the master's noise")
@@ -425,7 +438,8 @@ int run_master(MasterArgs& a) {
   RenderOptions& o = a.options;
   check_output_file("-o", a.output, {".exr", ".pfm"});
   if (a.spp < 1) throw_user_error("--spp: {} must be at least 1", a.spp);
-  check_strategy_names({o.light_sampler}, o.integrator, "--light-sampler");
+  o.light_sampler = parse_light_sampler_list({a.light_sampler}, "--light-sampler").front();
+  o.integrator = parse_converge_integrator(a.integrator);
   const std::optional<std::pair<int, int>> size = parse_resolution(a.resolution);
   Scene scene = load_scene(a.scene);
   std::tie(o.width, o.height) = image_size(size, scene, {o.width, o.height});
@@ -434,7 +448,7 @@ int run_master(MasterArgs& a) {
   validate_options(o);
   const std::string camera = camera_name(scene, o);
   std::printf("master %s: %dx%d, camera '%s', %s + %s light sampler, max depth %d, seed %llu\n", scene.source.c_str(),
-              o.width, o.height, camera.c_str(), o.integrator.c_str(), o.light_sampler.c_str(), o.max_depth,
+              o.width, o.height, camera.c_str(), name(o.integrator), name(o.light_sampler), o.max_depth,
               static_cast<unsigned long long>(o.seed));
 
   // Trial

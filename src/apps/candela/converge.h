@@ -97,7 +97,7 @@ struct ConvergeSettings {
   // Size, camera, integrator, seed, threads, max depth; spp, time limit, light sampler, progress,
   // cancel and on_pass are set per strategy.
   RenderOptions render;
-  std::vector<std::string> light_samplers;
+  std::vector<LightSamplerKind> light_samplers;
   // Mean over pixels and channels of the reference's variance of the mean (-1: unknown).
   double reference_variance = -1;
   double seconds = 10;  // per strategy: passes run until one ends at or after this time (at least two)
@@ -115,9 +115,17 @@ struct ConvergeResult {
 // Renders each strategy in turn with passes of 1, 1, 2, 4, ... 16 spp and measures every pass against
 // `reference`. Passes are whole: a strategy stops at the end of the first pass that reaches
 // settings.seconds, once it has at least two, so each curve covers [first pass, seconds] and overshoots
-// by at most one pass. Throws UserError for an unknown light sampler or integrator (before rendering),
-// no strategies, seconds <= 0, or a reference whose size is not settings.render's width x height.
+// by at most one pass. Throws UserError (before rendering) for no strategies, one listed twice, seconds <= 0, or a reference whose size is not settings.render's width x height.
 ConvergeResult measure_convergence(const Scene& scene, const Image& reference, const ConvergeSettings& settings);
+
+// The light samplers `names` names (--light-samplers, or `option`), in order; throws UserError naming
+// `option` for no names, an unknown name ("unknown light sampler 'x' (choose from: ...)") or one listed
+// twice, whichever comes first in the list.
+std::vector<LightSamplerKind> parse_light_sampler_list(const std::vector<std::string>& names,
+                                                       const char* option = "--light-samplers");
+// converge's and master's --integrator: throws UserError "--integrator: unknown integrator 'x' (choose
+// from: path, bdpt, igi)".
+IntegratorKind parse_converge_integrator(const std::string& text);
 
 // How long a render of `spp` samples per pixel will take, from a short trial render: the BVH build, a
 // fixed setup cost (the light sampler's preparation and the first pass' warm-up, extrapolated to 0 spp)
@@ -142,6 +150,7 @@ struct ConvergeArgs {
   std::string scene;
   std::string reference;
   std::vector<std::string> light_samplers;  // empty: all of light_sampler_names()
+  std::string integrator = name(IntegratorKind::Path);  // --integrator, read by parse_converge_integrator
   double seconds = 0;
   std::string resolution;
   std::string csv, plot, images_dir;
@@ -157,6 +166,7 @@ struct MasterArgs {
   int batches = 8;  // independent renders (seeds) the spp are split into, for the variance image
   std::string resolution;
   bool yes = false, dry_run = false, no_progress = false;
+  std::string integrator = name(IntegratorKind::Path), light_sampler;  // --integrator, --light-sampler: read before the scene loads
   RenderOptions options;
 };
 CLI::App* add_master_command(CLI::App& app, MasterArgs& args);

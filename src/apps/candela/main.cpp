@@ -54,6 +54,10 @@ struct RenderArgs {
   std::string scene = "builtin:default";
   bool scene_given = false;
   bool integrator_given = false, light_sampler_given = false, max_depth_given = false;  // else the scene's render section
+  // --integrator and --light-sampler as given, read through their tables once the scene is loaded
+  // (apply_scene_settings)
+  std::string integrator = name(IntegratorKind::Path), light_sampler = name(kCliLightSampler);
+  std::optional<IgiBadName> igi_bad_name;  // an IGI mode's name outside its table (told for --integrator igi)
   std::string view;  // a view file (viewer screenshots): pose, settings and edits
   std::string camera_path;
   std::optional<float> path_time;
@@ -112,15 +116,17 @@ ViewState apply_view(RenderArgs& a, Scene& scene, std::optional<std::pair<int, i
   o.igi = v.igi;
   o.seed = v.seed;
   o.max_depth = v.max_depth;
-  a.spp = v.integrator == "igi" ? 1 : v.spp;
+  a.spp = v.integrator == IntegratorKind::Igi ? 1 : v.spp;
   if (a.exposure == 0) a.exposure = view.exposure;
-  if (o.integrator == "igi") prepare = [edits = view.edits](FrameRenderer& fr) { apply_scene_edits(edits, fr); };
+  if (o.integrator == IntegratorKind::Igi) prepare = [edits = view.edits](FrameRenderer& fr) { apply_scene_edits(edits, fr); };
   else apply_scene_edits(view.edits, scene);
   return view;
 }
 
 // The scene's render section where the command line (or the view) is silent: size, spp, and without
-// a view its integrator, light sampler and depth (docs/SCENE_FORMAT.md), checked like options.
+// a view its integrator, light sampler and depth (docs/SCENE_FORMAT.md), checked like options; without
+// a view, the command line's integrator and light sampler read by name (IGI selects no light: a name
+// it would not use is not checked).
 void apply_scene_settings(RenderArgs& a, const Scene& scene, const std::optional<std::pair<int, int>>& size, bool view) {
   RenderOptions& o = a.options;
   std::tie(o.width, o.height) = image_size(size, scene, {o.width, o.height});
@@ -129,16 +135,21 @@ void apply_scene_settings(RenderArgs& a, const Scene& scene, const std::optional
   else o.spp = scene.settings.spp.value_or(o.spp);
   const RenderSettings& rs = scene.settings;
   if (!view && !a.integrator_given && rs.integrator) {
-    const auto names = integrator_names();
-    if (std::find(names.begin(), names.end(), *rs.integrator) == names.end())
-      throw_user_error("{}: render.integrator '{}' is not one of {}", scene.source, *rs.integrator, fmt::join(names, ", "));
-    o.integrator = *rs.integrator;
+    const std::optional<IntegratorKind> kind = find_enum<IntegratorKind>(*rs.integrator);
+    if (!kind)
+      throw_user_error("{}: render.integrator '{}' is not one of {}", scene.source, *rs.integrator, fmt::join(integrator_names(), ", "));
+    o.integrator = *kind;
+  } else if (!view) {
+    o.integrator = parse_integrator(a.integrator);
   }
   if (!view && !a.light_sampler_given && rs.light_sampler) {
-    const auto names = light_sampler_names();
-    if (std::find(names.begin(), names.end(), *rs.light_sampler) == names.end())
-      throw_user_error("{}: render.light_sampler '{}' is not one of {}", scene.source, *rs.light_sampler, fmt::join(names, ", "));
-    o.light_sampler = *rs.light_sampler;
+    const std::optional<LightSamplerKind> kind = find_enum<LightSamplerKind>(*rs.light_sampler);
+    if (!kind)
+      throw_user_error("{}: render.light_sampler '{}' is not one of {}", scene.source, *rs.light_sampler,
+                       fmt::join(light_sampler_names(), ", "));
+    o.light_sampler = *kind;
+  } else if (!view && o.integrator != IntegratorKind::Igi) {
+    o.light_sampler = parse_light_sampler(a.light_sampler);
   }
   if (!view && !a.max_depth_given && rs.max_depth) o.max_depth = *rs.max_depth;  // range-checked by the loader
 }
@@ -175,14 +186,14 @@ void print_render_summary(const RenderArgs& a, const Scene& scene, const RenderR
                 r.estimate_seconds, r.render_seconds > 0 ? 100 * r.estimate_seconds / r.render_seconds : 0.0,
                 human_count(double(r.estimate_counters.samples)).c_str(), r.active_lights, scene.lights.size(),
                 r.cut_share > 0 ? fmt::format(", {:.2f}% of the estimate cut", 100 * r.cut_share).c_str() : "");
-  if (r.light_sampler == "cache")
+  if (r.light_sampler == name(LightSamplerKind::Cache))
     std::printf("\n  light cache: %zu cells of %.3g (%zu with a raised floor, %zu the floor alone), %zu entries, %.1f cut "
                 "nodes/cell, %.1f KB (%.0f bytes/cell), built in %.3f s",
                 r.cache.cells, double(r.cache.cell_size), r.cache.raised_floor_cells, r.cache.floor_only_cells, r.cache.entries,
                 r.cache.cells ? double(r.cache.cut_nodes) / double(r.cache.cells) : 0.0,
                 double(r.cache.bytes) / 1e3, r.cache.cells ? double(r.cache.bytes) / double(r.cache.cells) : 0.0,
                 r.cache_build_seconds);
-  if (o.guide.enabled && r.integrator == "path")
+  if (o.guide.enabled && r.integrator == name(IntegratorKind::Path))
     std::printf("\n  guide: %zu of %zu cells of %.3g guided, %.1f leaves/cell, %s training samples, %.1f KB (%.0f bytes/cell), "
                 "built in %.3f s",
                 r.guide.cells, r.guide.learnt_cells, double(r.guide.cell_size),
@@ -223,7 +234,7 @@ int run_render(RenderArgs& a) {
   check_ranks_agree(scene, command_line());
   o.farm = distributed_farm();
   if (!o.checkpoint.empty() || !o.resume.empty()) {
-    if (o.integrator == "igi") throw_user_error("--checkpoint / --resume: only for the path tracer and BDPT");
+    if (o.integrator == IntegratorKind::Igi) throw_user_error("--checkpoint / --resume: only for the path tracer and BDPT");
     o.checkpoint_key = render_checkpoint_key(scene, command_line());
   }
 
@@ -232,7 +243,10 @@ int run_render(RenderArgs& a) {
   {
     InterruptScope interrupt;
     o.cancel = &g_cancel;
-    r = o.integrator == "igi" ? render_igi(scene, o, prepare) : render(scene, o);
+    // The frame loop checks the IGI settings; a mode's name it never saw is told as it would tell it (the
+    // view's settings replace the command line's)
+    if (o.integrator == IntegratorKind::Igi && a.igi_bad_name && !view) validate_igi_settings(o.igi, a.igi_bad_name);
+    r = o.integrator == IntegratorKind::Igi ? render_igi(scene, o, prepare) : render(scene, o);
   }
   r.load_seconds = load_seconds;
   if (is_worker()) return 0;  // the server writes the outputs
@@ -310,8 +324,7 @@ int run_info(const std::string& path, const std::string& camera) {
 
 // View-importance options (Wald et al. 2003 sec. 4), shared by every command that renders.
 void add_importance_options(CLI::App& cmd, RenderOptions& o) {
-  static const std::map<std::string, ImportanceMode> modes{{"unbiased", ImportanceMode::Unbiased},
-                                                           {"threshold", ImportanceMode::Threshold}};
+  static const std::map<std::string, ImportanceMode> modes = name_map<ImportanceMode>();
   cmd.add_option("--importance-mode", o.importance.mode,
                  "importance samplers: 'unbiased' (floor mixture with power) or 'threshold' (lights below the "
                  "threshold share get zero, as in the paper)")
@@ -327,8 +340,7 @@ void add_importance_options(CLI::App& cmd, RenderOptions& o) {
                  "estimation paths per pixel (below 1: that fraction of the pixels)")
       ->check(CLI::Range(1e-4, 1024.0))
       ->capture_default_str();
-  static const std::map<std::string, ImportanceBVHWeights> bvh_weights{{"visibility", ImportanceBVHWeights::Visibility},
-                                                                       {"share", ImportanceBVHWeights::Share}};
+  static const std::map<std::string, ImportanceBVHWeights> bvh_weights = name_map<ImportanceBVHWeights>();
   cmd.add_option("--importance-bvh-weights", o.importance.bvh_weights,
                  "importance-bvh: weigh tree lights by power x estimated visibility, or by estimated share")
       ->transform(CLI::CheckedTransformer(bvh_weights, CLI::ignore_case))
@@ -444,7 +456,7 @@ void fail(const std::string& message) {
 // `candela render`, its options bound to `ra` (and the MPI session's to `mpi`).
 CLI::App* add_render_command(CLI::App& app, RenderArgs& ra, MpiSettings& mpi) {
   RenderOptions& o = ra.options;
-  // The CLI's default (cli_common.h): the light cache.
+  // The CLI's default (cli_common.h): the light cache (--light-sampler's name, ra.light_sampler, too).
   o.light_sampler = kCliLightSampler;
   auto* render = app.add_subcommand("render", "Render a scene to EXR/PFM/PNG images");
   render->add_option("scene", ra.scene, "Scene file (.obj, .gltf, .glb, .json) or builtin:NAME (default, furnace)")
@@ -454,9 +466,9 @@ CLI::App* add_render_command(CLI::App& app, RenderArgs& ra, MpiSettings& mpi) {
   render->add_option("-o,--output", ra.outputs, "Output image(s): .exr, .pfm or .png; repeatable [candela.exr candela.png]");
   render->add_option("--spp", ra.spp, "Samples per pixel [scene setting, else 16; 0 with --time: no limit]");
   render->add_option("--time", o.time_seconds, "Wall-time limit in seconds for the passes (stops at --spp too)");
-  render->add_option("--integrator", o.integrator, "Integrator: " + fmt::format("{}", fmt::join(integrator_names(), ", ")))
+  render->add_option("--integrator", ra.integrator, "Integrator: " + fmt::format("{}", fmt::join(integrator_names(), ", ")))
       ->capture_default_str();
-  render->add_option("--light-sampler", o.light_sampler,
+  render->add_option("--light-sampler", ra.light_sampler,
                      "Light selection: " + fmt::format("{}", fmt::join(light_sampler_names(), ", ")))
       ->capture_default_str();
   add_resolution_option(*render, ra.resolution);
@@ -482,7 +494,7 @@ CLI::App* add_render_command(CLI::App& app, RenderArgs& ra, MpiSettings& mpi) {
       ->capture_default_str();
   add_importance_options(*render, o);
   add_guide_options(*render, o);
-  add_igi_options(*render, o.igi);
+  add_igi_options(*render, o.igi, ra.igi_bad_name);
   render->add_flag("--no-progress", ra.no_progress, "Do not draw the progress bar");
   return render;
 }

@@ -26,11 +26,16 @@ constexpr const char* kFormatWithoutScene = "candela-view-1";  // before the sce
 
 nlohmann::json vec(const Vec3f& v) { return {v.x, v.y, v.z}; }
 
-// The view file's "igi" object: every setting with a key (visit_igi_fields), written as its type is.
+// The view file's "igi" object: every setting with a key (visit_igi_fields), written as its type is (a
+// mode by its name).
 nlohmann::json igi_json(const IgiSettings& s) {
   nlohmann::json g = nlohmann::json::object();
   visit_igi_fields(s, [&g](const auto& value, const IgiField& field) {
-    if (*field.key) g[field.key] = value;
+    if constexpr (NamedEnum<std::decay_t<decltype(value)>>) {
+      if (*field.key) g[field.key] = name(value);
+    } else {
+      if (*field.key) g[field.key] = value;
+    }
   });
   return g;
 }
@@ -38,15 +43,15 @@ nlohmann::json igi_json(const IgiSettings& s) {
 // One setting from a view file, read with the strictness of its type.
 template <class T>
 T igi_value(const JsonFields& f, const nlohmann::json& j, const std::string& where) {
-  if constexpr (std::is_same_v<T, std::string>) return f.string(j, where);
-  else if constexpr (std::is_same_v<T, bool>) return f.boolean(j, where);
+  if constexpr (std::is_same_v<T, bool>) return f.boolean(j, where);
   else if constexpr (std::is_same_v<T, float>) return f.number(j, where);
   else if constexpr (std::is_same_v<T, double>) return f.real(j, where);
   else return f.integer<T>(j, where);
 }
 
-// The "igi" object: its keys (those of visit_igi_fields), read in that order, then the ranges checked,
-// a setting out of its range named by its key ("igi.interleave: 4 must be 1, 3 or 5").
+// The "igi" object: its keys (those of visit_igi_fields), read in that order, then the ranges and the
+// modes' names checked, a setting out of its range named by its key ("igi.interleave: 4 must be 1, 3 or
+// 5", "igi.vpl_counts: 'x' must be 'dither' or 'diffusion'").
 IgiSettings read_igi_settings(const JsonFields& f, const nlohmann::json& j) {
   IgiSettings s;
   std::vector<std::string_view> keys;
@@ -54,22 +59,30 @@ IgiSettings read_igi_settings(const JsonFields& f, const nlohmann::json& j) {
     if (*field.key) keys.push_back(field.key);
   });
   const auto& g = f.object(f.required(j, "", "igi"), "igi", keys);
+  std::optional<IgiBadName> bad_name;
+  size_t index = 0;
   visit_igi_fields(s, [&](auto& value, const IgiField& field) {
+    using T = std::decay_t<decltype(value)>;
+    const size_t i = index++;
     if (!*field.key) return;
     // The keys a view need not hold came later (older views lack them): their defaults stay
-    if (field.key_required || g.contains(field.key))
-      value = igi_value<std::decay_t<decltype(value)>>(f, f.required(g, "igi", field.key), JsonFields::dot("igi", field.key));
+    if (!field.key_required && !g.contains(field.key)) return;
+    const nlohmann::json& v = f.required(g, "igi", field.key);
+    const std::string where = JsonFields::dot("igi", field.key);
+    if constexpr (NamedEnum<T>) read_igi_name(f.string(v, where), value, field, i, bad_name);
+    else value = igi_value<T>(f, v, where);
   });
-  if (const std::optional<IgiProblem> p = igi_settings_problem(s)) f.fail(JsonFields::dot("igi", p->field.key), p->what);
+  if (const std::optional<IgiProblem> p = igi_settings_problem(s, bad_name)) f.fail(JsonFields::dot("igi", p->field.key), p->what);
   return s;
 }
 
-// One of `names`, else a message listing them.
-std::string one_of(const JsonFields& f, const nlohmann::json& j, const std::string& where, const std::vector<std::string>& names) {
+// One of E's names, else a message listing them.
+template <NamedEnum E>
+E one_of(const JsonFields& f, const nlohmann::json& j, const std::string& where) {
   const std::string v = f.string(j, where);
-  if (std::find(names.begin(), names.end(), v) == names.end())
-    f.fail(where, fmt::format("'{}' is not one of {}", v, fmt::join(names, ", ")));
-  return v;
+  const std::optional<E> named = find_enum<E>(v);
+  if (!named) f.fail(where, fmt::format("'{}' is not one of {}", v, fmt::join(enum_names<E>(), ", ")));
+  return *named;
 }
 
 }  // namespace
@@ -82,8 +95,8 @@ void save_view_state(const std::string& path, const ViewState& v) {
   j["scene_fingerprint"] = v.scene_fingerprint;
   j["pose"] = {{"eye", vec(v.pose.eye)}, {"target", vec(v.pose.target)}, {"up", vec(v.pose.up)}, {"vfov", v.pose.vfov_degrees}};
   j["resolution"] = {o.width, o.height};
-  j["integrator"] = o.integrator;
-  j["light_sampler"] = o.light_sampler;
+  j["integrator"] = name(o.integrator);
+  j["light_sampler"] = name(o.light_sampler);
   j["spp"] = o.spp;
   j["seed"] = o.seed;
   j["max_depth"] = o.max_depth;
@@ -149,8 +162,8 @@ ViewState load_view_state(const std::string& path, const Scene* scene) {
   if (res.size() != 2) f.fail("resolution", "expected [width, height], found " + JsonFields::describe(res));
   o.width = f.integer<int>(res[0], "resolution[0]", 1, kMaxImageSide);
   o.height = f.integer<int>(res[1], "resolution[1]", 1, kMaxImageSide);
-  o.integrator = one_of(f, f.required(j, "", "integrator"), "integrator", integrator_names());
-  if (j.contains("light_sampler")) o.light_sampler = one_of(f, j["light_sampler"], "light_sampler", light_sampler_names());
+  o.integrator = one_of<IntegratorKind>(f, f.required(j, "", "integrator"), "integrator");
+  if (j.contains("light_sampler")) o.light_sampler = one_of<LightSamplerKind>(f, j["light_sampler"], "light_sampler");
   o.spp = f.integer<int>(f.required(j, "", "spp"), "spp", 1);
   o.seed = f.integer<uint64_t>(f.required(j, "", "seed"), "seed");
   o.max_depth = f.integer<int>(f.required(j, "", "max_depth"), "max_depth", 0, kMaxDepthSetting);

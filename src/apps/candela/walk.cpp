@@ -55,7 +55,7 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
   walk->add_option("--image-every", a.image_every, "-o writes every Nth frame only (the video and CSV get all)")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
-  add_igi_options(*walk, o.igi);
+  add_igi_options(*walk, o.igi, a.igi_bad_name);
   return walk;
 }
 
@@ -370,7 +370,7 @@ std::vector<std::string> print_walk_summary(const WalkArgs& a, const Scene& scen
               rec.interrupted ? "interrupted: " : "", scene.source.c_str(), ms.size(), o.width, o.height,
               poses.path ? fmt::format("camera path '{}'", poses.path->name).c_str()
                          : fmt::format("camera '{}'", poses.still->name).c_str(),
-              o.igi.vpl_paths, o.igi.vpl_pdf.c_str(), o.igi.interleave, o.igi.interleave, o.igi.filter ? " + filter" : "");
+              o.igi.vpl_paths, name(o.igi.vpl_pdf), o.igi.interleave, o.igi.interleave, o.igi.filter ? " + filter" : "");
   std::printf("  BVH built in %.2f s; frame time median %.1f ms, 95th percentile %.1f ms; fps median %.2f, 5th percentile %.2f\n",
               fr.accel_seconds(), percentile(ms, 0.5), percentile(ms, 0.95), percentile(fps, 0.5), percentile(fps, 0.05));
   if (o.farm && !ms.empty()) {
@@ -410,7 +410,7 @@ int run_walk(WalkArgs& a) {
   if (a.frames) frames = parse_frames(*a.frames);
   MadeFolder made;
   check_walk_outputs(a, made);
-  validate_igi_settings(o.igi);
+  validate_igi_settings(o.igi, a.igi_bad_name);
 
   // Scene, poses and edits
   Scene scene = load_scene(a.scene);

@@ -25,6 +25,7 @@ struct WalkArgs {
   std::string video;    // .mp4 through ffmpeg
   std::string edits;    // JSON list of timed scene edits
   std::string resolution;
+  std::optional<IgiBadName> igi_bad_name;  // an IGI mode's name outside its table (told by validate_igi_settings)
   float exposure = 0;
   double fps = 0;       // frames per second of the walk along the path (0: the path's own)
   int image_every = 1;  // -o writes every this many frames (the video and the CSV get them all)

@@ -50,7 +50,7 @@ CLI::App* add_view_command(CLI::App& app, ViewArgs& a) {
   view->add_option("--seed", o.seed, "Random seed")->capture_default_str();
   view->add_option("--threads", o.threads, "Render threads (0: all cores)")->capture_default_str();
   view->add_option("--max-depth", o.max_depth, "Maximum path depth, as pbrt-v4's maxdepth")->capture_default_str();
-  add_igi_options(*view, o.igi);
+  add_igi_options(*view, o.igi, a.igi_bad_name);
   return view;
 }
 
@@ -73,8 +73,8 @@ std::pair<int, int> prepare_options(ViewArgs& a) {
   if (!is_worker() && !std::filesystem::is_directory(a.screenshot_dir))
     throw_user_error("--screenshot-dir: '{}' is not a directory", a.screenshot_dir);
   if (!a.log.empty() && !is_worker()) check_output_file("--log", a.log, {".json"});
-  validate_igi_settings(o.igi);
-  o.integrator = "igi";
+  validate_igi_settings(o.igi, a.igi_bad_name);
+  o.integrator = IntegratorKind::Igi;
   o.spp = 1;
   o.tile_size = 16;
   return {win_w, win_h};

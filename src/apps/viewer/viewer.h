@@ -4,6 +4,7 @@
 // The only code in Candela that includes SDL2 or Dear ImGui. Controls: docs/VIEWER.md.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "render/renderer.h"
@@ -22,6 +23,7 @@ struct ViewArgs {
   float exposure = 0;
   std::string screenshot_dir = ".";  // where screenshots go (shot-NNNN.exr/.png/.json)
   bool panel = true;
+  std::optional<IgiBadName> igi_bad_name;  // an IGI mode's name outside its table (told by validate_igi_settings)
   std::string log;  // at exit, a JSON of displayed frame times, render frame times and input-to-photon latencies
   RenderOptions options;
 };

@@ -107,7 +107,7 @@ void handle_key(Ui& ui, SDL_Keycode k) {
     ui.path_time = std::clamp(ui.path_time + (k == SDLK_RIGHTBRACKET ? 1.0 : -1.0), 0.0, double(p.duration()));
     ui.fly = Fly::from(p.at(p.start_time() + float(ui.path_time)));
   } else if (k == SDLK_f) o.igi.filter = !o.igi.filter;
-  else if (k == SDLK_i) o.igi.vpl_pdf = o.igi.vpl_pdf == "importance" ? "power" : "importance";
+  else if (k == SDLK_i) o.igi.vpl_pdf = o.igi.vpl_pdf == VplPdf::Importance ? VplPdf::Power : VplPdf::Importance;
   else if (k == SDLK_m) ui.mode = ui.mode == Mode::Igi ? Mode::Path : Mode::Igi;
   else if (k == SDLK_l) push(ui, switch_light(ui.sh, fx, fy));
   else if (k == SDLK_r) push(ui, switch_room_lights(ui.sh));

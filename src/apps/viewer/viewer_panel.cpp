@@ -43,8 +43,8 @@ void draw_panel(Ui& ui) {
   ImGui::SameLine();
   ImGui::RadioButton("path tracer (M)", &m, 1);
   ui.mode = m == 0 ? Mode::Igi : Mode::Path;
-  bool importance = o.igi.vpl_pdf == "importance";
-  if (ImGui::Checkbox("importance VPLs (I; off: original IGI)", &importance)) o.igi.vpl_pdf = importance ? "importance" : "power";
+  bool importance = o.igi.vpl_pdf == VplPdf::Importance;
+  if (ImGui::Checkbox("importance VPLs (I; off: original IGI)", &importance)) o.igi.vpl_pdf = importance ? VplPdf::Importance : VplPdf::Power;
   ImGui::Text("interleave");
   for (int n : {1, 3, 5}) {
     ImGui::SameLine();

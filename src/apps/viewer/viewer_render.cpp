@@ -199,7 +199,7 @@ void screenshot(Shared& sh, Session& s, const Request& r, const std::string& dir
   v.edits.material_colors = s.material_colors;
   Image img;
   if (r.mode == Mode::Igi) {
-    v.options.integrator = "igi";
+    v.options.integrator = IntegratorKind::Igi;
     v.options.spp = 1;
     // The stable frame `render --view` gives (the one function both call), then the viewer's settings again
     RenderOptions o = r.options;
@@ -208,8 +208,8 @@ void screenshot(Shared& sh, Session& s, const Request& r, const std::string& dir
     img = render_stable_frame(*s.fr, r.pose);
     s.fr->set_options(r.options);
   } else {
-    v.options.integrator = "path";
-    v.options.light_sampler = "bvh";
+    v.options.integrator = IntegratorKind::Path;
+    v.options.light_sampler = LightSamplerKind::Bvh;
     v.options.spp = int(s.spp);
     img = s.last;
   }

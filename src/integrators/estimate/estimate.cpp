@@ -10,10 +10,11 @@
 
 namespace candela {
 
-LightSampler estimation_light_sampler(const Scene& scene, const std::string& for_sampler) {
+LightSampler estimation_light_sampler(const Scene& scene, LightSamplerKind for_sampler) {
   // Measured (docs/BENCHMARKS.md): importance-bvh against bvh on soda 1.09 -> 1.32, oacmpdm2 1.11 ->
   // 1.50, ellipse 1.08 -> 1.12; ties elsewhere.
-  if (for_sampler == "importance-bvh" || for_sampler == "cache") return create_light_sampler("bvh", scene);
+  if (for_sampler == LightSamplerKind::ImportanceBvh || for_sampler == LightSamplerKind::Cache)
+    return create_light_sampler(LightSamplerKind::Bvh, scene);
   // Half power, half uniform (Wald et al. 2003, sec. 4)
   return LightSampler("estimation", TableLightSampler(base_light_weights(scene_light_powers(scene))));
 }

@@ -23,7 +23,7 @@ struct EstimateSettings {
 // that the estimate tests the visibility of exactly the lights the tree would spend shadow rays on
 // (the near ones behind walls) and the visibility weights can take them out; the BVH gives zero only
 // to lights that cannot reach the point, so every contribution can still be credited.
-LightSampler estimation_light_sampler(const Scene& scene, const std::string& for_sampler);
+LightSampler estimation_light_sampler(const Scene& scene, LightSamplerKind for_sampler);
 
 // Estimation paths of one tile, added to `est`. ctx.light_sampler is the estimation distribution;
 // ctx.settings.seed is the estimate's own seed (independent of the render's).

@@ -18,11 +18,13 @@
 // then never zero), and K / (B P_c P(l | c)) = K / (B p_l) otherwise.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/math.h"
 #include "materials/bsdf.h"
 #include "scene/scene.h"
@@ -86,7 +88,14 @@ std::vector<uint32_t> error_diffused_counts(std::span<const double> p, uint32_t 
 std::vector<uint32_t> dithered_counts(std::span<const double> p, uint32_t budget, uint64_t seed,
                                       std::span<const uint32_t> previous = {}, bool as_is = false);
 
+// How light paths are dealt to the lights (--vpl-counts): dithered_counts (stable), or error diffusion
+// (as the paper).
 enum class VplCounts { Dithered, ErrorDiffusion };
+template <>
+struct EnumNames<VplCounts> {
+  static constexpr std::array<EnumName<VplCounts>, 2> table{
+      {{VplCounts::Dithered, "dither"}, {VplCounts::ErrorDiffusion, "diffusion"}}};
+};
 
 struct VplSettings {
   VplCounts counts = VplCounts::Dithered;
