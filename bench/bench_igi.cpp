@@ -61,7 +61,7 @@ RenderOptions igi_options(int w, int h) {
   RenderOptions o;
   o.width = w;
   o.height = h;
-  o.integrator = "igi";
+  o.integrator = IntegratorKind::Igi;
   return o;
 }
 
@@ -125,8 +125,8 @@ Image path_master(Scene& scene, const std::string& camera, int w, int h, double 
   RenderOptions o;
   o.width = w;
   o.height = h;
-  o.integrator = "path";
-  o.light_sampler = "importance-bvh";
+  o.integrator = IntegratorKind::Path;
+  o.light_sampler = LightSamplerKind::ImportanceBvh;
   o.camera = camera;
   o.spp = 0;
   o.time_seconds = seconds;
@@ -165,7 +165,7 @@ void bench_figure6() {
     auto [img_i, ms_i] = igi_still(scene, c.camera, oi, 10, 10);
     // Original IGI: raise its budget until a frame costs what the importance frame costs
     RenderOptions op = oi;
-    op.igi.vpl_pdf = "power";
+    op.igi.vpl_pdf = VplPdf::Power;
     op.igi.vpl_paths = oi.igi.vpl_paths;
     auto [img_p, ms_p] = igi_still(scene, c.camera, op, 2, 6);
     for (int iter = 0; iter < 3; ++iter) {
@@ -179,8 +179,8 @@ void bench_figure6() {
     RenderOptions po;
     po.width = w;
     po.height = h;
-    po.integrator = "path";
-    po.light_sampler = "bvh";
+    po.integrator = IntegratorKind::Path;
+    po.light_sampler = LightSamplerKind::Bvh;
     po.camera = c.camera;
     po.spp = 1;
     const RenderResult pr = render(scene, po);
@@ -461,8 +461,8 @@ void bench_motion() {
     RenderOptions o;
     o.width = w;
     o.height = h;
-    o.integrator = "path";
-    o.light_sampler = "cache";
+    o.integrator = IntegratorKind::Path;
+    o.light_sampler = LightSamplerKind::Cache;
     o.camera = pose.name;
     o.spp = 0;
     o.time_seconds = master_s;

@@ -57,7 +57,7 @@ struct World {
         SurfacePoint bp = surface_point(scene, b.mesh, b.triangle, b.u, b.v);
         points.push_back({bp.p, bp.ng});
       }
-    const LightSampler est = estimation_light_sampler(scene, "cache");
+    const LightSampler est = estimation_light_sampler(scene, LightSamplerKind::Cache);
     IntegratorSettings is;
     is.seed = 3;
     RenderContext ctx{scene, *accel, *camera, est, is};
@@ -68,7 +68,7 @@ struct World {
     in.cells = &learning.cells;
     in.grid = learning.grid;
     for (const char* name : {"uniform", "bvh", "importance-bvh", "cache"})
-      samplers.push_back(std::make_unique<LightSampler>(create_light_sampler(name, scene, in)));
+      samplers.push_back(std::make_unique<LightSampler>(create_light_sampler(parse_light_sampler(name), scene, in)));
   }
 };
 

@@ -237,7 +237,7 @@ void BM_PathTracer_Bleach(benchmark::State& state) {
   o.height = 120;
   o.spp = 4;
   o.threads = 1;
-  o.light_sampler = state.range(0) == 0 ? "uniform" : "power";
+  o.light_sampler = state.range(0) == 0 ? LightSamplerKind::Uniform : LightSamplerKind::Power;
   uint64_t samples = 0, rays = 0;
   for (auto _ : state) {
     RenderResult r = render(f.scene, o);
@@ -247,7 +247,7 @@ void BM_PathTracer_Bleach(benchmark::State& state) {
   }
   state.SetItemsProcessed(int64_t(samples));
   state.counters["rays_per_sample"] = double(rays) / double(samples);
-  state.SetLabel(o.light_sampler);
+  state.SetLabel(name(o.light_sampler));
 }
 
 BENCHMARK(BM_CameraPacket16_Candela)->Unit(benchmark::kMillisecond);

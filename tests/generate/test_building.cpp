@@ -347,7 +347,7 @@ void check_renders(const Scene& scene) {
   EXPECT_EQ(r.counters.nonfinite, 0u) << "dropped samples from camera '" << r.camera << "'";
   EXPECT_GT(lit, img.pixels.size() / 2) << "camera '" << r.camera << "' should look into a lit room";
 
-  o.light_sampler = "power";
+  o.light_sampler = LightSamplerKind::Power;
   o.seed = 2;
   o.spp = 96;  // power sampling wastes most shadow rays on lights behind walls: more samples, similar noise
   const Image other = render(scene, o).image();

@@ -49,7 +49,7 @@ inline RenderOptions doorway_options(const char* sampler, int spp, uint64_t seed
   o.height = 48;
   o.spp = spp;
   o.camera = "doorway";
-  o.light_sampler = sampler;
+  o.light_sampler = parse_light_sampler(sampler);
   o.seed = seed;
   o.threads = 2;
   return o;

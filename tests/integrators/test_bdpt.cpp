@@ -51,7 +51,7 @@ struct Rig {
       : scene(s),
         accel(s),
         camera(s.cameras[camera_name.empty() ? 0 : s.find_camera(camera_name)], w, h),
-        light_sampler(create_light_sampler(sampler, s)),
+        light_sampler(create_light_sampler(parse_light_sampler(sampler), s)),
         ctx{s, accel, camera, light_sampler, settings(max_depth, seed)} {}
 
   static IntegratorSettings settings(int max_depth, uint64_t seed) {
@@ -446,7 +446,7 @@ TEST_P(BDPTOffice, AgreesWithPathTracer) {
     BDPTIntegrator bdpt(rig_b.ctx, BDPTSettings{c.heuristic});
     BdptRun run = run_bdpt(rig_b, bdpt, c.spp);
     Rig rig_p(scene, c.camera, w, h, c.sampler, max_depth, 2000 + uint64_t(k));
-    auto path = create_integrator("path", rig_p.ctx);
+    auto path = create_integrator(IntegratorKind::Path, rig_p.ctx);
     RayCounters pt_counters;
     Image pt = render_tiles(rig_p, *path, c.spp, 2, 16, &pt_counters).image();
     for (auto& [key, v] : run.strategy_hits) hits[key] += v;

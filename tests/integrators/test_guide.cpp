@@ -251,7 +251,7 @@ TEST(Guide, LearnsWhereLightArrivesFrom) {
   static const Scene scene = test::two_rooms();
   const Accel accel(scene);
   const Camera camera(scene.cameras[0], 64, 48);
-  const LightSampler ls = create_light_sampler("power", scene);
+  const LightSampler ls = create_light_sampler(LightSamplerKind::Power, scene);
   IntegratorSettings is;
   is.seed = 4;
   is.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
@@ -298,7 +298,7 @@ TEST(Guide, ImagesConvergeToTheUniformImage) {
     o.spp = spp;
     o.threads = 2;
     o.tile_size = 16;
-    o.light_sampler = sampler;
+    o.light_sampler = parse_light_sampler(sampler);
     o.seed = seed;
     o.guide.enabled = guided;
     o.guide.train_spp = 64;

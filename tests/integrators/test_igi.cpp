@@ -81,7 +81,7 @@ VplSettings frame_vpl_settings(const RenderOptions& o) {
   vs.max_depth = o.max_depth;
   vs.seed = o.seed;
   vs.refinement = 0;
-  vs.counts = o.igi.vpl_counts == "diffusion" ? VplCounts::ErrorDiffusion : VplCounts::Dithered;
+  vs.counts = o.igi.vpl_counts;
   return vs;
 }
 

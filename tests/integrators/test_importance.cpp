@@ -35,7 +35,7 @@ struct EstimateRig {
       : scene(s),
         accel(s),
         camera(s.cameras[s.find_camera(camera_name)], w, h),
-        sampler(estimation_light_sampler(s, for_sampler)) {
+        sampler(estimation_light_sampler(s, parse_light_sampler(for_sampler))) {
     settings.seed = seed;
     settings.max_depth = 5;
     settings.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
@@ -141,9 +141,9 @@ TEST(Importance, ThresholdModeTurnsOffTheSealedRoom) {
   in.importance.mode = ImportanceMode::Threshold;
   in.importance.threshold = 1e-3f;
   ImportanceWeights kept;
-  LightSampler thr = create_light_sampler("importance", scene, in, &kept);
+  LightSampler thr = create_light_sampler(LightSamplerKind::Importance, scene, in, &kept);
   in.importance.mode = ImportanceMode::Unbiased;
-  LightSampler unb = create_light_sampler("importance", scene, in);
+  LightSampler unb = create_light_sampler(LightSamplerKind::Importance, scene, in);
   const std::vector<uint32_t> sealed = storage_lights(scene);
   ASSERT_EQ(sealed.size(), 2u);
   LightSampleContext ctx{{1, 1, 1}, {0, 1, 0}};
@@ -297,7 +297,7 @@ TEST(Importance, SamplersMatchTheirPmf) {
       LightSamplerInputs in;
       in.estimate = &est;
       in.importance.mode = mode;
-      LightSampler ls = create_light_sampler(name, scene, in);
+      LightSampler ls = create_light_sampler(parse_light_sampler(name), scene, in);
       for (const LightSampleContext& ctx : points) {
         const size_t n = scene.lights.size();
         std::vector<double> expected(n), observed(n, 0.0);
@@ -336,7 +336,7 @@ TEST(Importance, BDPTWithImportanceSamplersMatchesThePathTracer) {
   Image pt = render(scene, doorway_options("power", 256, 31)).image();
   for (const char* name : {"importance", "importance-bvh"}) {
     RenderOptions o = doorway_options(name, 128, 32);
-    o.integrator = "bdpt";
+    o.integrator = IntegratorKind::Bdpt;
     Image bd = render(scene, o).image();
     Image d = pt;
     for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = pt.pixels[i] - bd.pixels[i];

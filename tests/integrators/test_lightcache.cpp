@@ -33,7 +33,7 @@ struct CacheRig {
   IntegratorSettings settings;
   CacheLearning learning;
   CacheRig(const Scene& s, const std::string& cam, int w, int h, uint64_t seed)
-      : scene(s), accel(s), camera(s.cameras[s.find_camera(cam)], w, h), estimation(estimation_light_sampler(s, "cache")) {
+      : scene(s), accel(s), camera(s.cameras[s.find_camera(cam)], w, h), estimation(estimation_light_sampler(s, LightSamplerKind::Cache)) {
     settings.seed = seed;
     settings.max_depth = 5;
     settings.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
@@ -50,7 +50,7 @@ struct CacheRig {
     in.cells = &learning.cells;
     in.grid = learning.grid;
     in.cache = cs;
-    return create_light_sampler("cache", scene, in);
+    return create_light_sampler(LightSamplerKind::Cache, scene, in);
   }
 };
 
@@ -213,7 +213,7 @@ TEST(LightCache, ImagesConvergeToTheUniformImage) {
     SCOPED_TRACE(variant);
     const std::string v = variant;
     RenderOptions o = doorway_options("cache", v == "bdpt" ? 128 : 256, 2);
-    o.integrator = v == "bdpt" ? "bdpt" : "path";
+    o.integrator = v == "bdpt" ? IntegratorKind::Bdpt : IntegratorKind::Path;
     if (v == "path-refined") o.cache.refine_spp = 64;
     const Image b = render(scene, o).image();
     Image d = a;
@@ -399,7 +399,7 @@ TEST(LightCache, NoLightTheCellNeverLearntMakesAFirefly) {
     is.max_depth = 3;
     is.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
     const RenderContext ctx{scene, accel, camera, sampler, is};
-    const auto integrator = create_integrator("path", ctx);
+    const auto integrator = create_integrator(IntegratorKind::Path, ctx);
     Film film(64, 48);
     RayCounters counters(scene.lights.size());
     for (const TileRect& t : make_tiles(64, 48, 16)) integrator->render_tile(t, 0, 512, film, counters);

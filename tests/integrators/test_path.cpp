@@ -62,7 +62,7 @@ TEST_P(FurnaceTest, MeanMatchesAnalyticRadiance) {
   static const Scene scene = builtin_scene("furnace");
   const FurnaceCase c = GetParam();
   RenderOptions o = small_options(48, 48, 16);
-  o.light_sampler = c.sampler;
+  o.light_sampler = parse_light_sampler(c.sampler);
   o.max_depth = c.max_depth;
   o.seed = 7;
   RenderResult r = render(scene, o);
@@ -92,10 +92,10 @@ TEST(ManyLights, MeanDoesNotDependOnLightSampler) {
   static const Scene scene = builtin_scene("default");
   RenderOptions o = small_options(64, 48, 64);
   o.camera = "doorway";
-  o.light_sampler = "uniform";
+  o.light_sampler = LightSamplerKind::Uniform;
   o.seed = 1;
   Image a = render(scene, o).film.image();
-  o.light_sampler = "power";
+  o.light_sampler = LightSamplerKind::Power;
   o.seed = 2;
   Image b = render(scene, o).film.image();
   Image diff = a;
@@ -123,7 +123,7 @@ TEST(SamplerVsUniform, ImageAndRegionMeansMatchTheUniformReference) {
   static const Scene scene = test::two_rooms();
   constexpr int kWidth = 64, kHeight = 48;
   RenderOptions ro = small_options(kWidth, kHeight, 1024);
-  ro.light_sampler = "uniform";
+  ro.light_sampler = LightSamplerKind::Uniform;
   ro.seed = 1;
   const Image ref = render(scene, ro).image();
   const PixelStats mref = image_mean(ref);
@@ -134,7 +134,7 @@ TEST(SamplerVsUniform, ImageAndRegionMeansMatchTheUniformReference) {
   for (const auto& [name, seed] : cases) {
     SCOPED_TRACE(name);
     RenderOptions o = small_options(kWidth, kHeight, 256);
-    o.light_sampler = name;
+    o.light_sampler = parse_light_sampler(name);
     o.seed = seed;
     RenderResult r = render(scene, o);
     EXPECT_EQ(r.counters.nonfinite, 0u);
@@ -217,7 +217,7 @@ TEST(Determinism, TilesRenderedApartMergeToOneRender) {
   settings.seed = o.seed;
   settings.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
   RenderContext ctx{scene, accel, camera, sampler, settings};
-  auto integrator = create_integrator("path", ctx);
+  auto integrator = create_integrator(IntegratorKind::Path, ctx);
   Film merged(48, 32);
   std::vector<TileRect> tiles = make_tiles(48, 32, 16);
   for (auto it = tiles.rbegin(); it != tiles.rend(); ++it) {

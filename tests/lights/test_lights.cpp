@@ -99,7 +99,7 @@ TEST(LightSelection, PmfSumsToOne) {
     const Scene& scene = ns.get();
     ASSERT_GT(scene.lights.size(), 0u);
     for (const std::string& name : kSamplers) {
-      LightSampler sampler = create_light_sampler(name, scene);
+      LightSampler sampler = create_light_sampler(parse_light_sampler(name), scene);
       EXPECT_EQ(sampler.name(), name);
       for (const LightSampleContext& ctx : contexts(scene)) {
         double sum = 0;
@@ -129,7 +129,7 @@ TEST(LightSelection, SamplesMatchPmf) {
     const Scene& scene = ns.get();
     const size_t n = scene.lights.size();
     for (const std::string& name : kSamplers) {
-      LightSampler sampler = create_light_sampler(name, scene);
+      LightSampler sampler = create_light_sampler(parse_light_sampler(name), scene);
       const std::string what = std::string(ns.name) + " / " + name;
       const LightSampleContext ctx = contexts(scene).front();
       std::vector<double> count(n, 0.0), inv(n, 0.0), expected(n);
@@ -178,7 +178,7 @@ TEST(LightSelection, EmitterTwinsMatch) {
     const Scene& scene = ns.get();
     const size_t n = scene.lights.size();
     for (const std::string& name : kSamplers) {
-      LightSampler sampler = create_light_sampler(name, scene);
+      LightSampler sampler = create_light_sampler(parse_light_sampler(name), scene);
       const std::string what = std::string(ns.name) + " / " + name;
       for (uint32_t i = 0; i < n; ++i)
         for (const LightSampleContext& ctx : contexts(scene))
@@ -202,7 +202,7 @@ TEST(LightSelection, EmitterTwinsMatch) {
 TEST(LightSelection, ZeroPowerLightsAreNeverChosenByThePowerSampler) {
   const Scene& scene = zero_power_scene();
   ASSERT_EQ(scene.lights.size(), 5u);  // 4 punctual lights + the quad
-  LightSampler power = create_light_sampler("power", scene);
+  LightSampler power = create_light_sampler(LightSamplerKind::Power, scene);
   const LightSampleContext ctx{{0, 1, 0}, {0, 1, 0}};
   EXPECT_EQ(power.pmf(ctx, 0), 0.0f);
   EXPECT_EQ(power.pmf(ctx, 2), 0.0f);
@@ -220,7 +220,7 @@ TEST(LightSelection, ZeroPowerLightsAreNeverChosenByThePowerSampler) {
 TEST(LightSelection, PowerPmfIsProportionalToLightPower) {
   for (const NamedScene& ns : kScenes) {
     const Scene& scene = ns.get();
-    LightSampler power = create_light_sampler("power", scene);
+    LightSampler power = create_light_sampler(LightSamplerKind::Power, scene);
     double total = 0;
     for (const Light& l : scene.lights) total += double(light_power(scene, l));
     ASSERT_GT(total, 0);
@@ -231,14 +231,14 @@ TEST(LightSelection, PowerPmfIsProportionalToLightPower) {
     }
   }
   // The furnace's 24 lights are equal.
-  LightSampler power = create_light_sampler("power", furnace_scene());
+  LightSampler power = create_light_sampler(LightSamplerKind::Power, furnace_scene());
   for (uint32_t i = 0; i < 24; ++i) EXPECT_NEAR(power.pmf({{0, 0, 0}, {0, 0, 0}}, i), 1.0f / 24, 1e-6f);
 }
 
 TEST(LightSelection, UniformPmfIsOneOverN) {
   for (const NamedScene& ns : kScenes) {
     const Scene& scene = ns.get();
-    LightSampler uniform = create_light_sampler("uniform", scene);
+    LightSampler uniform = create_light_sampler(LightSamplerKind::Uniform, scene);
     for (uint32_t i = 0; i < scene.lights.size(); ++i)
       EXPECT_FLOAT_EQ(uniform.pmf({{0, 0, 0}, {0, 0, 0}}, i), 1.0f / float(scene.lights.size())) << ns.name;
   }
@@ -248,11 +248,11 @@ TEST(LightSelection, UniformPmfIsOneOverN) {
 }
 
 TEST(LightSelection, UnknownNameIsAUserError) {
-  EXPECT_THROW(create_light_sampler("bogus", default_scene()), UserError);
-  EXPECT_THROW(create_light_sampler("", default_scene()), UserError);
-  EXPECT_THROW(create_light_sampler("Power", default_scene()), UserError);
+  EXPECT_THROW(parse_light_sampler("bogus"), UserError);
+  EXPECT_THROW(parse_light_sampler(""), UserError);
+  EXPECT_THROW(parse_light_sampler("Power"), UserError);
   try {
-    create_light_sampler("bogus", default_scene());
+    parse_light_sampler("bogus");
   } catch (const UserError& e) {
     std::string what = e.what();
     EXPECT_NE(what.find("bogus"), std::string::npos) << what;

@@ -117,7 +117,7 @@ Image doorway_reference(uint32_t spp) {
   o.width = 32;
   o.height = 24;
   o.camera = "doorway";
-  o.light_sampler = "uniform";
+  o.light_sampler = LightSamplerKind::Uniform;
   o.spp = int(spp);
   o.seed = 12345;
   o.threads = 2;
@@ -143,7 +143,7 @@ TEST(Converge, ErrorFallsOverTimeAndSeparatesTheSamplers) {
   s.render.camera = "doorway";
   s.render.seed = 1;
   s.render.threads = 2;
-  s.light_samplers = {"uniform", "bvh"};
+  s.light_samplers = {LightSamplerKind::Uniform, LightSamplerKind::Bvh};
   s.seconds = 0.3;
   s.images_dir = dir;
   size_t reported = 0;
@@ -204,26 +204,27 @@ TEST(Converge, BadInputThrowsBeforeRendering) {
   Scene scene = load_scene("builtin:furnace");
   ConvergeSettings s;
   s.render.width = s.render.height = 8;
-  s.light_samplers = {"uniform", "bogus"};
   s.seconds = 0.1;
   Image reference(8, 8, Vec3f(2.0f));
+  // Names are read before measuring (converge's --light-samplers)
   try {
-    measure_convergence(scene, reference, s);
+    parse_light_sampler_list({"uniform", "bogus"});
     FAIL() << "no error for an unknown light sampler";
   } catch (const UserError& e) {
     EXPECT_NE(std::string(e.what()).find("'bogus'"), std::string::npos) << e.what();
   }
-  s.light_samplers = {"power", "power"};
+  EXPECT_THROW(parse_light_sampler_list({"power", "power"}), UserError);
+  EXPECT_THROW(parse_light_sampler_list({}), UserError);
+  s.light_samplers = {LightSamplerKind::Power, LightSamplerKind::Power};
   EXPECT_THROW(measure_convergence(scene, reference, s), UserError);
   s.light_samplers = {};
   EXPECT_THROW(measure_convergence(scene, reference, s), UserError);
-  s.light_samplers = {"power"};
+  s.light_samplers = {LightSamplerKind::Power};
   s.seconds = 0;
   EXPECT_THROW(measure_convergence(scene, reference, s), UserError);
   s.seconds = 0.1;
   EXPECT_THROW(measure_convergence(scene, Image(8, 9, Vec3f(2.0f)), s), UserError);
-  s.render.integrator = "nope";
-  EXPECT_THROW(measure_convergence(scene, reference, s), UserError);
+  EXPECT_THROW(parse_converge_integrator("nope"), UserError);  // converge's --integrator
 }
 
 // What `master` promises with its trial: that a render of N spp will take about e.seconds(N). Checked
@@ -242,7 +243,7 @@ TEST(Converge, TrialPredictsTheSamplesARenderReaches) {
   o.width = 32;
   o.height = 24;
   o.camera = "doorway";
-  o.light_sampler = "cache";
+  o.light_sampler = LightSamplerKind::Cache;
   o.threads = 2;
   {
     RenderOptions warm = o;  // thread pool and caches warm before the first trial

@@ -98,8 +98,8 @@ BlockStats igi_frames(FrameRenderer& fr, const CameraDesc& pose, int R, int B, s
 // slightly conservative).
 BlockStats path_tracer_blocks(const Scene& scene, const RenderOptions& igi_options, int spp, int B) {
   RenderOptions o = igi_options;
-  o.integrator = "path";
-  o.light_sampler = "power";
+  o.integrator = IntegratorKind::Path;
+  o.light_sampler = LightSamplerKind::Power;
   o.spp = spp;
   o.seed = 1234;
   const RenderResult r = render(scene, o);
@@ -119,7 +119,7 @@ RenderOptions unbiased_igi_options(int w, int h) {
   o.igi.clamp_distance = 0;
   o.igi.interleave = 1;
   o.igi.filter = false;
-  o.igi.vpl_pdf = "power";
+  o.igi.vpl_pdf = VplPdf::Power;
   o.igi.vpl_paths = 512;
   o.igi.refine = true;
   o.max_depth = 5;
@@ -222,16 +222,16 @@ TEST(IgiConvergesToPathTracer, FewPathsPerFrameAndTheImportancePdfWithInterleavi
   RenderOptions base = unbiased_igi_options(W, H);
   base.camera = "corridor";
   const BlockStats& pt = diffuse_building_reference(scene, base, B);
-  for (const char* counts : {"diffusion", "dither"}) {
+  for (const VplCounts counts : {VplCounts::ErrorDiffusion, VplCounts::Dithered}) {
     RenderOptions o = base;
     o.igi.vpl_paths = 8;
     o.igi.vpl_counts = counts;
     FrameRenderer fr(scene, o);
     const BlockStats igi = igi_frames(fr, camera(scene, o.camera), 2048, B, nullptr, 0);
-    expect_matches(igi, pt, counts);
+    expect_matches(igi, pt, name(counts));
   }
   RenderOptions o = base;
-  o.igi.vpl_pdf = "importance";
+  o.igi.vpl_pdf = VplPdf::Importance;
   o.igi.interleave = 3;
   o.igi.vpl_paths = RenderOptions().igi.vpl_paths;
   ASSERT_EQ(o.igi.vpl_pdf, RenderOptions().igi.vpl_pdf) << "the default PDF";
@@ -350,7 +350,7 @@ TEST(IgiSceneEdits, LightOffAndOnAgain) {
 TEST(IgiSceneEdits, MaterialColourAndLightsWithStableFrames) {
   Scene scene = load_scene("builtin:default");
   RenderOptions o = small_igi_options(64, 48);
-  o.igi.vpl_pdf = "power";
+  o.igi.vpl_pdf = VplPdf::Power;
   FrameRenderer fr(scene, o);
   const CameraDesc& pose = camera(scene, "corridor");
   const Image first = fr.render_frame(pose);

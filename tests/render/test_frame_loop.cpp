@@ -233,7 +233,7 @@ TEST(FrameLoop, SetOptionsTakesEffectInTheNextFrameAndRefusesBadValues) {
   EXPECT_EQ(img.height, 32);
   EXPECT_EQ(fr.gbuffer().width, 40);
 
-  n.igi.vpl_pdf = "power";
+  n.igi.vpl_pdf = VplPdf::Power;
   fr.set_options(n);
   fr.render_frame(pose);
   EXPECT_EQ(fr.stats().pdf_change, 0.0) << "power VPLs run no estimate";
@@ -319,7 +319,7 @@ TEST(FrameLoop, VplDistributionIsTheTemperedPdfWithItsFloor) {
   fr.set_light_enabled(2, false);
   EXPECT_EQ(fr.vpl_distribution()[2], 0.0);
   // Power VPLs (the 2002 system): lights in proportion to their power
-  t.igi.vpl_pdf = "power";
+  t.igi.vpl_pdf = VplPdf::Power;
   fr.set_options(t);
   const std::vector<double> pw = fr.vpl_distribution();
   double power_total = 0, pw_total = std::accumulate(pw.begin(), pw.end(), 0.0);

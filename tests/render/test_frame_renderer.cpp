@@ -36,7 +36,7 @@ RenderOptions frame_options(int w, int h) {
   o.height = h;
   o.tile_size = 16;
   o.seed = 5;
-  o.integrator = "igi";
+  o.integrator = IntegratorKind::Igi;
   return o;
 }
 

@@ -176,8 +176,8 @@ RenderOptions small_options(const std::string& integrator, const std::string& sa
   o.tile_size = 8;
   o.spp = 5;
   o.seed = 3;
-  o.integrator = integrator;
-  o.light_sampler = sampler;
+  o.integrator = parse_integrator(integrator);
+  o.light_sampler = parse_light_sampler(sampler);
   return o;
 }
 
@@ -272,7 +272,7 @@ RenderOptions frame_options() {
   o.height = 36;
   o.tile_size = 8;
   o.seed = 9;
-  o.integrator = "igi";
+  o.integrator = IntegratorKind::Igi;
   o.igi.vpl_paths = 12;
   o.igi.estimate_paths = 600;
   return o;
