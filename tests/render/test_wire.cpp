@@ -51,7 +51,7 @@ EstimateTile estimate_tile() {
   Accel accel(t.scene);
   const CameraDesc& cd = t.scene.cameras.at(0);
   Camera camera(cd, 48, 36);
-  LightSampler sampler = estimation_light_sampler(t.scene, "cache");
+  LightSampler sampler = estimation_light_sampler(t.scene, LightSamplerKind::Cache);
   IntegratorSettings is;
   is.seed = 3;
   RenderContext ctx{t.scene, accel, camera, sampler, is};
