@@ -3,8 +3,10 @@
 2 threads against mpirun with 2 ranks x 1 thread and 3 ranks x 1 thread (rank 0 serves and renders on
 its threads; 3 ranks oversubscribe the 2 cores), for an offline path-traced render and an IGI walk,
 the configurations interleaved run by run; tiles per second, efficiency,
-bytes per tile and per frame, the server's share of the time; then a model of how the IGI frame rate
-scales to 16 and 64 nodes on a 10 Gbit network, from the measured per-tile costs and message sizes.
+bytes per tile and per frame, the server's share of the time; walks at 640x480 and 1920x1080 (frame
+time, bytes a pixel back, the apron); then a model of how the IGI frame rate scales to 16, 32 and 64
+nodes at both sizes on a 10 Gbit network, from the measured tile CPU time, serial time, bytes and
+server time.
 
 Usage: python3 bench/bench_distributed.py [--runs 3] [--binary build/candela]
 Runs in a scratch directory (bench-out/distributed); prints Markdown tables."""
@@ -13,6 +15,7 @@ import argparse, json, os, re, statistics, subprocess, sys
 ap = argparse.ArgumentParser()
 ap.add_argument("--runs", type=int, default=3)
 ap.add_argument("--binary", default="build/candela")
+ap.add_argument("--size-runs", type=int, default=1, help="runs of each walk at 640x480 and 1920x1080")
 ap.add_argument("--model-only", action="store_true", help="only the model, from the last run's measurements")
 args = ap.parse_args()
 BIN = os.path.abspath(args.binary)
@@ -39,6 +42,17 @@ WALK = ["walk", scene, "--camera-path", "tour", "--frames", "0:60", "--resolutio
 
 def med(v): return statistics.median(v)
 
+DIST = re.compile(r"per frame ([\d.]+) KB to the workers, ([\d.]+) KB back \(([\d.]+) KB per tile, ([\d.]+) bytes a pixel "
+                  r"of the workers' tiles; rank 0 rendered (\d+)% of the tiles\); server busy ([\d.]+)%")
+
+def walk_record(out, rows):
+    """A walk's medians over `rows` (CSV lines) and its distributed summary line."""
+    col = lambda k: med([float(r.split(",")[k]) for r in rows])
+    m = DIST.search(out)
+    g = lambda k: float(m.group(k)) if m else 0.0
+    return {"ms": col(2), "filter": col(6), "tiles_ms": col(16), "apron": col(17), "to": g(1), "back": g(2),
+            "tile_kb": g(3), "bpp": g(4), "own": g(5), "busy": g(6)}
+
 offline, walk = {}, {}
 measured = os.path.join(OUT, "measured.json")
 if args.model_only:
@@ -54,10 +68,7 @@ for _ in range(0 if args.model_only else args.runs):
         out = run(prefix + [BIN] + WALK + ["--threads", str(threads)])
         rows = open(os.path.join(OUT, "w.csv")).read().strip().split("\n")[1:]
         ms = [float(r.split(",")[2]) for r in rows]
-        m = re.search(r"per frame ([\d.]+) KB to the workers, ([\d.]+) KB back \(([\d.]+) KB per tile\); server busy ([\d.]+)%", out)
-        ws.append({"ms": med(ms[5:]), "filter": med([float(r.split(",")[6]) for r in rows[5:]]),
-                   "to": float(m.group(1)) if m else 0, "back": float(m.group(2)) if m else 0,
-                   "tile_kb": float(m.group(3)) if m else 0, "busy": float(m.group(4)) if m else 0})
+        ws.append(walk_record(out, rows[5:]))
 if not args.model_only:
     json.dump([offline, walk], open(measured, "w"))
 
@@ -86,28 +97,65 @@ for name, _, _ in CONFIGS:
     print(f"| {name} | {ms:.1f} | {1000 / ms:.1f} | {wbase / ms:.2f} | {med([w['to'] for w in ws]):.0f} / "
           f"{med([w['back'] for w in ws]):.0f} | {med([w['tile_kb'] for w in ws]):.1f} | {med([w['busy'] for w in ws]):.1f}% |")
 
-# The model: an IGI frame = tiles rendered by N nodes x 8 cores, results into the server over one
-# 10 Gbit link, the server's filter and merge, the merged estimate broadcast down a binomial tree (the
-# server's link carries log2 copies), and a few round trips of latency.
-w3 = walk[CONFIGS[2][0]]
-cpu_ms = 2 * wbase                        # the frame's CPU time on this machine (2 threads)
-back_kb = med([w["back"] for w in w3])
-bcast_kb = med([w["to"] for w in w3]) / 2  # one worker's copy of the per-frame broadcasts
-filter_ms = med([w["filter"] for w in walk[CONFIGS[0][0]]])
-busy = med([w["busy"] for w in w3]) / 100
-link = 10e9 / 8 / 1e3                     # KB per second
+# Frames at the sizes people walk at: one process x 2 threads and 3 ranks x 1 thread, then the model
+SIZES = [("640x480", 640 * 480, "0:14"), ("1920x1080", 1920 * 1080, "0:8")]
+sizes = {}
+sized = os.path.join(OUT, "sizes.json")
+if args.model_only and os.path.exists(sized):
+    sizes = json.load(open(sized))
+else:
+    for label, _, frames in SIZES:
+        for name, prefix, threads in (CONFIGS[0], CONFIGS[2]):
+            for _ in range(args.size_runs):
+                out = run(prefix + [BIN, "walk", scene, "--camera-path", "tour", "--frames", frames, "--resolution", label,
+                                    "--csv", "s.csv", "--threads", str(threads)])
+                rows = open(os.path.join(OUT, "s.csv")).read().strip().split("\n")[1:]
+                sizes.setdefault(label, {}).setdefault(name, []).append(walk_record(out, rows[3:]))
+    json.dump(sizes, open(sized, "w"))
+
+print("\n### IGI walk at 640x480 and 1920x1080: small building, tour (median of the frames after the first 3)\n")
+print("| size | configuration | frame ms | tiles ms | efficiency | bytes a pixel back (workers' tiles) | apron (shaded twice) | "
+      "KB per frame to each worker | server busy in the tile phase |")
+print("|---|---|---|---|---|---|---|---|---|")
+for label, pixels, _ in SIZES:
+    one = sizes[label][CONFIGS[0][0]]
+    for name in (CONFIGS[0][0], CONFIGS[2][0]):
+        ws = sizes[label][name]
+        ms = med([w["ms"] for w in ws])
+        dist = name != CONFIGS[0][0]
+        print(f"| {label} | {name} | {ms:.0f} | {med([w['tiles_ms'] for w in ws]):.0f} | {med([w['ms'] for w in one]) / ms:.2f} | "
+              + (f"{med([w['bpp'] for w in ws]):.2f} | {100 * med([w['apron'] for w in ws]) / pixels:.1f}% | "
+                 f"{med([w['to'] for w in ws]) / 2:.0f} | {med([w['busy'] for w in ws]):.1f}% |" if dist else "- | - | - | - |"))
+
+# The model: an IGI frame on N nodes of 8 cores (the server's node renders too) is every rank's serial
+# part (VPLs, the estimate's merge and smoothing, the cache), then the tile phase: the tiles' CPU time
+# (with their aprons) over 8N cores, bounded below by the final pixels into the server over its 10 Gbit
+# link, the merged estimate out of it down a binomial tree (log2 N copies; the link is full duplex), and
+# the server's own handling of the messages; plus a round trip of latency.
+link = 10e9 / 8 / 1e3  # KB per second
 import math
-for scale, label in ((1, "320x240"), (4, "640x480")):
-    server_ms = scale * filter_ms + busy * wbase * scale  # the filter, plus the measured message handling
+for label, pixels, _ in SIZES:
+    one, three = sizes[label][CONFIGS[0][0]], sizes[label][CONFIGS[2][0]]
+    tiles_cpu = 2 * med([w["tiles_ms"] for w in one])               # both threads busy in the tile phase
+    serial = med([w["ms"] - w["tiles_ms"] for w in three])            # distributed: the filter is in the tiles
+    apron = med([w["apron"] for w in three]) / pixels
+    bpp = med([w["bpp"] for w in three])
+    bcast_kb = med([w["to"] for w in three]) / 2                      # one worker's copy
+    remote = 1 - med([w["own"] for w in three]) / 100                 # the workers' share of the tiles here
+    busy_ms = med([w["busy"] / 100 * w["tiles_ms"] for w in three]) / max(remote, 1e-9)  # all tiles remote
     print(f"\n### Model: IGI frames at {label} on N nodes of 8 cores, 10 Gbit into the server\n")
-    print("| nodes | compute ms | network ms (into and out of the server) | server ms | frame ms | fps | bottleneck |")
-    print("|---|---|---|---|---|---|---|")
-    for n in (1, 4, 16, 64):
-        compute = scale * cpu_ms / (8 * n)
-        net = 1000 * (scale * back_kb + bcast_kb * math.ceil(math.log2(n + 1))) / link
-        frame = max(compute, net, server_ms) + 0.2  # + latency: a broadcast and a round trip per frame
-        which = max((compute, "compute"), (net, "network"), (server_ms, "server"))[1]
-        print(f"| {n} | {compute:.1f} | {net:.1f} | {server_ms:.1f} | {frame:.1f} | {1000 / frame:.0f} | {which} |")
-print(f"\n(inputs, 320x240: {cpu_ms:.0f} ms of CPU per frame, {back_kb:.0f} KB of tiles back per frame, "
-      f"{bcast_kb:.0f} KB of broadcasts per worker per frame, filter {filter_ms:.1f} ms on the server, "
-      f"server busy {100 * busy:.1f}% of the tile phase; 640x480 scales pixels by 4)")
+    print("| nodes | serial ms | tiles ms (compute) | pixels in ms | estimate out ms | server ms | frame ms | fps | bottleneck of the tile phase |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for n in (1, 4, 16, 32, 64):
+        compute = tiles_cpu * (1 + (apron if n > 1 else 0)) / (8 * n)
+        net_in = 1000 * pixels * bpp / 1e3 / link if n > 1 else 0.0
+        net_out = 1000 * bcast_kb * math.ceil(math.log2(n)) / link if n > 1 else 0.0
+        server = busy_ms if n > 1 else 0.0
+        phase = max(compute, net_in, net_out, server)
+        which = max((compute, "compute"), (net_in, "pixels in"), (net_out, "estimate out"), (server, "server"))[1]
+        frame = serial + phase + (0.2 if n > 1 else 0)
+        print(f"| {n} | {serial:.1f} | {compute:.1f} | {net_in:.1f} | {net_out:.1f} | {server:.1f} | {frame:.1f} | "
+              f"{1000 / frame:.0f} | {which} |")
+    print(f"\n(inputs at {label}: {tiles_cpu:.0f} ms of tile CPU per frame on this machine, apron {100 * apron:.1f}%, "
+          f"{bpp:.2f} bytes a pixel back, {bcast_kb:.0f} KB of broadcasts per worker per frame, the server "
+          f"{busy_ms:.1f} ms a frame handling messages, {serial:.1f} ms serial on every rank)")

@@ -26,6 +26,39 @@ bool same_pose(const CameraDesc& a, const CameraDesc& b) {
   return a.eye == b.eye && a.target == b.target && a.up == b.up && a.vfov_degrees == b.vfov_degrees;
 }
 
+// A distributed frame's tile, shaded into its message: with `filter`, the tile and the apron its filter
+// reads (no estimation paths there: the neighbour traces those) into a window of G-buffer, filtered into
+// `image` and sent as final pixels; without, shaded into `gbuffer` and sent as G-buffer pixels. Then its
+// credits (in `grid`'s cells) and its counters.
+Bytes shade_tile_message(const RenderContext& ctx, const VplFrame& vpls, const IgiShadeSettings& ss, const TileRect& tile,
+                         const RenderContext* est, const CellGrid& grid, const FilterSettings* filter, GBuffer& gbuffer,
+                         Image& image) {
+  RayCounters rays(0), est_rays(0);
+  double est_seconds = 0;
+  TileCredit credit;
+  credit.grid = grid;
+  WireWriter out;
+  if (filter) {
+    thread_local GBuffer window;
+    window.resize(filter_apron(tile, filter->n, image.width, image.height));
+    IgiShadeSettings ts = ss;
+    ts.estimate_tile = tile;
+    igi_shade_tile(ctx, vpls, ts, TileRect{window.x0, window.y0, window.x0 + window.width, window.y0 + window.height},
+                   window, est, &credit, rays, est_rays, est_seconds);
+    discontinuity_filter(window, *filter, tile, image);
+    write_pixel_tile(out, image, tile);
+  } else {
+    igi_shade_tile(ctx, vpls, ss, tile, gbuffer, est, &credit, rays, est_rays, est_seconds);
+    write_gbuffer_tile(out, gbuffer, tile);
+  }
+  credit.finish();
+  write_tile_credit(out, credit);
+  out.put_vector(flatten(rays));
+  out.put_vector(flatten(est_rays));
+  out.put(est_seconds);
+  return out.take();
+}
+
 }  // namespace
 
 Light switched_off(Light l) {
@@ -210,6 +243,7 @@ struct FrameRenderer::FramePlan {
   uint32_t vpl_seed_index = 0;
   bool estimating = false;   // estimation paths run in this frame's tiles
   bool use_cache = false;    // and pick their lights with the estimate's light cache
+  bool filtered_in_tiles = false;  // distributed: the workers filtered their tiles and sent final pixels
 };
 
 const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
@@ -350,12 +384,19 @@ std::vector<TileCredit> FrameRenderer::shade_tiles(const Camera& camera, FramePl
     double est_seconds = 0;
   };
   tbb::enumerable_thread_specific<Local> locals;
-  // The tiles on the farm. Distributed (render/tile_farm.h), the workers shade the tiles and send back
-  // their G-buffer pixels, credits and counters, and the server filters and merges. Every rank places
-  // the same VPLs and keeps the same frame state (the merged estimate is broadcast in step 5), so the
-  // frame equals one process's. In one process the tiles write the G-buffer and credits directly.
+  // The tiles on the farm. In one process the tiles write the G-buffer and credits in place, and step 4
+  // filters the whole frame. Distributed (render/tile_farm.h), a worker shades its tile and the apron
+  // the filter reads around it (without estimation paths: the neighbour traces those), filters the tile
+  // and sends back its final pixels (8 bytes each), credits and counters; the frame equals one process's,
+  // which shades each pixel the same way and rounds its frame to the same pixels. With temporal reuse,
+  // whose reprojection reads the whole G-buffer, the workers send their G-buffer pixels instead and the
+  // server filters. Every rank places the same VPLs and keeps the same frame state (the merged estimate
+  // is broadcast in step 5).
   TileFarm& farm = farm_or_local(o.farm, local_farm_);
   const bool ship = farm.distributed();
+  plan.filtered_in_tiles = ship && !s.reuse;
+  const FilterSettings fs = filter_settings();
+  if (image_.width != w || image_.height != h) image_ = Image(w, h);
   const RenderContext* est = plan.estimating ? &est_ctx : nullptr;
   Local server_local;
   farm.run(
@@ -368,32 +409,29 @@ std::vector<TileCredit> FrameRenderer::shade_tiles(const Camera& camera, FramePl
           credits[i].finish();
           return Bytes{};
         }
-        Local l;
-        TileCredit credit;
-        credit.grid = plan.use_cache ? cache_grid_ : CellGrid{};
-        igi_shade_tile(ctx, vpls_, ss, tiles[i], gbuffer_, est, &credit, l.rays, l.est_rays, l.est_seconds);
-        credit.finish();
-        WireWriter out;
-        write_gbuffer_tile(out, gbuffer_, tiles[i]);
-        write_tile_credit(out, credit);
-        out.put_vector(flatten(l.rays));
-        out.put_vector(flatten(l.est_rays));
-        out.put(l.est_seconds);
-        return out.take();
+        return shade_tile_message(ctx, vpls_, ss, tiles[i], est, plan.use_cache ? cache_grid_ : CellGrid{},
+                                  plan.filtered_in_tiles ? &fs : nullptr, gbuffer_, image_);
       },
       [&](size_t i, std::span<const std::byte> b) {
         if (!ship) return;
         WireReader r(b);
-        read_gbuffer_tile(r, gbuffer_, tiles[i]);
+        if (plan.filtered_in_tiles) read_pixel_tile(r, image_, tiles[i]);
+        else read_gbuffer_tile(r, gbuffer_, tiles[i]);
         credits[i] = read_tile_credit(r);
         server_local.rays.merge(unflatten(r.get_vector<uint64_t>()));
         server_local.est_rays.merge(unflatten(r.get_vector<uint64_t>()));
         server_local.est_seconds += r.get<double>();
       },
       [] { return false; });
+  if (plan.filtered_in_tiles)
+    for (const TileRect& tile : tiles) {
+      const TileRect a = filter_apron(tile, fs.n, w, h);
+      stats_.apron_pixels += size_t(a.width()) * size_t(a.height()) - size_t(tile.width()) * size_t(tile.height());
+    }
   // The workers' estimation time, spread as if over the server's threads (for the stats)
   if (ship) locals.local() = server_local;
   const double shade_ms = ms_since(t);
+  stats_.ms_tiles = shade_ms;
   double est_thread_seconds = 0;
   size_t threads = 0;
   locals.combine_each([&](const Local& l) {
@@ -408,24 +446,32 @@ std::vector<TileCredit> FrameRenderer::shade_tiles(const Camera& camera, FramePl
   return credits;
 }
 
-// 4. The discontinuity filter, and the temporal reuse (on the server, which has the whole G-buffer)
+FilterSettings FrameRenderer::filter_settings() const {
+  FilterSettings fs;
+  fs.n = options_.igi.filter ? options_.igi.interleave : 1;
+  return fs;
+}
+
+// 4. The discontinuity filter (unless the tiles filtered themselves), the frame rounded to the pixels a
+// distributed frame sends (render/wire.h), and the temporal reuse (on the server, which has the whole
+// G-buffer)
 void FrameRenderer::filter_frame(const Camera& camera, const CameraDesc& pose, const FramePlan& plan) {
   const auto t = Clock::now();
   const IgiSettings& s = options_.igi;
   const int w = options_.width, h = options_.height;
-  if (image_.width != w || image_.height != h) image_ = Image(w, h);
-  FilterSettings fs;
-  fs.n = s.filter ? s.interleave : 1;
+  const FilterSettings fs = filter_settings();
   const size_t npix = size_t(w) * size_t(h);
   if (s.reuse) {
     extras_.mean.resize(npix);
     extras_.lo.resize(npix);
     extras_.hi.resize(npix);
   }
-  if (farm_or_local(options_.farm, local_farm_).server()) {
+  if (farm_or_local(options_.farm, local_farm_).server() && !plan.filtered_in_tiles) {
     tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {
       enable_flush_to_zero();
       discontinuity_filter(gbuffer_, fs, r.begin(), r.end(), image_, s.reuse ? &extras_ : nullptr);
+      for (int y = r.begin(); y < r.end(); ++y)
+        for (int x = 0; x < w; ++x) image_.at(x, y) = round_pixel(image_.at(x, y));
     });
     if (s.reuse) reuse_history(camera, pose, plan.still, plan.same_view);
   }

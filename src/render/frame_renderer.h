@@ -7,7 +7,8 @@
 //   3. the tiles, in parallel: camera packets, shading from the VPLs of each pixel's interleave set
 //      (shadow packets), and for a share of pixels an estimation path from the same primary hit,
 //      credited into a per-tile sparse, fixed-point estimate;
-//   4. the discontinuity filter;
+//   4. the discontinuity filter (distributed: in the tiles, each shading the apron its filter reads),
+//      and the frame rounded to the 8-byte pixels a distributed frame sends;
 //   5. the per-tile estimates merged in tile order and folded into the PDF with temporal smoothing,
 //      for the next frame.
 // A frame is a pure function of (scene, pose, frame state, settings, seed): it does not depend on the
@@ -38,6 +39,7 @@ namespace candela {
 struct FrameStats {
   uint64_t frame = 0;
   double ms_total = 0, ms_estimate = 0, ms_vpls = 0, ms_shading = 0, ms_filter = 0;
+  double ms_tiles = 0;        // the tiles' wall time: shading, estimation paths and (distributed) the filter
   double ms_cache = 0;        // the estimate's light cache: merging, smoothing and rebuilding the cells (in ms_estimate)
   size_t vpls = 0;            // VPLs in all sets
   size_t vpl_paths = 0;       // light paths traced
@@ -46,6 +48,8 @@ struct FrameStats {
   double vpls_kept = 0;       // share of this frame's paths identical to the previous frame's (same light, same seed)
   size_t lights_lifted = 0;   // lights the fast attack lifted to their fresh share in this frame's PDF update
   size_t history_pixels = 0;  // temporal reuse: pixels that blended in their reprojected history
+  size_t apron_pixels = 0;    // distributed: pixels shaded twice, as the apron a tile's own filter reads (their
+                              // camera and shadow rays are in `rays`: a frame's camera rays are W x H + this)
   uint32_t accumulated = 1;   // frames in the refinement average shown (1: no refinement)
   RayCounters rays = RayCounters(0);  // camera, mirror, shadow rays of the frame; VPL path rays in bounce_rays
   RayCounters estimate_rays = RayCounters(0);  // the estimation paths' rays
@@ -102,6 +106,7 @@ class FrameRenderer {
   FramePlan plan_frame(const CameraDesc& pose);
   void place_vpls(const FramePlan& plan);
   std::vector<TileCredit> shade_tiles(const Camera& camera, FramePlan& plan);
+  FilterSettings filter_settings() const;
   void filter_frame(const Camera& camera, const CameraDesc& pose, const FramePlan& plan);
   void fold_estimate(const FramePlan& plan, const std::vector<TileCredit>& credits);
   void rebuild_estimate_cache(const CellCredit& frame_cells, double alpha);

@@ -1,5 +1,9 @@
 #include "render/wire.h"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
 namespace candela {
 
 void write_importance(WireWriter& w, const LightImportance& e) {
@@ -86,6 +90,45 @@ void read_gbuffer_tile(WireReader& r, GBuffer& g, const TileRect& t) {
   get_rows(r, g.albedo, g.width, t);
   get_rows(r, g.irradiance, g.width, t);
   get_rows(r, g.emission, g.width, t);
+}
+
+FramePixel encode_pixel(const Vec3f& c) {
+  auto clean = [](float v) { return std::isfinite(v) && v > 0 ? v : 0.0f; };
+  const float r = clean(c.x), g = clean(c.y), b = clean(c.z);
+  const float m = std::max({r, g, b});
+  FramePixel p{{0, 0, 0}, 0};
+  if (!(m >= std::numeric_limits<float>::min())) return p;  // zero (denormals too)
+  int e = std::ilogb(m) + 1;  // m / 2^e in [0.5, 1)
+  // m rounds up to 2^16 units: the next exponent (but at the top of the range, 65535 units: finite)
+  if (std::nearbyint(std::ldexp(m, 16 - e)) > 65535.0f && e < std::numeric_limits<float>::max_exponent) ++e;
+  auto mantissa = [e](float v) { return uint16_t(std::min(65535.0f, std::nearbyint(std::ldexp(v, 16 - e)))); };
+  p.m[0] = mantissa(r);
+  p.m[1] = mantissa(g);
+  p.m[2] = mantissa(b);
+  p.e = int16_t(e);
+  return p;
+}
+
+Vec3f decode_pixel(const FramePixel& p) {
+  const int s = int(p.e) - 16;
+  return {std::ldexp(float(p.m[0]), s), std::ldexp(float(p.m[1]), s), std::ldexp(float(p.m[2]), s)};
+}
+
+void write_pixel_tile(WireWriter& w, const Image& image, const TileRect& t) {
+  std::vector<FramePixel> px;
+  px.reserve(size_t(t.width()) * size_t(t.height()));
+  for (int y = t.y0; y < t.y1; ++y)
+    for (int x = t.x0; x < t.x1; ++x) px.push_back(encode_pixel(image.at(x, y)));
+  w.put_vector(px);
+}
+
+void read_pixel_tile(WireReader& r, Image& image, const TileRect& t) {
+  if (t.x0 < 0 || t.y0 < 0 || t.x1 > image.width || t.y1 > image.height) throw std::runtime_error("tile outside the image");
+  const std::vector<FramePixel> px = r.get_vector<FramePixel>();
+  if (px.size() != size_t(t.width()) * size_t(t.height())) throw std::runtime_error("a pixel tile of another size");
+  size_t k = 0;
+  for (int y = t.y0; y < t.y1; ++y)
+    for (int x = t.x0; x < t.x1; ++x) image.at(x, y) = decode_pixel(px[k++]);
 }
 
 void write_tile_credit(WireWriter& w, const TileCredit& c) {

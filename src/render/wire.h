@@ -99,6 +99,21 @@ CellCredit read_cells(WireReader& r);
 void write_gbuffer_tile(WireWriter& w, const GBuffer& g, const TileRect& tile);
 void read_gbuffer_tile(WireReader& r, GBuffer& g, const TileRect& tile);
 
+// A frame's final pixels in 8 bytes (what a distributed frame's workers send, and what every frame is
+// rounded to, so that one process shows the same bits): RGB as three 16-bit mantissas under the largest
+// channel's exponent (16 bits), so that the largest channel keeps a relative error below 2^-16 and the
+// others an absolute one below 2^-16 of it. Negative, NaN and infinite channels become 0.
+struct FramePixel {
+  uint16_t m[3];
+  int16_t e;
+};
+static_assert(sizeof(FramePixel) == 8);
+FramePixel encode_pixel(const Vec3f& c);
+Vec3f decode_pixel(const FramePixel& p);
+inline Vec3f round_pixel(const Vec3f& c) { return decode_pixel(encode_pixel(c)); }
+void write_pixel_tile(WireWriter& w, const Image& image, const TileRect& tile);
+void read_pixel_tile(WireReader& r, Image& image, const TileRect& tile);
+
 // A finished tile's credits (sparse light entries, paths, and the cache's cells)
 void write_tile_credit(WireWriter& w, const TileCredit& c);
 TileCredit read_tile_credit(WireReader& r);

@@ -8,6 +8,8 @@
 // ranks) renders only the passes after the checkpoint and gives the uninterrupted image; a checkpoint
 // of another render, or a damaged one, is refused.
 #include <gtest/gtest.h>
+
+#include <map>
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -110,23 +112,39 @@ TEST(Distributed, WalkAndIgiFramesAreBitIdenticalToOneProcess) {
   fs::create_directories(dir / "one");
   RunResult r = test::run_candela(walk + " -o one/%02d.exr", dir);
   ASSERT_EQ(r.code, 0) << r.err;
-  // The CSV without its time columns: the counts and rays of every frame
-  auto counts = [](const fs::path& csv) {
-    std::vector<std::string> rows;
+  // The CSV: per frame, its cells by column name
+  auto table = [](const fs::path& csv) {
+    std::vector<std::map<std::string, std::string>> rows;
     std::istringstream in(test::slurp(csv));
+    std::vector<std::string> names;
     for (std::string line; std::getline(in, line);) {
       std::vector<std::string> cells;
       std::istringstream cs(line);
       for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+      if (names.empty()) {
+        names = cells;
+        continue;
+      }
+      std::map<std::string, std::string> row;
+      for (size_t i = 0; i < cells.size() && i < names.size(); ++i) row[names[i]] = cells[i];
+      rows.push_back(row);
+    }
+    return rows;
+  };
+  // Without the times and the rays: the counts of every frame (VPLs, paths, lights, PDF change, ...)
+  auto counts = [&](const fs::path& csv) {
+    std::vector<std::string> rows;
+    for (const auto& row : table(csv)) {
       std::string kept;
-      for (size_t i = 0; i < cells.size(); ++i)
-        if (i < 2 || i > 6) kept += cells[i] + ",";  // not ms_total .. ms_filter
+      for (const auto& [name, value] : row)
+        if (!name.starts_with("ms_") && !name.ends_with("rays") && name != "apron_pixels") kept += name + "=" + value + ",";
       rows.push_back(kept);
     }
     return rows;
   };
   const std::vector<std::string> one_counts = counts(dir / "one" / "frames.csv");
-  ASSERT_EQ(one_counts.size(), 6u);
+  ASSERT_EQ(one_counts.size(), 5u);
+  const auto one_table = table(dir / "one" / "frames.csv");
   ASSERT_EQ(test::run_candela(igi + " -o igi.exr", dir).code, 0);
   for (int ranks : {1, 2, 3}) {
     SCOPED_TRACE(ranks);
@@ -138,8 +156,19 @@ TEST(Distributed, WalkAndIgiFramesAreBitIdenticalToOneProcess) {
     r = mpirun(ranks, walk + " -o " + sub + "/%02d.exr", dir);
     ASSERT_EQ(r.code, 0) << r.err;
     for (const char* f : {"00.exr", "02.exr", "04.exr"}) expect_identical(dir / sub / f, dir / "one" / f);
-    // The rays of each frame summed over the ranks are one process's: no rank shaded a tile twice
     EXPECT_EQ(counts(dir / sub / "frames.csv"), one_counts);
+    // The camera rays of each frame summed over the ranks are one process's, plus (with more than one
+    // rank, whose workers filter their own tiles) one for each pixel of the tiles' aprons: no rank
+    // shaded a tile twice. 64 x 48 in tiles of 16, aprons of 1 pixel within the image: 568 pixels.
+    const auto t = table(dir / sub / "frames.csv");
+    ASSERT_EQ(t.size(), one_table.size());
+    for (size_t f = 0; f < t.size(); ++f) {
+      const uint64_t apron = ranks > 1 ? 568 : 0;
+      EXPECT_EQ(std::stoull(t[f].at("apron_pixels")), apron) << "frame " << f;
+      EXPECT_EQ(std::stoull(t[f].at("camera_rays")), std::stoull(one_table[f].at("camera_rays")) + apron) << "frame " << f;
+      EXPECT_EQ(std::stoull(one_table[f].at("camera_rays")), 64u * 48u);
+      EXPECT_EQ(t[f].at("estimate_rays"), one_table[f].at("estimate_rays")) << "the estimation paths, not more";
+    }
     r = mpirun(ranks, igi + " -o " + igi_out, dir);
     ASSERT_EQ(r.code, 0) << r.err;
     expect_identical(dir / igi_out, dir / "igi.exr");

@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "integrators/igi/igi.h"
 #include "render/frame_renderer.h"
+#include "render/wire.h"
 #include "scene/loaders.h"
 #include "support/test_support.h"
 
@@ -49,13 +50,15 @@ double total_variation_of(const std::vector<double>& a, const std::vector<double
   return 0.5 * tv;
 }
 
-// The discontinuity filter of `fr`'s last G-buffer with an n x n window, over the whole frame.
+// The discontinuity filter of `fr`'s last G-buffer with an n x n window, over the whole frame, rounded
+// to the frame's pixels (render/wire.h).
 Image filtered(const FrameRenderer& fr, int n) {
   const GBuffer& g = fr.gbuffer();
   Image out(g.width, g.height, Vec3f(-1.0f));
   FilterSettings fs;
   fs.n = n;
   discontinuity_filter(g, fs, 0, g.height, out);
+  for (Vec3f& p : out.pixels) p = round_pixel(p);
   return out;
 }
 

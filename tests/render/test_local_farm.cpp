@@ -240,7 +240,7 @@ TEST(LoopbackRender, GuidedRenderEqualsOneProcess) {
   EXPECT_EQ(one.guide.learnt_cells, three.guide.learnt_cells);
 }
 
-// Checkpointed at 3 spp on 3 ranks, resumed to 7 on 3 ranks and in one process: the uninterrupted
+// Checkpointed at 2 spp on 3 ranks, resumed to 7 on 3 ranks, on 2 and in one process: the uninterrupted
 // image, and the resumed run traces only the samples after the checkpoint.
 TEST(LoopbackRender, AResumedRenderRunsOnlyThePassesAfterItsCheckpoint) {
   const auto dir = test::temp_dir("loopback-resume");
@@ -257,8 +257,9 @@ TEST(LoopbackRender, AResumedRenderRunsOnlyThePassesAfterItsCheckpoint) {
   RenderOptions rest = o;
   rest.resume = first.checkpoint;
   const RenderResult resumed_three = render_on_ranks(rest, 3);
+  const RenderResult resumed_two = render_on_ranks(rest, 2);
   const RenderResult resumed_one = render(scene, rest);
-  for (const RenderResult* r : {&resumed_three, &resumed_one}) {
+  for (const RenderResult* r : {&resumed_three, &resumed_two, &resumed_one}) {
     EXPECT_EQ(differing_pixels(whole.image(), r->image()), 0u);
     EXPECT_EQ(r->resumed_spp, 2u);
     EXPECT_EQ(r->camera_rays_this_run, uint64_t(o.width) * uint64_t(o.height) * 5u) << "only the 5 samples after the checkpoint";
@@ -278,28 +279,45 @@ RenderOptions frame_options() {
   return o;
 }
 
-// The frame loop on 3 ranks equals one process, frame by frame, moving and with an edit
+// The frame loop on 3 ranks equals one process, frame by frame, moving and with an edit, with the
+// workers filtering their own tiles (interleave 3 and 5: aprons of 1 and 2 pixels) and, with temporal
+// reuse, the server filtering the G-buffer they send. The frame's camera rays are the image's plus the
+// aprons' (shaded twice, not more), and without reuse a pixel comes back in a few bytes (its G-buffer
+// would be 76).
 TEST(LoopbackFrames, FramesEqualOneProcess) {
   Scene scene = load_scene("builtin:default");
   const CameraDesc pose = scene.cameras.at(0);
   CameraDesc moved = pose;
   moved.eye = moved.eye + Vec3f(0.3f, 0.0f, 0.1f);
+  constexpr int kFrames = 6;
   auto walk = [&](FrameRenderer& fr, std::vector<Image>* out) {
-    for (int i = 0; i < 6; ++i) {
+    for (int i = 0; i < kFrames; ++i) {
       if (i == 3) fr.set_light_enabled(0, false);
       const Image& img = fr.render_frame(i % 2 ? moved : pose);
       if (out) out->push_back(img);
     }
   };
-  for (bool cache : {true, false}) {
-    SCOPED_TRACE(cache ? "estimate with the cache" : "estimate without the cache");
+  struct Config {
+    bool cache;
+    int interleave;
+    bool reuse;
+  };
+  const Config configs[] = {{true, 3, false}, {false, 3, false}, {true, 5, false}, {true, 3, true}};
+  double bytes[4] = {};
+  for (const Config& c : configs) {
+    SCOPED_TRACE(::testing::Message() << (c.cache ? "estimate with the cache" : "estimate without the cache") << ", interleave "
+                                      << c.interleave << (c.reuse ? ", reuse" : ""));
     RenderOptions o = frame_options();
-    o.igi.estimate_cache = cache;
+    o.igi.estimate_cache = c.cache;
+    o.igi.interleave = c.interleave;
+    o.igi.reuse = c.reuse;
     std::vector<Image> one, three;
     {
       Scene s = load_scene("builtin:default");
       FrameRenderer fr(s, o);
       walk(fr, &one);
+      EXPECT_EQ(fr.stats().apron_pixels, 0u);
+      EXPECT_EQ(fr.stats().rays.camera_rays, uint64_t(o.width) * uint64_t(o.height));
     }
     LoopbackFarm farm(3);
     on_ranks(
@@ -312,6 +330,31 @@ TEST(LoopbackFrames, FramesEqualOneProcess) {
           walk(fr, &three);
           EXPECT_GT(f.stats().tiles_by_rank[1], 0u);
           EXPECT_GT(f.stats().tiles_by_rank[2], 0u);
+          const uint64_t pixels = uint64_t(o.width) * uint64_t(o.height);
+          const double bytes_per_pixel = double(f.stats().bytes_to_server) / double(kFrames * pixels);
+          if (c.reuse) {
+            EXPECT_EQ(fr.stats().apron_pixels, 0u);
+            EXPECT_GT(bytes_per_pixel, 76.0);
+          } else {
+            // 48 x 36 in tiles of 8: the apron of radius N / 2 around every tile, clipped at the image
+            const int r = c.interleave / 2;
+            uint64_t apron = 0;
+            for (int ty = 0; ty < o.height; ty += 8)
+              for (int tx = 0; tx < o.width; tx += 8) {
+                const int tw = std::min(8, o.width - tx), th = std::min(8, o.height - ty);
+                const int w = std::min(o.width, tx + tw + r) - std::max(0, tx - r);
+                const int h = std::min(o.height, ty + th + r) - std::max(0, ty - r);
+                apron += uint64_t(w * h - tw * th);
+              }
+            EXPECT_EQ(fr.stats().apron_pixels, apron);
+            // 8 bytes a pixel, and the estimate's sparse credits (with the cache, its cells: on these
+            // 8 x 8 tiles they outweigh the pixels)
+            if (!c.cache) {
+              EXPECT_LT(bytes_per_pixel, 16.0);
+            }
+          }
+          bytes[&c - configs] = bytes_per_pixel;
+          EXPECT_EQ(fr.stats().rays.camera_rays, pixels + fr.stats().apron_pixels);
         },
         [&](TileFarm& f) {
           Scene s = load_scene("builtin:default");
@@ -323,6 +366,7 @@ TEST(LoopbackFrames, FramesEqualOneProcess) {
     ASSERT_EQ(one.size(), three.size());
     for (size_t i = 0; i < one.size(); ++i) EXPECT_EQ(differing_pixels(one[i], three[i]), 0u) << "frame " << i;
   }
+  EXPECT_LT(bytes[0] + 60, bytes[3]) << "the same estimate, final pixels instead of the G-buffer";
 }
 
 // The viewer's mirror: the server's calls (frames, a light and a material edit, new settings, a reset,

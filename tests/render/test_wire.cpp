@@ -4,7 +4,10 @@
 // read past its end.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
+#include <cmath>
+#include <limits>
 #include <cstring>
 #include <stdexcept>
 
@@ -97,6 +100,63 @@ TEST(Wire, AnEstimationTileComesBackBitForBit) {
     read_cells(rr);
     unflatten(rr.get_vector<uint64_t>());
   });
+}
+
+// The 8-byte frame pixel: the largest channel within 2^-16 relative, the others within 2^-16 of it,
+// rounding twice changes nothing, what is not a finite non-negative number becomes 0, and a tile of
+// them comes back as round_pixel gives it, at 8 bytes a pixel.
+TEST(Wire, FramePixelsKeepSixteenBitsUnderOneExponent) {
+  uint64_t state = 12345;
+  auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return double(state >> 11) * 0x1p-53;
+  };
+  for (int k = 0; k < 100000; ++k) {
+    const float scale = std::ldexp(1.0f, int(next() * 200) - 100);
+    const Vec3f c(float(next()) * scale, float(next() * next()) * scale, float(next()) * scale * 1e-3f);
+    const Vec3f r = round_pixel(c);
+    const float m = std::max({c.x, c.y, c.z});
+    // half a unit of the 16-bit mantissa under m's exponent (one more when m rounds up to the next)
+    for (int i = 0; i < 3; ++i) ASSERT_LE(std::abs(r[i] - c[i]), m * 0x1p-16f * 1.0001f) << c[i];
+    ASSERT_TRUE(std::memcmp(&r, &static_cast<const Vec3f&>(round_pixel(r)), sizeof(Vec3f)) == 0);
+  }
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  const Vec3f odd = round_pixel(Vec3f(nan, -2.0f, inf));
+  EXPECT_EQ(odd.x, 0.0f);
+  EXPECT_EQ(odd.y, 0.0f);
+  EXPECT_EQ(odd.z, 0.0f);
+  const Vec3f big = round_pixel(Vec3f(std::numeric_limits<float>::max(), 1.0f, 0.0f));
+  EXPECT_TRUE(std::isfinite(big.x));
+  EXPECT_GT(big.x, 0.99f * std::numeric_limits<float>::max());
+  EXPECT_EQ(round_pixel(Vec3f(1e-40f, 0.0f, 0.0f)).x, 0.0f);  // denormals: 0
+  EXPECT_EQ(round_pixel(Vec3f(0.75f, 0.5f, 0.25f)).x, 0.75f);
+  const float just_below_one = std::nextafter(1.0f, 0.0f);  // rounds up to 2^16 units: the next exponent
+  EXPECT_EQ(round_pixel(Vec3f(just_below_one, 0.0f, 0.0f)).x, 1.0f);
+  Image img(12, 10);
+  for (Vec3f& p : img.pixels) p = Vec3f(float(next()) * 40, float(next()), float(next()) * 1e-4f);
+  const TileRect tile{4, 2, 12, 9};
+  WireWriter w;
+  write_pixel_tile(w, img, tile);
+  const Bytes msg = w.take();
+  EXPECT_EQ(msg.size(), 8u + 8u * size_t(tile.width() * tile.height()));
+  Image back(12, 10, Vec3f(-1.0f));
+  WireReader r(msg);
+  read_pixel_tile(r, back, tile);
+  EXPECT_TRUE(r.done());
+  size_t differ = 0, outside = 0;
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 12; ++x) {
+      const bool in = x >= tile.x0 && x < tile.x1 && y >= tile.y0 && y < tile.y1;
+      const Vec3f want = round_pixel(img.at(x, y));
+      if (in) differ += std::memcmp(&back.at(x, y), &want, sizeof(Vec3f)) != 0;
+      else outside += back.at(x, y).x != -1.0f;
+    }
+  EXPECT_EQ(differ, 0u);
+  EXPECT_EQ(outside, 0u);
+  expect_every_cut_refused(msg, [&](WireReader& rr) { read_pixel_tile(rr, back, tile); });
+  Image small(8, 8);
+  WireReader again(msg);
+  EXPECT_THROW(read_pixel_tile(again, small, tile), std::runtime_error);
 }
 
 TEST(Wire, AnIgiFramesGBufferTileAndEstimateComeBackBitForBit) {

@@ -307,7 +307,7 @@ WalkPoses walk_poses(const Scene& scene, const WalkArgs& a, const std::optional<
 struct WalkRecord {
   std::string csv =
       "frame,time_s,ms_total,ms_estimate,ms_vpls,ms_shading,ms_filter,vpls,vpl_paths,active_lights,pdf_change,vpls_kept,"
-      "rays,shadow_rays,estimate_rays,accumulated\n";
+      "rays,shadow_rays,estimate_rays,accumulated,ms_tiles,camera_rays,apron_pixels\n";
   std::vector<double> ms;
   bool interrupted = false;
 };
@@ -340,11 +340,11 @@ WalkRecord render_walk_frames(const WalkArgs& a, const WalkPoses& poses, const s
       if (video) video->write(encode_srgb8(img.pixels, a.exposure));
       // The row once the frame is written: the CSV lists the frames that exist
       rec.ms.push_back(st.ms_total);
-      rec.csv += fmt::format("{},{:.4f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{},{:.6g},{:.4f},{},{},{},{}\n", f,
+      rec.csv += fmt::format("{},{:.4f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{},{:.6g},{:.4f},{},{},{},{},{:.3f},{},{}\n", f,
                              poses.path ? double(f) / poses.fps : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
                              st.ms_shading, st.ms_filter, st.vpls, st.vpl_paths, st.active_lights, st.pdf_change,
                              st.vpls_kept, st.rays.total_rays(), st.rays.shadow_rays, st.estimate_rays.total_rays(),
-                             st.accumulated);
+                             st.accumulated, st.ms_tiles, st.rays.camera_rays, st.apron_pixels);
     }
   } catch (const UserError&) {
     // A frame or the video could not be written: the frames so far and their CSV are kept
@@ -376,10 +376,16 @@ std::vector<std::string> print_walk_summary(const WalkArgs& a, const Scene& scen
   if (o.farm && !ms.empty()) {
     const FarmStats fs = o.farm->stats();
     const double frames_done = double(ms.size());
-    std::printf("  distributed over %d processes: per frame %.1f KB to the workers, %.1f KB back (%.1f KB per tile); server "
-                "busy %.1f%% of the tile phase\n",
+    // Bytes back a pixel of the workers' tiles (rank 0's own tiles do not travel)
+    const uint64_t own = fs.tiles_by_rank.empty() ? 0 : fs.tiles_by_rank[0];
+    const double pixels_per_tile = fs.tiles ? double(o.width) * double(o.height) * frames_done / double(fs.tiles) : 0.0;
+    const double sent_pixels = double(fs.tiles - own) * pixels_per_tile;
+    std::printf("  distributed over %d processes: per frame %.1f KB to the workers, %.1f KB back (%.1f KB per tile, %.2f bytes a "
+                "pixel of the workers' tiles; rank 0 rendered %.0f%% of the tiles); server busy %.1f%% of the tile phase\n",
                 o.farm->size(), double(fs.bytes_to_workers) / 1e3 / frames_done, double(fs.bytes_to_server) / 1e3 / frames_done,
                 fs.tiles ? double(fs.bytes_to_workers + fs.bytes_to_server) / 1e3 / double(fs.tiles) : 0.0,
+                sent_pixels > 0 ? double(fs.bytes_to_server) / sent_pixels : 0.0,
+                fs.tiles ? 100.0 * double(own) / double(fs.tiles) : 0.0,
                 fs.run_seconds > 0 ? 100 * fs.server_busy_seconds / fs.run_seconds : 0.0);
   }
   std::vector<std::string> wrote;

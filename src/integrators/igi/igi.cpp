@@ -12,10 +12,12 @@
 
 namespace candela {
 
-void GBuffer::resize(int w, int h) {
-  width = w;
-  height = h;
-  const size_t n = size_t(w) * size_t(h);
+void GBuffer::resize(const TileRect& window) {
+  x0 = window.x0;
+  y0 = window.y0;
+  width = window.width();
+  height = window.height();
+  const size_t n = size_t(width) * size_t(height);
   depth.assign(n, kInfinity);
   position.assign(n, Vec3f(0.0f));
   normal.assign(n, Vec3f(0.0f));
@@ -173,7 +175,9 @@ void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiSha
     ++counters.camera_rays;
     ++counters.samples;
     // The estimate, from the same primary hit (Wald et al. 2003, sec. 5.3: no extra camera rays)
-    if (est_path && in_estimate_subset(s.estimate_seed, cs.x, cs.y, s.estimate_fraction)) {
+    const TileRect& et = s.estimate_tile;
+    const bool in_tile = cs.x >= et.x0 && cs.x < et.x1 && cs.y >= et.y0 && cs.y < et.y1;
+    if (est_path && in_tile && in_estimate_subset(s.estimate_seed, cs.x, cs.y, s.estimate_fraction)) {
       const auto t0 = std::chrono::steady_clock::now();
       Sampler sampler(s.estimate_seed, uint32_t(cs.x), uint32_t(cs.y), 0, 1);
       credit->add_path();
@@ -189,20 +193,27 @@ void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiSha
   for (const ShadePoint& sp : points) gb.irradiance[sp.pixel] = demodulate(sp.L, gb.albedo[sp.pixel]);
 }
 
-void discontinuity_filter(const GBuffer& gb, const FilterSettings& fs, int y0, int y1, Image& out, FilterExtras* extras) {
+TileRect filter_apron(const TileRect& t, int n, int width, int height) {
+  const int r = n / 2;
+  return TileRect{std::max(0, t.x0 - r), std::max(0, t.y0 - r), std::min(width, t.x1 + r), std::min(height, t.y1 + r)};
+}
+
+void discontinuity_filter(const GBuffer& gb, const FilterSettings& fs, const TileRect& rect, Image& out, FilterExtras* extras) {
   const int r = fs.n / 2;
-  for (int y = y0; y < y1; ++y)
-    for (int x = 0; x < gb.width; ++x) {
+  const int bx0 = gb.x0, by0 = gb.y0, bx1 = gb.x0 + gb.width - 1, by1 = gb.y0 + gb.height - 1;
+  for (int y = rect.y0; y < rect.y1; ++y)
+    for (int x = rect.x0; x < rect.x1; ++x) {
       const size_t i = gb.index(x, y);
+      const size_t o = size_t(y) * size_t(out.width) + size_t(x);
       if (gb.material[i] == kInvalidId) {
         out.at(x, y) = gb.emission[i];
-        if (extras) extras->mean[i] = extras->lo[i] = extras->hi[i] = Vec3f(0.0f);
+        if (extras) extras->mean[o] = extras->lo[o] = extras->hi[o] = Vec3f(0.0f);
         continue;
       }
       Vec3f sum(0.0f), lo(kInfinity), hi(-kInfinity);
       int count = 0;
-      for (int yy = std::max(0, y - r); yy <= std::min(gb.height - 1, y + r); ++yy)
-        for (int xx = std::max(0, x - r); xx <= std::min(gb.width - 1, x + r); ++xx) {
+      for (int yy = std::max(by0, y - r); yy <= std::min(by1, y + r); ++yy)
+        for (int xx = std::max(bx0, x - r); xx <= std::min(bx1, x + r); ++xx) {
           const size_t j = gb.index(xx, yy);
           if (gb.material[j] != gb.material[i]) continue;
           if (dot(gb.normal[j], gb.normal[i]) < fs.normal_cos) continue;
@@ -219,9 +230,9 @@ void discontinuity_filter(const GBuffer& gb, const FilterSettings& fs, int y0, i
       const Vec3f mean = sum / float(count);
       out.at(x, y) = gb.emission[i] + gb.albedo[i] * mean;
       if (extras) {
-        extras->mean[i] = mean;
-        extras->lo[i] = lo;
-        extras->hi[i] = hi;
+        extras->mean[o] = mean;
+        extras->lo[o] = lo;
+        extras->hi[o] = hi;
       }
     }
 }

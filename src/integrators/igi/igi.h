@@ -19,8 +19,11 @@
 
 namespace candela {
 
-// The per-pixel channels the filter and the final composition read (full frame, row-major).
+// The per-pixel channels the filter and the final composition read (row-major): the full frame, or a
+// window of it at (x0, y0) (a distributed tile and the apron its filter reads). Pixels are addressed
+// by their image coordinates.
 struct GBuffer {
+  int x0 = 0, y0 = 0;  // the image pixel of the first entry
   int width = 0, height = 0;
   std::vector<float> depth;         // path length from the eye to the shading point; infinity: none
   std::vector<Vec3f> position;      // the shading point
@@ -30,8 +33,9 @@ struct GBuffer {
   std::vector<Vec3f> irradiance;    // VPL light divided by albedo (per channel; 0 where albedo is 0)
   std::vector<Vec3f> emission;      // emitters seen directly or through mirrors
 
-  void resize(int w, int h);
-  size_t index(int x, int y) const { return size_t(y) * size_t(width) + size_t(x); }
+  void resize(int w, int h) { resize(TileRect{0, 0, w, h}); }
+  void resize(const TileRect& window);
+  size_t index(int x, int y) const { return size_t(y - y0) * size_t(width) + size_t(x - x0); }
 };
 
 struct IgiShadeSettings {
@@ -43,6 +47,8 @@ struct IgiShadeSettings {
                                // ox = k mod N, oy = (k + k / N) mod N for k = set_offset: k = 0 .. N^2 - 1
                                // give every pixel every set once (the temporal reuse rotates k by frame)
   double estimate_fraction = 0;  // share of pixels that trace an estimation path (0: none)
+  TileRect estimate_tile{0, 0, 1 << 30, 1 << 30};  // and only pixels inside (not the apron a distributed tile
+                                                   // shades for its own filter: its neighbour traces those)
   uint64_t estimate_seed = 0;    // the estimate's own seed (its frame index folded in)
 };
 
@@ -55,8 +61,9 @@ void igi_shade_tile(const RenderContext& ctx, const VplFrame& vpls, const IgiSha
                     GBuffer& gbuffer, const RenderContext* est_ctx, TileCredit* credit, RayCounters& counters,
                     RayCounters& est_counters, double& est_seconds);
 
-// The discontinuity filter over rows [y0, y1): for each pixel with a shading point, the mean of the
-// irradiance of the pixels of its N x N window (centred; clipped at the image border) whose material is
+// The discontinuity filter over rows [y0, y1) (or the pixels of `rect`): for each pixel with a shading
+// point, the mean of the irradiance of the pixels of its N x N window (centred; clipped at the border
+// of the G-buffer's window, which for a tile's window is its apron or the image border) whose material is
 // the same, whose normal is within acos(normal_cos), and which lie on the same surface: depth within
 // `depth_tolerance` relative, or (for walls seen at grazing angles, whose depth changes fast from pixel
 // to pixel) the neighbour's point within `plane_tolerance` x depth of the pixel's tangent plane; then
@@ -67,14 +74,20 @@ struct FilterSettings {
   float plane_tolerance = 0.01f;
   float normal_cos = 0.9f;
 };
-// What the temporal reuse needs of the filter besides the image, per pixel (sized width x height by the
+// What the temporal reuse needs of the filter besides the image, per image pixel (sized as `out` by the
 // caller): the filtered irradiance (the mean above), and per channel the smallest and largest
 // irradiance among the window's pixels it averaged (the range the history is clamped to).
 struct FilterExtras {
   std::vector<Vec3f> mean, lo, hi;
 };
-void discontinuity_filter(const GBuffer& gbuffer, const FilterSettings& settings, int y0, int y1, Image& out,
+void discontinuity_filter(const GBuffer& gbuffer, const FilterSettings& settings, const TileRect& rect, Image& out,
                           FilterExtras* extras = nullptr);
+inline void discontinuity_filter(const GBuffer& gbuffer, const FilterSettings& settings, int y0, int y1, Image& out,
+                                 FilterExtras* extras = nullptr) {
+  discontinuity_filter(gbuffer, settings, TileRect{gbuffer.x0, y0, gbuffer.x0 + gbuffer.width, y1}, out, extras);
+}
+// The pixels a tile's filter reads around it: the window radius N / 2 (0 with the filter off), within the image.
+TileRect filter_apron(const TileRect& tile, int n, int width, int height);
 
 // The interleave set pixel (x, y) sees (IgiShadeSettings::set_offset).
 inline int interleave_set(int x, int y, int n, int offset) {
