@@ -50,7 +50,7 @@ def walk_record(out, rows):
     col = lambda k: med([float(r.split(",")[k]) for r in rows])
     m = DIST.search(out)
     g = lambda k: float(m.group(k)) if m else 0.0
-    return {"ms": col(2), "filter": col(6), "tiles_ms": col(16), "apron": col(17), "to": g(1), "back": g(2),
+    return {"ms": col(2), "filter": col(6), "tiles_ms": col(16), "apron": col(18), "to": g(1), "back": g(2),
             "tile_kb": g(3), "bpp": g(4), "own": g(5), "busy": g(6)}
 
 offline, walk = {}, {}
@@ -141,8 +141,7 @@ for label, pixels, _ in SIZES:
     apron = med([w["apron"] for w in three]) / pixels
     bpp = med([w["bpp"] for w in three])
     bcast_kb = med([w["to"] for w in three]) / 2                      # one worker's copy
-    remote = 1 - med([w["own"] for w in three]) / 100                 # the workers' share of the tiles here
-    busy_ms = med([w["busy"] / 100 * w["tiles_ms"] for w in three]) / max(remote, 1e-9)  # all tiles remote
+    busy_ms = med([w["busy"] / 100 * w["tiles_ms"] for w in three])  # the server's thread collecting every tile (CPU time)
     print(f"\n### Model: IGI frames at {label} on N nodes of 8 cores, 10 Gbit into the server\n")
     print("| nodes | serial ms | tiles ms (compute) | pixels in ms | estimate out ms | server ms | frame ms | fps | bottleneck of the tile phase |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <atomic>
 #include <deque>
 #include <exception>
@@ -35,6 +36,13 @@ constexpr int kTagWork = 12;    // server -> worker: tiles with their inputs (no
 constexpr int kTagSum = 13;     // worker -> server: its part of sum_to_server
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+// This thread's CPU time: what the server's own work costs, whether or not other ranks on its cores
+// preempt it (wall time would count their turns too)
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 // Between two polls of MPI: a large message moves in fragments, each needing a poll on both sides, so
 // the first 0.5 ms of a wait only yield; a longer wait (a tile being rendered, an idle user) sleeps a
@@ -269,7 +277,9 @@ class MpiFarm final : public TileFarm {
     while (finished < size_ - 1 || local.running()) {
       // The server's own tiles that are done
       for (auto& [t, b] : local.take_done()) {
+        const double cpu0 = thread_cpu_seconds();
         collect(t, b);
+        stats_.server_busy_seconds += thread_cpu_seconds() - cpu0;
         ++collected;
         ++stats_.tiles;
         ++stats_.tiles_by_rank[0];
@@ -306,7 +316,7 @@ class MpiFarm final : public TileFarm {
       MPI_Irecv(msg.data(), bytes, MPI_BYTE, w, kTagResult, MPI_COMM_WORLD, &rr);
       const std::string sender = who(w);
       wait(rr, fmt::format("the results of {}", sender).c_str());
-      const auto t_busy = Clock::now();
+      const double cpu_busy = thread_cpu_seconds();
       stats_.bytes_to_server += msg.size();
       WireReader r(msg);
       const uint32_t want = r.get<uint32_t>(), results = r.get<uint32_t>();
@@ -343,7 +353,7 @@ class MpiFarm final : public TileFarm {
       Send& snd = sends.back();
       stats_.bytes_to_workers += snd.bytes.size();
       MPI_Isend(snd.bytes.data(), checked_count(snd.bytes.size()), MPI_BYTE, w, kTagWork, MPI_COMM_WORLD, &snd.request);
-      stats_.server_busy_seconds += seconds_since(t_busy);
+      stats_.server_busy_seconds += thread_cpu_seconds() - cpu_busy;
       reap(sends, false);
     }
     reap(sends, true);

@@ -26,7 +26,8 @@ struct FarmStats {
   uint64_t bytes_to_workers = 0;  // tile messages sent (inputs), plus broadcasts once per worker
   uint64_t bytes_to_server = 0;   // tile messages received (results), plus sums
   double run_seconds = 0;         // wall time inside run()
-  double server_busy_seconds = 0; // of that, the server handling messages (not waiting for them)
+  double server_busy_seconds = 0; // the server's thread handling results and requests (its CPU time: not waiting for
+                                  // messages, nor preempted by ranks sharing its cores)
 };
 
 class TileFarm {

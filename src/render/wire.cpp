@@ -1,6 +1,7 @@
 #include "render/wire.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -92,16 +93,22 @@ void read_gbuffer_tile(WireReader& r, GBuffer& g, const TileRect& t) {
   get_rows(r, g.emission, g.width, t);
 }
 
+namespace {
+// 2^k from its bits, for k in the normal range (-126 .. 127): exact, and no libm call
+float pow2(int k) { return std::bit_cast<float>(uint32_t(k + 127) << 23); }
+}  // namespace
+
 FramePixel encode_pixel(const Vec3f& c) {
   auto clean = [](float v) { return std::isfinite(v) && v > 0 ? v : 0.0f; };
   const float r = clean(c.x), g = clean(c.y), b = clean(c.z);
   const float m = std::max({r, g, b});
   FramePixel p{{0, 0, 0}, 0};
-  if (!(m >= std::numeric_limits<float>::min())) return p;  // zero (denormals too)
-  int e = std::ilogb(m) + 1;  // m / 2^e in [0.5, 1)
-  // m rounds up to 2^16 units: the next exponent (but at the top of the range, 65535 units: finite)
-  if (std::nearbyint(std::ldexp(m, 16 - e)) > 65535.0f && e < std::numeric_limits<float>::max_exponent) ++e;
-  auto mantissa = [e](float v) { return uint16_t(std::min(65535.0f, std::nearbyint(std::ldexp(v, 16 - e)))); };
+  if (!(m >= 0x1p-100f)) return p;  // zero (and what is below 2^-100: every scale below stays a normal float)
+  int e = std::ilogb(m) + 1;        // m / 2^e in [0.5, 1): m's mantissa is 32768 .. 65535 units of 2^(e-16)
+  // Half up; m rounds up to 2^16 units: the next exponent (but at the top of the range, 65535 units: finite)
+  if (uint32_t(m * pow2(16 - e) + 0.5f) > 65535u && e < std::numeric_limits<float>::max_exponent) ++e;
+  const float scale = pow2(16 - e);
+  auto mantissa = [scale](float v) { return uint16_t(std::min(65535u, uint32_t(v * scale + 0.5f))); };
   p.m[0] = mantissa(r);
   p.m[1] = mantissa(g);
   p.m[2] = mantissa(b);
@@ -110,8 +117,9 @@ FramePixel encode_pixel(const Vec3f& c) {
 }
 
 Vec3f decode_pixel(const FramePixel& p) {
-  const int s = int(p.e) - 16;
-  return {std::ldexp(float(p.m[0]), s), std::ldexp(float(p.m[1]), s), std::ldexp(float(p.m[2]), s)};
+  if (p.e < -99 || p.e > std::numeric_limits<float>::max_exponent) return Vec3f(0.0f);  // zero, or not a pixel we wrote
+  const float s = pow2(int(p.e) - 16);
+  return {float(p.m[0]) * s, float(p.m[1]) * s, float(p.m[2]) * s};
 }
 
 void write_pixel_tile(WireWriter& w, const Image& image, const TileRect& t) {

@@ -102,7 +102,9 @@ void read_gbuffer_tile(WireReader& r, GBuffer& g, const TileRect& tile);
 // A frame's final pixels in 8 bytes (what a distributed frame's workers send, and what every frame is
 // rounded to, so that one process shows the same bits): RGB as three 16-bit mantissas under the largest
 // channel's exponent (16 bits), so that the largest channel keeps a relative error below 2^-16 and the
-// others an absolute one below 2^-16 of it. Negative, NaN and infinite channels become 0.
+// others an absolute one below 2^-16 of it. Negative, NaN and infinite channels become 0, and so does a
+// pixel whose largest channel is below 2^-100 (every scale then stays a normal float: no libm, no
+// denormals, the same bits with or without flush-to-zero).
 struct FramePixel {
   uint16_t m[3];
   int16_t e;

@@ -103,7 +103,7 @@ TEST(Wire, AnEstimationTileComesBackBitForBit) {
 }
 
 // The 8-byte frame pixel: the largest channel within 2^-16 relative, the others within 2^-16 of it,
-// rounding twice changes nothing, what is not a finite non-negative number becomes 0, and a tile of
+// rounding twice changes nothing, what is not a finite non-negative number (or is below 2^-100) becomes 0, and a tile of
 // them comes back as round_pixel gives it, at 8 bytes a pixel.
 TEST(Wire, FramePixelsKeepSixteenBitsUnderOneExponent) {
   uint64_t state = 12345;
@@ -112,7 +112,7 @@ TEST(Wire, FramePixelsKeepSixteenBitsUnderOneExponent) {
     return double(state >> 11) * 0x1p-53;
   };
   for (int k = 0; k < 100000; ++k) {
-    const float scale = std::ldexp(1.0f, int(next() * 200) - 100);
+    const float scale = std::ldexp(1.0f, int(next() * 180) - 80);  // channels down to 2^-80 x 1e-3
     const Vec3f c(float(next()) * scale, float(next() * next()) * scale, float(next()) * scale * 1e-3f);
     const Vec3f r = round_pixel(c);
     const float m = std::max({c.x, c.y, c.z});
@@ -129,6 +129,8 @@ TEST(Wire, FramePixelsKeepSixteenBitsUnderOneExponent) {
   EXPECT_TRUE(std::isfinite(big.x));
   EXPECT_GT(big.x, 0.99f * std::numeric_limits<float>::max());
   EXPECT_EQ(round_pixel(Vec3f(1e-40f, 0.0f, 0.0f)).x, 0.0f);  // denormals: 0
+  EXPECT_EQ(round_pixel(Vec3f(0x1p-101f, 0x1p-102f, 0.0f)).x, 0.0f);  // below 2^-100: 0
+  EXPECT_GT(round_pixel(Vec3f(0x1p-99f, 0.0f, 0.0f)).x, 0.0f);
   EXPECT_EQ(round_pixel(Vec3f(0.75f, 0.5f, 0.25f)).x, 0.75f);
   const float just_below_one = std::nextafter(1.0f, 0.0f);  // rounds up to 2^16 units: the next exponent
   EXPECT_EQ(round_pixel(Vec3f(just_below_one, 0.0f, 0.0f)).x, 1.0f);
