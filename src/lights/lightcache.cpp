@@ -4,6 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
 #include "core/error.h"
 #include "lights/frame_estimate.h"
 #include "lights/lightsamplers.h"
@@ -300,6 +304,14 @@ struct LightCacheSampler::Scratch {
   std::vector<const LearntCells::Cell*> neighbours;
 };
 
+// One cell as add_cell builds it, its entries and cut nodes counted from 0 (the constructor concatenates
+// the cells in key order)
+struct LightCacheSampler::Built {
+  Cell c;
+  std::vector<uint32_t> lights, cut_nodes;
+  AliasTable table, cut_table;
+};
+
 LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, const LearntCells& cells,
                                      std::span<const float> global, std::shared_ptr<const BVHLightSampler> bvh,
                                      const LightCacheSettings& settings)
@@ -309,17 +321,32 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
   // `cells` holds per cell its shadow rays and each light's mean credit per shadow ray aimed at it (what one ray
   // towards the light gives there on average, visibility included), ascending by key
   for (size_t i = 1; i < cells.cells.size(); ++i) CANDELA_CHECK(cells.cells[i - 1].key < cells.cells[i].key);
-  // The cells: the learnt ones and the ring around them
+  // The cells: the learnt ones and the ring around them, each built on its own (in parallel: the frame
+  // loop rebuilds them every frame), then laid out in key order, as one thread would
   const std::vector<uint64_t> order = cell_keys(cells, settings.dilate);
+  std::vector<Built> built(order.size());
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, order.size(), 32), [&](const tbb::blocked_range<size_t>& r) {
+    Scratch& sc = scratch.local();
+    for (size_t i = r.begin(); i < r.end(); ++i) add_cell(order[i], cells, global, settings, sc, built[i]);
+  });
   cells_.reserve(order.size());
   tables_.reserve(order.size());
-  Scratch scratch;
-  for (uint64_t key : order) add_cell(key, cells, global, settings, scratch);
+  cut_tables_.reserve(order.size());
+  for (Built& b : built) {
+    b.c.first = uint32_t(lights_.size());
+    b.c.cut_first = uint32_t(cut_nodes_.size());
+    lights_.insert(lights_.end(), b.lights.begin(), b.lights.end());
+    cut_nodes_.insert(cut_nodes_.end(), b.cut_nodes.begin(), b.cut_nodes.end());
+    cells_.push_back(b.c);
+    tables_.push_back(std::move(b.table));
+    cut_tables_.push_back(std::move(b.cut_table));
+  }
   build_hash(order);
 }
 
 void LightCacheSampler::add_cell(uint64_t key, const LearntCells& cells, std::span<const float> global,
-                                 const LightCacheSettings& settings, Scratch& s) {
+                                 const LightCacheSettings& settings, Scratch& s, Built& b) const {
   const LearntCells::Cell* own = find_learnt(cells, key);
   // What the cell's table is built from: its own means and its neighbours' mean
   const double nw = std::max(0.0f, settings.neighbour_weight);
@@ -330,9 +357,9 @@ void LightCacheSampler::add_cell(uint64_t key, const LearntCells& cells, std::sp
   keep_strongest(s.acc, settings.max_lights);
 
   // The cell's table and its cut of the light BVH (the floor)
-  Cell c;
-  AliasTable table = add_table(c, s.acc, s.w, kept_weight);
-  AliasTable cut_table = add_cut(c, key, settings.cut_nodes, s.cut_w);
+  Cell& c = b.c;
+  add_table(b, s.acc, s.w, kept_weight);
+  add_cut(b, key, settings.cut_nodes, s.cut_w);
 
   // The floor's weight: by what the cell knows, raised to its unseen share, then chosen by second moments
   // How much the cell knows: its own rays and (weighted) its neighbours' mean
@@ -350,47 +377,40 @@ void LightCacheSampler::add_cell(uint64_t key, const LearntCells& cells, std::sp
     c.floor = float(std::clamp(unseen, 1e-4, 1.0));
   }
   if (settings.select && c.count > 0 && own && own->rays >= kSelectRays && !cells.moments.empty())
-    select_floor(c, *own, cells, s.w, kept_weight);
-  cells_.push_back(c);
-  tables_.push_back(std::move(table));
-  cut_tables_.push_back(std::move(cut_table));
+    select_floor(c, b.lights.data(), *own, cells, s.w, kept_weight);
 }
 
-AliasTable LightCacheSampler::add_table(Cell& c, const LightMeans& acc, std::vector<float>& w, double& kept_weight) {
-  c.first = uint32_t(lights_.size());
+void LightCacheSampler::add_table(Built& b, const LightMeans& acc, std::vector<float>& w, double& kept_weight) {
   w.clear();
   for (const auto& [light, m] : acc) {
     if (!(m > 0) || !std::isfinite(float(m))) continue;
-    lights_.push_back(light);
+    b.lights.push_back(light);
     w.push_back(float(m));
     kept_weight += m;
   }
-  c.count = uint32_t(lights_.size() - c.first);
-  AliasTable table(w);
-  if (table.size() == 0) {
-    lights_.resize(c.first);
-    c.count = 0;
+  b.c.count = uint32_t(b.lights.size());
+  b.table = AliasTable(w);
+  if (b.table.size() == 0) {
+    b.lights.clear();
+    b.c.count = 0;
   }
-  return table;
 }
 
-AliasTable LightCacheSampler::add_cut(Cell& c, uint64_t key, uint32_t nodes, std::vector<float>& cut_w) {
+void LightCacheSampler::add_cut(Built& b, uint64_t key, uint32_t nodes, std::vector<float>& cut_w) const {
   // The cell's cut of the light BVH: the floor, by each subtree's bound over the cell's ball
   const float cell_radius = 0.5f * std::sqrt(3.0f) * grid_.size;
-  c.cut_first = uint32_t(cut_nodes_.size());
   cut_w.clear();
   if (cut_floor_)
     for (const BVHLightSampler::CutNode& n : bvh_->cut(grid_.center(key), cell_radius, std::max(1u, nodes))) {
-      cut_nodes_.push_back(n.node);
+      b.cut_nodes.push_back(n.node);
       cut_w.push_back(n.weight);
     }
-  c.cut_count = uint32_t(cut_nodes_.size() - c.cut_first);
-  AliasTable cut_table(cut_w);
-  if (cut_table.size() == 0) {
-    cut_nodes_.resize(c.cut_first);
-    c.cut_count = 0;
+  b.c.cut_count = uint32_t(b.cut_nodes.size());
+  b.cut_table = AliasTable(cut_w);
+  if (b.cut_table.size() == 0) {
+    b.cut_nodes.clear();
+    b.c.cut_count = 0;
   }
-  return cut_table;
 }
 
 // Chooses cell c's floor weight among its rule's and 0.25, 0.5, 0.75 and 1 (the floor alone), by the
@@ -401,9 +421,8 @@ AliasTable LightCacheSampler::add_cut(Cell& c, uint64_t key, uint32_t nodes, std
 // cell saw on one ray only is scored as if it had not seen it (its table weight without its own mean):
 // it stands in for the lights the cell never saw (Good-Turing), so the table is not trusted for
 // knowing what it could not know.
-void LightCacheSampler::select_floor(Cell& c, const LearntCells::Cell& own, const LearntCells& cells,
+void LightCacheSampler::select_floor(Cell& c, const uint32_t* cl, const LearntCells::Cell& own, const LearntCells& cells,
                                      const std::vector<float>& kept, double kept_weight) const {
-  const uint32_t* cl = lights_.data() + c.first;
   constexpr float kFloors[] = {0.25f, 0.5f, 0.75f, 1.0f};
   double score[5] = {0, 0, 0, 0, 0};
   float floors[5] = {c.floor, 0, 0, 0, 0};

@@ -218,18 +218,20 @@ class LightCacheSampler {
     bool raised = false;                    // the second moments or the unseen share raised the floor
   };
   struct Scratch;  // the build's buffers, reused from cell to cell (lightcache.cpp)
-  // The build's steps: appends the cell for `key` (its table, cut and floor weight) ...
+  struct Built;    // one cell as it is built, before the cells are concatenated (lightcache.cpp)
+  // The build's steps: the cell for `key` (its table, cut and floor weight) into `built` ...
   void add_cell(uint64_t key, const LearntCells& cells, std::span<const float> global,
-                const LightCacheSettings& settings, Scratch& scratch);
+                const LightCacheSettings& settings, Scratch& scratch, Built& built) const;
   // ... the table over acc's lights (positive, finite weights; w gets them, kept_weight their sum), none
   // when every weight rounds to zero ...
-  AliasTable add_table(Cell& c, const std::vector<std::pair<uint32_t, double>>& acc, std::vector<float>& w,
-                       double& kept_weight);
+  static void add_table(Built& built, const std::vector<std::pair<uint32_t, double>>& acc, std::vector<float>& w,
+                        double& kept_weight);
   // ... the cell's cut of the light BVH (at most `nodes` nodes) and its table ...
-  AliasTable add_cut(Cell& c, uint64_t key, uint32_t nodes, std::vector<float>& cut_w);
-  // ... the floor weight chosen by the learning rays' second moments (`kept`: the table's weights) ...
-  void select_floor(Cell& c, const LearntCells::Cell& own, const LearntCells& cells, const std::vector<float>& kept,
-                    double kept_weight) const;
+  void add_cut(Built& built, uint64_t key, uint32_t nodes, std::vector<float>& cut_w) const;
+  // ... the floor weight chosen by the learning rays' second moments (`lights`: the cell's, `kept`: the
+  // table's weights) ...
+  void select_floor(Cell& c, const uint32_t* lights, const LearntCells::Cell& own, const LearntCells& cells,
+                    const std::vector<float>& kept, double kept_weight) const;
   // ... and the hash from the cells' keys (in cell order).
   void build_hash(const std::vector<uint64_t>& order);
   int64_t find(uint64_t key) const;

@@ -104,7 +104,7 @@ FramePixel encode_pixel(const Vec3f& c) {
   const float m = std::max({r, g, b});
   FramePixel p{{0, 0, 0}, 0};
   if (!(m >= 0x1p-100f)) return p;  // zero (and what is below 2^-100: every scale below stays a normal float)
-  int e = std::ilogb(m) + 1;        // m / 2^e in [0.5, 1): m's mantissa is 32768 .. 65535 units of 2^(e-16)
+  int e = int(std::bit_cast<uint32_t>(m) >> 23) - 126;  // m / 2^e in [0.5, 1) (m normal): 32768 .. 65535 units of 2^(e-16)
   // Half up; m rounds up to 2^16 units: the next exponent (but at the top of the range, 65535 units: finite)
   if (uint32_t(m * pow2(16 - e) + 0.5f) > 65535u && e < std::numeric_limits<float>::max_exponent) ++e;
   const float scale = pow2(16 - e);
