@@ -17,6 +17,8 @@ ap.add_argument("--runs", type=int, default=3)
 ap.add_argument("--binary", default="build/candela")
 ap.add_argument("--size-runs", type=int, default=1, help="runs of each walk at 640x480 and 1920x1080")
 ap.add_argument("--model-only", action="store_true", help="only the model, from the last run's measurements")
+ap.add_argument("--scene", help="the walks at 640x480 and 1920x1080 and the model on this scene's tour (default: the small building)")
+ap.add_argument("--sizes-only", action="store_true", help="only the walks at 640x480 and 1920x1080 and the model")
 args = ap.parse_args()
 BIN = os.path.abspath(args.binary)
 OUT = os.path.abspath("bench-out/distributed")
@@ -60,7 +62,7 @@ if args.model_only:
 for name, _, _ in CONFIGS:
     offline.setdefault(name, [])
     walk.setdefault(name, [])
-for _ in range(0 if args.model_only else args.runs):
+for _ in range(0 if args.model_only or args.sizes_only else args.runs):
     for name, prefix, threads in CONFIGS:
         rs, ws = offline[name], walk[name]
         run(prefix + [BIN] + RENDER + ["--threads", str(threads)])
@@ -69,51 +71,58 @@ for _ in range(0 if args.model_only else args.runs):
         rows = open(os.path.join(OUT, "w.csv")).read().strip().split("\n")[1:]
         ms = [float(r.split(",")[2]) for r in rows]
         ws.append(walk_record(out, rows[5:]))
-if not args.model_only:
+if not args.model_only and not args.sizes_only:
     json.dump([offline, walk], open(measured, "w"))
+if args.sizes_only:
+    offline = {}
 
-base = med([r["wall_seconds"]["render"] for r in offline[CONFIGS[0][0]]])
-print("### Offline: path tracer, small building, office, 320x240, 32 spp (median of %d runs)\n" % args.runs)
-print("| configuration | render s | tiles/s | efficiency | bytes per tile (both ways) | server busy |")
-print("|---|---|---|---|---|---|")
-tiles_total = None
-for name, _, _ in CONFIGS:
-    rs = offline[name]
-    sec = med([r["wall_seconds"]["render"] for r in rs])
-    d = rs[0].get("distributed", {})
-    passes = rs[0]["passes"]
-    tiles = d.get("tiles") or (passes + 1) * 80  # the estimation pass and every pass: 80 tiles of 32x32
-    tiles_total = tiles
-    print(f"| {name} | {sec:.2f} | {tiles / sec:.0f} | {base / sec:.2f} | "
-          f"{(d.get('bytes_per_tile', 0) / 1e3):.1f} KB | {100 * med([r.get('distributed', {}).get('server_busy_share', 0) for r in rs]):.1f}% |")
+def tables_320():
+  base = med([r["wall_seconds"]["render"] for r in offline[CONFIGS[0][0]]])
+  print("### Offline: path tracer, small building, office, 320x240, 32 spp (median of %d runs)\n" % args.runs)
+  print("| configuration | render s | tiles/s | efficiency | bytes per tile (both ways) | server busy |")
+  print("|---|---|---|---|---|---|")
+  tiles_total = None
+  for name, _, _ in CONFIGS:
+      rs = offline[name]
+      sec = med([r["wall_seconds"]["render"] for r in rs])
+      d = rs[0].get("distributed", {})
+      passes = rs[0]["passes"]
+      tiles = d.get("tiles") or (passes + 1) * 80  # the estimation pass and every pass: 80 tiles of 32x32
+      tiles_total = tiles
+      print(f"| {name} | {sec:.2f} | {tiles / sec:.0f} | {base / sec:.2f} | "
+            f"{(d.get('bytes_per_tile', 0) / 1e3):.1f} KB | {100 * med([r.get('distributed', {}).get('server_busy_share', 0) for r in rs]):.1f}% |")
 
-wbase = med([w["ms"] for w in walk[CONFIGS[0][0]]])
-print("\n### IGI walk: small building, tour, frames 5-59 of 0:60, 320x240 (median of %d runs)\n" % args.runs)
-print("| configuration | frame ms | fps | efficiency | KB per frame to workers / back | KB per tile | server busy in the tile phase |")
-print("|---|---|---|---|---|---|---|")
-for name, _, _ in CONFIGS:
-    ws = walk[name]
-    ms = med([w["ms"] for w in ws])
-    print(f"| {name} | {ms:.1f} | {1000 / ms:.1f} | {wbase / ms:.2f} | {med([w['to'] for w in ws]):.0f} / "
-          f"{med([w['back'] for w in ws]):.0f} | {med([w['tile_kb'] for w in ws]):.1f} | {med([w['busy'] for w in ws]):.1f}% |")
+  wbase = med([w["ms"] for w in walk[CONFIGS[0][0]]])
+  print("\n### IGI walk: small building, tour, frames 5-59 of 0:60, 320x240 (median of %d runs)\n" % args.runs)
+  print("| configuration | frame ms | fps | efficiency | KB per frame to workers / back | KB per tile | server busy in the tile phase |")
+  print("|---|---|---|---|---|---|---|")
+  for name, _, _ in CONFIGS:
+      ws = walk[name]
+      ms = med([w["ms"] for w in ws])
+      print(f"| {name} | {ms:.1f} | {1000 / ms:.1f} | {wbase / ms:.2f} | {med([w['to'] for w in ws]):.0f} / "
+            f"{med([w['back'] for w in ws]):.0f} | {med([w['tile_kb'] for w in ws]):.1f} | {med([w['busy'] for w in ws]):.1f}% |")
+
+if offline:
+    tables_320()
 
 # Frames at the sizes people walk at: one process x 2 threads and 3 ranks x 1 thread, then the model
 SIZES = [("640x480", 640 * 480, "0:14"), ("1920x1080", 1920 * 1080, "0:8")]
 sizes = {}
-sized = os.path.join(OUT, "sizes.json")
+size_scene = os.path.abspath(args.scene) if args.scene else scene
+sized = os.path.join(OUT, "sizes-%s.json" % os.path.splitext(os.path.basename(size_scene))[0])
 if args.model_only and os.path.exists(sized):
     sizes = json.load(open(sized))
 else:
     for label, _, frames in SIZES:
         for name, prefix, threads in (CONFIGS[0], CONFIGS[2]):
             for _ in range(args.size_runs):
-                out = run(prefix + [BIN, "walk", scene, "--camera-path", "tour", "--frames", frames, "--resolution", label,
+                out = run(prefix + [BIN, "walk", size_scene, "--camera-path", "tour", "--frames", frames, "--resolution", label,
                                     "--csv", "s.csv", "--threads", str(threads)])
                 rows = open(os.path.join(OUT, "s.csv")).read().strip().split("\n")[1:]
                 sizes.setdefault(label, {}).setdefault(name, []).append(walk_record(out, rows[3:]))
     json.dump(sizes, open(sized, "w"))
 
-print("\n### IGI walk at 640x480 and 1920x1080: small building, tour (median of the frames after the first 3)\n")
+print("\n### IGI walk at 640x480 and 1920x1080: %s, tour (median of the frames after the first 3)\n" % os.path.basename(size_scene))
 print("| size | configuration | frame ms | tiles ms | efficiency | bytes a pixel back (workers' tiles) | apron (shaded twice) | "
       "KB per frame to each worker | server busy in the tile phase |")
 print("|---|---|---|---|---|---|---|---|---|")

@@ -307,7 +307,7 @@ WalkPoses walk_poses(const Scene& scene, const WalkArgs& a, const std::optional<
 struct WalkRecord {
   std::string csv =
       "frame,time_s,ms_total,ms_estimate,ms_vpls,ms_shading,ms_filter,vpls,vpl_paths,active_lights,pdf_change,vpls_kept,"
-      "rays,shadow_rays,estimate_rays,accumulated,ms_tiles,camera_rays,apron_pixels\n";
+      "rays,shadow_rays,estimate_rays,accumulated,ms_tiles,camera_rays,apron_pixels,ms_cache\n";
   std::vector<double> ms;
   bool interrupted = false;
 };
@@ -340,11 +340,11 @@ WalkRecord render_walk_frames(const WalkArgs& a, const WalkPoses& poses, const s
       if (video) video->write(encode_srgb8(img.pixels, a.exposure));
       // The row once the frame is written: the CSV lists the frames that exist
       rec.ms.push_back(st.ms_total);
-      rec.csv += fmt::format("{},{:.4f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{},{:.6g},{:.4f},{},{},{},{},{:.3f},{},{}\n", f,
+      rec.csv += fmt::format("{},{:.4f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{},{:.6g},{:.4f},{},{},{},{},{:.3f},{},{},{:.3f}\n", f,
                              poses.path ? double(f) / poses.fps : 0.0, st.ms_total, st.ms_estimate, st.ms_vpls,
                              st.ms_shading, st.ms_filter, st.vpls, st.vpl_paths, st.active_lights, st.pdf_change,
                              st.vpls_kept, st.rays.total_rays(), st.rays.shadow_rays, st.estimate_rays.total_rays(),
-                             st.accumulated, st.ms_tiles, st.rays.camera_rays, st.apron_pixels);
+                             st.accumulated, st.ms_tiles, st.rays.camera_rays, st.apron_pixels, st.ms_cache);
     }
   } catch (const UserError&) {
     // A frame or the video could not be written: the frames so far and their CSV are kept
