@@ -124,7 +124,7 @@ else:
 
 print("\n### IGI walk at 640x480 and 1920x1080: %s, tour (median of the frames after the first 3)\n" % os.path.basename(size_scene))
 print("| size | configuration | frame ms | tiles ms | efficiency | bytes a pixel back (workers' tiles) | apron (shaded twice) | "
-      "KB per frame to each worker | server busy in the tile phase |")
+      "KB per frame to each worker (bytes a pixel) | server busy in the tile phase |")
 print("|---|---|---|---|---|---|---|---|---|")
 for label, pixels, _ in SIZES:
     one = sizes[label][CONFIGS[0][0]]
@@ -134,7 +134,8 @@ for label, pixels, _ in SIZES:
         dist = name != CONFIGS[0][0]
         print(f"| {label} | {name} | {ms:.0f} | {med([w['tiles_ms'] for w in ws]):.0f} | {med([w['ms'] for w in one]) / ms:.2f} | "
               + (f"{med([w['bpp'] for w in ws]):.2f} | {100 * med([w['apron'] for w in ws]) / pixels:.1f}% | "
-                 f"{med([w['to'] for w in ws]) / 2:.0f} | {med([w['busy'] for w in ws]):.1f}% |" if dist else "- | - | - | - |"))
+                 f"{med([w['to'] for w in ws]) / 2:.0f} ({1e3 * med([w['to'] for w in ws]) / 2 / pixels:.2f}) | "
+                 f"{med([w['busy'] for w in ws]):.1f}% |" if dist else "- | - | - | - |"))
 
 # The model: an IGI frame on N nodes of 8 cores (the server's node renders too) is every rank's serial
 # part (VPLs, the estimate's merge and smoothing, the cache), then the tile phase: the tiles' CPU time

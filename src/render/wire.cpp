@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace candela {
@@ -132,11 +133,18 @@ void write_pixel_tile(WireWriter& w, const Image& image, const TileRect& t) {
 
 void read_pixel_tile(WireReader& r, Image& image, const TileRect& t) {
   if (t.x0 < 0 || t.y0 < 0 || t.x1 > image.width || t.y1 > image.height) throw std::runtime_error("tile outside the image");
-  const std::vector<FramePixel> px = r.get_vector<FramePixel>();
-  if (px.size() != size_t(t.width()) * size_t(t.height())) throw std::runtime_error("a pixel tile of another size");
-  size_t k = 0;
-  for (int y = t.y0; y < t.y1; ++y)
-    for (int x = t.x0; x < t.x1; ++x) image.at(x, y) = decode_pixel(px[k++]);
+  // Decoded straight from the message (the server decodes every pixel of every frame)
+  const std::span<const std::byte> b = r.get_bytes();
+  if (b.size() != size_t(t.width()) * size_t(t.height()) * sizeof(FramePixel)) throw std::runtime_error("a pixel tile of another size");
+  const std::byte* src = b.data();
+  for (int y = t.y0; y < t.y1; ++y) {
+    Vec3f* row = &image.at(t.x0, y);
+    for (int x = 0; x < t.width(); ++x, src += sizeof(FramePixel)) {
+      FramePixel p;
+      std::memcpy(&p, src, sizeof(FramePixel));
+      row[x] = decode_pixel(p);
+    }
+  }
 }
 
 void write_tile_credit(WireWriter& w, const TileCredit& c) {
