@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/sampling.h"
 #include "lights/frame_estimate.h"
 #include "lights/lightsamplers.h"
 
@@ -207,15 +208,41 @@ namespace {
 
 using LightMeans = std::vector<std::pair<uint32_t, double>>;
 
-// The learnt cell with `key`, or null (`cells` ascending by key).
-const LearntCells::Cell* find_learnt(const LearntCells& cells, uint64_t key) {
-  auto it = std::lower_bound(cells.cells.begin(), cells.cells.end(), key,
-                             [](const LearntCells::Cell& c, uint64_t k) { return c.key < k; });
-  return it != cells.cells.end() && it->key == key ? &*it : nullptr;
-}
+// The learnt cells by key (open addressing over their indices: the build looks up each cell and its 26
+// neighbours, and a binary search over thousands of cells missed the cache at every step)
+class LearntIndex {
+ public:
+  explicit LearntIndex(const LearntCells& cells) : cells_(cells) {
+    size_t n = 16;
+    while (n < 2 * cells.cells.size()) n *= 2;
+    keys_.assign(n, kNoCell);
+    index_.assign(n, 0);
+    mask_ = n - 1;
+    for (size_t i = 0; i < cells.cells.size(); ++i) {
+      size_t h = size_t(mix64(cells.cells[i].key)) & mask_;
+      while (keys_[h] != kNoCell) h = (h + 1) & mask_;
+      keys_[h] = cells.cells[i].key;
+      index_[h] = uint32_t(i);
+    }
+  }
+  // The learnt cell with `key`, or null.
+  const LearntCells::Cell* find(uint64_t key) const {
+    if (key == kNoCell) return nullptr;
+    for (size_t h = size_t(mix64(key)) & mask_;; h = (h + 1) & mask_) {
+      if (keys_[h] == key) return &cells_.cells[index_[h]];
+      if (keys_[h] == kNoCell) return nullptr;
+    }
+  }
+
+ private:
+  const LearntCells& cells_;
+  std::vector<uint64_t> keys_;
+  std::vector<uint32_t> index_;
+  size_t mask_ = 0;
+};
 
 // The keys the sampler builds cells for, ascending: the learnt cells and, with `dilate`, one ring more.
-std::vector<uint64_t> cell_keys(const LearntCells& cells, bool dilate) {
+std::vector<uint64_t> cell_keys(const LearntCells& cells, const LearntIndex& index, bool dilate) {
   std::vector<uint64_t> order;
   order.reserve(cells.cells.size());
   for (const LearntCells::Cell& c : cells.cells) order.push_back(c.key);
@@ -233,7 +260,7 @@ std::vector<uint64_t> cell_keys(const LearntCells& cells, bool dilate) {
           if (a == 0 && b == 0) continue;
           const int d[3] = {axis == 0 ? 0 : a, axis == 1 ? 0 : (axis == 0 ? a : b), axis == 2 ? 0 : b};
           const uint64_t k = CellGrid::neighbour(order[c], d[0], d[1], d[2]);
-          if (k != kNoCell && !find_learnt(cells, k)) order.push_back(k);
+          if (k != kNoCell && !index.find(k)) order.push_back(k);
         }
     }
     std::sort(order.begin(), order.end());
@@ -254,7 +281,7 @@ void gather(const LearntCells& cells, const LearntCells::Cell& c, std::span<cons
 // The means cell `key` is built from into acc, ascending by light, one entry per light: its own
 // (`own`, may be null) plus nw x the mean of its learnt neighbours' (each counted once), which go to
 // `neighbours`. Returns the neighbours' rays, summed.
-double gather_cell_means(const LearntCells& cells, uint64_t key, const LearntCells::Cell* own,
+double gather_cell_means(const LearntCells& cells, const LearntIndex& index, uint64_t key, const LearntCells::Cell* own,
                          std::span<const float> global, double nw, LightMeans& acc,
                          std::vector<const LearntCells::Cell*>& neighbours) {
   acc.clear();
@@ -267,7 +294,7 @@ double gather_cell_means(const LearntCells& cells, uint64_t key, const LearntCel
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
           if (dx == 0 && dy == 0 && dz == 0) continue;
-          if (const LearntCells::Cell* n = find_learnt(cells, CellGrid::neighbour(key, dx, dy, dz))) {
+          if (const LearntCells::Cell* n = index.find(CellGrid::neighbour(key, dx, dy, dz))) {
             neighbours.push_back(n);
             neighbour_rays += n->rays;
           }
@@ -299,6 +326,7 @@ void keep_strongest(LightMeans& acc, uint32_t max_lights) {
 
 // The buffers the cells' build reuses from cell to cell.
 struct LightCacheSampler::Scratch {
+  const LearntIndex* index = nullptr;
   LightMeans acc;
   std::vector<float> w, cut_w;
   std::vector<const LearntCells::Cell*> neighbours;
@@ -323,11 +351,13 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
   for (size_t i = 1; i < cells.cells.size(); ++i) CANDELA_CHECK(cells.cells[i - 1].key < cells.cells[i].key);
   // The cells: the learnt ones and the ring around them, each built on its own (in parallel: the frame
   // loop rebuilds them every frame), then laid out in key order, as one thread would
-  const std::vector<uint64_t> order = cell_keys(cells, settings.dilate);
+  const LearntIndex index(cells);
+  const std::vector<uint64_t> order = cell_keys(cells, index, settings.dilate);
   std::vector<Built> built(order.size());
   tbb::enumerable_thread_specific<Scratch> scratch;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, order.size(), 32), [&](const tbb::blocked_range<size_t>& r) {
     Scratch& sc = scratch.local();
+    sc.index = &index;
     for (size_t i = r.begin(); i < r.end(); ++i) add_cell(order[i], cells, global, settings, sc, built[i]);
   });
   cells_.reserve(order.size());
@@ -347,10 +377,10 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
 
 void LightCacheSampler::add_cell(uint64_t key, const LearntCells& cells, std::span<const float> global,
                                  const LightCacheSettings& settings, Scratch& s, Built& b) const {
-  const LearntCells::Cell* own = find_learnt(cells, key);
+  const LearntCells::Cell* own = s.index->find(key);
   // What the cell's table is built from: its own means and its neighbours' mean
   const double nw = std::max(0.0f, settings.neighbour_weight);
-  const double neighbour_rays = gather_cell_means(cells, key, own, global, nw, s.acc, s.neighbours);
+  const double neighbour_rays = gather_cell_means(cells, *s.index, key, own, global, nw, s.acc, s.neighbours);
   const size_t present = s.neighbours.size();
   double kept_weight = 0, all_weight = 0;
   for (const auto& a : s.acc) all_weight += a.second;
