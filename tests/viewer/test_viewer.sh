@@ -66,8 +66,11 @@ set -e
 "$BIN" view builtin:default --camera corridor --window 800x600 --resolution-scale 0.5 --screenshot-dir "$T" \
   --threads 2 > "$T/view.out" 2> "$T/view.err" &
 VPID=$!
-W=$(timeout 60 xdotool search --sync --name Candela | head -1) || fail "no window appeared: $(cat "$T/view.err")"
+timeout 60 xdotool search --sync --name Candela > /dev/null || fail "no window appeared: $(cat "$T/view.err")"
 wait_for 60 grep -q "first frame shown" "$T/view.out" || fail "no frame shown: $(cat "$T/view.err")"
+# The window as it is once a frame is shown (SDL may replace the first window it made while it sets up
+# its renderer: an id taken before that can be gone)
+W=$(xdotool search --name Candela | head -1) || fail "no window after the first frame: $(cat "$T/view.err")"
 xdotool mousemove --window "$W" 600 300 click 1   # focus
 xdotool mousemove --window "$W" 400 150 key l     # the light under the cursor off
 shot 0

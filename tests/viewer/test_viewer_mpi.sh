@@ -25,9 +25,11 @@ timeout 240 mpirun --oversubscribe --bind-to none --mca btl_vader_single_copy_me
   --camera corridor --window 800x600 --resolution-scale 0.5 --screenshot-dir "$T" --threads 1 \
   > "$T/view.out" 2> "$T/view.err" &
 VPID=$!
-W=$(timeout 90 xdotool search --sync --name Candela | head -1) || fail "no window appeared: $(cat "$T/view.err")"
+timeout 90 xdotool search --sync --name Candela > /dev/null || fail "no window appeared: $(cat "$T/view.err")"
 for i in $(seq 900); do grep -q "first frame shown" "$T/view.out" && break; sleep 0.1; done
 grep -q "first frame shown" "$T/view.out" || fail "no frame shown: $(cat "$T/view.err")"
+# The window as it is once a frame is shown (SDL may replace the first window it made)
+W=$(xdotool search --name Candela | head -1) || fail "no window after the first frame: $(cat "$T/view.err")"
 xdotool mousemove --window "$W" 600 300 click 1
 sleep 0.3
 xdotool mousemove --window "$W" 400 150 && sleep 0.2 && xdotool key l
