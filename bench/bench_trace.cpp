@@ -69,8 +69,8 @@ struct Fixture {
       Vec3f target = std::visit(
           [&](const auto& l) -> Vec3f {
             using T = std::decay_t<decltype(l)>;
-            if constexpr (std::is_same_v<T, AreaLight>) return sp.p + sp.ng;
-            else return l.position;
+            if constexpr (std::is_same_v<T, PointLight> || std::is_same_v<T, SpotLight>) return l.position;
+            else return sp.p + sp.ng;
           },
           scene.lights[li]);
       Ray s;

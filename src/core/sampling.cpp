@@ -24,6 +24,16 @@ Vec3f sample_cosine_hemisphere(Vec2f u) {
   return {d.x, d.y, z};
 }
 
+Vec3f sample_uniform_cone(Vec2f u, float cos_max) {
+  // 1 - cos(theta) is uniform in [0, 1 - cos_max]; sin(theta) from it keeps narrow cones (the sun's
+  // 0.27 degrees) accurate
+  const float t = u.x * (1 - cos_max);
+  const float cos_theta = 1 - t;
+  const float sin_theta = safe_sqrt(t * (2 - t));
+  const float phi = 2 * kPi * u.y;
+  return {sin_theta * std::cos(phi), sin_theta * std::sin(phi), cos_theta};
+}
+
 Vec3f sample_uniform_sphere(Vec2f u) {
   float z = 1 - 2 * u.x;
   float r = safe_sqrt(1 - z * z);

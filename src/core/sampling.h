@@ -124,6 +124,10 @@ inline float cosine_hemisphere_pdf(float cos_theta) { return std::max(cos_theta,
 
 Vec2f sample_concentric_disk(Vec2f u);
 
+// Uniform direction in the cone of directions within angle acos(cos_max) of +z. pdf: uniform_cone_pdf.
+Vec3f sample_uniform_cone(Vec2f u, float cos_max);
+inline float uniform_cone_pdf(float cos_max) { return 1.0f / (2 * kPi * (1 - cos_max)); }
+
 // Uniform on the unit sphere. pdf: 1 / (4 pi) per steradian.
 Vec3f sample_uniform_sphere(Vec2f u);
 

@@ -207,7 +207,7 @@ class PbrtWriter {
     return t + "\n";
   }
 
-  // ---- Point and spot lights (area lights come with their shapes) ----
+  // ---- Point, spot, distant and constant environment lights (area lights come with their shapes) ----
   std::string lights() {
     std::string t;
     constexpr double kDegrees = 180.0 / 3.14159265358979323846;
@@ -226,6 +226,25 @@ class PbrtWriter {
                          i, num(s->position.x), num(s->position.y), num(s->position.z), num(to.x), num(to.y), num(to.z),
                          rgb(s->intensity), num(float(outer)), num(float(std::max(0.0, outer - inner))));
         ++summary_.spot_lights;
+      } else if (const auto* d = std::get_if<DistantLight>(&l)) {
+        // pbrt-v4's distant light: L is the irradiance it gives a surface facing it; no disc
+        t += fmt::format("# light {}\nAttributeBegin\n  LightSource \"distant\" \"point3 from\" [ {} {} {} ] \"point3 to\" [ 0 0 0 ] "
+                         "\"rgb L\" {}\nAttributeEnd\n",
+                         i, num(d->direction.x), num(d->direction.y), num(d->direction.z), rgb(d->irradiance));
+        if (!d->delta())
+          summary_.notes.push_back(fmt::format("light {}: the sun's disc is exported as a delta direction (pbrt-v4's distant "
+                                               "light has no angular size): shadow edges are hard there", i));
+        ++summary_.distant_lights;
+      } else if (const auto* e = std::get_if<InfiniteLight>(&l)) {
+        const Environment& env = scene_.environments[e->environment];
+        if (env.is_constant()) {
+          t += fmt::format("# light {}\nAttributeBegin\n  LightSource \"infinite\" \"rgb L\" {}\nAttributeEnd\n", i,
+                           rgb(env.constant * env.scale * e->scale));
+          ++summary_.infinite_lights;
+        } else {
+          summary_.notes.push_back(fmt::format("light {}: the environment map '{}' is not exported (pbrt-v4 wants an "
+                                               "equal-area square image; the conversion is not written yet)", i, env.name));
+        }
       }
     }
     return t + "\n";

@@ -45,7 +45,7 @@ struct PbrtExportSettings {
 // What was written, for the CLI's summary and the tests.
 struct PbrtExportSummary {
   size_t shapes = 0, triangles = 0;
-  size_t area_lights = 0, point_lights = 0, spot_lights = 0;
+  size_t area_lights = 0, point_lights = 0, spot_lights = 0, distant_lights = 0, infinite_lights = 0;
   size_t textures = 0;
   float fov_degrees = 0;  // the `fov` written (of the shorter image axis)
   std::vector<std::filesystem::path> files;  // every file written, the .pbrt last

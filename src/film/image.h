@@ -47,8 +47,9 @@ std::size_t write_image(const std::filesystem::path& path, const Image& img,
 //                 R, G, B read as 0. The image is the data window, its top-left pixel at (0, 0).
 //   .pfm          "PF" (colour) or "Pf" (greyscale), either byte order (the sign of the scale); values
 //                 are multiplied by |scale| when it is not 1; rows are flipped to top-down.
+//   .hdr          Radiance RGBE via stb_image's float loader, linear as stored (environment maps).
 //   .png / .jpg / .jpeg   8- or 16-bit via stb_image, decoded from sRGB to linear.
-// Throws UserError "<path>: unknown image format '.xyz' (use .exr, .pfm, .png or .jpg)", or
+// Throws UserError "<path>: unknown image format '.xyz' (use .exr, .pfm, .hdr, .png or .jpg)", or
 // "<path>: cannot read image: <reason>" for a missing or unreadable file and for any truncated,
 // malformed or oversized content. Never crashes on garbage input.
 Image read_image(const std::filesystem::path& path);

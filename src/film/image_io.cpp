@@ -326,6 +326,27 @@ Image decode_stb(const Bytes& data) {
   return img;
 }
 
+// Radiance .hdr (RGBE) through stb_image's float loader: linear values as stored.
+Image decode_hdr(const Bytes& data) {
+  if (data.size() > std::size_t(std::numeric_limits<int>::max())) fail("file too large");
+  stbi_set_flip_vertically_on_load_thread(0);
+  const auto* bytes = reinterpret_cast<const stbi_uc*>(data.data());
+  if (!stbi_is_hdr_from_memory(bytes, int(data.size()))) fail("not a Radiance HDR file");
+  int w = 0, h = 0, n = 0;
+  if (stbi_info_from_memory(bytes, int(data.size()), &w, &h, &n)) check_size(w, h);
+  std::unique_ptr<float, decltype(&stbi_image_free)> px(stbi_loadf_from_memory(bytes, int(data.size()), &w, &h, &n, 3),
+                                                       &stbi_image_free);
+  if (!px) {
+    const char* reason = stbi_failure_reason();
+    fail(fmt::format("stb_image: {}", reason ? reason : "decoding failed"));
+  }
+  check_size(w, h);
+  Image img(w, h);
+  const float* src = px.get();
+  for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = {src[3 * i], src[3 * i + 1], src[3 * i + 2]};
+  return img;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------------
@@ -363,13 +384,14 @@ std::size_t write_image(const fs::path& path, const Image& img, const ImageWrite
 Image read_image(const fs::path& path) {
   const std::string ext = lower_extension(path);
   const bool stb = ext == ".png" || ext == ".jpg" || ext == ".jpeg";
-  if (ext != ".exr" && ext != ".pfm" && !stb)
-    throw_user_error("{}: unknown image format '{}' (use .exr, .pfm, .png or .jpg)", path.string(), ext);
+  if (ext != ".exr" && ext != ".pfm" && ext != ".hdr" && !stb)
+    throw_user_error("{}: unknown image format '{}' (use .exr, .pfm, .hdr, .png or .jpg)", path.string(), ext);
   try {
     const Bytes data = read_file(path);
     if (data.empty()) fail("empty file");
     return ext == ".exr"   ? decode_exr(data, path.filename().string())
            : ext == ".pfm" ? decode_pfm(data)
+           : ext == ".hdr" ? decode_hdr(data)
                            : decode_stb(data);
   } catch (const std::exception& e) {
     throw_user_error("{}: cannot read image: {}", path.string(), one_line(e.what()));

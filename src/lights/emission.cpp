@@ -8,21 +8,10 @@
 
 namespace candela {
 
-namespace {
-
-// Uniform direction in the cone of directions within angle acos(cos_max) of +z. pdf: uniform_cone_pdf.
-Vec3f sample_uniform_cone(Vec2f u, float cos_max) {
-  float cos_theta = (1 - u.x) + u.x * cos_max;
-  float sin_theta = safe_sqrt(1 - cos_theta * cos_theta);
-  float phi = 2 * kPi * u.y;
-  return {sin_theta * std::cos(phi), sin_theta * std::sin(phi), cos_theta};
-}
-float uniform_cone_pdf(float cos_max) { return 1.0f / (2 * kPi * (1 - cos_max)); }
-
-}  // namespace
 
 Vec3f light_le(const Scene& scene, uint32_t light, const Vec3f& n_light, const Vec3f& w) {
   const Light& l = scene.lights[light];
+  if (is_infinite_light(l)) return Vec3f(0.0f);  // emission sampling of lights at infinity: not yet
   if (const auto* pl = std::get_if<PointLight>(&l)) return pl->intensity;
   if (const auto* sl = std::get_if<SpotLight>(&l))
     return sl->intensity * smooth_step(sl->cos_outer, sl->cos_inner, dot(w, sl->direction));
@@ -32,6 +21,7 @@ Vec3f light_le(const Scene& scene, uint32_t light, const Vec3f& n_light, const V
 
 std::optional<LightLeSample> sample_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2) {
   const Light& l = scene.lights[light];
+  if (is_infinite_light(l)) return std::nullopt;  // not yet: BDPT and IGI refuse such scenes
   LightLeSample s;
   if (const auto* pl = std::get_if<PointLight>(&l)) {
     s.o = pl->position;
@@ -75,6 +65,7 @@ std::optional<LightLeSample> sample_le(const Scene& scene, uint32_t light, Vec2f
 LightLePdf pdf_le(const Scene& scene, uint32_t light, const Vec3f& /*p_light*/, const Vec3f& n_light, const Vec3f& w) {
   const Light& l = scene.lights[light];
   LightLePdf r;
+  if (is_infinite_light(l)) return r;
   if (std::holds_alternative<PointLight>(l)) {
     r.pdf_pos = 1;
     r.pdf_dir = kInv4Pi;

@@ -45,6 +45,9 @@ struct LightLePdf {
 // and outside a spot cone.
 LightLePdf pdf_le(const Scene& scene, uint32_t light, const Vec3f& p_light, const Vec3f& n_light, const Vec3f& w);
 
+// Lights at infinity (distant, environment) have no emission sampling yet: sample_le is empty for them,
+// pdf_le and light_le zero, and BDPT and IGI refuse scenes that hold them (issue 24's next step).
+
 // Radiance or intensity emitted by a light along unit direction w from a point with front normal
 // n_light (area: its radiance on the front side, zero behind; spot: intensity times the smooth-step
 // falloff; point: intensity).

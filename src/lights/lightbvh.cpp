@@ -187,6 +187,10 @@ LightBounds light_bounds(const Scene& scene, uint32_t light, float phi) {
   LightBounds lb;
   lb.phi = phi;
   const Light& l = scene.lights[light];
+  if (is_infinite_light(l)) {  // nothing bounds it: an empty bounds (the tree keeps these lights apart)
+    lb.phi = 0;
+    return lb;
+  }
   if (const auto* pl = std::get_if<PointLight>(&l)) {
     // All directions: theta_o = pi, theta_e = pi / 2 (pbrt-v4 PointLight::Bounds)
     lb.bounds.extend(pl->position);
@@ -408,9 +412,14 @@ BVHLightSampler::BVHLightSampler(const Scene& scene, std::span<const float> weig
   items.reserve(n);
   for (uint32_t i = 0; i < n; ++i) {
     if (!(phi[i] > 0)) continue;
+    if (is_infinite_light(scene.lights[i])) {  // kept apart, as pbrt-v4 does
+      infinite_.push_back(i);
+      continue;
+    }
     LightBounds lb = light_bounds(scene, i, phi[i]);
     items.push_back({lb, lb.centroid(), i});
   }
+  if (items.empty()) return;
   nodes_.reserve(2 * items.size() - 1);
   TreeBuilder(items, nodes_, leaf_, trail_).build(0, items.size(), 0, 0);
 
@@ -423,11 +432,39 @@ BVHLightSampler::BVHLightSampler(const Scene& scene, std::span<const float> weig
     if (!nodes_[i].is_leaf()) depth_[i + 1] = depth_[nodes_[i].second_child()] = uint8_t(depth_[i] + 1);
 }
 
-std::optional<SampledLight> BVHLightSampler::sample(float u, const LightSampleContext& ctx) const {
-  return sample_below(0, u, ctx);
+float BVHLightSampler::infinite_share() const {
+  return infinite_.empty() ? 0.0f : float(infinite_.size()) / float(infinite_.size() + (nodes_.empty() ? 0 : 1));
 }
 
-float BVHLightSampler::pmf(const LightSampleContext& ctx, uint32_t light) const { return pmf_below(0, ctx, light); }
+bool BVHLightSampler::is_infinite(uint32_t light) const {
+  return std::binary_search(infinite_.begin(), infinite_.end(), light);
+}
+
+std::optional<SampledLight> BVHLightSampler::sample_infinite(float u) const {
+  if (infinite_.empty()) return std::nullopt;
+  const size_t k = std::min(size_t(u * float(infinite_.size())), infinite_.size() - 1);
+  return SampledLight{infinite_[k], 1.0f / float(infinite_.size())};
+}
+
+std::optional<SampledLight> BVHLightSampler::sample(float u, const LightSampleContext& ctx) const {
+  const float p_inf = infinite_share();
+  if (p_inf == 0) return sample_below(0, u, ctx);
+  if (u < p_inf) {
+    auto s = sample_infinite(std::min(u / p_inf, kOneMinusEpsilon));
+    if (s) s->pmf *= p_inf;
+    return s;
+  }
+  auto s = sample_below(0, std::min((u - p_inf) / (1 - p_inf), kOneMinusEpsilon), ctx);
+  if (s) s->pmf *= 1 - p_inf;
+  return s;
+}
+
+float BVHLightSampler::pmf(const LightSampleContext& ctx, uint32_t light) const {
+  const float p_inf = infinite_share();
+  if (p_inf == 0) return pmf_below(0, ctx, light);
+  if (is_infinite(light)) return p_inf / float(infinite_.size());
+  return (1 - p_inf) * pmf_below(0, ctx, light);
+}
 
 std::optional<SampledLight> BVHLightSampler::sample_below(uint32_t index, float u, const LightSampleContext& ctx) const {
   if (index >= nodes_.size() || !(nodes_[index].bounds.importance(ctx.p, ctx.n) > 0)) return std::nullopt;

@@ -103,6 +103,7 @@ LightBounds light_bounds_union(const LightBounds& a, const LightBounds& b);
 //   point: the point, cos_theta_o = -1 (all directions), cos_theta_e = 0;
 //   spot: the point, w = direction, cos_theta_o = cos_inner,
 //     cos_theta_e = cos(acos(cos_outer) - acos(cos_inner)) (the smooth-step falloff ends at cos_outer);
+//   lights at infinity are never bounded (the tree keeps them apart);
 //   area: the box of all its triangles' vertices, the cone_union of its front-face normals
 //     normalize(cross(p1 - p0, p2 - p0)) (exactly w = n, cos_theta_o = 1 for one plane),
 //     cos_theta_e = 0 (one-sided, cosine emission).
@@ -145,10 +146,20 @@ class BVHLightSampler {
   std::optional<SampledLight> sample_emitter(float u) const;
   float pmf_emitter(uint32_t light) const;
 
+  // ---- Lights at infinity (distant and environment) ----
+  // They are not in the tree (nothing bounds them); as pbrt-v4's BVHLightSampler does, sample() picks
+  // one of them uniformly with probability infinite_share() = n / (n + 1) (n of them with phi > 0; 1
+  // when the tree is empty), else descends the tree, and pmf() follows.
+  float infinite_share() const;
+  bool is_infinite(uint32_t light) const;  // a light at infinity with phi > 0
+  // One of them, uniformly (pmf 1 / n), or empty when there is none.
+  std::optional<SampledLight> sample_infinite(float u) const;
+
   // ---- Below a node (the light cache's per-cell cuts) ----
   // sample() and pmf() as if `node` were the root: the descent starts there, and the pmf is the
   // probability of the light given that node (pmf_below: 0 for lights outside its subtree).
-  // sample(u, ctx) is sample_below(0, u, ctx), and pmf(ctx, l) is pmf_below(0, ctx, l), bit for bit.
+  // Without lights at infinity, sample(u, ctx) is sample_below(0, u, ctx), and pmf(ctx, l) is
+  // pmf_below(0, ctx, l), bit for bit.
   std::optional<SampledLight> sample_below(uint32_t node, float u, const LightSampleContext& ctx) const;
   float pmf_below(uint32_t node, const LightSampleContext& ctx, uint32_t light) const;
 
@@ -179,6 +190,7 @@ class BVHLightSampler {
   std::vector<uint8_t> depth_;   // per node: its depth (the bit of the trails it decides)
   std::vector<uint32_t> leaf_;   // per light: its leaf's node index, or kNoNode
   std::vector<uint64_t> trail_;  // per light: bit d set = take the second child at depth d
+  std::vector<uint32_t> infinite_;  // the lights at infinity with phi > 0, ascending
   AliasTable emitters_;
 };
 

@@ -515,12 +515,16 @@ float LightCacheSampler::in_cell_pmf(const Cell& c, uint32_t light) const {
 
 float LightCacheSampler::cut_pmf(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below) const {
   if (!cut_floor_) return below >= 0 ? below : bvh_->pmf(ctx, light);  // the whole tree at the point
+  // Lights at infinity take the share the whole tree gives them (pbrt-v4's), the cut the rest
+  const float p_inf = bvh_->infinite_share();
+  if (p_inf > 0 && bvh_->is_infinite(light)) return bvh_->pmf(ctx, light);
   const Cell& c = cells_[size_t(ci)];
   const std::span<const uint32_t> cut(cut_nodes_.data() + c.cut_first, c.cut_count);
   const int64_t k = bvh_->cut_position(cut, light);
   if (k < 0) return 0.0f;
   if (below < 0) below = bvh_->pmf_below(cut[size_t(k)], ctx, light);
-  return cut_tables_[size_t(ci)].pmf(uint32_t(k)) * below;
+  const float q = cut_tables_[size_t(ci)].pmf(uint32_t(k)) * below;
+  return p_inf > 0 ? (1 - p_inf) * q : q;
 }
 
 float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below) const {
@@ -558,10 +562,15 @@ std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSample
       // the whole tree's descent)
       float v_below = v;
       std::optional<SampledLight> b;
+      const float p_inf = cut_floor_ ? bvh_->infinite_share() : 0.0f;
       if (!cut_floor_) {
         b = bvh_->sample(v, ctx);
-      } else if (auto k = cut_tables_[size_t(ci)].sample(v, &v_below)) {
-        b = bvh_->sample_below(cut_nodes_[c.cut_first + k->index], v_below, ctx);
+      } else if (p_inf > 0 && v < p_inf) {  // a light at infinity (cut_pmf gives its pmf)
+        if (auto i = bvh_->sample_infinite(std::min(v / p_inf, kOneMinusEpsilon))) light = i->light;
+      } else {
+        if (p_inf > 0) v = std::min((v - p_inf) / (1 - p_inf), kOneMinusEpsilon);
+        if (auto k = cut_tables_[size_t(ci)].sample(v, &v_below))
+          b = bvh_->sample_below(cut_nodes_[c.cut_first + k->index], v_below, ctx);
       }
       if (b) {
         light = b->light;

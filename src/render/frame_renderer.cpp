@@ -66,6 +66,8 @@ Light switched_off(Light l) {
       [](auto& v) {
         using T = std::decay_t<decltype(v)>;
         if constexpr (std::is_same_v<T, AreaLight>) v.radiance = Vec3f(0.0f);
+        else if constexpr (std::is_same_v<T, DistantLight>) v.irradiance = Vec3f(0.0f);
+        else if constexpr (std::is_same_v<T, InfiniteLight>) v.scale = 0.0f;
         else v.intensity = Vec3f(0.0f);
       },
       l);
@@ -75,6 +77,8 @@ Light switched_off(Light l) {
 FrameRenderer::FrameRenderer(Scene& scene, const RenderOptions& options) : scene_(scene), options_(options) {
   validate_options(options_);
   validate_igi_settings(options_.igi);
+  if (!scene_.infinite_lights.empty())  // IGI frames: not yet
+    throw_user_error("{}: sun and environment lights work with the path tracer only so far (render --integrator path)", scene_.source);
   auto t0 = Clock::now();
   accel_ = std::make_unique<Accel>(scene_);
   accel_seconds_ = ms_since(t0) / 1000;

@@ -19,6 +19,14 @@ std::vector<uint8_t> unoccluded_lights(const Scene& scene, const Accel& accel, c
       seen[i] = !accel.occluded(segment_ray(p, Vec3f(0.0f), sl->position, Vec3f(0.0f)));
       return;
     }
+    if (is_infinite_light(light)) {  // a few directions the light sends from, towards the sky
+      for (int s = 0; s < area_samples && !seen[i]; ++s) {
+        Sampler sampler(0x5eed, uint32_t(i), 0, uint32_t(s));
+        if (auto ls = sample_li(scene, uint32_t(i), LightSampleContext{p, Vec3f(0.0f)}, sampler.get2d()))
+          seen[i] = !accel.occluded(segment_ray(p, Vec3f(0.0f), ls->p_light, Vec3f(0.0f)));
+      }
+      return;
+    }
     const auto& a = std::get<AreaLight>(light);
     const Mesh& mesh = scene.meshes[a.mesh];
     for (int s = 0; s < area_samples && !seen[i]; ++s) {

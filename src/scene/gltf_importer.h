@@ -104,7 +104,7 @@ class GltfImporter {
   std::vector<int> material_index_;  // glTF material -> Scene material, -1 until used
   int default_material_ = -1;
   std::vector<int> texture_index_;  // glTF image -> Scene texture, -1 until used
-  size_t skipped_primitives_ = 0, skipped_directional_ = 0, skipped_orthographic_ = 0, ignored_range_ = 0;
+  size_t skipped_primitives_ = 0, skipped_orthographic_ = 0, ignored_range_ = 0;
   std::set<std::string> ignored_features_;
   // Set by the traversal: each reached node's parent (-1: a root), and the perspective camera nodes
   // with the index of their camera in scene_.cameras, in traversal order.

@@ -427,7 +427,13 @@ void GltfImporter::add_light(const tinygltf::Node& node, int node_index, const T
     s.cos_outer = float(std::cos(outer));
     scene_.lights.emplace_back(s);
   } else if (gl.type == "directional") {
-    ++skipped_directional_;
+    // A distant light along the node's -Z: intensity as irradiance per RGB unit (W/m^2, as punctual
+    // intensities are W/sr with no 683 lm/W), a delta direction as pbrt-v4's distant light
+    DistantLight d;
+    d.direction = normalize(world.vector(Vec3f(0, 0, 1)));  // towards the light: against the light's -Z
+    d.irradiance = intensity;
+    if (!is_finite(d.direction)) throw_user_error("{}: directional light with a degenerate transform", what);
+    scene_.lights.emplace_back(d);
   } else {
     throw_user_error("{}: light {} has unknown type '{}'", file_, li, gl.type);
   }
@@ -436,8 +442,6 @@ void GltfImporter::add_light(const tinygltf::Node& node, int node_index, const T
 void GltfImporter::print_summary_warnings() const {
   if (skipped_primitives_)
     importers::warn(fmt::format("{}: skipped {} primitives that are not triangle lists (mode 4)", file_, skipped_primitives_));
-  if (skipped_directional_)
-    importers::warn(fmt::format("{}: skipped {} directional lights (not supported)", file_, skipped_directional_));
   if (skipped_orthographic_)
     importers::warn(fmt::format("{}: skipped {} orthographic cameras (not supported)", file_, skipped_orthographic_));
   if (ignored_range_)

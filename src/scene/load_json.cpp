@@ -1,7 +1,9 @@
 // Candela's JSON scene description (docs/SCENE_FORMAT.md): cameras, included OBJ/glTF files with a
-// transform each, point/spot/quad lights and render settings, checked strictly (unknown keys and wrong
+// transform each, point/spot/quad lights, the sun, the environment and window portals, render settings, checked strictly (unknown keys and wrong
 // types are errors that name the JSON path, e.g. "scene.json: cameras[0].eye: expected 3 numbers").
 #include <cmath>
+#include <cstdio>
+#include <optional>
 #include <initializer_list>
 #include <limits>
 #include <set>
@@ -12,9 +14,11 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "film/image.h"
 #include "scene/import.h"
 #include "scene/json_fields.h"
 #include "scene/loaders.h"
+#include "scene/sky.h"
 
 namespace candela {
 
@@ -41,8 +45,10 @@ class JsonScene {
     }
     if (!root.is_object()) throw_user_error("{}: the top level must be a JSON object", file_);
     for (const auto& [key, value] : root.items())
-      if (key != "cameras" && key != "camera_paths" && key != "include" && key != "lights" && key != "render")
-        throw_user_error("{}: unknown top-level key '{}' (expected cameras, camera_paths, include, lights, render)",
+      if (key != "cameras" && key != "camera_paths" && key != "include" && key != "lights" && key != "render" &&
+          key != "sun" && key != "environment" && key != "portals")
+        throw_user_error("{}: unknown top-level key '{}' (expected cameras, camera_paths, include, lights, render, "
+                         "sun, environment, portals)",
                          file_, key);
 
     // Everything that lives in this file is checked before any included file is read.
@@ -52,6 +58,15 @@ class JsonScene {
     std::vector<Light> lights;
     std::vector<Quad> quads;
     if (root.contains("lights")) read_lights(array(root["lights"], "lights"), "lights", lights, quads);
+    // Daylight: the sun first (the sky follows its position), then the environment and the portals
+    std::optional<DistantLight> sun;
+    float turbidity = 3.0f;
+    if (root.contains("environment") && root["environment"].is_object() && root["environment"].contains("turbidity"))
+      turbidity = number(root["environment"]["turbidity"], "environment.turbidity");
+    if (root.contains("sun")) sun = read_sun(root["sun"], "sun", turbidity);
+    if (root.contains("environment")) read_environment(root["environment"], "environment", sun);
+    if (sun) lights.emplace_back(*sun);
+    if (root.contains("portals")) read_portals(array(root["portals"], "portals"), "portals");
     std::vector<Include> includes;
     if (root.contains("include")) includes = read_includes(array(root["include"], "include"), "include");
 
@@ -214,6 +229,131 @@ class JsonScene {
       } else {
         fail(dot(w, "type"), fmt::format("unknown light type '{}' (expected point, spot or quad)", type));
       }
+    }
+  }
+
+  // "YYYY-MM-DD" and "HH:MM" (or "HH:MM:SS"), checked by sun_place_problem afterwards
+  void read_date(const json& j, const std::string& where, SunPlace& place) const {
+    const std::string text = string(j, where);
+    int y = 0, m = 0, d = 0;
+    char tail = 0;
+    if (std::sscanf(text.c_str(), "%d-%d-%d%c", &y, &m, &d, &tail) != 3) fail(where, fmt::format("'{}' is not a date YYYY-MM-DD", text));
+    place.year = y, place.month = m, place.day = d;
+  }
+  void read_clock(const json& j, const std::string& where, SunPlace& place) const {
+    const std::string text = string(j, where);
+    int h = 0, m = 0, sec = 0;
+    char tail = 0;
+    const int n = std::sscanf(text.c_str(), "%d:%d:%d%c", &h, &m, &sec, &tail);
+    if ((n != 2 && n != 3) || h < 0 || h > 24 || m < 0 || m > 59 || sec < 0 || sec > 59 || (h == 24 && (m > 0 || sec > 0)))
+      fail(where, fmt::format("'{}' is not a time of day HH:MM", text));
+    place.local_hours = double(h) + double(m) / 60.0 + double(sec) / 3600.0;
+  }
+
+  // The sun: a direction, or a place, date and time (sun_direction); its irradiance, else the sky
+  // model's direct beam for `turbidity`; its angular diameter in degrees (0: a delta direction).
+  DistantLight read_sun(const json& jv, const std::string& w, float turbidity) const {
+    const json& j = object(jv, w, {"direction", "latitude", "longitude", "date", "time", "utc_offset", "irradiance", "angle"});
+    DistantLight d;
+    const bool by_place = j.contains("latitude") || j.contains("date") || j.contains("time");
+    if (j.contains("direction") == by_place) fail(w, "give either \"direction\" or \"latitude\", \"date\" and \"time\"");
+    if (j.contains("direction")) {
+      const Vec3f v = vec3(j["direction"], dot(w, "direction"));
+      if (!(length_squared(v) > 0)) fail(dot(w, "direction"), "must not be zero");
+      d.direction = normalize(v);
+    } else {
+      if (!j.contains("latitude") || !j.contains("date") || !j.contains("time"))
+        fail(w, "a sun placed by date needs \"latitude\", \"date\" and \"time\"");
+      SunPlace place;
+      place.latitude_deg = f_.real(j["latitude"], dot(w, "latitude"));
+      place.longitude_deg = j.contains("longitude") ? f_.real(j["longitude"], dot(w, "longitude")) : 0.0;
+      place.utc_offset_hours = j.contains("utc_offset") ? f_.real(j["utc_offset"], dot(w, "utc_offset"))
+                                                         : std::round(place.longitude_deg / 15.0);
+      read_date(j["date"], dot(w, "date"), place);
+      read_clock(j["time"], dot(w, "time"), place);
+      if (const std::string problem = sun_place_problem(place); !problem.empty()) fail(w, problem);
+      d.direction = sun_direction(place);
+    }
+    if (j.contains("irradiance")) {
+      d.irradiance = color(j["irradiance"], dot(w, "irradiance"));
+    } else {
+      const SkyModel sky{d.direction, turbidity};
+      if (const std::string problem = sky_problem(sky); !problem.empty()) fail(w, problem);
+      d.irradiance = preetham_sun_irradiance_sky_units(sky);  // in the sky's units (scene/sky.h)
+    }
+    const float angle = j.contains("angle") ? number(j["angle"], dot(w, "angle")) : 0.53f;
+    if (!(angle >= 0 && angle <= 10)) fail(dot(w, "angle"), "must be in [0, 10] degrees (the angular diameter)");
+    d.cos_max = float(std::cos(0.5 * double(angle) * kDegrees));
+    return d;
+  }
+
+  // The environment: a constant colour, a map (EXR, .hdr, PFM), or the sky for the sun's position
+  // (Preetham et al. 1999, baked into a latitude-longitude map).
+  void read_environment(const json& jv, const std::string& w, const std::optional<DistantLight>& sun) {
+    if (!jv.is_object() || !jv.contains("type")) fail(w, "expected an object with \"type\" (constant, map or sky)");
+    const std::string type = string(jv["type"], dot(w, "type"));
+    Environment env;
+    if (type == "constant") {
+      const json& j = object(jv, w, {"type", "color", "scale"});
+      env.name = "constant";
+      env.constant = color(f_.required(j, w, "color"), dot(w, "color"));
+      if (j.contains("scale")) env.scale = float(f_.number_in(j["scale"], dot(w, "scale"), 0, 1e30));
+    } else if (type == "map") {
+      const json& j = object(jv, w, {"type", "file", "rotation", "scale"});
+      fs::path p(string(f_.required(j, w, "file"), dot(w, "file")));
+      const fs::path file = p.is_absolute() ? p : path_.parent_path() / p;
+      env.name = file.string();
+      Image img;
+      try {
+        img = read_image(file);
+      } catch (const UserError& e) {
+        throw_user_error("{}: {}: {}", file_, dot(w, "file"), e.what());
+      }
+      for (const Vec3f& t : img.pixels)
+        if (!is_finite(t) || t.x < 0 || t.y < 0 || t.z < 0)
+          fail(dot(w, "file"), fmt::format("'{}' has negative or non-finite pixels", p.string()));
+      env.width = img.width, env.height = img.height, env.texels = std::move(img.pixels);
+      if (j.contains("rotation")) env.rotation = float(f_.number_in(j["rotation"], dot(w, "rotation"), -360, 360) * kDegrees);
+      if (j.contains("scale")) env.scale = float(f_.number_in(j["scale"], dot(w, "scale"), 0, 1e30));
+    } else if (type == "sky") {
+      const json& j = object(jv, w, {"type", "turbidity", "scale", "resolution"});
+      if (!sun) fail(w, "the sky needs a \"sun\" (its position)");
+      SkyModel sky{sun->direction, 3.0f};
+      if (j.contains("turbidity")) sky.turbidity = number(j["turbidity"], dot(w, "turbidity"));
+      if (const std::string problem = sky_problem(sky); !problem.empty()) fail(w, problem);
+      int width = 512;
+      if (j.contains("resolution")) width = integer(j["resolution"], dot(w, "resolution"), 16, 8192);
+      if (j.contains("scale")) env.scale = float(f_.number_in(j["scale"], dot(w, "scale"), 0, 1e30));
+      env.name = "sky";
+      bake_sky(env, sky, width);
+    } else {
+      fail(dot(w, "type"), fmt::format("unknown environment type '{}' (expected constant, map or sky)", type));
+    }
+    scene_.environments.push_back(std::move(env));
+    scene_.lights.emplace_back(InfiniteLight{uint32_t(scene_.environments.size() - 1)});
+  }
+
+  // The sky over width x width / 2 texels, each texel's radiance at its centre direction.
+  static void bake_sky(Environment& env, const SkyModel& sky, int width) {
+    env.width = width, env.height = width / 2;
+    env.texels.assign(size_t(env.width) * size_t(env.height), Vec3f(0.0f));
+    for (int y = 0; y < env.height; ++y)
+      for (int x = 0; x < env.width; ++x)
+        env.texels[size_t(y) * size_t(env.width) + size_t(x)] = preetham_sky_radiance(
+            sky, environment_direction(env, (float(x) + 0.5f) / float(env.width), (float(y) + 0.5f) / float(env.height)));
+  }
+
+  // Windows through which the environment may be sampled: four corners of a planar rectangle each.
+  void read_portals(const json& list, const std::string& where) {
+    for (size_t i = 0; i < list.size(); ++i) {
+      const std::string w = at(where, i);
+      const json& j = object(list[i], w, {"corners"});
+      const json& c = array(f_.required(j, w, "corners"), dot(w, "corners"));
+      if (c.size() != 4) fail(dot(w, "corners"), fmt::format("expected 4 corners, found {}", c.size()));
+      Portal p;
+      for (size_t k = 0; k < 4; ++k) p.corners[k] = vec3(c[k], at(dot(w, "corners"), k));
+      if (const std::string problem = portal_problem(p); !problem.empty()) fail(w, problem);
+      scene_.portals.push_back(p);
     }
   }
 

@@ -72,7 +72,8 @@ class GltfWriter {
     tinygltf::Scene gscene;
     for (const Mesh& m : scene_.meshes) gscene.nodes.push_back(add_mesh(m));
     for (const Light& l : scene_.lights)
-      if (!std::holds_alternative<AreaLight>(l)) gscene.nodes.push_back(add_light(l));
+      // Area lights are their meshes; lights at infinity are not saved (the JSON scene holds the sun and sky)
+      if (!std::holds_alternative<AreaLight>(l) && !is_infinite_light(l)) gscene.nodes.push_back(add_light(l));
     for (const CameraDesc& c : scene_.cameras) gscene.nodes.push_back(add_camera(c));
     model_.scenes.push_back(std::move(gscene));
     model_.defaultScene = 0;

@@ -126,20 +126,85 @@ LightCounts count_lights(const Scene& scene) {
   for (const Light& l : scene.lights) {
     if (std::holds_alternative<PointLight>(l)) ++c.point;
     else if (std::holds_alternative<SpotLight>(l)) ++c.spot;
+    else if (std::holds_alternative<DistantLight>(l)) ++c.distant;
+    else if (std::holds_alternative<InfiniteLight>(l)) ++c.infinite;
     else ++c.area;
   }
   return c;
 }
 
-float light_power(const Scene& /*scene*/, const Light& light) {
+SceneSphere scene_sphere(const Scene& scene) {
+  if (scene.sphere.radius > 0) return scene.sphere;
+  Bounds3f b;
+  for (const Mesh& m : scene.meshes)
+    for (const Vec3f& p : m.positions) b.extend(p);
+  if (b.empty()) return {Vec3f(0.0f), 1.0f};
+  return {b.center(), std::max(1e-3f, 0.5f * length(b.diagonal()))};
+}
+
+uint32_t environment_texel(const Environment& env, const Vec3f& w) {
+  const float theta = std::acos(std::clamp(w.y, -1.0f, 1.0f));
+  float u = (std::atan2(w.x, -w.z) - env.rotation) * (0.5f * kInvPi) + 0.5f;
+  u -= std::floor(u);
+  const int x = std::clamp(int(u * float(env.width)), 0, env.width - 1);
+  const int y = std::clamp(int(theta * kInvPi * float(env.height)), 0, env.height - 1);
+  return uint32_t(y) * uint32_t(env.width) + uint32_t(x);
+}
+
+Vec3f environment_direction(const Environment& env, float u, float v) {
+  const float theta = kPi * v, phi = 2 * kPi * (u - 0.5f) + env.rotation;
+  const float sin_theta = std::sin(theta);
+  return {sin_theta * std::sin(phi), std::cos(theta), -sin_theta * std::cos(phi)};
+}
+
+Vec3f environment_radiance(const Environment& env, const Vec3f& w) {
+  if (env.is_constant()) return env.constant * env.scale;
+  return env.texels[environment_texel(env, w)] * env.scale;
+}
+
+std::string portal_problem(const Portal& p) {
+  for (const Vec3f& c : p.corners)
+    if (!is_finite(c)) return "a corner is not finite";
+  const Vec3f e1 = p.corners[1] - p.corners[0], e2 = p.corners[3] - p.corners[0];
+  const float l1 = length(e1), l2 = length(e2);
+  if (!(l1 > 1e-6f && l2 > 1e-6f) || !(length(cross(e1, e2)) > 1e-9f)) return "the portal has no area (degenerate corners)";
+  const float tol = 1e-3f * std::max(l1, l2);
+  if (std::abs(dot(e1, e2)) > tol * std::min(l1, l2)) return "the portal's corners do not form a rectangle (edges not at right angles)";
+  if (length(p.corners[2] - (p.corners[0] + e1 + e2)) > tol)
+    return "the portal's corners do not form a rectangle (corner 2 is not corner 1 + corner 3 - corner 0)";
+  return "";
+}
+
+Vec3f environment_mean(const Environment& env) {
+  if (env.is_constant()) return env.constant * env.scale;
+  // The mean over the sphere: each row's texels weighted by the solid angle of its band
+  double sum[3] = {0, 0, 0}, weight = 0;
+  for (int y = 0; y < env.height; ++y) {
+    const double w = std::sin(double(kPi) * (double(y) + 0.5) / double(env.height));
+    for (int x = 0; x < env.width; ++x)
+      for (int c = 0; c < 3; ++c) sum[c] += w * double(env.texels[size_t(y) * size_t(env.width) + size_t(x)][c]);
+    weight += w * double(env.width);
+  }
+  if (!(weight > 0)) return Vec3f(0.0f);
+  return Vec3f(float(sum[0] / weight), float(sum[1] / weight), float(sum[2] / weight)) * env.scale;
+}
+
+float light_power(const Scene& scene, const Light& light) {
   return std::visit(
-      [](const auto& l) -> float {
+      [&](const auto& l) -> float {
         using T = std::decay_t<decltype(l)>;
         if constexpr (std::is_same_v<T, PointLight>) {
           return 4 * kPi * luminance(l.intensity);
         } else if constexpr (std::is_same_v<T, SpotLight>) {
           // Integral of the smooth-step cone over the sphere (pbrt-v4 SpotLight::Phi).
           return luminance(l.intensity) * 2 * kPi * ((1 - l.cos_inner) + (l.cos_inner - l.cos_outer) / 2);
+        } else if constexpr (std::is_same_v<T, DistantLight>) {
+          const float r = scene_sphere(scene).radius;
+          return kPi * r * r * luminance(l.irradiance);
+        } else if constexpr (std::is_same_v<T, InfiniteLight>) {
+          const float r = scene_sphere(scene).radius;
+          if (l.environment >= scene.environments.size()) return 0.0f;
+          return 4 * kPi * kPi * r * r * l.scale * luminance(environment_mean(scene.environments[l.environment]));
         } else {
           return kPi * l.area * luminance(l.radiance);
         }
@@ -274,6 +339,43 @@ std::string pose_problem(const CameraDesc& c) {
   return "";
 }
 
+// finalize_scene's part for lights at infinity: environments' data checked, their sampling tables
+// built, every environment light's index checked, and the list of lights at infinity.
+static void check_environments(Scene& scene) {
+  const std::string& src = scene.source;
+  scene.infinite_lights.clear();
+  for (uint32_t i = 0; i < scene.lights.size(); ++i)
+    if (is_infinite_light(scene.lights[i])) scene.infinite_lights.push_back(i);
+  for (const Environment& env : scene.environments) {
+    if (!env.is_constant() && (env.width <= 0 || env.height <= 0 || env.texels.size() != size_t(env.width) * size_t(env.height)))
+      throw_user_error("{}: environment '{}' has {} texels for {} x {}", src, env.name, env.texels.size(), env.width, env.height);
+    if (!finite3(env.constant) || !std::isfinite(env.scale) || !std::isfinite(env.rotation))
+      throw_user_error("{}: environment '{}' has a non-finite colour, scale or rotation", src, env.name);
+    if (env.scale < 0 || env.constant.x < 0 || env.constant.y < 0 || env.constant.z < 0)
+      throw_user_error("{}: environment '{}' has a negative colour or scale", src, env.name);
+    for (size_t i = 0; i < env.texels.size(); ++i) {
+      const Vec3f& t = env.texels[i];
+      if (!finite3(t) || t.x < 0 || t.y < 0 || t.z < 0)
+        throw_user_error("{}: environment '{}': pixel ({}, {}) is negative or not finite", src, env.name,
+                         i % size_t(env.width), i / size_t(env.width));
+    }
+  }
+  for (Environment& env : scene.environments) {
+    std::vector<float> w(env.texels.size());
+    for (int y = 0; y < env.height; ++y) {
+      const float sin_theta = std::sin(kPi * (float(y) + 0.5f) / float(env.height));
+      for (int x = 0; x < env.width; ++x) {
+        const size_t i = size_t(y) * size_t(env.width) + size_t(x);
+        w[i] = luminance(env.texels[i]) * sin_theta;
+      }
+    }
+    env.distribution = AliasTable(w);
+  }
+  for (const Light& l : scene.lights)
+    if (const auto* il = std::get_if<InfiniteLight>(&l); il && il->environment >= scene.environments.size())
+      throw_user_error("{}: an environment light refers to environment {} of {}", src, il->environment, scene.environments.size());
+}
+
 void finalize_scene(Scene& scene, bool one_light_per_mesh) {
   const std::string& src = scene.source;
   if (scene.materials.empty()) scene.materials.push_back(Material{});
@@ -327,6 +429,10 @@ void finalize_scene(Scene& scene, bool one_light_per_mesh) {
       throw_user_error("{}: material '{}' refers to a missing texture", src, mat.name);
   }
 
+  check_environments(scene);
+  scene.sphere = SceneSphere{};
+  scene.sphere = scene_sphere(scene);
+
   // Emissive meshes become area lights only now, after degenerate triangles are gone.
   build_area_lights(scene, one_light_per_mesh);
   size_t emitting = 0;
@@ -335,6 +441,9 @@ void finalize_scene(Scene& scene, bool one_light_per_mesh) {
         [](const auto& x) {
           using T = std::decay_t<decltype(x)>;
           if constexpr (std::is_same_v<T, AreaLight>) return x.area > 0 && is_finite(x.radiance);
+          else if constexpr (std::is_same_v<T, DistantLight>)
+            return is_finite(x.direction) && is_finite(x.irradiance) && std::isfinite(x.cos_max);
+          else if constexpr (std::is_same_v<T, InfiniteLight>) return std::isfinite(x.scale) && x.scale >= 0;
           else if constexpr (std::is_same_v<T, SpotLight>)
             return is_finite(x.position) && is_finite(x.intensity) && is_finite(x.direction) &&
                    std::isfinite(x.cos_outer) && std::isfinite(x.cos_inner);
@@ -348,6 +457,12 @@ void finalize_scene(Scene& scene, bool one_light_per_mesh) {
           using T = std::decay_t<decltype(x)>;
           if constexpr (std::is_same_v<T, AreaLight>) {
             if (x.radiance.x < 0 || x.radiance.y < 0 || x.radiance.z < 0) return "has negative radiance";
+          } else if constexpr (std::is_same_v<T, DistantLight>) {
+            if (x.irradiance.x < 0 || x.irradiance.y < 0 || x.irradiance.z < 0) return "(distant) has a negative irradiance";
+            if (std::abs(length(x.direction) - 1) > 1e-3f) return "(distant) has a direction that is not a unit vector";
+            if (!(x.cos_max > 0.9f && x.cos_max <= 1)) return "(distant) has an angular radius outside [0, 25] degrees";
+          } else if constexpr (std::is_same_v<T, InfiniteLight>) {
+            (void)x;
           } else {
             if (x.intensity.x < 0 || x.intensity.y < 0 || x.intensity.z < 0) return "has a negative intensity or colour";
             if (!within_limit(x.position)) return fmt::format("lies beyond {:g} m from the origin", kMaxCoordinate);
@@ -365,7 +480,7 @@ void finalize_scene(Scene& scene, bool one_light_per_mesh) {
       throw_user_error("{}: light {} emits {:g} W, more than the {:g} W Candela can represent", src, li, power, kMaxLightPower);
     if (power > 0) ++emitting;
   }
-  if (scene.lights.empty()) throw_user_error("{}: the scene has no lights (no emissive material, point or spot light)", src);
+  if (scene.lights.empty()) throw_user_error("{}: the scene has no lights (no emissive material, point, spot or distant light, nor environment)", src);
   if (emitting == 0) throw_user_error("{}: all {} lights have zero power", src, scene.lights.size());
 
   for (const CameraDesc& c : scene.cameras)

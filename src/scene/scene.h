@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/math.h"
+#include "core/sampling.h"
 #include "scene/animation.h"
 
 namespace candela {
@@ -83,7 +84,52 @@ struct AreaLight {
   Vec3f radiance;
 };
 
-using Light = std::variant<PointLight, SpotLight, AreaLight>;
+// The sun, or any light from a direction far away: uniform radiance over a cone of directions of half-angle
+// acos(cos_max) around `direction` (towards the light), giving `irradiance` to a surface facing it. cos_max
+// = 1 is a delta direction (pbrt-v4's DistantLight; glTF's directional lights); the sun's disc is about
+// 0.53 degrees across (cos_max = cos(0.265 degrees)), which softens shadow edges.
+struct DistantLight {
+  Vec3f direction{0, 1, 0};  // unit, from the scene towards the light
+  Vec3f irradiance;          // W/m^2 per RGB unit on a plane facing the light
+  float cos_max = 1.0f;      // cosine of the disc's angular radius
+  bool delta() const { return cos_max >= 1.0f; }
+  // Radiance inside the cone: irradiance / (pi sin^2 theta_max) (a uniform disc of half-angle theta_max
+  // gives E = L pi sin^2 theta_max at normal incidence).
+  Vec3f radiance() const { return irradiance / (kPi * std::max(1e-30f, (1 - cos_max) * (1 + cos_max))); }
+};
+
+// Light arriving from every direction at infinity: Scene::environments[environment], a constant colour or
+// a map over the sphere of directions.
+struct InfiniteLight {
+  uint32_t environment = 0;
+  float scale = 1.0f;  // on top of the environment's own (0: switched off)
+};
+
+using Light = std::variant<PointLight, SpotLight, AreaLight, DistantLight, InfiniteLight>;
+
+// Lights at infinity (distant and environment): nothing in the scene bounds them, shadow rays towards them
+// end outside the scene's bounding sphere, and the light BVH keeps them apart.
+inline bool is_infinite_light(const Light& l) {
+  return std::holds_alternative<DistantLight>(l) || std::holds_alternative<InfiniteLight>(l);
+}
+
+// An environment: radiance arriving from direction w (unit, from the scene outwards). Either constant
+// (`texels` empty) or an equirectangular (latitude-longitude) map, row 0 at the zenith (+Y), column u
+// at azimuth phi = 2 pi (u - 1/2) + rotation, phi measured from north (-Z) towards east (+X): the map's
+// centre column faces north. Radiance is the texel times `scale`, linear RGB, W/(m^2 sr) per RGB unit;
+// texels are looked up without filtering (what the sampler's density is piecewise constant over).
+struct Environment {
+  std::string name;      // the map's file, or "constant" / "sky", for messages
+  Vec3f constant{0.0f};  // radiance of a constant environment
+  int width = 0, height = 0;
+  std::vector<Vec3f> texels;  // width x height, row-major from the top row
+  float scale = 1.0f;
+  float rotation = 0.0f;  // radians about +Y, added to the map's azimuth
+  // The texel choice of sample_li: in proportion to luminance x sin(theta) at the texel's row centre
+  // (its solid angle), so that the density over directions follows the radiance; built by finalize_scene.
+  AliasTable distribution;
+  bool is_constant() const { return texels.empty(); }
+};
 
 struct CameraDesc {
   std::string name;
@@ -139,12 +185,27 @@ struct RenderSettings {
   std::optional<std::string> integrator, light_sampler;
 };
 
+// A window through which the environment lights the scene (Bitterli et al. 2015): a planar rectangle,
+// corners in order around it, counter-clockwise seen from inside (its normal
+// cross(c1 - c0, c3 - c0) points into the building).
+struct Portal {
+  Vec3f corners[4];
+};
+// A bounding sphere (of the scene's geometry: lights at infinity are placed outside it).
+struct SceneSphere {
+  Vec3f center{0.0f};
+  float radius = 0.0f;  // 0: not computed
+};
+
 struct Scene {
   std::string source;  // file it came from (or "builtin:<name>"), for messages
   std::vector<Mesh> meshes;
   std::vector<Material> materials;
   std::vector<Texture> textures;
   std::vector<Light> lights;
+  std::vector<Environment> environments;  // what InfiniteLights refer to
+  std::vector<uint32_t> infinite_lights;  // the lights at infinity, ascending (set by finalize_scene)
+  std::vector<Portal> portals;            // windows to the environment (read and checked; not sampled yet)
   // Triangles of all area lights, as (mesh-local) triangle indices, with the area CDF of each light
   // stored alongside: area_cdf[first + k] is the cumulative area share up to and including triangle k.
   std::vector<uint32_t> area_triangles;
@@ -152,6 +213,7 @@ struct Scene {
   std::vector<CameraDesc> cameras;
   std::vector<CameraPath> camera_paths;
   RenderSettings settings;
+  SceneSphere sphere;  // of the meshes, set by finalize_scene
 
   size_t triangle_count() const;
   Bounds3f bounds() const;
@@ -163,15 +225,33 @@ struct Scene {
   const CameraPath& find_camera_path(const std::string& name) const;
 };
 
+// What is wrong with a portal ("" when nothing is): a non-finite corner, no area, not a rectangle.
+std::string portal_problem(const Portal& p);
+
+// The radiance of environment `env` arriving from unit direction w (scale included), and the texel
+// (index into texels) it comes from; the map's conventions are Environment's.
+Vec3f environment_radiance(const Environment& env, const Vec3f& w);
+uint32_t environment_texel(const Environment& env, const Vec3f& w);
+// The unit direction at the map's continuous coordinates (u, v) in [0, 1]^2 (v = 0 at the zenith).
+Vec3f environment_direction(const Environment& env, float u, float v);
+
 // Counts of lights by kind, for `info` and the render summary.
 struct LightCounts {
-  size_t point = 0, spot = 0, area = 0;
-  size_t total() const { return point + spot + area; }
+  size_t point = 0, spot = 0, area = 0, distant = 0, infinite = 0;
+  size_t total() const { return point + spot + area + distant + infinite; }
 };
 LightCounts count_lights(const Scene& scene);
 
 // Emitted power of a light (luminance of RGB power, in W per RGB unit): the weight of the power sampler.
+// Lights at infinity count what crosses the scene's bounding sphere of radius r: pi r^2 E (distant, as
+// pbrt-v4's DistantLight::Phi) and 4 pi^2 r^2 times the mean radiance over the sphere (environments).
 float light_power(const Scene& scene, const Light& light);
+
+// The bounding sphere of the scene's geometry (what lights at infinity are placed outside of): the one
+// finalize_scene stored, else computed from the meshes. Radius at least 1e-3 m.
+SceneSphere scene_sphere(const Scene& scene);
+// An environment's mean radiance over the sphere of directions (scale included).
+Vec3f environment_mean(const Environment& env);
 
 // Position of vertex `k` (0..2) of triangle `tri` of mesh `m`.
 inline Vec3f triangle_vertex(const Mesh& m, size_t tri, int k) { return m.positions[m.indices[3 * tri + k]]; }

@@ -375,7 +375,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"info_missing", "", "", "info gone.obj", "gone.obj: no such file"},
         BadInput{"converge_no_reference", "", "", "converge builtin:default --time 1", "--reference is required (see candela --help)"},
         BadInput{"compare_missing", "", "", "compare a.exr b.exr", "a.exr: cannot read image: No such file or directory"},
-        BadInput{"compare_format", "a.bmp", "BM", "compare a.bmp a.bmp", "a.bmp: unknown image format '.bmp' (use .exr, .pfm, .png or .jpg)"},
+        BadInput{"compare_format", "a.bmp", "BM", "compare a.bmp a.bmp", "a.bmp: unknown image format '.bmp' (use .exr, .pfm, .hdr, .png or .jpg)"},
         BadInput{"compare_garbage", "g.exr", "garbage", "compare g.exr g.exr", "g.exr: cannot read image: Cannot read image file \"g.exr\". unexpected"},
         BadInput{"output_in_proc", "", "", "render builtin:default --spp 1 --resolution 8x8 -o /proc/o.png", "-o: /proc/o.png: cannot write in directory '/proc': No such file or"},
         BadInput{"compare_nan_pixels", "n.pfm", std::string("PF\n1 1\n-1\n") + std::string("\x00\x00\xc0\x7f\x00\x00\x80\x3f\x00\x00\x80\x3f", 12),

@@ -328,7 +328,7 @@ TEST(ImageIo, UnknownExtension) {
   EXPECT_EQ(user_error([&] { write_image(dir / "a.xyz", test_image(2, 2)); }),
             (dir / "a.xyz").string() + ": unknown image format '.xyz' (use .exr, .pfm or .png)");
   EXPECT_EQ(user_error([&] { read_image(dir / "a.xyz"); }),
-            (dir / "a.xyz").string() + ": unknown image format '.xyz' (use .exr, .pfm, .png or .jpg)");
+            (dir / "a.xyz").string() + ": unknown image format '.xyz' (use .exr, .pfm, .hdr, .png or .jpg)");
   EXPECT_TRUE(fs::is_empty(dir));
 }
 

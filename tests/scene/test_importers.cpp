@@ -640,7 +640,7 @@ void check_test_gltf_scene(const Scene& s, const json& doc, const M4& extra, boo
     EXPECT_VEC3_NEAR(named.eye, extra.point(0, 0, 7), 1e-5f);
   }
 
-  // Lights: the spot and the point; the directional light is skipped.
+  // Lights: the spot, the point, and the directional light as a distant light towards the node's +Z.
   {
     const M4 ws = extra * world_of(doc, 4);
     const SpotLight* spot = nullptr;
@@ -662,6 +662,13 @@ void check_test_gltf_scene(const Scene& s, const json& doc, const M4& extra, boo
       EXPECT_EQ(c.point, 1u);
       EXPECT_EQ(c.spot, 1u);
       EXPECT_EQ(c.area, 2u);  // one per emissive primitive instance, though each has two parts
+      ASSERT_EQ(c.distant, 1u);
+      for (const Light& l : s.lights)
+        if (const auto* d = std::get_if<DistantLight>(&l)) {
+          EXPECT_VEC3_NEAR(d->direction, Vec3f(0, 0, 1), 1e-6f);
+          EXPECT_VEC3_NEAR(d->irradiance, Vec3f(3.0f), 1e-6f);
+          EXPECT_TRUE(d->delta());
+        }
       ASSERT_EQ(s.cameras.size(), 2u);
     }
   }

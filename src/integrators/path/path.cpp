@@ -54,6 +54,26 @@ inline void add_emission(const RenderContext& ctx, const SurfacePoint& sp, const
   }
 }
 
+// Emission of the lights at infinity along a ray that left the scene in unit direction d (the camera's
+// or a BSDF-sampled one), weighted as add_emission weights an area light's.
+template <typename Credit>
+inline void add_infinite_emission(const RenderContext& ctx, const Vec3f& d, int depth, bool specular_bounce,
+                                  float prev_bsdf_pdf, const LightSampleContext& prev_ctx, const Vec3f& beta, Vec3f& L,
+                                  Credit* credit) {
+  for (const uint32_t light : ctx.scene.infinite_lights) {
+    const Vec3f Le = infinite_le(ctx.scene, light, d);
+    if (is_black(Le)) continue;
+    Vec3f contribution = beta * Le;
+    if (depth > 0 && !specular_bounce) {
+      const float light_pdf = ctx.light_sampler.pmf(prev_ctx, light) * pdf_li_infinite(ctx.scene, light, d);
+      contribution *= power_heuristic(prev_bsdf_pdf, light_pdf);
+    }
+    L += contribution;
+    constexpr bool kCreditsDirectView = !std::is_same_v<Credit, TileCredit>;
+    if (credit && (kCreditsDirectView || depth > 0)) credit->add_hit(light, double(luminance(contribution)));
+  }
+}
+
 // Russian roulette on arrival, by what the cell's paths brought back (Vorba & Křivánek 2016): a path
 // that can bring little against its pixel's estimate plays, one that can bring much goes on; cells
 // without an estimate keep the throughput rule (pbrt-v4's, from the third vertex on). At depth 0 it
@@ -167,7 +187,11 @@ Vec3f PathIntegrator::li_impl(const Ray& camera_ray, const Hit& first_hit, Sampl
   int trained_count = 0;
 
   for (int depth = 0;; ++depth) {
-    if (!hit.valid()) break;  // no environment light: the background is black
+    if (!hit.valid()) {  // the ray leaves the scene: the lights at infinity (none: the background is black)
+      if (!scene.infinite_lights.empty())
+        add_infinite_emission(ctx_, normalize(ray.d), depth, specular_bounce, prev_bsdf_pdf, prev_ctx, beta, L, credit);
+      break;
+    }
     SurfacePoint sp = surface_point(scene, hit.mesh, hit.triangle, hit.u, hit.v);
     Vec3f wo = normalize(-ray.d);
 

@@ -1,0 +1,260 @@
+// Tests of the lights at infinity (scene.h's DistantLight and InfiniteLight, lights.h's sample_li /
+// pdf_li_infinite / infinite_le): chi-square tests of the sun's disc, a constant environment and an
+// environment map against their densities, the sample / pdf twins, the integral of the radiance over
+// the sphere recovered by sampling, and light selection with lights at infinity (the light BVH keeps
+// them apart with pbrt-v4's share; every strategy's pmf sums to one and matches its samples).
+//
+// False-positive rate: every random input comes from a fixed seed. The chi-square tests of this file
+// share a family-wise rate of 1% (Sidak over kChi2Tests); each Monte Carlo tolerance is 5 standard
+// deviations (two-sided 6e-7 each). The other checks are exact up to rounding.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "lights/lights.h"
+#include "lights/lightsamplers.h"
+#include "scene/scene.h"
+#include "support/chi2.h"
+#include "support/scene_builder.h"
+
+namespace candela {
+namespace {
+
+using test::Dir;
+using test::SphereGrid;
+using test::uniform_float;
+using test::kPiD;
+
+constexpr int kChi2Tests = 3;
+const double kChi2Alpha = test::sidak_alpha(0.01, kChi2Tests);
+
+Dir to_dir(const Vec3f& v) { return {double(v.x), double(v.y), double(v.z)}; }
+Vec3f to_vec(const Dir& d) { return Vec3f(float(d.x), float(d.y), float(d.z)); }
+
+// A floor, one point light, and the lights at infinity the caller adds (then finalize_scene).
+Scene floor_scene() {
+  Scene s;
+  s.source = "test:daylight";
+  const uint32_t grey = test::add_material(s, Vec3f(0.0f), Vec3f(0.5f));
+  test::add_quad(test::add_mesh(s, grey), {-5, 0, -5}, {0, 0, 10}, {10, 0, 0});
+  s.lights.emplace_back(PointLight{{0, 2, 0}, Vec3f(1.0f)});
+  return s;
+}
+
+// An environment map of w x h texels with radiances from the seed (a quarter of them black, so the
+// sampler must skip them), rotated by `rotation` radians.
+Environment random_map(int w, int h, uint64_t seed, float rotation) {
+  Environment env;
+  env.name = "random map";
+  env.width = w, env.height = h;
+  env.rotation = rotation;
+  env.scale = 1.5f;
+  std::mt19937_64 rng(seed);
+  for (int i = 0; i < w * h; ++i) {
+    const bool black = uniform_float(rng) < 0.25f;
+    env.texels.push_back(black ? Vec3f(0.0f)
+                               : Vec3f(0.1f + 4 * uniform_float(rng), 0.1f + uniform_float(rng), 0.1f + 2 * uniform_float(rng)));
+  }
+  return env;
+}
+
+Scene scene_with(const std::vector<Light>& at_infinity, std::vector<Environment> envs = {}) {
+  Scene s = floor_scene();
+  s.environments = std::move(envs);
+  for (const Light& l : at_infinity) s.lights.push_back(l);
+  finalize_scene(s, false);
+  return s;
+}
+
+// Draws kSamples directions of light `light` from p into a rows x cols grid; checks each sample's
+// twins (pdf = pdf_li_infinite, L = infinite_le, the shadow ray's end beyond the scene's sphere) and
+// returns the chi-square result against the grid's expected counts of pdf_li_infinite.
+test::Chi2Result sample_chi2(const Scene& scene, uint32_t light, const SphereGrid& grid, int rows, int cols,
+                             uint64_t seed, std::span<const Dir> corners = {}) {
+  constexpr int kSamples = 400000;
+  const LightSampleContext ctx{{0.3f, 1.0f, -0.2f}, {0, 0, 0}};
+  const SceneSphere sphere = scene_sphere(scene);
+  std::vector<double> observed(size_t(rows) * size_t(cols), 0.0);
+  std::mt19937_64 rng(seed);
+  int failed = 0, bad = 0;
+  for (int k = 0; k < kSamples; ++k) {
+    auto s = sample_li(scene, light, ctx, {uniform_float(rng), uniform_float(rng)});
+    if (!s) {
+      ++failed;
+      continue;
+    }
+    const float pdf = pdf_li_infinite(scene, light, s->wi);
+    const Vec3f L = infinite_le(scene, light, s->wi);
+    const bool twins = std::abs(pdf - s->pdf) <= 1e-4f * pdf && length(L - s->L) <= 1e-5f * length(L);
+    const bool beyond = length(s->p_light - sphere.center) > sphere.radius;
+    if ((!twins || !beyond || s->delta) && bad++ < 3)
+      ADD_FAILURE() << "sample " << k << ": pdf " << s->pdf << " vs " << pdf << ", L " << s->L.x << " vs " << L.x
+                    << ", beyond the sphere " << beyond;
+    observed[grid.cell(to_dir(s->wi), rows, cols)] += 1;
+  }
+  EXPECT_EQ(bad, 0);
+  auto expected = grid.expected_counts([&](const Dir& w) { return double(pdf_li_infinite(scene, light, to_vec(w))); },
+                                       rows, cols, kSamples, corners);
+  EXPECT_NEAR(test::table_sum(expected), kSamples - failed, 2e-3 * kSamples) << "the density does not integrate to 1";
+  return test::chi2_test(observed, expected, rows, cols, kChi2Alpha, double(failed),
+                         std::max(0.0, kSamples - test::table_sum(expected)));
+}
+
+TEST(Daylight, SunDiscSamplesFollowItsDensity) {
+  DistantLight sun;
+  sun.direction = normalize(Vec3f(0.3f, 0.8f, -0.5f));
+  sun.irradiance = Vec3f(100.0f);
+  sun.cos_max = std::cos(2.5f * kPi / 180);  // a 5-degree disc, wide enough for the grid
+  const Scene scene = scene_with({sun});
+  const uint32_t light = scene.infinite_lights.at(0);
+  // The disc's rim on the boundary between the grid's rows 7 and 8 (x = 1/2), where it integrates exactly
+  SphereGrid grid(SphereGrid::kZoom, to_dir(sun.direction), std::tan(0.5 * std::acos(double(sun.cos_max))));
+  auto r = sample_chi2(scene, light, grid, 16, 32, 11);
+  EXPECT_TRUE(r.passed) << r.message;
+  // The radiance inside the disc gives the stated irradiance at normal incidence: L pi sin^2 theta_max
+  EXPECT_NEAR(luminance(sun.radiance()) * kPi * (1 - sun.cos_max * sun.cos_max), 100.0f, 1e-2f);
+  EXPECT_EQ(pdf_li_infinite(scene, light, normalize(Vec3f(0, 1, 0))), 0.0f);  // outside the disc
+}
+
+TEST(Daylight, DeltaSunIsOneDirection) {
+  DistantLight sun;
+  sun.direction = normalize(Vec3f(-0.2f, 1.0f, 0.4f));
+  sun.irradiance = Vec3f(3.0f, 2.0f, 1.0f);
+  const Scene scene = scene_with({sun});
+  const uint32_t light = scene.infinite_lights.at(0);
+  auto s = sample_li(scene, light, {{0, 0.5f, 0}, {0, 1, 0}}, {0.3f, 0.7f});
+  ASSERT_TRUE(s);
+  EXPECT_TRUE(s->delta);
+  EXPECT_EQ(s->pdf, 1.0f);
+  EXPECT_NEAR(length(s->wi - sun.direction), 0.0f, 1e-6f);
+  EXPECT_NEAR(length(s->L - sun.irradiance), 0.0f, 1e-6f);
+  // BSDF rays cannot reach a delta direction
+  EXPECT_EQ(pdf_li_infinite(scene, light, sun.direction), 0.0f);
+  EXPECT_TRUE(is_black(infinite_le(scene, light, sun.direction)));
+}
+
+TEST(Daylight, ConstantEnvironmentIsUniformOnTheSphere) {
+  Environment env;
+  env.name = "constant";
+  env.constant = Vec3f(0.5f, 1.0f, 2.0f);
+  const Scene scene = scene_with({InfiniteLight{0}}, {env});
+  SphereGrid grid(SphereGrid::kCosine, {0, 1, 0});
+  auto r = sample_chi2(scene, scene.infinite_lights.at(0), grid, 16, 32, 12);
+  EXPECT_TRUE(r.passed) << r.message;
+  EXPECT_NEAR(length(infinite_le(scene, scene.infinite_lights[0], normalize(Vec3f(1, -2, 3))) - env.constant), 0.0f, 1e-6f);
+}
+
+// The map's density is piecewise constant over texels and uniform in the map's coordinates inside each:
+// a chi-square test over each texel's four quarters (in map coordinates) against pmf(texel) / 4, so
+// that both the texel choice and the placement inside it are tested exactly; the Jacobian to solid
+// angle is RadianceOverPdfIntegratesTheMap's.
+TEST(Daylight, EnvironmentMapSamplesFollowItsDensity) {
+  const Environment map = random_map(16, 8, 5, 0.7f);
+  const Scene scene = scene_with({InfiniteLight{0}}, {map});
+  const uint32_t light = scene.infinite_lights.at(0);
+  const Environment& env = scene.environments[0];
+  const int rows = 2 * env.height, cols = 2 * env.width;
+  constexpr int kSamples = 400000;
+  std::vector<double> observed(size_t(rows * cols), 0.0), expected(size_t(rows * cols), 0.0);
+  for (int k = 0; k < rows * cols; ++k) {
+    const int texel = (k / cols / 2) * env.width + (k % cols) / 2;
+    expected[size_t(k)] = double(env.distribution.pmf(uint32_t(texel))) / 4 * kSamples;
+  }
+  std::mt19937_64 rng(13);
+  int failed = 0, bad = 0;
+  for (int k = 0; k < kSamples; ++k) {
+    auto s = sample_li(scene, light, {{0, 1, 0}, {0, 0, 0}}, {uniform_float(rng), uniform_float(rng)});
+    if (!s) {
+      ++failed;
+      continue;
+    }
+    const double v = std::acos(std::clamp(double(s->wi.y), -1.0, 1.0)) / kPiD;
+    double u = (std::atan2(double(s->wi.x), -double(s->wi.z)) - double(env.rotation)) / (2 * kPiD) + 0.5;
+    u -= std::floor(u);
+    const int row = std::clamp(int(v * rows), 0, rows - 1), col = std::clamp(int(u * cols), 0, cols - 1);
+    observed[size_t(row * cols + col)] += 1;
+    // The twins agree up to float rounding, except where the direction rounds across a texel's edge
+    if (std::abs(s->pdf - pdf_li_infinite(scene, light, s->wi)) > 2e-3f * s->pdf) ++bad;
+  }
+  EXPECT_EQ(failed, 0);
+  EXPECT_LT(bad, kSamples / 10000);
+  auto r = test::chi2_test(observed, expected, rows, cols, kChi2Alpha);
+  EXPECT_TRUE(r.passed) << r.message;
+  // Black texels are never sampled, and their density is 0
+  for (size_t t = 0; t < env.texels.size(); ++t) {
+    if (is_black(env.texels[t])) {
+      EXPECT_EQ(env.distribution.pmf(uint32_t(t)), 0.0f);
+    }
+  }
+}
+
+// E[L / pdf] = the integral of the radiance over the sphere, which for a map is exact per texel:
+// L_texel x (2 pi / w) x (cos theta_0 - cos theta_1). 5 standard deviations.
+TEST(Daylight, RadianceOverPdfIntegratesTheMap) {
+  const Environment map = random_map(12, 6, 9, -1.1f);
+  const Scene scene = scene_with({InfiniteLight{0}}, {map});
+  const uint32_t light = scene.infinite_lights.at(0);
+  double exact = 0;
+  for (int y = 0; y < map.height; ++y)
+    for (int x = 0; x < map.width; ++x) {
+      const double band = std::cos(kPiD * y / map.height) - std::cos(kPiD * (y + 1) / map.height);
+      exact += double(luminance(map.texels[size_t(y * map.width + x)])) * double(map.scale) * 2 * kPiD / map.width * band;
+    }
+  constexpr int kSamples = 200000;
+  std::mt19937_64 rng(21);
+  double s1 = 0, s2 = 0;
+  for (int k = 0; k < kSamples; ++k) {
+    auto s = sample_li(scene, light, {{0, 1, 0}, {0, 0, 0}}, {uniform_float(rng), uniform_float(rng)});
+    const double v = s ? double(luminance(s->L)) / double(s->pdf) : 0.0;
+    s1 += v, s2 += v * v;
+  }
+  const double mean = s1 / kSamples, sd = std::sqrt(std::max(0.0, s2 / kSamples - mean * mean) / kSamples);
+  EXPECT_NEAR(mean, exact, 5 * sd + 1e-6 * exact);
+  // Importance sampling by luminance x solid angle: L / pdf is nearly constant (only the texels'
+  // own sin(theta) varies inside them)
+  EXPECT_LT(sd * std::sqrt(double(kSamples)), 0.6 * exact);
+  // The power the samplers see: 4 pi^2 r^2 times the mean radiance over the sphere
+  const double r = double(scene_sphere(scene).radius), power = 4 * kPiD * kPiD * r * r * exact / (4 * kPiD);
+  EXPECT_NEAR(double(light_power(scene, scene.lights[light])), power, 0.02 * power);
+}
+
+// Light selection with a point light, a sun and an environment: every strategy's pmf sums to one at
+// every point, sample's pmf is pmf's, and the light BVH gives the two lights at infinity 1/3 each
+// (pbrt-v4's share n / (n + 1), uniform between them).
+TEST(Daylight, LightSamplersKeepLightsAtInfinityApart) {
+  DistantLight sun;
+  sun.direction = normalize(Vec3f(0.2f, 1, 0.1f));
+  sun.irradiance = Vec3f(50.0f);
+  sun.cos_max = std::cos(0.265f * kPi / 180);
+  Environment env;
+  env.constant = Vec3f(0.2f);
+  const Scene scene = scene_with({sun, InfiniteLight{0}}, {env});
+  ASSERT_EQ(scene.infinite_lights.size(), 2u);
+  const std::vector<LightSampleContext> points = {{{0, 0.01f, 0}, {0, 1, 0}}, {{3, 1, -2}, {0, 0, 0}}, {{0, 5, 0}, {0, -1, 0}}};
+  for (const char* name : {"uniform", "power", "bvh"}) {
+    const LightSampler sampler = create_light_sampler(parse_light_sampler(name), scene);
+    for (const LightSampleContext& ctx : points) {
+      double sum = 0;
+      for (uint32_t l = 0; l < scene.lights.size(); ++l) sum += double(sampler.pmf(ctx, l));
+      EXPECT_NEAR(sum, 1.0, 1e-5) << name;
+      std::vector<int> seen(scene.lights.size(), 0);
+      for (int k = 0; k < 64; ++k) {
+        auto s = sampler.sample((float(k) + 0.5f) / 64, ctx);
+        ASSERT_TRUE(s) << name;
+        EXPECT_FLOAT_EQ(s->pmf, sampler.pmf(ctx, s->light)) << name;
+        ++seen[s->light];
+      }
+      for (uint32_t l : scene.infinite_lights) EXPECT_GT(seen[l], 0) << name << ": light " << l << " never chosen";
+    }
+  }
+  const BVHLightSampler bvh(scene);
+  EXPECT_FLOAT_EQ(bvh.infinite_share(), 2.0f / 3.0f);
+  for (uint32_t l : scene.infinite_lights) EXPECT_FLOAT_EQ(bvh.pmf(points[0], l), 1.0f / 3.0f);
+  EXPECT_NEAR(bvh.pmf(points[0], 0), 1.0f / 3.0f, 1e-6f);  // the point light: the tree's one leaf
+}
+
+}  // namespace
+}  // namespace candela
