@@ -40,6 +40,7 @@ Generator::Generator(const BuildingParams& p, uint64_t seed) : p_(p), seed_(seed
 }
 
 Building Generator::run() {
+  check_daylight_params();
   make_materials();
   if (p_.hall) build_hall();
   else build_offices();

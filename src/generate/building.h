@@ -1,10 +1,12 @@
 // Procedural office buildings at any size (docs/BUILDINGS.md): storeys of furnished rooms along
 // corridors, a lobby joining the corridors, a stair tower joining the storeys, doors (some closed),
 // windows between rooms and corridors, ceiling panels, desk lamps and corridor lights, named cameras and
-// walkthrough paths. Deterministic: the same parameters and seed always give the same building, and the
-// same files byte for byte.
+// walkthrough paths; opt-in daylight (outer windows, recorded as portals, and the sun and sky of the JSON
+// scene). Deterministic: the same parameters and seed always give the same building, and the same files
+// byte for byte.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -14,6 +16,28 @@
 #include "scene/scene.h"
 
 namespace candela {
+
+// Daylight (docs/BUILDINGS.md, "Daylight"): with `enabled`, every room on the block's outer walls gets a
+// window (a hole, no glass) in each of its outer walls, each recorded as a Portal, and write_building adds
+// the "sun", "environment" and "portals" keys. The windows draw nothing from any stream: the rest of the
+// building (rooms, furniture, lights, cameras, paths) is the one generated without daylight. The other
+// fields only go to the JSON (where and when the sun is); they do not change the geometry.
+// Compass of the "sun" key: +x east, +y up, -z north (generator.h: which outer wall faces where).
+struct DaylightParams {
+  bool enabled = false;
+  double latitude = 37.87;     // degrees, north positive, [-90, 90]
+  double longitude = -122.26;  // degrees, east positive, [-180, 180]
+  std::string date = "2026-06-21";  // local date, YYYY-MM-DD (is_date)
+  std::string time = "10:00";       // local clock time, HH:MM (is_clock_time)
+  double utc_offset = -7;      // hours, local clock time minus UTC, [-12, 14]
+  double turbidity = 3;        // sky haze, [1, 10] (1 very clear, 3 clear, 10 hazy)
+  double sun_angle = 0.53;     // the sun's apparent diameter, degrees
+};
+
+// "YYYY-MM-DD" naming a real day of the years 1900 to 2100 (2026-02-30 is not one).
+bool is_date(const std::string& s);
+// "HH:MM" from 00:00 to 23:59.
+bool is_clock_time(const std::string& s);
 
 struct BuildingParams {
   std::string preset = "custom";
@@ -43,6 +67,8 @@ struct BuildingParams {
   // The conference preset: one hall instead of the office block.
   bool hall = false;
   int hall_panels_x = 14, hall_panels_z = 14, hall_spots = 6;
+  // Outer windows and the sun (office block only; off by default).
+  DaylightParams daylight;
 };
 
 // Names of the presets: small, erw10, ellipse, conference, soda.
@@ -62,7 +88,16 @@ struct Space {
   bool door_closed = false;
   bool window = false;
   bool lights_off = false;
+  bool outer_window = false;      // daylight: a window in an outer wall (onto the outside, which is no space)
   std::vector<uint32_t> open_to;  // spaces joined to this one by a doorway, window or open junction
+};
+
+// A daylight window as the renderer samples the sky through it: the rectangle of its outer face (the
+// plane of the outer wall's outside), world space, corners counter-clockwise seen from inside, so that
+// (c1 - c0) x (c2 - c0) points into the building.
+struct Portal {
+  std::array<Vec3f, 4> corners;
+  uint32_t space = 0;  // the room the window belongs to (index into Building::spaces)
 };
 
 struct Building {
@@ -72,6 +107,7 @@ struct Building {
   // one emissive mesh of separate quads: one light per panel), point and spot lights, cameras, paths.
   Scene scene;
   std::vector<Space> spaces;
+  std::vector<Portal> portals;  // one per outer window (daylight only)
   size_t panel_lights = 0;  // area lights once loaded with one light per connected emissive surface
   size_t light_count() const { return panel_lights + scene.lights.size(); }
   size_t triangle_count() const { return scene.triangle_count(); }
@@ -81,7 +117,8 @@ struct Building {
 Building generate_building(const BuildingParams& params, uint64_t seed);
 
 // Writes `json_path` (Candela's scene file: the include, camera paths and render settings) and the
-// geometry, lights and cameras as a .glb beside it with the same stem. Both written atomically.
+// geometry, lights and cameras as a .glb beside it with the same stem. Both written atomically. With
+// daylight, the JSON also holds "sun", "environment" and "portals" (docs/BUILDINGS.md).
 // Returns the .glb's path.
 std::filesystem::path write_building(const Building& building, const std::filesystem::path& json_path);
 

@@ -7,8 +7,9 @@
 
 namespace candela::generator {
 
-// Door, panels, desks, bookcases of one room. `wz0` is the corridor wall's low z.
-void Generator::furnish(const RoomPlan& rp, float y, float wz0) {
+// Door, panels, desks, bookcases of one room. `wz0` is the corridor wall's low z. Returns how far along
+// the back wall its bookcases reach.
+float Generator::furnish(const RoomPlan& rp, float y, float wz0) {
   const float t = kWall;
   RoomFrame f;
   f.x0 = rp.x0;
@@ -71,6 +72,7 @@ void Generator::furnish(const RoomPlan& rp, float y, float wz0) {
     const float cu = (float(c) + 0.5f) * rw / float(cols), cd = d_lo + 0.35f + float(r) * 1.9f + 0.2f;
     desk(f, cu, cd, lit);
   }
+  return placed > 0 ? bu - 0.05f : 0.0f;
 }
 
 void Generator::bookcase(const RoomFrame& f, float u0, float width, float depth_d) {

@@ -26,6 +26,7 @@ void Generator::build_offices() {
     const float y = float(k) * p_.storey_height;
     const uint32_t lobby_space = build_storey_shell(k, y, tower, tower_space);
     for (int w = 0; w < p_.wings; ++w) build_wing(k, w, y, lobby_space, first_storey_rooms);
+    if (p_.daylight.enabled) build_outer_walls(y);
   }
 
   // The stair tower, cameras and walkthroughs
@@ -84,13 +85,16 @@ uint32_t Generator::build_storey_shell(int k, float y, bool tower, uint32_t towe
   lobby.bounds.hi = {t + kLobbyW, y + Hc_, Z_ - t};
   const uint32_t lobby_space = add_space(lobby);
   if (tower) join(lobby_space, tower_space);
-  // Outer walls: west (with the stair door), east, south, north
+  // Outer walls: west (with the stair door), east, north (z = 0), south (z = Z_). With daylight the last
+  // three come once the rooms, and so their windows, are known (build_outer_walls).
   std::vector<Opening> west;
   if (tower) west.push_back({tower_z_ + 0.15f, tower_z_ + 0.15f + kDoorW, y, y + kDoorH});
   wall(false, 0, Z_, 0, t, y, y + Hc_, west, wall_);
-  wall(false, 0, Z_, X_ - t, X_, y, y + Hc_, {}, wall_);
-  wall(true, t, X_ - t, 0, t, y, y + Hc_, {}, wall_);
-  wall(true, t, X_ - t, Z_ - t, Z_, y, y + Hc_, {}, wall_);
+  if (!p.daylight.enabled) {
+    wall(false, 0, Z_, X_ - t, X_, y, y + Hc_, {}, wall_);
+    wall(true, t, X_ - t, 0, t, y, y + Hc_, {}, wall_);
+    wall(true, t, X_ - t, Z_ - t, Z_, y, y + Hc_, {}, wall_);
+  }
   for (float z = t + 2.0f; z < Z_ - t - 1.0f; z += p.corridor_light_spacing)
     point_light({lobby_x_, 0, z}, y + Hc_, rng_.uniform(1.0f, 2.0f));
   // The lobby's east wall, open where the corridors meet it
@@ -173,9 +177,11 @@ std::vector<Generator::RoomPlan> Generator::build_room_row(int k, int w, int sid
     // Each room's own stream: switching its lights off (or any other room's) changes no furniture.
     const Rng layout = rng_;
     rng_ = Rng(hash_values(seed_, uint64_t(k), uint64_t(w), uint64_t(side), uint64_t(r)));
-    furnish(plans[r], y, wz0);
+    plans[r].shelves_u = furnish(plans[r], y, wz0);
     rng_ = layout;
   }
+  // Windows in the outer walls, clear of the bookcases
+  if (p.daylight.enabled) plan_outer_windows(w, side, y, plans);
   return plans;
 }
 

@@ -1,11 +1,19 @@
 // The building generator's private header (building.h is the public one), shared by its parts:
 // building.cpp (materials, meshes, spaces, walls, lights), building_layout.cpp (the office block's storeys,
 // corridors, rooms and stair tower; the conference hall), building_furnish.cpp (each room's door, panels,
-// desks, chairs, lamps and bookcases) and building_cameras.cpp (named cameras and walkthrough paths);
-// the presets are in building_presets.cpp.
+// desks, chairs, lamps and bookcases), building_cameras.cpp (named cameras and walkthrough paths) and
+// building_daylight.cpp (the outer walls' windows and their portals); the presets are in
+// building_presets.cpp.
 // Everything is axis-aligned boxes, prisms and quads appended to one mesh per (storey, material); all
 // randomness comes from one splitmix64 stream per building (and one per room, for its furniture), so the
 // output depends on the parameters and the seed only.
+//
+// Compass, as the JSON's "sun" key reads it (+x east, +y up, -z north): the office block spans
+// [0, X_] x [0, Z_]; its lobby and stair tower are at the west end (x = 0 and below), its outer wall at
+// z = 0 faces north, the one at z = Z_ faces south and the one at x = X_ east. South is +z. The layout's
+// older names "south" and "north" for the two rows of rooms along a corridor (RoomPlan::north, the
+// s/n of space and mesh names, the `office` camera's "south room 0") mean the corridor's -z and +z side
+// and are kept as they are (they are in the files' mesh names): wing 0's "south" rooms look north.
 #pragma once
 
 #include <cmath>
@@ -184,6 +192,7 @@ class Generator {
     bool closed, window, off;
     float window_a = 0, window_b = 0;
     uint32_t space = 0;
+    float shelves_u = 0;  // the bookcases along the back wall take u in [0, shelves_u] (set by furnish)
   };
 
   // The office block: storeys of lobby and wings, the stair tower, the cameras.
@@ -206,10 +215,28 @@ class Generator {
   // Room r's plan in a row starting at x = px, pw wide: door, door state, window, lights (from the stream).
   RoomPlan plan_room(int k, int w, bool north, int r, float px, float pw, float rz0, float rz1);
   // Door, panels, desks, bookcases of one room (building_furnish.cpp). `wz0` is the corridor wall's low z.
-  void furnish(const RoomPlan& rp, float y, float wz0);
+  // Returns how far along the back wall (u from 0) its bookcases reach (RoomPlan::shelves_u).
+  float furnish(const RoomPlan& rp, float y, float wz0);
   // The stair tower: two flights per storey (lane 0 up to the half landing, lane 1 up to the next storey's
   // landing), a divider between the lanes, a light over every landing.
   void build_tower();
+
+  // ---- Daylight (building_daylight.cpp) ----
+  // The three outer walls that get windows (the west one holds the lobby and the stair door only).
+  enum OuterWall { kNorthWall, kSouthWall, kEastWall };  // z = 0, z = Z_, x = X_
+  std::vector<Opening> outer_openings_[3];  // the current storey's windows, per OuterWall
+  // Throws UserError for daylight parameters out of range (or daylight asked of the hall).
+  void check_daylight_params() const;
+  // The windows of a row of rooms in the outer walls it touches (wing 0's -z row the north wall, the
+  // last wing's +z row the south wall, each row's last room the east wall): openings, portals, and the
+  // rooms' outer_window. Draws nothing from any stream.
+  void plan_outer_windows(int w, int side, float y, const std::vector<RoomPlan>& plans);
+  // One window in outer wall `which` for the room `rp`, centred on [s0, s1] (along the wall) where
+  // [f0, f1] of it is free of bookcases; none when the wall is too short.
+  void outer_window(OuterWall which, const RoomPlan& rp, float y, float s0, float s1, float f0, float f1);
+  // The storey's north, south and east outer walls with the windows planned for it (daylight only:
+  // without it build_storey_shell draws them whole).
+  void build_outer_walls(float y);
 
   // ---- Cameras and walkthroughs (building_cameras.cpp) ----
   static Vec3f eye_at(float x, float floor_y, float z) { return {x, floor_y + kEye, z}; }

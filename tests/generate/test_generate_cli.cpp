@@ -7,7 +7,11 @@
 #include <algorithm>
 #include <regex>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "film/image.h"
 #include "generate/building.h"
@@ -58,6 +62,50 @@ TEST(GenerateCli, WritesJsonAndGlbLikeTheLibrary) {
   const RunResult r2 = run("generate building --preset small --seed 2 -o c.json", dir);
   ASSERT_EQ(r2.code, 0) << r2.err;
   EXPECT_FALSE(slurp(dir / "c.glb") == slurp(dir / "b.glb")) << "--seed 2 gives the same .glb as seed 1";
+}
+
+// --daylight and its options: the library's files with the same DaylightParams, the summary line, and
+// the options reaching the JSON.
+TEST(GenerateCli, DaylightWritesTheLibrarysFiles) {
+  const fs::path dir = temp_dir("gen-cli-day");
+  const RunResult r = run("generate building --preset small --daylight -o d.json", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  BuildingParams p = building_preset("small");
+  p.daylight.enabled = true;
+  const Building b = generate_building(p, 1);
+  const fs::path lib = temp_dir("gen-cli-day-lib") / "d.json";
+  write_building(b, lib);
+  EXPECT_TRUE(slurp(dir / "d.json") == slurp(lib)) << "d.json differs from write_building(small with daylight, seed 1)";
+  EXPECT_TRUE(slurp(dir / "d.glb") == slurp(lib.parent_path() / "d.glb")) << "d.glb differs";
+  EXPECT_NE(r.out.find(fmt::format("daylight: {} outer windows (portals) in 12 rooms", b.portals.size())), std::string::npos) << r.out;
+  // Every option reaches the JSON
+  const RunResult o = run("generate building --preset small --daylight --date 2026-12-21 --time 15:30 --latitude -33.87 "
+                          "--longitude 151.21 --utc-offset 11 --turbidity 2.5 -o o.json", dir);
+  ASSERT_EQ(o.code, 0) << o.err;
+  const nlohmann::ordered_json j = nlohmann::ordered_json::parse(slurp(dir / "o.json"));
+  EXPECT_EQ(j.at("sun").dump(), R"({"latitude":-33.87,"longitude":151.21,"date":"2026-12-21","time":"15:30","utc_offset":11,"angle":0.53})");
+  EXPECT_EQ(j.at("environment").dump(), R"({"type":"sky","turbidity":2.5})");
+  EXPECT_EQ(j.at("portals").size(), b.portals.size()) << "the portals do not depend on where and when the sun is";
+  EXPECT_TRUE(slurp(dir / "o.glb") == slurp(dir / "d.glb")) << "the sun's options changed the geometry";
+}
+
+TEST(GenerateCli, DaylightBadOptions) {
+  for (const auto& [args, mention] : std::vector<std::pair<std::string, std::string>>{
+           {"--daylight --date 2026-02-30", "2026-02-30"},
+           {"--daylight --date 21.06.2026", "21.06.2026"},
+           {"--daylight --time 25:00", "25:00"},
+           {"--daylight --time 10:60", "10:60"},
+           {"--daylight --latitude 91", "--latitude"},
+           {"--daylight --turbidity 0", "--turbidity"},
+           {"--daylight --utc-offset nan", "--utc-offset"},
+           {"--time 12:00", "--daylight"},
+           {"--preset conference --daylight", "conference"}}) {
+    const fs::path dir = temp_dir("gen-cli-day-bad");
+    const std::string line = "generate building " + args + " -o b.json";
+    const RunResult r = run(line, dir);
+    expect_one_line_error(r, line, {mention.c_str()});
+    EXPECT_TRUE(files_in(dir).empty()) << line << ": output left behind";
+  }
 }
 
 TEST(GenerateCli, RendersAPathFrame) {

@@ -18,6 +18,10 @@ struct GenerateArgs {
   std::string output;  // .json; default <preset>.json
   std::optional<int> storeys, wings, rooms_per_side;
   std::optional<float> lights_off;
+  // Outer windows, portals, sun and sky (BuildingParams::daylight); the rest only go to the JSON.
+  bool daylight = false;
+  std::string date = "2026-06-21", time = "10:00";
+  double latitude = 37.87, longitude = -122.26, utc_offset = -7, turbidity = 3;
 };
 
 // Adds `generate` with its `building` subcommand to `app`; returns the `building` subcommand.
