@@ -18,7 +18,7 @@
 namespace candela {
 
 // Daylight (docs/BUILDINGS.md, "Daylight"): with `enabled`, every room on the block's outer walls gets a
-// window (a hole, no glass) in each of its outer walls, each recorded as a Portal, and write_building adds
+// window (a hole, no glass) in each of its outer walls, each recorded as a BuildingPortal, and write_building adds
 // the "sun", "environment" and "portals" keys. The windows draw nothing from any stream: the rest of the
 // building (rooms, furniture, lights, cameras, paths) is the one generated without daylight. The other
 // fields only go to the JSON (where and when the sun is); they do not change the geometry.
@@ -95,7 +95,7 @@ struct Space {
 // A daylight window as the renderer samples the sky through it: the rectangle of its outer face (the
 // plane of the outer wall's outside), world space, corners counter-clockwise seen from inside, so that
 // (c1 - c0) x (c2 - c0) points into the building.
-struct Portal {
+struct BuildingPortal {
   std::array<Vec3f, 4> corners;
   uint32_t space = 0;  // the room the window belongs to (index into Building::spaces)
 };
@@ -107,7 +107,7 @@ struct Building {
   // one emissive mesh of separate quads: one light per panel), point and spot lights, cameras, paths.
   Scene scene;
   std::vector<Space> spaces;
-  std::vector<Portal> portals;  // one per outer window (daylight only)
+  std::vector<BuildingPortal> portals;  // one per outer window (daylight only)
   size_t panel_lights = 0;  // area lights once loaded with one light per connected emissive surface
   size_t light_count() const { return panel_lights + scene.lights.size(); }
   size_t triangle_count() const { return scene.triangle_count(); }

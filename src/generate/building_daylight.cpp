@@ -87,7 +87,7 @@ void Generator::outer_window(OuterWall which, const RoomPlan& rp, float y, float
   outer_openings_[which].push_back({a, b, ylo, yhi});
 
   // The portal: the hole's outer face, counter-clockwise seen from inside ((c1 - c0) x (c2 - c0) inwards)
-  Portal portal;
+  BuildingPortal portal;
   portal.space = rp.space;
   switch (which) {
     case kNorthWall:  // z = 0, inwards +z = (+x) x (+y)

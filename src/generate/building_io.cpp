@@ -28,7 +28,7 @@ void add_daylight(const Building& building, nlohmann::ordered_json& root) {
                  {"time", d.time}, {"utc_offset", number(d.utc_offset)}, {"angle", number(d.sun_angle)}};
   root["environment"] = {{"type", "sky"}, {"turbidity", number(d.turbidity)}};
   ordered_json portals = ordered_json::array();
-  for (const Portal& p : building.portals) {
+  for (const BuildingPortal& p : building.portals) {
     ordered_json corners = ordered_json::array();
     for (const Vec3f& c : p.corners) corners.push_back({tidy(c.x), tidy(c.y), tidy(c.z)});
     portals.push_back({{"corners", std::move(corners)}});

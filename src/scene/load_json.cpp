@@ -2,6 +2,7 @@
 // transform each, point/spot/quad lights, the sun, the environment and window portals, render settings, checked strictly (unknown keys and wrong
 // types are errors that name the JSON path, e.g. "scene.json: cameras[0].eye: expected 3 numbers").
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <initializer_list>
@@ -273,6 +274,9 @@ class JsonScene {
       read_clock(j["time"], dot(w, "time"), place);
       if (const std::string problem = sun_place_problem(place); !problem.empty()) fail(w, problem);
       d.direction = sun_direction(place);
+      if (d.direction.y < 0)
+        importers::warn(fmt::format("{}: {}: the sun is {:.1f} degrees below the horizon at that time: it gives no light", file_, w,
+                                    -std::asin(std::clamp(double(d.direction.y), -1.0, 1.0)) / kDegrees));
     }
     if (j.contains("irradiance")) {
       d.irradiance = color(j["irradiance"], dot(w, "irradiance"));
@@ -300,6 +304,8 @@ class JsonScene {
       if (j.contains("scale")) env.scale = float(f_.number_in(j["scale"], dot(w, "scale"), 0, 1e30));
     } else if (type == "map") {
       const json& j = object(jv, w, {"type", "file", "rotation", "scale"});
+      if (j.contains("rotation")) env.rotation = float(f_.number_in(j["rotation"], dot(w, "rotation"), -360, 360) * kDegrees);
+      if (j.contains("scale")) env.scale = float(f_.number_in(j["scale"], dot(w, "scale"), 0, 1e30));
       fs::path p(string(f_.required(j, w, "file"), dot(w, "file")));
       const fs::path file = p.is_absolute() ? p : path_.parent_path() / p;
       env.name = file.string();
@@ -313,10 +319,8 @@ class JsonScene {
         if (!is_finite(t) || t.x < 0 || t.y < 0 || t.z < 0)
           fail(dot(w, "file"), fmt::format("'{}' has negative or non-finite pixels", p.string()));
       env.width = img.width, env.height = img.height, env.texels = std::move(img.pixels);
-      if (j.contains("rotation")) env.rotation = float(f_.number_in(j["rotation"], dot(w, "rotation"), -360, 360) * kDegrees);
-      if (j.contains("scale")) env.scale = float(f_.number_in(j["scale"], dot(w, "scale"), 0, 1e30));
     } else if (type == "sky") {
-      const json& j = object(jv, w, {"type", "turbidity", "scale", "resolution"});
+      const json& j = object(jv, w, {"type", "turbidity", "scale", "resolution", "ground_albedo"});
       if (!sun) fail(w, "the sky needs a \"sun\" (its position)");
       SkyModel sky{sun->direction, 3.0f};
       if (j.contains("turbidity")) sky.turbidity = number(j["turbidity"], dot(w, "turbidity"));
@@ -324,8 +328,9 @@ class JsonScene {
       int width = 512;
       if (j.contains("resolution")) width = integer(j["resolution"], dot(w, "resolution"), 16, 8192);
       if (j.contains("scale")) env.scale = float(f_.number_in(j["scale"], dot(w, "scale"), 0, 1e30));
+      const float ground = j.contains("ground_albedo") ? float(f_.number_in(j["ground_albedo"], dot(w, "ground_albedo"), 0, 1)) : 0.2f;
       env.name = "sky";
-      bake_sky(env, sky, width);
+      bake_sky(env, sky, width, ground, sun->irradiance);
     } else {
       fail(dot(w, "type"), fmt::format("unknown environment type '{}' (expected constant, map or sky)", type));
     }
@@ -333,14 +338,28 @@ class JsonScene {
     scene_.lights.emplace_back(InfiniteLight{uint32_t(scene_.environments.size() - 1)});
   }
 
-  // The sky over width x width / 2 texels, each texel's radiance at its centre direction.
-  static void bake_sky(Environment& env, const SkyModel& sky, int width) {
+  // The sky over width x width / 2 texels, each texel's radiance at its centre direction; below the
+  // horizon (the lower half of the rows) a Lambertian ground far away of albedo `ground`, lit by this
+  // sky and the sun (irradiance `sun_e` along sky.sun_dir): albedo / pi x the horizontal irradiance.
+  static void bake_sky(Environment& env, const SkyModel& sky, int width, float ground, const Vec3f& sun_e) {
     env.width = width, env.height = width / 2;
     env.texels.assign(size_t(env.width) * size_t(env.height), Vec3f(0.0f));
-    for (int y = 0; y < env.height; ++y)
-      for (int x = 0; x < env.width; ++x)
-        env.texels[size_t(y) * size_t(env.width) + size_t(x)] = preetham_sky_radiance(
+    const int horizon = env.height / 2;
+    double e[3] = {0, 0, 0};  // the sky's horizontal irradiance, by the texels' solid angles
+    for (int y = 0; y < horizon; ++y) {
+      const double t0 = 3.14159265358979323846 * y / env.height, t1 = 3.14159265358979323846 * (y + 1) / env.height;
+      const double cos_weight = 0.5 * (std::sin(t1) * std::sin(t1) - std::sin(t0) * std::sin(t0)) * 2 * 3.14159265358979323846 / env.width;
+      for (int x = 0; x < env.width; ++x) {
+        const Vec3f L = preetham_sky_radiance(
             sky, environment_direction(env, (float(x) + 0.5f) / float(env.width), (float(y) + 0.5f) / float(env.height)));
+        env.texels[size_t(y) * size_t(env.width) + size_t(x)] = L;
+        for (int c = 0; c < 3; ++c) e[c] += double(L[c]) * cos_weight;
+      }
+    }
+    const float sun_up = std::max(0.0f, sky.sun_dir.y / std::max(1e-30f, length(sky.sun_dir)));
+    const Vec3f sky_e(static_cast<float>(e[0]), static_cast<float>(e[1]), static_cast<float>(e[2]));
+    const Vec3f ground_L = (sky_e + sun_e * sun_up) * (ground * 0.31830988618379067154f);
+    for (size_t i = size_t(horizon) * size_t(env.width); i < env.texels.size(); ++i) env.texels[i] = ground_L;
   }
 
   // Windows through which the environment may be sampled: four corners of a planar rectangle each.

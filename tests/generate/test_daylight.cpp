@@ -54,8 +54,8 @@ bool strictly_inside(const Bounds3f& b, const Vec3f& p) {
   return p.x > b.lo.x && p.y > b.lo.y && p.z > b.lo.z && p.x < b.hi.x && p.y < b.hi.y && p.z < b.hi.z;
 }
 
-Vec3f portal_center(const Portal& p) { return (p.corners[0] + p.corners[1] + p.corners[2] + p.corners[3]) * 0.25f; }
-Vec3f portal_normal(const Portal& p) {
+Vec3f portal_center(const BuildingPortal& p) { return (p.corners[0] + p.corners[1] + p.corners[2] + p.corners[3]) * 0.25f; }
+Vec3f portal_normal(const BuildingPortal& p) {
   return normalize(cross(p.corners[1] - p.corners[0], p.corners[2] - p.corners[0]));
 }
 
@@ -241,7 +241,7 @@ TEST_P(DaylightPreset, PortalsAreInwardRectanglesInTheOuterWalls) {
   const Bounds3f box = block_bounds(b);
   ASSERT_FALSE(b.portals.empty());
   for (size_t i = 0; i < b.portals.size(); ++i) {
-    const Portal& p = b.portals[i];
+    const BuildingPortal& p = b.portals[i];
     const auto& c = p.corners;
     SCOPED_TRACE(fmt::format("portal {}: {} {} {} {}", i, str(c[0]), str(c[1]), str(c[2]), str(c[3])));
     // A planar rectangle of positive area
@@ -280,7 +280,7 @@ TEST_P(DaylightPreset, RaysThroughPortalCentresEscape) {
   const Accel accel(scene);
   const Bounds3f box = block_bounds(b);
   for (size_t i = 0; i < b.portals.size(); ++i) {
-    const Portal& p = b.portals[i];
+    const BuildingPortal& p = b.portals[i];
     const Space& room = b.spaces[p.space];
     const Vec3f m = portal_center(p);
     const Vec3f o(room.bounds.center().x, m.y, room.bounds.center().z);
@@ -316,7 +316,7 @@ TEST_P(DaylightPreset, OfficeCameraRoomHasAWindow) {
   ASSERT_GE(room, 0) << str(office.eye);
   EXPECT_TRUE(b.spaces[size_t(room)].outer_window) << b.spaces[size_t(room)].name;
   size_t portals = 0;
-  for (const Portal& p : b.portals)
+  for (const BuildingPortal& p : b.portals)
     if (b.spaces[size_t(room)].bounds.contains(portal_center(p) + portal_normal(p) * (kWallT + 0.05f))) {
       ++portals;
       EXPECT_EQ(p.space, uint32_t(room));
@@ -326,7 +326,7 @@ TEST_P(DaylightPreset, OfficeCameraRoomHasAWindow) {
   if (portals > 0) {
     const Vec3f view = normalize(office.target - office.eye);
     bool ahead = false;
-    for (const Portal& p : b.portals)
+    for (const BuildingPortal& p : b.portals)
       if (p.space == uint32_t(room)) ahead |= dot(normalize(portal_center(p) - office.eye), view) > 0.5f;
     EXPECT_TRUE(ahead) << "the office camera looks away from its window";
   }

@@ -42,6 +42,14 @@
 namespace candela {
 namespace {
 
+constexpr double kPiD = 3.14159265358979323846;
+
+// ", 1 distant, 1 environment" when the scene has lights at infinity, else "".
+std::string daylight_counts(const LightCounts& lc) {
+  if (lc.distant + lc.infinite == 0) return "";
+  return fmt::format(", {} distant, {} environment", lc.distant, lc.infinite);
+}
+
 
 std::string human_count(double v) {
   if (v >= 1e9) return fmt::format("{:.2f}G", v / 1e9);
@@ -165,9 +173,9 @@ void print_render_summary(const RenderArgs& a, const Scene& scene, const RenderR
   std::printf("%s%s: %dx%d, camera '%s', %s + %s light sampler, max depth %d\n", r.interrupted ? "interrupted: " : "",
               scene.source.c_str(), o.width, o.height, r.camera.c_str(), r.integrator.c_str(), r.light_sampler.c_str(),
               o.max_depth);
-  std::printf("  %zu triangles, %zu lights (%zu area, %zu point, %zu spot); loaded in %.2f s, BVH built in %.2f s, "
+  std::printf("  %zu triangles, %zu lights (%zu area, %zu point, %zu spot%s); loaded in %.2f s, BVH built in %.2f s, "
               "peak memory %.0f MB\n",
-              scene.triangle_count(), lc.total(), lc.area, lc.point, lc.spot, r.load_seconds, r.accel_seconds,
+              scene.triangle_count(), lc.total(), lc.area, lc.point, lc.spot, daylight_counts(lc).c_str(), r.load_seconds, r.accel_seconds,
               double(peak_memory_bytes()) / 1e6);
   if (r.processes > 1)
     std::printf("  rendered by %d processes (rank 0 the server): %llu tiles, %.1f MB to the workers, %.1f MB back, "
@@ -300,7 +308,18 @@ int run_info(const std::string& path, const std::string& camera) {
   std::printf("scene %s\n", scene.source.c_str());
   std::printf("triangles %zu (%zu meshes, %zu emissive)\n", scene.triangle_count(), scene.meshes.size(), emissive_tris);
   std::printf("materials %zu, textures %zu\n", scene.materials.size(), scene.textures.size());
-  std::printf("lights %zu: %zu area, %zu point, %zu spot\n", lc.total(), lc.area, lc.point, lc.spot);
+  std::printf("lights %zu: %zu area, %zu point, %zu spot%s\n", lc.total(), lc.area, lc.point, lc.spot,
+              daylight_counts(lc).c_str());
+  for (const Light& l : scene.lights)
+    if (const auto* d = std::get_if<DistantLight>(&l))
+      fmt::print("sun: {:.1f} degrees above the horizon, azimuth {:.1f} (from north through east), {:.3g} W/m^2, disc {:.2f} degrees\n",
+                 std::asin(std::clamp(double(d->direction.y), -1.0, 1.0)) * 180 / kPiD,
+                 std::fmod(std::atan2(double(d->direction.x), -double(d->direction.z)) * 180 / kPiD + 360, 360.0),
+                 double(luminance(d->irradiance)), 2 * std::acos(double(d->cos_max)) * 180 / kPiD);
+  for (const Environment& e : scene.environments)
+    fmt::print("environment: {} ({}), mean radiance {:.3g}\n", e.name, e.is_constant() ? "constant" : fmt::format("{}x{}", e.width, e.height),
+               double(luminance(environment_mean(e))));
+  if (!scene.portals.empty()) fmt::print("portals {} (windows to the environment; not used for sampling yet)\n", scene.portals.size());
   fmt::print("bounds ({:.4g}, {:.4g}, {:.4g}) - ({:.4g}, {:.4g}, {:.4g})\n", b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z);
   std::fflush(stdout);
   std::printf("cameras %zu:", scene.cameras.size());

@@ -1,0 +1,181 @@
+// The path tracer under lights at infinity, against analytic radiance: a floor under a constant
+// environment (a furnace open to the sky: a x L at any depth, nothing above it), under a sun of known
+// irradiance (albedo / pi x E cos theta at max depth 1, delta or with its disc), under an environment
+// map (albedo / pi x its cosine-weighted integral over the upper hemisphere, exact per texel row), and
+// a partly roofed floor lit by a sky, a sun and a lamp whose mean may not depend on the light sampler
+// (the light cache included). BDPT and IGI refuse such scenes with one line.
+//
+// False-positive rate: fixed seeds; each comparison is a two-sided z-test at 4.5 standard errors
+// (about 7e-6 each under the normal approximation; 20 comparisons in this file).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "core/error.h"
+#include "render/frame_renderer.h"
+#include "render/renderer.h"
+#include "scene/scene.h"
+#include "support/chi2.h"
+#include "support/scene_builder.h"
+#include "support/test_support.h"
+
+namespace candela {
+namespace {
+
+using test::kPiD;
+
+constexpr float kAlbedo = 0.5f;
+
+struct Stats {
+  double mean = 0, stderr_mean = 0;
+};
+
+// Mean luminance over pixels and its standard error (pixels are independent).
+Stats luminance_mean(const Image& img) {
+  double s = 0, s2 = 0;
+  const double n = double(img.pixels.size());
+  for (const Vec3f& p : img.pixels) {
+    const double v = double(luminance(p));
+    s += v, s2 += v * v;
+  }
+  Stats r;
+  r.mean = s / n;
+  r.stderr_mean = std::sqrt(std::max(0.0, (s2 - n * r.mean * r.mean) / (n - 1)) / n);
+  return r;
+}
+
+// A 100 m floor of albedo 0.5 seen from 1 m above, straight down (every pixel sees the floor), with
+// the lights the caller adds.
+Scene open_floor(const std::vector<Light>& lights, std::vector<Environment> envs = {}) {
+  Scene s;
+  s.source = "test:open-floor";
+  const uint32_t grey = test::add_material(s, Vec3f(0.0f), Vec3f(kAlbedo));
+  test::add_quad(test::add_mesh(s, grey), {-50, 0, -50}, {0, 0, 100}, {100, 0, 0});
+  s.lights = lights;
+  s.environments = std::move(envs);
+  s.cameras.push_back(CameraDesc{"down", {0, 1, 0}, {0, 0, 0}, {0, 0, -1}, 30.0f});
+  finalize_scene(s, false);
+  return s;
+}
+
+RenderOptions options(const char* sampler, int max_depth, uint64_t seed, int spp = 16) {
+  RenderOptions o;
+  o.width = 32, o.height = 32, o.spp = spp, o.threads = 2, o.tile_size = 16;
+  o.light_sampler = parse_light_sampler(sampler);
+  o.max_depth = max_depth;
+  o.seed = seed;
+  return o;
+}
+
+void expect_mean(const Scene& scene, const RenderOptions& o, double expected, const std::string& what) {
+  const RenderResult r = render(scene, o);
+  const Stats st = luminance_mean(r.film.image());
+  EXPECT_EQ(r.counters.nonfinite, 0u) << what;
+  EXPECT_NEAR(st.mean, expected, 4.5 * st.stderr_mean + 1e-6 * expected) << what << " (stderr " << st.stderr_mean << ")";
+}
+
+const char* const kSamplers[] = {"uniform", "bvh", "cache"};
+
+TEST(DaylightRender, FloorUnderAConstantSkyIsAlbedoTimesItsRadiance) {
+  Environment env;
+  env.name = "constant";
+  env.constant = Vec3f(1.0f, 0.5f, 0.25f);
+  const Scene scene = open_floor({PointLight{{0, 3, 0}, Vec3f(0.0f)}, InfiniteLight{0}}, {env});
+  const double expected = double(kAlbedo * luminance(env.constant));
+  for (const char* sampler : kSamplers)
+    for (int depth : {1, 4}) expect_mean(scene, options(sampler, depth, 3), expected, fmt::format("{} depth {}", sampler, depth));
+}
+
+TEST(DaylightRender, FloorUnderTheSunIsAlbedoOverPiTimesItsIrradiance) {
+  const Vec3f to_sun = normalize(Vec3f(0.3f, std::sqrt(3.0f), -0.2f));  // about 60 degrees up
+  for (const float disc_degrees : {0.0f, 0.53f, 6.0f}) {
+    DistantLight sun;
+    sun.direction = to_sun;
+    sun.irradiance = Vec3f(10.0f, 8.0f, 6.0f);
+    sun.cos_max = std::cos(0.5f * disc_degrees * kPi / 180);
+    const Scene scene = open_floor({sun});
+    const double expected = double(kAlbedo) / kPiD * double(luminance(sun.irradiance)) * double(to_sun.y);
+    for (const char* sampler : kSamplers)
+      expect_mean(scene, options(sampler, 1, 4), expected, fmt::format("{}, disc {} degrees", sampler, disc_degrees));
+  }
+}
+
+// The map's cosine-weighted integral over the upper hemisphere, exact per texel:
+// sum L x (2 pi / w) x (sin^2 theta_1 - sin^2 theta_0) / 2 over the upper rows.
+TEST(DaylightRender, FloorUnderAMapIsAlbedoOverPiTimesItsIrradiance) {
+  Environment env;
+  env.name = "random";
+  env.width = 24, env.height = 12;
+  env.rotation = 0.4f;
+  std::mt19937_64 rng(17);
+  for (int i = 0; i < env.width * env.height; ++i)
+    env.texels.push_back(Vec3f(test::uniform_float(rng), test::uniform_float(rng), test::uniform_float(rng)) *
+                         (i % 7 == 0 ? 20.0f : 1.0f));  // a few bright texels, as a sun in a map
+  double irradiance = 0;
+  for (int y = 0; y < env.height / 2; ++y) {
+    const double s0 = std::sin(kPiD * y / env.height), s1 = std::sin(kPiD * (y + 1) / env.height);
+    for (int x = 0; x < env.width; ++x)
+      irradiance += double(luminance(env.texels[size_t(y * env.width + x)])) * 2 * kPiD / env.width * 0.5 * (s1 * s1 - s0 * s0);
+  }
+  const Scene scene = open_floor({InfiniteLight{0}}, {env});
+  for (const char* sampler : kSamplers)
+    expect_mean(scene, options(sampler, 1, 5), double(kAlbedo) / kPiD * irradiance, sampler);
+}
+
+// A floor half under a roof (a 4 x 4 m slab 1.5 m up), lit by a sky map, a sun and a lamp under the
+// roof: the image mean is the same whichever sampler chooses the lights (uniform the reference).
+TEST(DaylightRender, MeanDoesNotDependOnTheLightSampler) {
+  Scene s;
+  s.source = "test:roofed-floor";
+  const uint32_t grey = test::add_material(s, Vec3f(0.0f), Vec3f(kAlbedo));
+  test::add_quad(test::add_mesh(s, grey), {-50, 0, -50}, {0, 0, 100}, {100, 0, 0});
+  test::add_box(test::add_mesh(s, grey), {-2, 1.5f, -2}, {2, 1.6f, 2});
+  s.lights.emplace_back(PointLight{{0.5f, 1.0f, 0.5f}, Vec3f(2.0f)});
+  DistantLight sun;
+  sun.direction = normalize(Vec3f(1, 1.2f, 0.5f));
+  sun.irradiance = Vec3f(20.0f);
+  sun.cos_max = std::cos(0.265f * kPi / 180);
+  s.lights.emplace_back(sun);
+  Environment env;
+  env.name = "gradient";
+  env.width = 16, env.height = 8;
+  for (int y = 0; y < env.height; ++y)
+    for (int x = 0; x < env.width; ++x) env.texels.push_back(y < 4 ? Vec3f(0.5f + 0.2f * float(x % 4), 1.0f, 1.5f) : Vec3f(0.1f));
+  s.environments.push_back(env);
+  s.lights.emplace_back(InfiniteLight{0});
+  s.cameras.push_back(CameraDesc{"view", {0, 3, 5}, {0, 0, 0}, {0, 1, 0}, 60.0f});
+  finalize_scene(s, false);
+
+  RenderOptions o = options("uniform", 3, 10, 64);
+  const Image ref = render(s, o).film.image();
+  const Stats r = luminance_mean(ref);
+  for (const char* sampler : {"power", "bvh", "cache", "importance-bvh"}) {
+    RenderOptions oc = options(sampler, 3, 11, 64);
+    const Image img = render(s, oc).film.image();
+    // Paired per-pixel differences against the independent reference
+    double d = 0, d2 = 0;
+    const double n = double(img.pixels.size());
+    for (size_t i = 0; i < img.pixels.size(); ++i) {
+      const double v = double(luminance(img.pixels[i])) - double(luminance(ref.pixels[i]));
+      d += v, d2 += v * v;
+    }
+    const double mean = d / n, se = std::sqrt(std::max(0.0, (d2 - n * mean * mean) / (n - 1)) / n);
+    EXPECT_NEAR(mean, 0.0, 4.5 * se) << sampler << ": mean " << r.mean + mean << " against uniform's " << r.mean;
+  }
+}
+
+TEST(DaylightRender, BdptAndIgiRefuseLightsAtInfinity) {
+  Environment env;
+  env.constant = Vec3f(1.0f);
+  Scene scene = open_floor({InfiniteLight{0}}, {env});
+  RenderOptions o = options("uniform", 3, 1);
+  o.integrator = IntegratorKind::Bdpt;
+  test::expect_user_error([&] { render(scene, o); }, {"test:open-floor", "path tracer only"});
+  o.integrator = IntegratorKind::Igi;
+  test::expect_user_error([&] { FrameRenderer fr(scene, o); }, {"test:open-floor", "path tracer only"});
+}
+
+}  // namespace
+}  // namespace candela
