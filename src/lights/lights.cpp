@@ -52,25 +52,114 @@ float environment_pdf(const Environment& env, const Vec3f& w) {
   return density_uv / (2 * kPi * kPi * sin_theta);
 }
 
+// ---- Portals (windows): sampling the environment through them ----
+
+// The share of environment samples sent through the portals, where a portal faces the point.
+constexpr float kPortalShare = 0.5f;
+
+struct PortalFrame {
+  Vec3f c0, e1, e2, n, center;
+  float area;
+};
+PortalFrame portal_frame(const Portal& q) {
+  PortalFrame f;
+  f.c0 = q.corners[0];
+  f.e1 = q.corners[1] - q.corners[0];
+  f.e2 = q.corners[3] - q.corners[0];
+  const Vec3f c = cross(f.e1, f.e2);
+  f.area = length(c);
+  f.n = c / f.area;
+  f.center = f.c0 + (f.e1 + f.e2) * 0.5f;
+  return f;
+}
+
+// A portal's weight for choosing it from p: its solid angle's estimate A cos / d^2 (d^2 clamped below
+// by A / 4, so that a point at the window does not make it infinite), 0 from its outer side.
+float portal_weight(const PortalFrame& f, const Vec3f& p) {
+  const Vec3f d = p - f.center;
+  const float cos_d = dot(f.n, d);
+  if (!(cos_d > 0)) return 0.0f;
+  const float d2 = std::max(length_squared(d), 0.25f * f.area);
+  return f.area * cos_d / (d2 * std::sqrt(d2));
+}
+
+float portals_total(const Scene& scene, const Vec3f& p) {
+  float total = 0;
+  for (const Portal& q : scene.portals) total += portal_weight(portal_frame(q), p);
+  return total;
+}
+
+// The portal strategy's solid-angle density of wi at p (total: portals_total(p) > 0): for each portal
+// the ray crosses, its choice probability times distance^2 / (cos A).
+float portals_pdf(const Scene& scene, const Vec3f& p, const Vec3f& wi, float total) {
+  float pdf = 0;
+  for (const Portal& q : scene.portals) {
+    const PortalFrame f = portal_frame(q);
+    const float w = portal_weight(f, p);
+    if (!(w > 0)) continue;
+    const float cos_wi = dot(wi, f.n);
+    if (!(cos_wi < 0)) continue;  // from the inner side outwards only
+    const float t = dot(f.c0 - p, f.n) / cos_wi;
+    if (!(t > 0)) continue;
+    const Vec3f h = p + wi * t - f.c0;
+    const float a = dot(h, f.e1) / length_squared(f.e1), b = dot(h, f.e2) / length_squared(f.e2);
+    if (a < 0 || a > 1 || b < 0 || b > 1) continue;
+    pdf += (w / total) * (t * t) / (-cos_wi * f.area);
+  }
+  return pdf;
+}
+
+// A direction from p through a portal, chosen by portal_weight, then a uniform point on it.
+std::optional<Vec3f> sample_portals(const Scene& scene, const Vec3f& p, Vec2f u, float total) {
+  float target = u.x * total;
+  for (size_t k = 0; k < scene.portals.size(); ++k) {
+    const PortalFrame f = portal_frame(scene.portals[k]);
+    const float w = portal_weight(f, p);
+    if (!(w > 0)) continue;
+    if (target < w || k + 1 == scene.portals.size()) {
+      const float a = std::clamp(target / w, 0.0f, kOneMinusEpsilon);
+      const Vec3f d = f.c0 + f.e1 * a + f.e2 * u.y - p;
+      const float len = length(d);
+      if (!(len > 0)) return std::nullopt;
+      return d / len;
+    }
+    target -= w;
+  }
+  return std::nullopt;
+}
+
 std::optional<LightLiSample> sample_environment(const Scene& scene, const Environment& env,
                                                 const LightSampleContext& ctx, Vec2f u) {
   LightLiSample s;
-  if (env.is_constant()) {
-    s.wi = sample_uniform_sphere(u);
-    s.pdf = kInv4Pi;
-    s.L = env.constant * env.scale;
+  // Through a portal with probability q where one faces the point, else by the map (or uniformly)
+  const float total = scene.portals.empty() ? 0.0f : portals_total(scene, ctx.p);
+  const float q = total > 0 ? kPortalShare : 0.0f;
+  if (q > 0 && u.x < q) {
+    auto wi = sample_portals(scene, ctx.p, {std::min(u.x / q, kOneMinusEpsilon), u.y}, total);
+    if (!wi) return std::nullopt;
+    s.wi = *wi;
+    s.L = environment_radiance(env, s.wi);
+    s.pdf = environment_pdf(env, s.wi);
   } else {
-    float ur = 0;
-    const auto texel = env.distribution.sample(u.x, &ur);
-    if (!texel) return std::nullopt;
-    const uint32_t x = texel->index % uint32_t(env.width), y = texel->index / uint32_t(env.width);
-    const float v = (float(y) + u.y) / float(env.height);
-    s.wi = environment_direction(env, (float(x) + ur) / float(env.width), v);
-    // The chosen texel's radiance and density (environment_texel(wi) may round to a neighbour on an edge)
-    const float sin_theta = std::sin(kPi * v);
-    s.pdf = sin_theta > 0 ? texel->pmf * float(env.width) * float(env.height) / (2 * kPi * kPi * sin_theta) : 0.0f;
-    s.L = env.texels[texel->index] * env.scale;
+    if (q > 0) u.x = std::min((u.x - q) / (1 - q), kOneMinusEpsilon);
+    if (env.is_constant()) {
+      s.wi = sample_uniform_sphere(u);
+      s.pdf = kInv4Pi;
+      s.L = env.constant * env.scale;
+    } else {
+      float ur = 0;
+      const auto texel = env.distribution.sample(u.x, &ur);
+      if (!texel) return std::nullopt;
+      const uint32_t x = texel->index % uint32_t(env.width), y = texel->index / uint32_t(env.width);
+      const float v = (float(y) + u.y) / float(env.height);
+      s.wi = environment_direction(env, (float(x) + ur) / float(env.width), v);
+      // The chosen texel's radiance and density (environment_texel(wi) may round to a neighbour on an edge)
+      const float sin_theta = std::sin(kPi * v);
+      s.pdf = sin_theta > 0 ? texel->pmf * float(env.width) * float(env.height) / (2 * kPi * kPi * sin_theta) : 0.0f;
+      s.L = env.texels[texel->index] * env.scale;
+    }
   }
+  if (q > 0) s.pdf = q * portals_pdf(scene, ctx.p, s.wi, total) + (1 - q) * s.pdf;
   s.p_light = beyond_scene(scene, ctx.p, s.wi);
   if (!(s.pdf > 0) || !std::isfinite(s.pdf) || is_black(s.L)) return std::nullopt;
   return s;
@@ -78,11 +167,16 @@ std::optional<LightLiSample> sample_environment(const Scene& scene, const Enviro
 
 }  // namespace
 
-float pdf_li_infinite(const Scene& scene, uint32_t light, const Vec3f& wi) {
+float pdf_li_infinite(const Scene& scene, uint32_t light, const LightSampleContext& ctx, const Vec3f& wi) {
   const Light& l = scene.lights[light];
   if (const auto* d = std::get_if<DistantLight>(&l))
     return !d->delta() && dot(wi, d->direction) >= d->cos_max ? uniform_cone_pdf(d->cos_max) : 0.0f;
-  if (const auto* e = std::get_if<InfiniteLight>(&l)) return environment_pdf(scene.environments[e->environment], wi);
+  if (const auto* e = std::get_if<InfiniteLight>(&l)) {
+    const float map = environment_pdf(scene.environments[e->environment], wi);
+    const float total = scene.portals.empty() ? 0.0f : portals_total(scene, ctx.p);
+    if (!(total > 0)) return map;
+    return kPortalShare * portals_pdf(scene, ctx.p, wi, total) + (1 - kPortalShare) * map;
+  }
   return 0.0f;
 }
 
@@ -157,7 +251,7 @@ std::optional<LightLiSample> sample_li(const Scene& scene, uint32_t light, const
 float pdf_li(const Scene& scene, uint32_t light, const LightSampleContext& ctx, const Vec3f& p_light,
              const Vec3f& n_light) {
   const auto* a = std::get_if<AreaLight>(&scene.lights[light]);
-  if (!a) return pdf_li_infinite(scene, light, normalize(p_light - ctx.p));
+  if (!a) return pdf_li_infinite(scene, light, ctx, normalize(p_light - ctx.p));
   Vec3f d = p_light - ctx.p;
   float dist2 = length_squared(d);
   float cos_light = -dot(n_light, d) / std::sqrt(dist2);

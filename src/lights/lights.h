@@ -46,7 +46,13 @@ float pdf_li(const Scene& scene, uint32_t light, const LightSampleContext& ctx, 
 // direction wi (0 outside a distant light's cone, for delta directions and for other lights), and the
 // radiance arriving along -wi from the light, for a ray leaving the scene in direction wi (zero outside
 // a distant light's cone and for delta directions).
-float pdf_li_infinite(const Scene& scene, uint32_t light, const Vec3f& wi);
+//
+// Portals (Scene::portals, windows): where a portal faces ctx.p, an environment light sends half of
+// its samples through the portals (one chosen by its solid angle's estimate from ctx.p, then a point
+// uniformly on it), the other half by its map, and its density is that mixture's (the portal part
+// summed over every portal the direction crosses). Unbiased whether or not the portals cover every
+// opening (light that enters elsewhere keeps the map's half); it only needs the portals to be open.
+float pdf_li_infinite(const Scene& scene, uint32_t light, const LightSampleContext& ctx, const Vec3f& wi);
 Vec3f infinite_le(const Scene& scene, uint32_t light, const Vec3f& wi);
 
 

@@ -28,7 +28,7 @@ using test::SphereGrid;
 using test::uniform_float;
 using test::kPiD;
 
-constexpr int kChi2Tests = 3;
+constexpr int kChi2Tests = 4;
 const double kChi2Alpha = test::sidak_alpha(0.01, kChi2Tests);
 
 Dir to_dir(const Vec3f& v) { return {double(v.x), double(v.y), double(v.z)}; }
@@ -86,7 +86,7 @@ test::Chi2Result sample_chi2(const Scene& scene, uint32_t light, const SphereGri
       ++failed;
       continue;
     }
-    const float pdf = pdf_li_infinite(scene, light, s->wi);
+    const float pdf = pdf_li_infinite(scene, light, ctx, s->wi);
     const Vec3f L = infinite_le(scene, light, s->wi);
     const bool twins = std::abs(pdf - s->pdf) <= 1e-4f * pdf && length(L - s->L) <= 1e-5f * length(L);
     const bool beyond = length(s->p_light - sphere.center) > sphere.radius;
@@ -96,7 +96,7 @@ test::Chi2Result sample_chi2(const Scene& scene, uint32_t light, const SphereGri
     observed[grid.cell(to_dir(s->wi), rows, cols)] += 1;
   }
   EXPECT_EQ(bad, 0);
-  auto expected = grid.expected_counts([&](const Dir& w) { return double(pdf_li_infinite(scene, light, to_vec(w))); },
+  auto expected = grid.expected_counts([&](const Dir& w) { return double(pdf_li_infinite(scene, light, ctx, to_vec(w))); },
                                        rows, cols, kSamples, corners);
   EXPECT_NEAR(test::table_sum(expected), kSamples - failed, 2e-3 * kSamples) << "the density does not integrate to 1";
   return test::chi2_test(observed, expected, rows, cols, kChi2Alpha, double(failed),
@@ -116,7 +116,7 @@ TEST(Daylight, SunDiscSamplesFollowItsDensity) {
   EXPECT_TRUE(r.passed) << r.message;
   // The radiance inside the disc gives the stated irradiance at normal incidence: L pi sin^2 theta_max
   EXPECT_NEAR(luminance(sun.radiance()) * kPi * (1 - sun.cos_max * sun.cos_max), 100.0f, 1e-2f);
-  EXPECT_EQ(pdf_li_infinite(scene, light, normalize(Vec3f(0, 1, 0))), 0.0f);  // outside the disc
+  EXPECT_EQ(pdf_li_infinite(scene, light, {}, normalize(Vec3f(0, 1, 0))), 0.0f);  // outside the disc
 }
 
 TEST(Daylight, DeltaSunIsOneDirection) {
@@ -132,7 +132,7 @@ TEST(Daylight, DeltaSunIsOneDirection) {
   EXPECT_NEAR(length(s->wi - sun.direction), 0.0f, 1e-6f);
   EXPECT_NEAR(length(s->L - sun.irradiance), 0.0f, 1e-6f);
   // BSDF rays cannot reach a delta direction
-  EXPECT_EQ(pdf_li_infinite(scene, light, sun.direction), 0.0f);
+  EXPECT_EQ(pdf_li_infinite(scene, light, {}, sun.direction), 0.0f);
   EXPECT_TRUE(is_black(infinite_le(scene, light, sun.direction)));
 }
 
@@ -165,8 +165,9 @@ TEST(Daylight, EnvironmentMapSamplesFollowItsDensity) {
   }
   std::mt19937_64 rng(13);
   int failed = 0, bad = 0;
+  const LightSampleContext ctx{{0, 1, 0}, {0, 0, 0}};
   for (int k = 0; k < kSamples; ++k) {
-    auto s = sample_li(scene, light, {{0, 1, 0}, {0, 0, 0}}, {uniform_float(rng), uniform_float(rng)});
+    auto s = sample_li(scene, light, ctx, {uniform_float(rng), uniform_float(rng)});
     if (!s) {
       ++failed;
       continue;
@@ -177,7 +178,7 @@ TEST(Daylight, EnvironmentMapSamplesFollowItsDensity) {
     const int row = std::clamp(int(v * rows), 0, rows - 1), col = std::clamp(int(u * cols), 0, cols - 1);
     observed[size_t(row * cols + col)] += 1;
     // The twins agree up to float rounding, except where the direction rounds across a texel's edge
-    if (std::abs(s->pdf - pdf_li_infinite(scene, light, s->wi)) > 2e-3f * s->pdf) ++bad;
+    if (std::abs(s->pdf - pdf_li_infinite(scene, light, ctx, s->wi)) > 2e-3f * s->pdf) ++bad;
   }
   EXPECT_EQ(failed, 0);
   EXPECT_LT(bad, kSamples / 10000);
@@ -189,6 +190,83 @@ TEST(Daylight, EnvironmentMapSamplesFollowItsDensity) {
       EXPECT_EQ(env.distribution.pmf(uint32_t(t)), 0.0f);
     }
   }
+}
+
+// Portals: a skylight (2 x 1.2 m, 1 m above the point, facing down into the room) and a window that
+// faces away from the point (its weight is 0 there). Half the samples go through the skylight, half
+// uniformly (a constant environment). The chi-square test bins the directions that cross the skylight
+// by where they cross it (12 x 12 cells of the rectangle, where the mixture's density in area measure
+// is smooth and integrates exactly by a fine midpoint rule: q / A plus (1 - q) / (4 pi) cos / t^2),
+// and every other direction in one cell.
+TEST(Daylight, PortalSamplesFollowTheMixturesDensity) {
+  Scene s = floor_scene();
+  Environment env;
+  env.constant = Vec3f(1.0f, 2.0f, 3.0f);
+  s.environments = {env};
+  s.lights.emplace_back(InfiniteLight{0});
+  const Vec3f c0(-0.7f, 2, -0.4f), e1(2, 0, 0), e2(0, 0, 1.2f);  // normal cross(e1, e2) = -y
+  s.portals.push_back(Portal{{c0, c0 + e1, c0 + e1 + e2, c0 + e2}});
+  s.portals.push_back(Portal{{{5, 0.5f, 1}, {5, 1.5f, 1}, {5, 1.5f, 2}, {5, 0.5f, 2}}});  // normal +x: faces away
+  ASSERT_EQ(portal_problem(s.portals[0]), "");
+  finalize_scene(s, false);
+  const uint32_t light = s.infinite_lights.at(0);
+  const LightSampleContext ctx{{0.3f, 1.0f, -0.2f}, {0, 0, 0}};
+  constexpr int kCells = 12, kSamples = 400000;
+  const double area = 2.0 * 1.2;
+  std::vector<double> observed(kCells * kCells + 1, 0.0), expected(kCells * kCells + 1, 0.0);
+  double inside = 0, solid_angle = 0;  // the skylight's solid angle from ctx.p
+  for (int i = 0; i < kCells; ++i)
+    for (int j = 0; j < kCells; ++j) {
+      double sum = 0;
+      constexpr int kSub = 16;
+      for (int si = 0; si < kSub; ++si)
+        for (int sj = 0; sj < kSub; ++sj) {
+          const double a = (i + (si + 0.5) / kSub) / kCells, b = (j + (sj + 0.5) / kSub) / kCells;
+          const double hx = -0.7 + 2 * a - 0.3, hy = 1.0, hz = -0.4 + 1.2 * b + 0.2;  // hit point - ctx.p
+          const double t2 = hx * hx + hy * hy + hz * hz, cos = hy / std::sqrt(t2);
+          sum += 0.5 / area + 0.5 / (4 * kPiD) * cos / t2;
+          solid_angle += cos / t2 * area / (kCells * kCells * kSub * kSub);
+        }
+      const double cell = sum / (kSub * kSub) * area / (kCells * kCells);
+      expected[size_t(i * kCells + j)] = cell * kSamples;
+      inside += cell;
+    }
+  expected.back() = (1 - inside) * kSamples;
+  std::mt19937_64 rng(15);
+  int failed = 0, bad = 0;
+  double inv_sum = 0, inv_sum2 = 0;  // L / pdf through the skylight: its mean is L x its solid angle
+  for (int k = 0; k < kSamples; ++k) {
+    auto ls = sample_li(s, light, ctx, {uniform_float(rng), uniform_float(rng)});
+    if (!ls) {
+      ++failed;
+      continue;
+    }
+    if (std::abs(ls->pdf - pdf_li_infinite(s, light, ctx, ls->wi)) > 1e-4f * ls->pdf && bad++ < 3)
+      ADD_FAILURE() << "pdf " << ls->pdf << " against " << pdf_li_infinite(s, light, ctx, ls->wi);
+    const Vec3f w = ls->wi;
+    size_t cell = expected.size() - 1;
+    if (w.y > 0) {
+      const float t = 1.0f / w.y;
+      const float a = (ctx.p.x + t * w.x - c0.x) / 2, b = (ctx.p.z + t * w.z - c0.z) / 1.2f;
+      if (a >= 0 && a < 1 && b >= 0 && b < 1) cell = size_t(int(a * kCells) * kCells + int(b * kCells));
+    }
+    observed[cell] += 1;
+    const double v = cell + 1 < expected.size() ? double(luminance(ls->L)) / double(ls->pdf) : 0.0;
+    inv_sum += v, inv_sum2 += v * v;
+  }
+  EXPECT_EQ(failed, 0);
+  EXPECT_EQ(bad, 0);
+  auto r = test::chi2_test(observed, expected, 1, int(observed.size()), kChi2Alpha);
+  EXPECT_TRUE(r.passed) << r.message;
+  const double mean = inv_sum / kSamples, sd = std::sqrt(std::max(0.0, inv_sum2 / kSamples - mean * mean) / kSamples);
+  EXPECT_NEAR(mean, solid_angle * double(luminance(env.constant)), 5 * sd);
+  // Outside the skylight only the uniform half remains; from outside every portal, the uniform density
+  Scene no_portals = s;
+  no_portals.portals.clear();
+  const Vec3f side = normalize(Vec3f(0, 1, 3));
+  EXPECT_FLOAT_EQ(pdf_li_infinite(s, light, ctx, side), 0.5f * pdf_li_infinite(no_portals, light, ctx, side));
+  const LightSampleContext outside{{4, 3, 0}, {0, 0, 0}};
+  EXPECT_FLOAT_EQ(pdf_li_infinite(s, light, outside, Vec3f(0, 1, 0)), kInv4Pi);
 }
 
 // E[L / pdf] = the integral of the radiance over the sphere, which for a map is exact per texel:

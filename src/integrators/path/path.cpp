@@ -65,7 +65,7 @@ inline void add_infinite_emission(const RenderContext& ctx, const Vec3f& d, int 
     if (is_black(Le)) continue;
     Vec3f contribution = beta * Le;
     if (depth > 0 && !specular_bounce) {
-      const float light_pdf = ctx.light_sampler.pmf(prev_ctx, light) * pdf_li_infinite(ctx.scene, light, d);
+      const float light_pdf = ctx.light_sampler.pmf(prev_ctx, light) * pdf_li_infinite(ctx.scene, light, prev_ctx, d);
       contribution *= power_heuristic(prev_bsdf_pdf, light_pdf);
     }
     L += contribution;
