@@ -3,13 +3,15 @@
 // irradiance (albedo / pi x E cos theta at max depth 1, delta or with its disc), under an environment
 // map (albedo / pi x its cosine-weighted integral over the upper hemisphere, exact per texel row), and
 // a partly roofed floor lit by a sky, a sun and a lamp whose mean may not depend on the light sampler
-// (the light cache included). BDPT and IGI refuse such scenes with one line.
+// (the light cache included), and a room lit through its window, with and without the window's portal.
+// BDPT and IGI refuse such scenes with one line.
 //
 // False-positive rate: fixed seeds; each comparison is a two-sided z-test at 4.5 standard errors
 // (about 7e-6 each under the normal approximation; 20 comparisons in this file).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 
@@ -163,6 +165,72 @@ TEST(DaylightRender, MeanDoesNotDependOnTheLightSampler) {
     }
     const double mean = d / n, se = std::sqrt(std::max(0.0, (d2 - n * mean * mean) / (n - 1)) / n);
     EXPECT_NEAR(mean, 0.0, 4.5 * se) << sampler << ": mean " << r.mean + mean << " against uniform's " << r.mean;
+  }
+}
+
+// A 4 x 3 x 4 m room with a 2 x 1 m window in its +x wall, lit by a sky map (and a sun 30 degrees up
+// in front of the window); with and without the window's portal (its normal into the room).
+Scene window_room(bool portal, bool with_sun) {
+  Scene s;
+  s.source = "test:window-room";
+  const uint32_t grey = test::add_material(s, Vec3f(0.0f), Vec3f(kAlbedo));
+  Mesh& m = test::add_mesh(s, grey);
+  test::add_quad(m, {0, 0, 0}, {0, 0, 4}, {4, 0, 0});  // floor
+  test::add_quad(m, {0, 3, 0}, {4, 0, 0}, {0, 0, 4});  // ceiling
+  test::add_quad(m, {0, 0, 0}, {0, 3, 0}, {0, 0, 4});  // x = 0
+  test::add_quad(m, {0, 0, 0}, {4, 0, 0}, {0, 3, 0});  // z = 0
+  test::add_quad(m, {0, 0, 4}, {0, 3, 0}, {4, 0, 0});  // z = 4
+  test::add_quad(m, {4, 0, 0}, {0, 0, 4}, {0, 1, 0});  // x = 4 below the window
+  test::add_quad(m, {4, 2, 0}, {0, 0, 4}, {0, 1, 0});  // above it
+  test::add_quad(m, {4, 1, 0}, {0, 0, 1}, {0, 1, 0});  // beside it
+  test::add_quad(m, {4, 1, 3}, {0, 0, 1}, {0, 1, 0});
+  DistantLight sun;
+  sun.direction = normalize(Vec3f(std::sqrt(3.0f), 1, 0.4f));
+  sun.irradiance = Vec3f(30.0f);
+  sun.cos_max = std::cos(0.265f * kPi / 180);
+  s.lights.emplace_back(sun);
+  if (!with_sun) s.lights.pop_back();
+  Environment env;
+  env.name = "sky and ground";
+  env.width = 32, env.height = 16;
+  for (int y = 0; y < env.height; ++y)
+    for (int x = 0; x < env.width; ++x)
+      env.texels.push_back(y < 8 ? Vec3f(0.6f, 0.8f, 1.2f) * (1.0f + 0.1f * float(y)) : Vec3f(0.3f));
+  s.environments.push_back(env);
+  s.lights.emplace_back(InfiniteLight{0});
+  if (portal) s.portals.push_back(Portal{{{4, 1, 1}, {4, 1, 3}, {4, 2, 3}, {4, 2, 1}}});
+  s.cameras.push_back(CameraDesc{"in", {0.8f, 1.6f, 2.3f}, {4, 0.8f, 1.8f}, {0, 1, 0}, 70.0f});
+  finalize_scene(s, false);
+  return s;
+}
+
+// Rendering with the portal estimates the same image: paired per-pixel differences against the
+// render without it (independent seeds), 4.5 standard errors; and two seeds with the portal differ
+// less than two seeds without it (the portal's point: fewer shadow rays into the walls).
+TEST(DaylightRender, PortalsKeepTheImageAndLowerItsNoise) {
+  for (const bool sun : {false, true}) {
+    const Scene with = window_room(true, sun), without = window_room(false, sun);
+    for (const char* sampler : {"uniform", "cache"}) {
+      const Image a = render(with, options(sampler, 3, 21, 32)).film.image();
+      const Image b = render(without, options(sampler, 3, 22, 32)).film.image();
+      const Image a2 = render(with, options(sampler, 3, 23, 32)).film.image();
+      const Image b2 = render(without, options(sampler, 3, 24, 32)).film.image();
+      double d = 0, d2 = 0, noise_with = 0, noise_without = 0;
+      const double n = double(a.pixels.size());
+      for (size_t i = 0; i < a.pixels.size(); ++i) {
+        const double v = double(luminance(a.pixels[i])) - double(luminance(b.pixels[i]));
+        d += v, d2 += v * v;
+        noise_with += std::pow(double(luminance(a.pixels[i])) - double(luminance(a2.pixels[i])), 2);
+        noise_without += std::pow(double(luminance(b.pixels[i])) - double(luminance(b2.pixels[i])), 2);
+      }
+      const double mean = d / n, se = std::sqrt(std::max(0.0, (d2 - n * mean * mean) / (n - 1)) / n);
+      EXPECT_NEAR(mean, 0.0, 4.5 * se) << sampler << (sun ? " with the sun" : "");
+      // Lit by the sky alone, the portal must pay clearly; with the sun (whose patch dominates) it must not hurt
+      if (!sun) EXPECT_LT(noise_with, 0.5 * noise_without) << sampler << ": the portal did not lower the noise";
+      else EXPECT_LT(noise_with, 1.05 * noise_without) << sampler << ": the portal raised the noise";
+      std::printf("%s%s: mean difference %.4g (se %.3g), seed-to-seed MSE with the portal %.4g, without %.4g\n", sampler,
+                  sun ? " + sun" : "", mean, se, noise_with / n, noise_without / n);
+    }
   }
 }
 
