@@ -326,7 +326,7 @@ class JsonScene {
       if (j.contains("turbidity")) sky.turbidity = number(j["turbidity"], dot(w, "turbidity"));
       if (const std::string problem = sky_problem(sky); !problem.empty()) fail(w, problem);
       int width = 512;
-      if (j.contains("resolution")) width = integer(j["resolution"], dot(w, "resolution"), 16, 8192);
+      if (j.contains("resolution")) width = integer(j["resolution"], dot(w, "resolution"), 16, 2048);
       if (j.contains("scale")) env.scale = float(f_.number_in(j["scale"], dot(w, "scale"), 0, 1e30));
       const float ground = j.contains("ground_albedo") ? float(f_.number_in(j["ground_albedo"], dot(w, "ground_albedo"), 0, 1)) : 0.2f;
       env.name = "sky";

@@ -74,10 +74,14 @@ int run_export(const ExportArgs& a) {
     throw_user_error("--image: '{}' holds a quote, a backslash or a control character, which a pbrt string cannot", s.image);
 
   const PbrtExportSummary sum = export_pbrt(scene, s, out);
-  fmt::print("wrote {} ({} files in {}/): {} shapes, {} triangles; {} lights ({} area, {} point, {} spot); {} textures\n",
+  const std::string at_infinity =
+      sum.distant_lights + sum.infinite_lights > 0
+          ? fmt::format(", {} distant, {} environment", sum.distant_lights, sum.infinite_lights)
+          : "";
+  fmt::print("wrote {} ({} files in {}/): {} shapes, {} triangles; {} lights ({} area, {} point, {} spot{}); {} textures\n",
              out.string(), sum.files.size() - 1, (out.parent_path() / out.stem()).string(), sum.shapes, sum.triangles,
-             sum.area_lights + sum.point_lights + sum.spot_lights, sum.area_lights, sum.point_lights, sum.spot_lights,
-             sum.textures);
+             sum.area_lights + sum.point_lights + sum.spot_lights + sum.distant_lights + sum.infinite_lights,
+             sum.area_lights, sum.point_lights, sum.spot_lights, at_infinity, sum.textures);
   fmt::print("  camera '{}': {}x{}, fov {:.4g} degrees (pbrt's, of the shorter side); {} spp, {} with maxdepth {}, "
              "light sampler {}; film {}\n",
              s.camera.name, s.width, s.height, sum.fov_degrees, s.spp, s.integrator, s.max_depth, s.light_sampler, s.image);
