@@ -57,25 +57,9 @@ float environment_pdf(const Environment& env, const Vec3f& w) {
 // The share of environment samples sent through the portals, where a portal faces the point.
 constexpr float kPortalShare = 0.5f;
 
-struct PortalFrame {
-  Vec3f c0, e1, e2, n, center;
-  float area;
-};
-PortalFrame portal_frame(const Portal& q) {
-  PortalFrame f;
-  f.c0 = q.corners[0];
-  f.e1 = q.corners[1] - q.corners[0];
-  f.e2 = q.corners[3] - q.corners[0];
-  const Vec3f c = cross(f.e1, f.e2);
-  f.area = length(c);
-  f.n = c / f.area;
-  f.center = f.c0 + (f.e1 + f.e2) * 0.5f;
-  return f;
-}
-
 // A portal's weight for choosing it from p: its solid angle's estimate A cos / d^2 (d^2 clamped below
 // by A / 4, so that a point at the window does not make it infinite), 0 from its outer side.
-float portal_weight(const PortalFrame& f, const Vec3f& p) {
+float portal_weight(const Portal& f, const Vec3f& p) {
   const Vec3f d = p - f.center;
   const float cos_d = dot(f.n, d);
   if (!(cos_d > 0)) return 0.0f;
@@ -85,7 +69,7 @@ float portal_weight(const PortalFrame& f, const Vec3f& p) {
 
 float portals_total(const Scene& scene, const Vec3f& p) {
   float total = 0;
-  for (const Portal& q : scene.portals) total += portal_weight(portal_frame(q), p);
+  for (const Portal& q : scene.portals) total += portal_weight(q, p);
   return total;
 }
 
@@ -93,15 +77,14 @@ float portals_total(const Scene& scene, const Vec3f& p) {
 // the ray crosses, its choice probability times distance^2 / (cos A).
 float portals_pdf(const Scene& scene, const Vec3f& p, const Vec3f& wi, float total) {
   float pdf = 0;
-  for (const Portal& q : scene.portals) {
-    const PortalFrame f = portal_frame(q);
+  for (const Portal& f : scene.portals) {
     const float w = portal_weight(f, p);
     if (!(w > 0)) continue;
     const float cos_wi = dot(wi, f.n);
     if (!(cos_wi < 0)) continue;  // from the inner side outwards only
-    const float t = dot(f.c0 - p, f.n) / cos_wi;
+    const float t = dot(f.corners[0] - p, f.n) / cos_wi;
     if (!(t > 0)) continue;
-    const Vec3f h = p + wi * t - f.c0;
+    const Vec3f h = p + wi * t - f.corners[0];
     const float a = dot(h, f.e1) / length_squared(f.e1), b = dot(h, f.e2) / length_squared(f.e2);
     if (a < 0 || a > 1 || b < 0 || b > 1) continue;
     pdf += (w / total) * (t * t) / (-cos_wi * f.area);
@@ -113,12 +96,12 @@ float portals_pdf(const Scene& scene, const Vec3f& p, const Vec3f& wi, float tot
 std::optional<Vec3f> sample_portals(const Scene& scene, const Vec3f& p, Vec2f u, float total) {
   float target = u.x * total;
   for (size_t k = 0; k < scene.portals.size(); ++k) {
-    const PortalFrame f = portal_frame(scene.portals[k]);
+    const Portal& f = scene.portals[k];
     const float w = portal_weight(f, p);
     if (!(w > 0)) continue;
     if (target < w || k + 1 == scene.portals.size()) {
       const float a = std::clamp(target / w, 0.0f, kOneMinusEpsilon);
-      const Vec3f d = f.c0 + f.e1 * a + f.e2 * u.y - p;
+      const Vec3f d = f.corners[0] + f.e1 * a + f.e2 * u.y - p;
       const float len = length(d);
       if (!(len > 0)) return std::nullopt;
       return d / len;

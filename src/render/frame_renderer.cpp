@@ -77,8 +77,6 @@ Light switched_off(Light l) {
 FrameRenderer::FrameRenderer(Scene& scene, const RenderOptions& options) : scene_(scene), options_(options) {
   validate_options(options_);
   validate_igi_settings(options_.igi);
-  if (!scene_.infinite_lights.empty())  // IGI frames: not yet
-    throw_user_error("{}: sun and environment lights work with the path tracer only so far (render --integrator path)", scene_.source);
   auto t0 = Clock::now();
   accel_ = std::make_unique<Accel>(scene_);
   accel_seconds_ = ms_since(t0) / 1000;
@@ -250,7 +248,13 @@ struct FrameRenderer::FramePlan {
   bool filtered_in_tiles = false;  // distributed: the workers filtered their tiles and sent final pixels
 };
 
+void check_frame_scene(const Scene& scene) {
+  if (!scene.infinite_lights.empty())
+    throw_user_error("{}: sun and environment lights work with the path tracer only so far (render --integrator path)", scene.source);
+}
+
 const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
+  check_frame_scene(scene_);
   const auto t_frame = Clock::now();
   stats_ = FrameStats();
   stats_.frame = frame_;

@@ -162,6 +162,15 @@ Vec3f environment_radiance(const Environment& env, const Vec3f& w) {
   return env.texels[environment_texel(env, w)] * env.scale;
 }
 
+void portal_frame(Portal& p) {
+  p.e1 = p.corners[1] - p.corners[0];
+  p.e2 = p.corners[3] - p.corners[0];
+  const Vec3f c = cross(p.e1, p.e2);
+  p.area = length(c);
+  p.n = p.area > 0 ? c / p.area : Vec3f(0.0f);
+  p.center = p.corners[0] + (p.e1 + p.e2) * 0.5f;
+}
+
 std::string portal_problem(const Portal& p) {
   for (const Vec3f& c : p.corners)
     if (!is_finite(c)) return "a corner is not finite";
@@ -346,6 +355,11 @@ static void check_environments(Scene& scene) {
   scene.infinite_lights.clear();
   for (uint32_t i = 0; i < scene.lights.size(); ++i)
     if (is_infinite_light(scene.lights[i])) scene.infinite_lights.push_back(i);
+  for (size_t i = 0; i < scene.portals.size(); ++i) {
+    if (const std::string problem = portal_problem(scene.portals[i]); !problem.empty())
+      throw_user_error("{}: portal {}: {}", src, i, problem);
+    portal_frame(scene.portals[i]);
+  }
   for (const Environment& env : scene.environments) {
     if (!env.is_constant() && (env.width <= 0 || env.height <= 0 || env.texels.size() != size_t(env.width) * size_t(env.height)))
       throw_user_error("{}: environment '{}' has {} texels for {} x {}", src, env.name, env.texels.size(), env.width, env.height);

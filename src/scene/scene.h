@@ -190,7 +190,13 @@ struct RenderSettings {
 // cross(c1 - c0, c3 - c0) points into the building).
 struct Portal {
   Vec3f corners[4];
+  // Derived by finalize_scene (portal_frame): the edges from corner 0, the unit normal into the room,
+  // the centre and the area
+  Vec3f e1{0.0f}, e2{0.0f}, n{0.0f}, center{0.0f};
+  float area = 0;
 };
+// Fills a portal's derived fields from its corners.
+void portal_frame(Portal& p);
 // A bounding sphere (of the scene's geometry: lights at infinity are placed outside it).
 struct SceneSphere {
   Vec3f center{0.0f};

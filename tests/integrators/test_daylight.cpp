@@ -16,6 +16,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "render/frame_mirror.h"
 #include "render/frame_renderer.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
@@ -234,7 +235,7 @@ TEST(DaylightRender, PortalsKeepTheImageAndLowerItsNoise) {
   }
 }
 
-TEST(DaylightRender, BdptAndIgiRefuseLightsAtInfinity) {
+TEST(DaylightRender, BdptAndIgiFramesRefuseLightsAtInfinityTheFrameLoopsPathTracerTakesThem) {
   Environment env;
   env.constant = Vec3f(1.0f);
   Scene scene = open_floor({InfiniteLight{0}}, {env});
@@ -242,7 +243,14 @@ TEST(DaylightRender, BdptAndIgiRefuseLightsAtInfinity) {
   o.integrator = IntegratorKind::Bdpt;
   test::expect_user_error([&] { render(scene, o); }, {"test:open-floor", "path tracer only"});
   o.integrator = IntegratorKind::Igi;
-  test::expect_user_error([&] { FrameRenderer fr(scene, o); }, {"test:open-floor", "path tracer only"});
+  FrameRenderer fr(scene, o);
+  test::expect_user_error([&] { fr.render_frame(scene.cameras[0]); }, {"test:open-floor", "path tracer only"});
+  // The viewer's path tracing takes the scene: the floor under the constant sky, a x L
+  FrameMirror viewer(scene, o, nullptr);
+  Film film(o.width, o.height);
+  for (uint32_t s = 0; s < 8; ++s) viewer.path_pass(scene.cameras[0], o, s, film);
+  const Stats st = luminance_mean(film.image());
+  EXPECT_NEAR(st.mean, double(kAlbedo), 4.5 * st.stderr_mean + 1e-6);
 }
 
 }  // namespace

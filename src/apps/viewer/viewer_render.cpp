@@ -46,6 +46,8 @@ bool open_session(Shared& sh, const ViewArgs& args, Session& s) {
       sh.status = "building the BVH";
       sh.cameras = s.scene.cameras;
       sh.paths = s.scene.camera_paths;
+      sh.path_only = !s.scene.infinite_lights.empty();
+      if (sh.path_only) sh.message = "sun and sky: path tracing (IGI frames do not have lights at infinity yet)";
     }
     Request r;
     {
@@ -170,7 +172,7 @@ void render_thread(Shared& sh, const ViewArgs& args) {
       if (!same_switches(s.fr->options(), r.options)) s.fr->set_options(r.options);
       Published p;
       p.req_version = seen_version;
-      if (r.mode == Mode::Igi) igi_frame(s, r, p);
+      if (r.mode == Mode::Igi && s.scene.infinite_lights.empty()) igi_frame(s, r, p);
       else path_pass(s, r, p);
       // Publish it
       s.last = p.image;
