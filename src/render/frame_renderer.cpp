@@ -248,11 +248,6 @@ struct FrameRenderer::FramePlan {
   bool filtered_in_tiles = false;  // distributed: the workers filtered their tiles and sent final pixels
 };
 
-void check_frame_scene(const Scene& scene) {
-  if (!scene.infinite_lights.empty())
-    throw_user_error("{}: sun and environment lights work with the path tracer only so far (render --integrator path)", scene.source);
-}
-
 const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   check_frame_scene(scene_);
   const auto t_frame = Clock::now();
