@@ -8,6 +8,93 @@
 
 namespace candela {
 
+namespace {
+
+float portals_area(const Scene& scene) {
+  float a = 0;
+  for (const Portal& f : scene.portals) a += f.area;
+  return a;
+}
+
+// Where the line o + t d crosses portal f's rectangle: t (infinity when it does not).
+float portal_crossing(const Portal& f, const Vec3f& o, const Vec3f& d) {
+  const float c = dot(d, f.n);
+  if (c == 0) return kInfinity;
+  const float t = dot(f.corners[0] - o, f.n) / c;
+  const Vec3f h = o + d * t - f.corners[0];
+  const float a = dot(h, f.e1) / length_squared(f.e1), b = dot(h, f.e2) / length_squared(f.e2);
+  return a >= 0 && a <= 1 && b >= 0 && b <= 1 ? t : kInfinity;
+}
+
+}  // namespace
+
+float infinite_portal_share(const Scene& scene, uint32_t light) {
+  return std::holds_alternative<InfiniteLight>(scene.lights[light]) && portals_area(scene) > 0 ? 0.5f : 0.0f;
+}
+
+std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2) {
+  InfiniteLeSample s;
+  const float q = infinite_portal_share(scene, light);
+  if (q > 0 && u1.x < q) {
+    // A point on the portals by area, the ray into the room
+    float target = std::min(u1.x / q, kOneMinusEpsilon) * portals_area(scene);
+    uint32_t k = 0;
+    while (k + 1 < scene.portals.size() && !(target < scene.portals[k].area)) target -= scene.portals[k++].area;
+    const Portal& f = scene.portals[k];
+    const float a = std::clamp(target / f.area, 0.0f, kOneMinusEpsilon);
+    s.at_portal = true;
+    s.portal = k;
+    s.o = f.corners[0] + f.e1 * a + f.e2 * u1.y;
+    s.d = normalize(Frame(f.n).to_world(sample_cosine_hemisphere(u2)));
+    s.wi = -s.d;
+    s.Le = infinite_le(scene, light, s.wi);
+  } else {
+    if (q > 0) u1.x = std::min((u1.x - q) / (1 - q), kOneMinusEpsilon);
+    auto dir = sample_infinite_direction(scene, light, u2);
+    if (!dir) return std::nullopt;
+    const SceneSphere sphere = scene_sphere(scene);
+    const Frame frame(dir->wi);
+    const Vec2f disc = sample_concentric_disk(u1);
+    s.wi = dir->wi;
+    s.o = sphere.center + (dir->wi + frame.s * disc.x + frame.t * disc.y) * sphere.radius;
+    s.d = -dir->wi;
+    s.Le = dir->L;
+  }
+  if (is_black(s.Le) || !is_finite(s.Le)) return std::nullopt;
+  return s;
+}
+
+float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi) {
+  const float q = infinite_portal_share(scene, light);
+  float pdf = (1 - q) * infinite_direction_pdf(scene, light, wi);
+  if (!(q > 0)) return pdf;
+  float through = 0;
+  for (const Portal& f : scene.portals) {
+    const float cos_wi = dot(wi, f.n);
+    if (!(cos_wi < 0) || !(dot(x - f.center, f.n) > 0)) continue;  // outwards from the inner side only
+    const float t = portal_crossing(f, x, wi);
+    if (t > 0 && t < kInfinity) through += t * t / -cos_wi;
+  }
+  return pdf + q * through / portals_area(scene);
+}
+
+float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const Vec3f& d, float t_hit) {
+  const float R = scene_sphere(scene).radius;
+  const float disc = 1.0f / (kPi * R * R);
+  const auto* sun = std::get_if<DistantLight>(&scene.lights[light]);
+  if (sun && sun->delta()) return disc;
+  const float q = infinite_portal_share(scene, light);
+  float pdf = (1 - q) * infinite_direction_pdf(scene, light, -d) * disc;
+  if (!(q > 0)) return pdf;
+  int crossings = 0;
+  for (const Portal& f : scene.portals) {
+    if (!(dot(d, f.n) > 0)) continue;  // inwards only
+    const float t = portal_crossing(f, o, d);
+    if (t < kInfinity && t < t_hit) ++crossings;
+  }
+  return pdf + q * float(crossings) / (kPi * portals_area(scene));
+}
+
 
 Vec3f light_le(const Scene& scene, uint32_t light, const Vec3f& n_light, const Vec3f& w) {
   const Light& l = scene.lights[light];

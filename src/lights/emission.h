@@ -45,8 +45,42 @@ struct LightLePdf {
 // and outside a spot cone.
 LightLePdf pdf_le(const Scene& scene, uint32_t light, const Vec3f& p_light, const Vec3f& n_light, const Vec3f& w);
 
-// Lights at infinity (distant, environment) have no emission sampling yet: sample_le is empty for them,
-// pdf_le and light_le zero, and BDPT and IGI refuse scenes that hold them (issue 24's next step).
+// Lights at infinity (distant, environment) are not sampled by sample_le (empty for them; pdf_le and
+// light_le are zero) but by sample_infinite_le below, whose rays carry their density in ray space.
+// IGI's VPL paths use it; BDPT does not yet and refuses scenes with lights at infinity.
+
+// ---- Emission from lights at infinity (IGI's light paths) ----
+//
+// Two strategies, one sample: with probability 1 - q a direction wi from the light's own distribution
+// (sample_infinite_direction: the sun's cone, the environment's map), the ray starting on a disc of the
+// scene sphere's radius R beyond the sphere, facing -wi (pbrt-v4's way); with probability q (0.5 for an
+// environment in a scene with portals, else 0) a point uniformly by area on the portals, the ray
+// leaving it into the room, cosine-distributed about the portal's normal. Such a ray only carries light
+// when the portal sees the sky along -d: the caller traces that (it has the accelerator).
+struct InfiniteLeSample {
+  bool at_portal = false;
+  uint32_t portal = 0;  // the portal, when at_portal
+  Vec3f wi;             // unit direction towards the light (-d)
+  Vec3f o, d;           // the emitted ray (d unit)
+  Vec3f Le;             // radiance along d (delta sun: its irradiance, the delta's coefficient)
+};
+float infinite_portal_share(const Scene& scene, uint32_t light);
+std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2);
+
+// The same samples seen from a shading point x as directions towards the light (IGI's generation-0
+// VPLs of lights at infinity): the solid-angle density at x of direction wi, (1 - q) times the light's
+// direction density plus q times, for each portal the ray x + t wi (t > 0) crosses outwards from its
+// inner side, t^2 / (A_total |cos|). A portal sample p reaches x as wi = (p - x) / |p - x| only from
+// the portal's inner side; the density counts exactly those. 0 for a delta sun (its samples are the one
+// direction, weight 1).
+float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi);
+
+// The density of an emitted ray's line per unit area perpendicular to d and unit solid angle, which
+// both strategies share: (1 - q) pdf_dir(-d) / (pi R^2) + q n / (pi A_total), n the portals the line
+// o + t d crosses inwards at t < t_hit (t_hit: its first hit; the part before o counts too, since a
+// portal ray stands for the line from the sky). A delta sun: 1 / (pi R^2). Light paths weight their
+// first hit by Le / this (the ray's flux, unbiased for any mixture of the two).
+float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const Vec3f& d, float t_hit);
 
 // Radiance or intensity emitted by a light along unit direction w from a point with front normal
 // n_light (area: its radiance on the front side, zero behind; spot: intensity times the smooth-step

@@ -111,6 +111,28 @@ std::optional<Vec3f> sample_portals(const Scene& scene, const Vec3f& p, Vec2f u,
   return std::nullopt;
 }
 
+// The environment's own direction sampling (map or uniform), without portals; L without the light's scale.
+std::optional<LightLiSample> sample_environment_map(const Environment& env, Vec2f u) {
+  LightLiSample s;
+  if (env.is_constant()) {
+    s.wi = sample_uniform_sphere(u);
+    s.pdf = kInv4Pi;
+    s.L = env.constant * env.scale;
+    return s;
+  }
+  float ur = 0;
+  const auto texel = env.distribution.sample(u.x, &ur);
+  if (!texel) return std::nullopt;
+  const uint32_t x = texel->index % uint32_t(env.width), y = texel->index / uint32_t(env.width);
+  const float v = (float(y) + u.y) / float(env.height);
+  s.wi = environment_direction(env, (float(x) + ur) / float(env.width), v);
+  // The chosen texel's radiance and density (environment_texel(wi) may round to a neighbour on an edge)
+  const float sin_theta = std::sin(kPi * v);
+  s.pdf = sin_theta > 0 ? texel->pmf * float(env.width) * float(env.height) / (2 * kPi * kPi * sin_theta) : 0.0f;
+  s.L = env.texels[texel->index] * env.scale;
+  return s;
+}
+
 std::optional<LightLiSample> sample_environment(const Scene& scene, const Environment& env,
                                                 const LightSampleContext& ctx, Vec2f u) {
   LightLiSample s;
@@ -125,22 +147,9 @@ std::optional<LightLiSample> sample_environment(const Scene& scene, const Enviro
     s.pdf = environment_pdf(env, s.wi);
   } else {
     if (q > 0) u.x = std::min((u.x - q) / (1 - q), kOneMinusEpsilon);
-    if (env.is_constant()) {
-      s.wi = sample_uniform_sphere(u);
-      s.pdf = kInv4Pi;
-      s.L = env.constant * env.scale;
-    } else {
-      float ur = 0;
-      const auto texel = env.distribution.sample(u.x, &ur);
-      if (!texel) return std::nullopt;
-      const uint32_t x = texel->index % uint32_t(env.width), y = texel->index / uint32_t(env.width);
-      const float v = (float(y) + u.y) / float(env.height);
-      s.wi = environment_direction(env, (float(x) + ur) / float(env.width), v);
-      // The chosen texel's radiance and density (environment_texel(wi) may round to a neighbour on an edge)
-      const float sin_theta = std::sin(kPi * v);
-      s.pdf = sin_theta > 0 ? texel->pmf * float(env.width) * float(env.height) / (2 * kPi * kPi * sin_theta) : 0.0f;
-      s.L = env.texels[texel->index] * env.scale;
-    }
+    auto m = sample_environment_map(env, u);
+    if (!m) return std::nullopt;
+    s = *m;
   }
   if (q > 0) s.pdf = q * portals_pdf(scene, ctx.p, s.wi, total) + (1 - q) * s.pdf;
   s.p_light = beyond_scene(scene, ctx.p, s.wi);
@@ -160,6 +169,27 @@ float pdf_li_infinite(const Scene& scene, uint32_t light, const LightSampleConte
     if (!(total > 0)) return map;
     return kPortalShare * portals_pdf(scene, ctx.p, wi, total) + (1 - kPortalShare) * map;
   }
+  return 0.0f;
+}
+
+std::optional<LightLiSample> sample_infinite_direction(const Scene& scene, uint32_t light, Vec2f u) {
+  const Light& l = scene.lights[light];
+  std::optional<LightLiSample> s;
+  if (const auto* d = std::get_if<DistantLight>(&l)) {
+    s = sample_distant(scene, *d, LightSampleContext{scene_sphere(scene).center, Vec3f(0.0f)}, u);
+  } else if (const auto* e = std::get_if<InfiniteLight>(&l)) {
+    s = sample_environment_map(scene.environments[e->environment], u);
+    if (s) s->L *= e->scale;
+  }
+  if (!s || !(s->pdf > 0) || !std::isfinite(s->pdf) || is_black(s->L)) return std::nullopt;
+  return s;
+}
+
+float infinite_direction_pdf(const Scene& scene, uint32_t light, const Vec3f& wi) {
+  const Light& l = scene.lights[light];
+  if (const auto* d = std::get_if<DistantLight>(&l))
+    return !d->delta() && dot(wi, d->direction) >= d->cos_max ? uniform_cone_pdf(d->cos_max) : 0.0f;
+  if (const auto* e = std::get_if<InfiniteLight>(&l)) return environment_pdf(scene.environments[e->environment], wi);
   return 0.0f;
 }
 

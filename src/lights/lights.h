@@ -55,6 +55,13 @@ float pdf_li(const Scene& scene, uint32_t light, const LightSampleContext& ctx, 
 float pdf_li_infinite(const Scene& scene, uint32_t light, const LightSampleContext& ctx, const Vec3f& wi);
 Vec3f infinite_le(const Scene& scene, uint32_t light, const Vec3f& wi);
 
+// A light at infinity's own direction sampling, without portals (the sun: its cone, or its delta
+// direction with pdf 1 and L its irradiance; an environment: its map or uniformly), L the radiance
+// along -wi with the light's scale; and its density (0 for delta directions). What emission sampling
+// (lights/emission.h) draws directions from.
+std::optional<LightLiSample> sample_infinite_direction(const Scene& scene, uint32_t light, Vec2f u);
+float infinite_direction_pdf(const Scene& scene, uint32_t light, const Vec3f& wi);
+
 
 // Index k (into the light's triangles) of the triangle of area light `a` whose area-CDF cell holds u,
 // with u remapped to [0, 1) inside that cell: choosing triangles by area, as every sampler of the light

@@ -249,7 +249,6 @@ struct FrameRenderer::FramePlan {
 };
 
 const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
-  check_frame_scene(scene_);
   const auto t_frame = Clock::now();
   stats_ = FrameStats();
   stats_.frame = frame_;

@@ -166,15 +166,6 @@ class FrameRenderer {
 // The light with its emission set to zero (what FrameRenderer::set_light_enabled(l, false) puts in).
 Light switched_off(Light light);
 
-// IGI frames need emission sampling of every light: throws UserError (naming the scene) when it has
-// lights at infinity (sun, environment), which have none yet. render_frame checks it; the viewer's
-// path tracing (FrameMirror::path_pass) takes such scenes.
-inline void check_frame_scene(const Scene& scene) {
-  if (!scene.infinite_lights.empty())
-    throw_user_error("{}: sun and environment lights work with the path tracer only so far (render --integrator path)",
-                     scene.source);
-}
-
 // The stable frame at `pose`, what `render --integrator igi` keeps and the viewer's screenshots save
 // (so that `render --view` reproduces a screenshot bit for bit): from a fresh frame state (reset; the
 // scene edits stay), options.igi.warmup frames without refinement let the estimate settle, then the

@@ -138,6 +138,8 @@ SceneSphere scene_sphere(const Scene& scene) {
   Bounds3f b;
   for (const Mesh& m : scene.meshes)
     for (const Vec3f& p : m.positions) b.extend(p);
+  for (const Portal& f : scene.portals)  // emission from lights at infinity reaches every portal from the disc
+    for (const Vec3f& p : f.corners) b.extend(p);
   if (b.empty()) return {Vec3f(0.0f), 1.0f};
   return {b.center(), std::max(1e-3f, 0.5f * length(b.diagonal()))};
 }

@@ -4,7 +4,7 @@
 // map (albedo / pi x its cosine-weighted integral over the upper hemisphere, exact per texel row), and
 // a partly roofed floor lit by a sky, a sun and a lamp whose mean may not depend on the light sampler
 // (the light cache included), and a room lit through its window, with and without the window's portal.
-// BDPT and IGI refuse such scenes with one line.
+// IGI frames under a sky and a sun give the analytic floor too; BDPT refuses such scenes with one line.
 //
 // False-positive rate: fixed seeds; each comparison is a two-sided z-test at 4.5 standard errors
 // (about 7e-6 each under the normal approximation; 20 comparisons in this file).
@@ -16,7 +16,6 @@
 #include <string>
 
 #include "core/error.h"
-#include "render/frame_mirror.h"
 #include "render/frame_renderer.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
@@ -169,41 +168,7 @@ TEST(DaylightRender, MeanDoesNotDependOnTheLightSampler) {
   }
 }
 
-// A 4 x 3 x 4 m room with a 2 x 1 m window in its +x wall, lit by a sky map (and a sun 30 degrees up
-// in front of the window); with and without the window's portal (its normal into the room).
-Scene window_room(bool portal, bool with_sun) {
-  Scene s;
-  s.source = "test:window-room";
-  const uint32_t grey = test::add_material(s, Vec3f(0.0f), Vec3f(kAlbedo));
-  Mesh& m = test::add_mesh(s, grey);
-  test::add_quad(m, {0, 0, 0}, {0, 0, 4}, {4, 0, 0});  // floor
-  test::add_quad(m, {0, 3, 0}, {4, 0, 0}, {0, 0, 4});  // ceiling
-  test::add_quad(m, {0, 0, 0}, {0, 3, 0}, {0, 0, 4});  // x = 0
-  test::add_quad(m, {0, 0, 0}, {4, 0, 0}, {0, 3, 0});  // z = 0
-  test::add_quad(m, {0, 0, 4}, {0, 3, 0}, {4, 0, 0});  // z = 4
-  test::add_quad(m, {4, 0, 0}, {0, 0, 4}, {0, 1, 0});  // x = 4 below the window
-  test::add_quad(m, {4, 2, 0}, {0, 0, 4}, {0, 1, 0});  // above it
-  test::add_quad(m, {4, 1, 0}, {0, 0, 1}, {0, 1, 0});  // beside it
-  test::add_quad(m, {4, 1, 3}, {0, 0, 1}, {0, 1, 0});
-  DistantLight sun;
-  sun.direction = normalize(Vec3f(std::sqrt(3.0f), 1, 0.4f));
-  sun.irradiance = Vec3f(30.0f);
-  sun.cos_max = std::cos(0.265f * kPi / 180);
-  s.lights.emplace_back(sun);
-  if (!with_sun) s.lights.pop_back();
-  Environment env;
-  env.name = "sky and ground";
-  env.width = 32, env.height = 16;
-  for (int y = 0; y < env.height; ++y)
-    for (int x = 0; x < env.width; ++x)
-      env.texels.push_back(y < 8 ? Vec3f(0.6f, 0.8f, 1.2f) * (1.0f + 0.1f * float(y)) : Vec3f(0.3f));
-  s.environments.push_back(env);
-  s.lights.emplace_back(InfiniteLight{0});
-  if (portal) s.portals.push_back(Portal{{{4, 1, 1}, {4, 1, 3}, {4, 2, 3}, {4, 2, 1}}});
-  s.cameras.push_back(CameraDesc{"in", {0.8f, 1.6f, 2.3f}, {4, 0.8f, 1.8f}, {0, 1, 0}, 70.0f});
-  finalize_scene(s, false);
-  return s;
-}
+Scene window_room(bool portal, bool with_sun) { return test::window_room(portal, with_sun, kAlbedo); }
 
 // Rendering with the portal estimates the same image: paired per-pixel differences against the
 // render without it (independent seeds), 4.5 standard errors; and two seeds with the portal differ
@@ -235,22 +200,60 @@ TEST(DaylightRender, PortalsKeepTheImageAndLowerItsNoise) {
   }
 }
 
-TEST(DaylightRender, BdptAndIgiFramesRefuseLightsAtInfinityTheFrameLoopsPathTracerTakesThem) {
+// The mean of R stable-frame refinements of IGI (clamp off, no filter: unbiased) over the open floor.
+Stats igi_floor_mean(Scene scene, int max_depth, int R = 16) {
+  RenderOptions o = options("power", max_depth, 3);
+  o.integrator = IntegratorKind::Igi;
+  o.igi.clamp_distance = 0;
+  o.igi.interleave = 1;
+  o.igi.filter = false;
+  o.igi.vpl_pdf = VplPdf::Power;
+  o.igi.vpl_paths = 64;
+  o.igi.refine = true;
+  FrameRenderer fr(scene, o);
+  double s = 0, s2 = 0;
+  for (int r = 0; r < R; ++r) {
+    fr.render_frame(scene.cameras[0]);
+    const double m = luminance_mean(fr.frame_image()).mean;
+    s += m, s2 += m * m;
+  }
+  Stats st;
+  st.mean = s / R;
+  st.stderr_mean = std::sqrt(std::max(0.0, (s2 - R * st.mean * st.mean) / (R - 1)) / R);
+  return st;
+}
+
+// IGI's generation-0 VPLs of lights at infinity are directions towards them: under a constant sky the
+// floor is a x L, under a delta sun a / pi x E cos theta exactly (one direction: no noise at depth 1),
+// under a disc sun the same within noise.
+TEST(DaylightRender, IgiFramesUnderTheSkyAndTheSunGiveTheAnalyticFloor) {
+  Environment env;
+  env.constant = Vec3f(1.0f);
+  for (const int depth : {1, 3}) {
+    const Stats sky = igi_floor_mean(open_floor({InfiniteLight{0}}, {env}), depth);
+    EXPECT_NEAR(sky.mean, double(kAlbedo), 4.5 * sky.stderr_mean + 1e-5) << "constant sky, depth " << depth;
+  }
+  const Vec3f dir = normalize(Vec3f(0.3f, 1.0f, -0.5f));
+  const double expected = double(kAlbedo) / kPiD * 2.0 * double(dir.y);
+  for (const float cos_max : {1.0f, float(std::cos(3.0 * kPiD / 180))}) {
+    DistantLight sun;
+    sun.direction = dir;
+    sun.irradiance = Vec3f(2.0f);
+    sun.cos_max = cos_max;
+    const Stats st = igi_floor_mean(open_floor({sun}), 1);
+    // A disc sun's irradiance on the tilted floor differs from the centre's cosine by (1 - cos_max) / 2
+    // at most (the cone's mean cosine), under 0.07% here
+    EXPECT_NEAR(st.mean, expected, 4.5 * st.stderr_mean + 1e-3 * expected) << "sun, cos_max " << cos_max;
+  }
+}
+
+TEST(DaylightRender, BdptRefusesLightsAtInfinity) {
   Environment env;
   env.constant = Vec3f(1.0f);
   Scene scene = open_floor({InfiniteLight{0}}, {env});
   RenderOptions o = options("uniform", 3, 1);
   o.integrator = IntegratorKind::Bdpt;
-  test::expect_user_error([&] { render(scene, o); }, {"test:open-floor", "path tracer only"});
-  o.integrator = IntegratorKind::Igi;
-  FrameRenderer fr(scene, o);
-  test::expect_user_error([&] { fr.render_frame(scene.cameras[0]); }, {"test:open-floor", "path tracer only"});
-  // The viewer's path tracing takes the scene: the floor under the constant sky, a x L
-  FrameMirror viewer(scene, o, nullptr);
-  Film film(o.width, o.height);
-  for (uint32_t s = 0; s < 8; ++s) viewer.path_pass(scene.cameras[0], o, s, film);
-  const Stats st = luminance_mean(film.image());
-  EXPECT_NEAR(st.mean, double(kAlbedo), 4.5 * st.stderr_mean + 1e-6);
+  test::expect_user_error([&] { render(scene, o); }, {"test:open-floor", "--integrator bdpt", "path tracer and IGI"});
 }
 
 }  // namespace

@@ -11,9 +11,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
+#include "lights/emission.h"
 #include "lights/lights.h"
 #include "lights/lightsamplers.h"
 #include "scene/scene.h"
@@ -332,6 +334,92 @@ TEST(Daylight, LightSamplersKeepLightsAtInfinityApart) {
   EXPECT_FLOAT_EQ(bvh.infinite_share(), 2.0f / 3.0f);
   for (uint32_t l : scene.infinite_lights) EXPECT_FLOAT_EQ(bvh.pmf(points[0], l), 1.0f / 3.0f);
   EXPECT_NEAR(bvh.pmf(points[0], 0), 1.0f / 3.0f, 1e-6f);  // the point light: the tree's one leaf
+}
+
+// ---- Emission from lights at infinity (emission.h: sample_infinite_le, infinite_ray_pdf) ----
+
+struct Flux {
+  double mean = 0, stderr_mean = 0;
+};
+
+// The flux that lines of light `light` carry through the target (a parallelogram o + a e1 + b e2,
+// a, b in [0, 1]) after crossing the gate (another one, or none), by emission sampling: E[Le / ray pdf]
+// over the lines that cross both, with the first hit at the target (nothing else is in the way).
+Flux emitted_flux(const Scene& scene, uint32_t light, const Portal& target, const Portal* gate, uint64_t seed,
+                  int kSamples = 400000) {
+  std::mt19937_64 rng(seed);
+  auto crossing = [](const Portal& f, const Vec3f& o, const Vec3f& d) {
+    const float c = dot(d, f.n);
+    if (c == 0) return -kInfinity;
+    const float t = dot(f.corners[0] - o, f.n) / c;
+    const Vec3f h = o + d * t - f.corners[0];
+    const float a = dot(h, f.e1) / length_squared(f.e1), b = dot(h, f.e2) / length_squared(f.e2);
+    return a >= 0 && a <= 1 && b >= 0 && b <= 1 ? t : -kInfinity;
+  };
+  double sum = 0, sum2 = 0;
+  for (int i = 0; i < kSamples; ++i) {
+    const Vec2f u1{uniform_float(rng), uniform_float(rng)}, u2{uniform_float(rng), uniform_float(rng)};
+    auto e = sample_infinite_le(scene, light, u1, u2);
+    if (!e) continue;
+    EXPECT_NEAR(length(e->d), 1.0f, 1e-4f);
+    EXPECT_EQ(e->wi, -e->d);
+    const float t = crossing(target, e->o, e->d);
+    if (!(t > 0)) continue;  // for a portal ray the gate is at t = 0: it must not be required ahead
+    if (gate && !(crossing(*gate, e->o, e->d) > -1e30f && crossing(*gate, e->o, e->d) < t)) continue;
+    const float pdf = infinite_ray_pdf(scene, light, e->o, e->d, t);
+    EXPECT_GT(pdf, 0.0f);
+    const double v = double(luminance(e->Le)) / double(pdf);
+    sum += v, sum2 += v * v;
+  }
+  Flux f;
+  f.mean = sum / kSamples;
+  f.stderr_mean = std::sqrt(std::max(0.0, sum2 / kSamples - f.mean * f.mean) / kSamples);
+  return f;
+}
+
+Portal parallelogram(const Vec3f& o, const Vec3f& e1, const Vec3f& e2) {
+  Portal p{{o, o + e1, o + e1 + e2, o + e2}};
+  portal_frame(p);
+  return p;
+}
+
+// The sun's lines through the floor: E cos theta A (a delta sun exactly in expectation; a 2-degree disc
+// within its mean cosine's 0.03%).
+TEST(DaylightEmission, SunFluxThroughASquareIsIrradianceTimesProjectedArea) {
+  const Vec3f dir = normalize(Vec3f(0.4f, 1.0f, 0.3f));
+  for (const float cos_max : {1.0f, float(std::cos(2.0 * kPiD / 180))}) {
+    DistantLight sun;
+    sun.direction = dir;
+    sun.irradiance = Vec3f(3.0f);
+    sun.cos_max = cos_max;
+    const Scene scene = scene_with({sun});
+    const Portal floor = parallelogram({-5, 0, -5}, {0, 0, 10}, {10, 0, 0});  // the floor; normal +y
+    const Flux f = emitted_flux(scene, 1, floor, nullptr, 11);
+    const double expected = 3.0 * double(dir.y) * 100.0;
+    EXPECT_NEAR(f.mean, expected, 5 * f.stderr_mean + 3e-4 * expected) << "cos_max " << cos_max << " se " << f.stderr_mean;
+  }
+}
+
+// The sky's lines through a window onto the floor carry the same flux whether they come from the disc
+// beyond the scene or (with the window's portal) from the window itself: the ray density counts both
+// strategies, so the portal changes the noise, not the answer; and it lowers the noise.
+TEST(DaylightEmission, PortalRaysCarryTheSameFluxAsRaysFromTheDisc) {
+  const Scene with = test::window_room(true, false, 0.5f), without = test::window_room(false, false, 0.5f);
+  ASSERT_EQ(with.lights.size(), 1u);
+  ASSERT_GT(infinite_portal_share(with, 0), 0.0f);
+  ASSERT_EQ(infinite_portal_share(without, 0), 0.0f);
+  const Portal window = with.portals[0];
+  const Portal floor = parallelogram({0, 0, 0}, {0, 0, 4}, {4, 0, 0});
+  constexpr int kWith = 400000, kWithout = 3200000;
+  const Flux a = emitted_flux(with, 0, floor, &window, 21, kWith), b = emitted_flux(without, 0, floor, &window, 22, kWithout);
+  EXPECT_GT(b.mean, 0.0);
+  EXPECT_NEAR(a.mean, b.mean, 5 * std::hypot(a.stderr_mean, b.stderr_mean)) << "portal " << a.mean << " +- "
+                                                                             << a.stderr_mean << ", disc " << b.mean
+                                                                             << " +- " << b.stderr_mean;
+  EXPECT_LT(a.stderr_mean * std::sqrt(double(kWith)), 0.25 * b.stderr_mean * std::sqrt(double(kWithout)))
+      << "the portal should pay (per sample)";
+  std::printf("flux through the window onto the floor: portal %.5g +- %.2g, disc %.5g +- %.2g\n", a.mean, a.stderr_mean,
+              b.mean, b.stderr_mean);
 }
 
 }  // namespace

@@ -12,11 +12,13 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "render/frame_renderer.h"
 #include "render/renderer.h"
 #include "scene/loaders.h"
+#include "support/scene_builder.h"
 
 namespace candela {
 namespace {
@@ -259,6 +261,38 @@ TEST(IgiConvergesToPathTracer, Furnace) {
     exact.mean.assign(igi.mean.size(), expected);
     exact.var_of_mean.assign(igi.mean.size(), 0.0);
     expect_matches(igi, exact, depth == 1 ? "furnace, max depth 1" : "furnace, max depth 5");
+  }
+}
+
+// Daylight (issue 24): a room lit only through its window by a sky map and a sun disc, with and without
+// the window's portal. IGI's light paths from the sky start on the disc beyond the scene or (with the
+// portal) on the window, its generation-0 VPLs are directions or window points; unclamped, the frames
+// converge to the path tracer, with the importance PDF and interleaving too.
+TEST(IgiConvergesToPathTracer, DaylitRoomWithAndWithoutItsPortal) {
+  const int W = 48, H = 32, B = 8, R = 48;
+  struct Case {
+    bool portal, sun, importance;
+    const char* what;
+  };
+  for (const Case& c : {Case{true, false, false, "sky through the portal"}, Case{true, true, false, "sky and sun, portal"},
+                        Case{false, true, false, "sky and sun, no portal"},
+                        Case{true, true, true, "sky and sun, portal, importance PDF, 3 x 3 interleave"}}) {
+    Scene scene = test::window_room(c.portal, c.sun, 0.5f);
+    RenderOptions o = unbiased_igi_options(W, H);
+    o.camera = "in";
+    if (c.importance) {
+      o.igi.vpl_pdf = VplPdf::Importance;
+      o.igi.interleave = 3;
+      o.igi.vpl_paths = 128;
+    }
+    const BlockStats pt = path_tracer_blocks(scene, o, 512, B);
+    EXPECT_GT(pt.mean.back(), 0.02) << c.what << ": the room should be lit";
+    FrameRenderer fr(scene, o);
+    const BlockStats igi = igi_frames(fr, camera(scene, o.camera), R, B, nullptr, 0);
+    EXPECT_EQ(fr.stats().rays.nonfinite, 0u) << c.what;
+    std::printf("%s: IGI %.5f +- %.5f, path tracer %.5f +- %.5f\n", c.what, igi.mean.back(),
+                std::sqrt(igi.var_of_mean.back()), pt.mean.back(), std::sqrt(pt.var_of_mean.back()));
+    expect_matches(igi, pt, c.what);
   }
 }
 

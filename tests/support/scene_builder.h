@@ -98,4 +98,40 @@ inline Scene large_light_scene(std::mt19937_64& rng) {
   return s;
 }
 
+// A 4 x 3 x 4 m room with a 2 x 1 m window in its +x wall, lit by a sky map (and a sun 30 degrees up
+// in front of the window); with and without the window's portal (its normal into the room).
+inline Scene window_room(bool portal, bool with_sun, float albedo) {
+  Scene s;
+  s.source = "test:window-room";
+  const uint32_t grey = test::add_material(s, Vec3f(0.0f), Vec3f(albedo));
+  Mesh& m = test::add_mesh(s, grey);
+  test::add_quad(m, {0, 0, 0}, {0, 0, 4}, {4, 0, 0});  // floor
+  test::add_quad(m, {0, 3, 0}, {4, 0, 0}, {0, 0, 4});  // ceiling
+  test::add_quad(m, {0, 0, 0}, {0, 3, 0}, {0, 0, 4});  // x = 0
+  test::add_quad(m, {0, 0, 0}, {4, 0, 0}, {0, 3, 0});  // z = 0
+  test::add_quad(m, {0, 0, 4}, {0, 3, 0}, {4, 0, 0});  // z = 4
+  test::add_quad(m, {4, 0, 0}, {0, 0, 4}, {0, 1, 0});  // x = 4 below the window
+  test::add_quad(m, {4, 2, 0}, {0, 0, 4}, {0, 1, 0});  // above it
+  test::add_quad(m, {4, 1, 0}, {0, 0, 1}, {0, 1, 0});  // beside it
+  test::add_quad(m, {4, 1, 3}, {0, 0, 1}, {0, 1, 0});
+  DistantLight sun;
+  sun.direction = normalize(Vec3f(std::sqrt(3.0f), 1, 0.4f));
+  sun.irradiance = Vec3f(30.0f);
+  sun.cos_max = std::cos(0.265f * kPi / 180);
+  s.lights.emplace_back(sun);
+  if (!with_sun) s.lights.pop_back();
+  Environment env;
+  env.name = "sky and ground";
+  env.width = 32, env.height = 16;
+  for (int y = 0; y < env.height; ++y)
+    for (int x = 0; x < env.width; ++x)
+      env.texels.push_back(y < 8 ? Vec3f(0.6f, 0.8f, 1.2f) * (1.0f + 0.1f * float(y)) : Vec3f(0.3f));
+  s.environments.push_back(env);
+  s.lights.emplace_back(InfiniteLight{0});
+  if (portal) s.portals.push_back(Portal{{{4, 1, 1}, {4, 1, 3}, {4, 2, 3}, {4, 2, 1}}});
+  s.cameras.push_back(CameraDesc{"in", {0.8f, 1.6f, 2.3f}, {4, 0.8f, 1.8f}, {0, 1, 0}, 70.0f});
+  finalize_scene(s, false);
+  return s;
+}
+
 }  // namespace candela::test

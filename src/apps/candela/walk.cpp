@@ -420,7 +420,6 @@ int run_walk(WalkArgs& a) {
 
   // Scene, poses and edits
   Scene scene = load_scene(a.scene);
-  check_frame_scene(scene);
   std::tie(o.width, o.height) = image_size(size, scene, {o.width, o.height});
   validate_options(o);
   const WalkPoses poses = walk_poses(scene, a, frames);

@@ -145,7 +145,6 @@ void take_render_state(Ui& ui) {
   ui.message = sh.message;
   ui.error = sh.error;
   if (sh.quit && !sh.error.empty()) ui.quit = true;
-  if (sh.path_only) ui.mode = Mode::Path;
   if (!ui.have_pose && sh.ready) {
     ui.cameras = sh.cameras;
     ui.paths = sh.paths;

@@ -46,8 +46,6 @@ bool open_session(Shared& sh, const ViewArgs& args, Session& s) {
       sh.status = "building the BVH";
       sh.cameras = s.scene.cameras;
       sh.paths = s.scene.camera_paths;
-      sh.path_only = !s.scene.infinite_lights.empty();
-      if (sh.path_only) sh.message = "sun and sky: path tracing (IGI frames do not have lights at infinity yet)";
     }
     Request r;
     {

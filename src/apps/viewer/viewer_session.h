@@ -111,7 +111,6 @@ struct Shared {
   std::vector<CameraDesc> cameras;
   std::vector<CameraPath> paths;
   bool ready = false;
-  bool path_only = false;  // the scene has lights at infinity: IGI frames cannot show it (check_frame_scene)
 };
 
 void set_message(Shared& sh, std::string msg);

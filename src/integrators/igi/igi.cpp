@@ -6,6 +6,7 @@
 
 #include "core/sampling.h"
 #include "integrators/path/path.h"
+#include "lights/emission.h"
 #include "lights/lights.h"
 #include "materials/bsdf.h"
 #include "scene/interaction.h"
@@ -68,7 +69,12 @@ inline void trace_to_shade_point(const RenderContext& ctx, const IgiShadeSetting
   Vec3f T(1.0f);
   float dist = 0;
   for (int depth = 0;; ++depth) {
-    if (!hit.valid()) break;
+    if (!hit.valid()) {
+      // The sky and the sun seen directly or through mirrors
+      const Vec3f w = normalize(ray.d);
+      for (uint32_t l : scene.infinite_lights) emission += T * infinite_le(scene, l, w);
+      break;
+    }
     dist += hit.t * length(ray.d);
     SurfacePoint sp = surface_point(scene, hit.mesh, hit.triangle, hit.u, hit.v);
     const Vec3f wo = normalize(-ray.d);
@@ -102,6 +108,56 @@ inline void trace_to_shade_point(const RenderContext& ctx, const IgiShadeSetting
   gb.emission[idx] = is_finite(emission) ? emission : Vec3f(0.0f);
 }
 
+// A generation-0 VPL of a light at infinity, at the points of its set: the direction towards the
+// light (its own, or through its portal point from the portal's inner side), the radiance along it
+// over the density of the two strategies at that point (emission.h: infinite_le_pdf_at; a delta
+// sun's weight is 1), a shadow ray that must leave the scene.
+template <typename Flush>
+inline void add_infinite_vpl(const RenderContext& ctx, const Vpl& v, const IgiShadeSettings& s,
+                             const std::vector<uint32_t>& list, std::vector<ShadePoint>& points, RayPacket<16>& packet,
+                             Vec3f* contrib, uint32_t* owner, int& n, Flush& flush, RayCounters& counters) {
+  const Scene& scene = ctx.scene;
+  const auto* sun = std::get_if<DistantLight>(&scene.lights[v.light]);
+  const bool delta = sun && sun->delta();
+  for (uint32_t pi : list) {
+    const ShadePoint& sp = points[pi];
+    if (sp.depth + 1 > s.max_depth) continue;
+    Vec3f wi = v.wi;
+    if (v.at_portal) {
+      const Vec3f d = v.p - sp.p;
+      const float len = length(d);
+      if (!(len > 0)) continue;
+      wi = d / len;
+      if (!(dot(wi, scene.portals[v.portal].n) < 0)) continue;  // seen from the portal's outer side
+    }
+    const Vec3f f = sp.bsdf->f(sp.wo, wi) * absdot(wi, sp.ns);
+    if (is_black(f)) continue;
+    Vec3f L;
+    if (delta) {
+      L = sun->irradiance;
+    } else {
+      const float pdf = infinite_le_pdf_at(scene, v.light, sp.p, wi);
+      if (!(pdf > 0)) continue;
+      L = infinite_le(scene, v.light, wi) / pdf;
+    }
+    const Vec3f c = sp.throughput * f * L * v.weight;
+    if (is_black(c)) continue;
+    if (!is_finite(c)) {
+      ++counters.nonfinite;
+      continue;
+    }
+    Ray r;
+    r.o = offset_ray_origin(sp.p, face_forward(sp.ng, wi));
+    r.d = wi;
+    packet.rays[n] = r;
+    packet.active[n] = true;
+    contrib[n] = c;
+    owner[n] = pi;
+    if (++n == 16) flush();
+  }
+  if (n > 0) flush();
+}
+
 // The VPL light of every shading point, into its L: for each set, each of its VPLs, shadow rays from
 // the set's pixels (by_set) in packets of 16.
 inline void add_vpl_light(const RenderContext& ctx, const VplFrame& vpls, const IgiShadeSettings& s,
@@ -126,6 +182,10 @@ inline void add_vpl_light(const RenderContext& ctx, const VplFrame& vpls, const 
     const auto& list = by_set[size_t(set)];
     if (list.empty() || size_t(set) >= vpls.sets.size()) continue;
     for (const Vpl& v : vpls.sets[size_t(set)]) {
+      if (v.infinite) {
+        add_infinite_vpl(ctx, v, s, list, points, packet, contrib, owner, n, flush, counters);
+        continue;
+      }
       const bool delta_light = v.on_light() && is_black(v.n);
       for (uint32_t pi : list) {
         const ShadePoint& sp = points[pi];

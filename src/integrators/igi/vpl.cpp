@@ -160,50 +160,36 @@ Ray spawn(const Vec3f& p, const Vec3f& n, const Vec3f& d) {
   return r;
 }
 
-// One light path: the VPLs it leaves, appended to `out`; returns the rays traced.
-uint64_t trace_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, float weight, uint32_t cluster,
-                        uint32_t path, Sampler& rng, int max_depth, std::vector<Vpl>& out) {
-  const Vec2f u_pos = rng.get2d(), u_dir = rng.get2d();
-  auto les = sample_le(scene, light, u_pos, u_dir);
-  if (!les) return 0;
-  Vpl v0;
-  v0.p = les->o;
-  v0.n = les->n_light;
-  v0.alpha = Vec3f(1.0f / les->pdf_pos);
-  v0.weight = weight;
-  v0.light = light;
-  v0.cluster = cluster;
-  v0.path = path;
-  v0.generation = 0;
-  out.push_back(v0);
-  if (max_depth < 2) return 0;
-
-  // Bounces: BSDF sampling, Russian roulette as the path tracer (after the first bounce, when the
-  // throughput has fallen below its value at the first hit).
-  const float cos_light = les->delta_position ? 1.0f : absdot(les->n_light, les->d);
-  Vec3f beta = les->Le * (cos_light / (les->pdf_pos * les->pdf_dir));
-  const float beta_start = max_component(beta);
-  Ray ray = spawn(les->o, les->n_light, les->d);
+// The bounces of a light path from its first ray: BSDF sampling, Russian roulette as the path tracer
+// (after the first bounce, when the throughput has fallen below its value at the first hit); every
+// non-specular hit leaves a VPL (`base` holds the path's fields). `beta` is the ray's throughput; for
+// a light at infinity (inf) it is set at the first hit, where the ray's density is known.
+uint64_t trace_bounces(const Scene& scene, const Accel& accel, Ray ray, Vec3f beta, const InfiniteLeSample* inf,
+                       uint32_t light, const Vpl& base, Sampler& rng, int max_depth, std::vector<Vpl>& out) {
+  float beta_start = max_component(beta);
   uint64_t rays = 0;
   for (int g = 1; g < max_depth; ++g) {
     ++rays;
     Hit hit = accel.intersect(ray);
     if (!hit.valid()) break;
+    if (g == 1 && inf) {
+      const float pdf = infinite_ray_pdf(scene, light, inf->o, inf->d, hit.t * length(ray.d));
+      if (!(pdf > 0)) break;
+      beta = inf->Le / pdf;
+      beta_start = max_component(beta);
+    }
     SurfacePoint sp = surface_point(scene, hit.mesh, hit.triangle, hit.u, hit.v);
     const Vec3f wo = normalize(-ray.d);
     BSDF bsdf(scene, sp);
     if (!bsdf.is_specular()) {
-      Vpl v;
+      Vpl v = base;
       v.p = sp.p;
       v.n = sp.ng;
       v.ns = sp.ns;
       v.wi = wo;
       v.alpha = beta;
-      v.weight = weight;
-      v.light = light;
-      v.cluster = cluster;
-      v.path = path;
       v.generation = uint8_t(g);
+      v.infinite = v.at_portal = false;
       v.bsdf = bsdf;
       out.push_back(std::move(v));
     }
@@ -223,6 +209,62 @@ uint64_t trace_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, 
     ray = spawn(sp.p, sp.ng, bs->wi);
   }
   return rays;
+}
+
+// A light path from a light at infinity: its generation-0 VPL (a direction, or a point on a portal),
+// then, when the ray from the disc or the portal enters the scene, its bounces.
+uint64_t trace_infinite_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, Vpl v0, Sampler& rng,
+                                 int max_depth, std::vector<Vpl>& out) {
+  const Vec2f u_pos = rng.get2d(), u_dir = rng.get2d();
+  auto s = sample_infinite_le(scene, light, u_pos, u_dir);
+  if (!s) return 0;
+  v0.infinite = true;
+  v0.at_portal = s->at_portal;
+  v0.portal = s->portal;
+  v0.p = s->o;
+  v0.wi = s->wi;
+  v0.alpha = Vec3f(1.0f);
+  out.push_back(v0);
+  if (max_depth < 2) return 0;
+  uint64_t rays = 0;
+  Ray ray;
+  ray.d = s->d;
+  if (s->at_portal) {
+    // The portal's point carries light only where it sees the sky along wi
+    const Vec3f n = scene.portals[s->portal].n;
+    Ray out_ray;
+    out_ray.o = offset_ray_origin(s->o, -n);
+    out_ray.d = s->wi;
+    ++rays;
+    if (accel.occluded(out_ray)) return rays;
+    ray.o = offset_ray_origin(s->o, n);
+  } else {
+    ray.o = s->o;
+  }
+  return rays + trace_bounces(scene, accel, ray, Vec3f(0.0f), &*s, light, v0, rng, max_depth, out);
+}
+
+// One light path: the VPLs it leaves, appended to `out`; returns the rays traced.
+uint64_t trace_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, float weight, uint32_t cluster,
+                        uint32_t path, Sampler& rng, int max_depth, std::vector<Vpl>& out) {
+  Vpl v0;
+  v0.weight = weight;
+  v0.light = light;
+  v0.cluster = cluster;
+  v0.path = path;
+  v0.generation = 0;
+  if (is_infinite_light(scene.lights[light])) return trace_infinite_vpl_path(scene, accel, light, v0, rng, max_depth, out);
+  const Vec2f u_pos = rng.get2d(), u_dir = rng.get2d();
+  auto les = sample_le(scene, light, u_pos, u_dir);
+  if (!les) return 0;
+  v0.p = les->o;
+  v0.n = les->n_light;
+  v0.alpha = Vec3f(1.0f / les->pdf_pos);
+  out.push_back(v0);
+  if (max_depth < 2) return 0;
+  const float cos_light = les->delta_position ? 1.0f : absdot(les->n_light, les->d);
+  const Vec3f beta = les->Le * (cos_light / (les->pdf_pos * les->pdf_dir));
+  return trace_bounces(scene, accel, spawn(les->o, les->n_light, les->d), beta, nullptr, light, v0, rng, max_depth, out);
 }
 
 }  // namespace

@@ -12,7 +12,8 @@
 //     others; path k goes to interleave set (h_c + k) mod K with h_c hashed from c.
 //
 // Each path starts on a light (its first VPL carries the light's direct illumination, so point, spot
-// and area lights are all handled by VPLs), then bounces with BSDF sampling and Russian roulette; every
+// and area lights are all handled by VPLs; for the sun and the sky it is a direction towards them, or
+// a point on a window portal, lightss/emission.h's sample_infinite_le), then bounces with BSDF sampling and Russian roulette; every
 // non-specular hit leaves a VPL. Weights keep the estimator unbiased (docs/IGI.md): a path of light l
 // in cluster c counts K / (n_c P(l | c)) when the cluster's ideal count B P_c is at least one (n_c is
 // then never zero), and K / (B P_c P(l | c)) = K / (B p_l) otherwise.
@@ -44,6 +45,10 @@ struct Vpl {
   uint32_t cluster = 0;   // the cluster and the index of its path in that cluster
   uint32_t path = 0;
   uint8_t generation = 0;  // 0: on the light; g: after g bounces
+  // Generation 0 of a light at infinity (sun, sky): a direction towards it (wi), or a point p on portal
+  // `portal` (at_portal) through which it is seen; shaded by igi.cpp with infinite_le_pdf_at.
+  bool infinite = false, at_portal = false;
+  uint32_t portal = 0;
   std::optional<BSDF> bsdf;  // surface VPLs: the BSDF at the vertex
 
   bool on_light() const { return generation == 0; }
