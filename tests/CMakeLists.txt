@@ -45,7 +45,7 @@ candela_test_suite(dist candela_app LABELS no-lsan)
 # The viewer under Xvfb with real input events (tests/viewer/test_viewer.sh).
 add_test(NAME viewer.xvfb_input_screenshot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer/test_viewer.sh ${CMAKE_BINARY_DIR}/candela)
 set_tests_properties(viewer.xvfb_input_screenshot PROPERTIES TIMEOUT 300 LABELS no-lsan)
-# The viewer on a scene lit by a sun and a sky: it path-traces it (tests/viewer/test_viewer_daylight.sh).
+# The viewer on a scene lit by a sun and a sky: IGI and path tracing (tests/viewer/test_viewer_daylight.sh).
 add_test(NAME viewer.xvfb_daylight COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer/test_viewer_daylight.sh ${CMAKE_BINARY_DIR}/candela ${CANDELA_SHARED_DIR}/scenes)
 set_tests_properties(viewer.xvfb_daylight PROPERTIES TIMEOUT 300 LABELS no-lsan)
 # The same viewer on three ranks (tests/viewer/test_viewer_mpi.sh).

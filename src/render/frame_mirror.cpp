@@ -15,7 +15,7 @@ namespace candela {
 
 namespace {
 
-enum class Op : uint32_t { Init = 1, Frame, Light, Material, Options, Reset, PathPass, Quit };
+enum class Op : uint32_t { Init = 1, Frame, Light, Material, Options, Reset, PathPass, Quit, TimeOfDay };
 
 void put_pose(WireWriter& w, const CameraDesc& c) {
   w.put_string(c.name);
@@ -113,6 +113,14 @@ void FrameMirror::set_material_color(uint32_t material, const Vec3f& color) {
   fr_->set_material_color(material, color);
 }
 
+void FrameMirror::set_time_of_day(double hours) {
+  if (!scene_->daylight) throw_user_error("{}: the scene's sun is not placed by date and time", scene_->source);
+  if (!(hours >= 0 && hours <= 24)) throw_user_error("{}: time of day {} is outside [0, 24] hours", scene_->source, hours);
+  mirror(farm_, Op::TimeOfDay, [&](WireWriter& w) { w.put(hours); });
+  fr_->set_time_of_day(hours);
+  bvh_.reset();
+}
+
 void FrameMirror::set_options(const RenderOptions& options) {
   validate_igi_settings(options.igi);
   RenderOptions o = options;
@@ -194,6 +202,10 @@ void FrameMirror::follow(Scene& scene, TileFarm& farm) {
       }
       case Op::Options:
         m.fr_->set_options(get_options(r, &farm));
+        break;
+      case Op::TimeOfDay:
+        m.fr_->set_time_of_day(r.get<double>());
+        m.bvh_.reset();
         break;
       case Op::Reset:
         m.fr_->reset();

@@ -23,6 +23,7 @@ class FrameMirror {
   const Image& render_frame(const CameraDesc& pose);
   void set_light_enabled(uint32_t light, bool on);
   void set_material_color(uint32_t material, const Vec3f& color);
+  void set_time_of_day(double hours);
   void set_options(const RenderOptions& options);
   void reset();
   // One progressive path-tracing pass (sample index `spp`) of `pose` into `film`, with the light BVH

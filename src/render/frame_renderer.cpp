@@ -1,5 +1,7 @@
 #include "render/frame_renderer.h"
 
+#include "scene/daylight.h"
+
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
@@ -129,6 +131,15 @@ void FrameRenderer::set_light_enabled(uint32_t light, bool on) {
   if (bool(enabled_[light]) == on) return;
   enabled_[light] = on ? 1 : 0;
   scene_.lights[light] = on ? original_lights_[light] : switched_off(original_lights_[light]);
+  ++scene_version_;
+}
+
+void FrameRenderer::set_time_of_day(double hours) {
+  if (const std::string problem = candela::set_time_of_day(scene_, hours); !problem.empty())
+    throw_user_error("{}: {}", scene_.source, problem);
+  const uint32_t sun = scene_.daylight->sun;
+  original_lights_[sun] = scene_.lights[sun];
+  if (!enabled_[sun]) scene_.lights[sun] = switched_off(original_lights_[sun]);
   ++scene_version_;
 }
 

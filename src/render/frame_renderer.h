@@ -78,6 +78,9 @@ class FrameRenderer {
   void set_light_enabled(uint32_t light, bool on);
   bool light_enabled(uint32_t light) const { return enabled_[light] != 0; }
   void set_material_color(uint32_t material, const Vec3f& color);
+  // The sun and the sky moved to clock time `hours` (scene/daylight.h's set_time_of_day; a sun switched
+  // off stays off); throws UserError (naming the scene) when its sun is not placed by date and time.
+  void set_time_of_day(double hours);
   // New settings (the viewer's switches); a new resolution restarts nothing but the refinement.
   void set_options(const RenderOptions& options);
   const RenderOptions& options() const { return options_; }

@@ -19,6 +19,7 @@
 #include "scene/import.h"
 #include "scene/json_fields.h"
 #include "scene/loaders.h"
+#include "scene/daylight.h"
 #include "scene/sky.h"
 
 namespace candela {
@@ -87,6 +88,10 @@ class JsonScene {
 
     // Lights of this file
     for (const Light& l : lights) scene_.lights.push_back(l);
+    if (daylight_) {  // the sun is the last of this file's lights
+      daylight_->sun = uint32_t(scene_.lights.size() - 1);
+      scene_.daylight = daylight_;
+    }
     for (size_t i = 0; i < quads.size(); ++i) add_quad(quads[i], i);
   }
 
@@ -106,6 +111,7 @@ class JsonScene {
   Scene& scene_;
 
   JsonFields f_{file_};
+  std::optional<Daylight> daylight_;  // a sun placed by date and time
 
   // ---- Typed values (scene/json_fields.h) ----
   [[noreturn]] void fail(const std::string& where, const std::string& what) const { f_.fail(where, what); }
@@ -243,17 +249,14 @@ class JsonScene {
   }
   void read_clock(const json& j, const std::string& where, SunPlace& place) const {
     const std::string text = string(j, where);
-    int h = 0, m = 0, sec = 0;
-    char tail = 0;
-    const int n = std::sscanf(text.c_str(), "%d:%d:%d%c", &h, &m, &sec, &tail);
-    if ((n != 2 && n != 3) || h < 0 || h > 24 || m < 0 || m > 59 || sec < 0 || sec > 59 || (h == 24 && (m > 0 || sec > 0)))
-      fail(where, fmt::format("'{}' is not a time of day HH:MM", text));
-    place.local_hours = double(h) + double(m) / 60.0 + double(sec) / 3600.0;
+    const auto hours = parse_clock(text);
+    if (!hours) fail(where, fmt::format("'{}' is not a time of day HH:MM", text));
+    place.local_hours = *hours;
   }
 
   // The sun: a direction, or a place, date and time (sun_direction); its irradiance, else the sky
   // model's direct beam for `turbidity`; its angular diameter in degrees (0: a delta direction).
-  DistantLight read_sun(const json& jv, const std::string& w, float turbidity) const {
+  DistantLight read_sun(const json& jv, const std::string& w, float turbidity) {
     const json& j = object(jv, w, {"direction", "latitude", "longitude", "date", "time", "utc_offset", "irradiance", "angle"});
     DistantLight d;
     const bool by_place = j.contains("latitude") || j.contains("date") || j.contains("time");
@@ -274,6 +277,10 @@ class JsonScene {
       read_clock(j["time"], dot(w, "time"), place);
       if (const std::string problem = sun_place_problem(place); !problem.empty()) fail(w, problem);
       d.direction = sun_direction(place);
+      daylight_.emplace();
+      daylight_->place = place;
+      daylight_->turbidity = turbidity;
+      daylight_->irradiance_from_sky = !j.contains("irradiance");
       if (d.direction.y < 0)
         importers::warn(fmt::format("{}: {}: the sun is {:.1f} degrees below the horizon at that time: it gives no light", file_, w,
                                     -std::asin(std::clamp(double(d.direction.y), -1.0, 1.0)) / kDegrees));
@@ -331,35 +338,16 @@ class JsonScene {
       const float ground = j.contains("ground_albedo") ? float(f_.number_in(j["ground_albedo"], dot(w, "ground_albedo"), 0, 1)) : 0.2f;
       env.name = "sky";
       bake_sky(env, sky, width, ground, sun->irradiance);
+      if (daylight_) {
+        daylight_->sky = uint32_t(scene_.environments.size());
+        daylight_->sky_width = width;
+        daylight_->ground_albedo = ground;
+      }
     } else {
       fail(dot(w, "type"), fmt::format("unknown environment type '{}' (expected constant, map or sky)", type));
     }
     scene_.environments.push_back(std::move(env));
     scene_.lights.emplace_back(InfiniteLight{uint32_t(scene_.environments.size() - 1)});
-  }
-
-  // The sky over width x width / 2 texels, each texel's radiance at its centre direction; below the
-  // horizon (the lower half of the rows) a Lambertian ground far away of albedo `ground`, lit by this
-  // sky and the sun (irradiance `sun_e` along sky.sun_dir): albedo / pi x the horizontal irradiance.
-  static void bake_sky(Environment& env, const SkyModel& sky, int width, float ground, const Vec3f& sun_e) {
-    env.width = width, env.height = width / 2;
-    env.texels.assign(size_t(env.width) * size_t(env.height), Vec3f(0.0f));
-    const int horizon = env.height / 2;
-    double e[3] = {0, 0, 0};  // the sky's horizontal irradiance, by the texels' solid angles
-    for (int y = 0; y < horizon; ++y) {
-      const double t0 = 3.14159265358979323846 * y / env.height, t1 = 3.14159265358979323846 * (y + 1) / env.height;
-      const double cos_weight = 0.5 * (std::sin(t1) * std::sin(t1) - std::sin(t0) * std::sin(t0)) * 2 * 3.14159265358979323846 / env.width;
-      for (int x = 0; x < env.width; ++x) {
-        const Vec3f L = preetham_sky_radiance(
-            sky, environment_direction(env, (float(x) + 0.5f) / float(env.width), (float(y) + 0.5f) / float(env.height)));
-        env.texels[size_t(y) * size_t(env.width) + size_t(x)] = L;
-        for (int c = 0; c < 3; ++c) e[c] += double(L[c]) * cos_weight;
-      }
-    }
-    const float sun_up = std::max(0.0f, sky.sun_dir.y / std::max(1e-30f, length(sky.sun_dir)));
-    const Vec3f sky_e(static_cast<float>(e[0]), static_cast<float>(e[1]), static_cast<float>(e[2]));
-    const Vec3f ground_L = (sky_e + sun_e * sun_up) * (ground * 0.31830988618379067154f);
-    for (size_t i = size_t(horizon) * size_t(env.width); i < env.texels.size(); ++i) env.texels[i] = ground_L;
   }
 
   // Windows through which the environment may be sampled: four corners of a planar rectangle each.

@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "scene/daylight.h"
 
 namespace candela {
 
@@ -376,17 +377,7 @@ static void check_environments(Scene& scene) {
                          i % size_t(env.width), i / size_t(env.width));
     }
   }
-  for (Environment& env : scene.environments) {
-    std::vector<float> w(env.texels.size());
-    for (int y = 0; y < env.height; ++y) {
-      const float sin_theta = std::sin(kPi * (float(y) + 0.5f) / float(env.height));
-      for (int x = 0; x < env.width; ++x) {
-        const size_t i = size_t(y) * size_t(env.width) + size_t(x);
-        w[i] = luminance(env.texels[i]) * sin_theta;
-      }
-    }
-    env.distribution = AliasTable(w);
-  }
+  for (Environment& env : scene.environments) build_environment_distribution(env);
   for (const Light& l : scene.lights)
     if (const auto* il = std::get_if<InfiniteLight>(&l); il && il->environment >= scene.environments.size())
       throw_user_error("{}: an environment light refers to environment {} of {}", src, il->environment, scene.environments.size());

@@ -16,6 +16,7 @@
 #include "core/math.h"
 #include "core/sampling.h"
 #include "scene/animation.h"
+#include "scene/sky.h"
 
 namespace candela {
 
@@ -203,6 +204,18 @@ struct SceneSphere {
   float radius = 0.0f;  // 0: not computed
 };
 
+// How a sun placed by date and time (JSON "sun" with latitude, date, time) and the sky baked for it were
+// made, so that the time of day can move them (set_time_of_day, scene/daylight.h).
+struct Daylight {
+  uint32_t sun = 0xffffffffu;  // the DistantLight in Scene::lights
+  SunPlace place;
+  bool irradiance_from_sky = true;  // the sun's irradiance is the sky model's beam ("irradiance" not given)
+  float turbidity = 3.0f;
+  uint32_t sky = 0xffffffffu;  // the environment baked from the sky model (0xffffffff: none)
+  int sky_width = 512;
+  float ground_albedo = 0.2f;
+};
+
 struct Scene {
   std::string source;  // file it came from (or "builtin:<name>"), for messages
   std::vector<Mesh> meshes;
@@ -211,7 +224,7 @@ struct Scene {
   std::vector<Light> lights;
   std::vector<Environment> environments;  // what InfiniteLights refer to
   std::vector<uint32_t> infinite_lights;  // the lights at infinity, ascending (set by finalize_scene)
-  std::vector<Portal> portals;            // windows to the environment (read and checked; not sampled yet)
+  std::vector<Portal> portals;            // windows to the environment, through which it is sampled
   // Triangles of all area lights, as (mesh-local) triangle indices, with the area CDF of each light
   // stored alongside: area_cdf[first + k] is the cumulative area share up to and including triangle k.
   std::vector<uint32_t> area_triangles;
@@ -220,6 +233,7 @@ struct Scene {
   std::vector<CameraPath> camera_paths;
   RenderSettings settings;
   SceneSphere sphere;  // of the meshes, set by finalize_scene
+  std::optional<Daylight> daylight;  // a sun placed by date and time (JSON), else none
 
   size_t triangle_count() const;
   Bounds3f bounds() const;

@@ -12,7 +12,6 @@ namespace {
 constexpr float kLumensPerWatt = 683.0f;
 constexpr float kMinTurbidity = 1.7f, kMaxTurbidity = 10.0f;
 constexpr float kDegrees = 180.0f / kPi;
-constexpr double kPiD = 3.14159265358979323846;
 
 // The unit vector along d, scaled first by its largest component so that neither tiny nor huge finite
 // vectors overflow; false when d is not a finite non-zero vector.

@@ -243,7 +243,11 @@ INSTANTIATE_TEST_SUITE_P(
         WalkBad{"edits_bad_material", "e.json", R"([{"frame": 1, "material": "marble", "color": [1, 0, 0]}])",
                 WALK "--frames 0:2 --camera office --edits e.json -o %04d.exr", "marble"},
         WalkBad{"edits_malformed", "e.json", R"([{"frame": 1, "light": )", WALK "--frames 0:2 --camera office --edits e.json -o %04d.exr",
-                "e.json"}),
+                "e.json"},
+        WalkBad{"edits_time_without_dated_sun", "e.json", R"([{"frame": 1, "time": "16:00"}])",
+                WALK "--frames 0:2 --camera office --edits e.json -o %04d.exr", "not placed by date"},
+        WalkBad{"edits_bad_time", "e.json", R"([{"frame": 1, "time": "25:00"}])",
+                WALK "--frames 0:2 --camera office --edits e.json -o %04d.exr", "25:00"}),
     [](const auto& param_info) { return std::string(param_info.param.name); });
 #undef WALK
 
@@ -277,6 +281,29 @@ TEST(WalkCli, EditsSwitchLightOff) {
   const double p3 = image_mean(read_image(dir / "p0003.exr"));
   EXPECT_GT(p3, 0.8 * m1);
   EXPECT_EQ(image_mean(read_image(dir / "p0001.exr")), m1) << "frames before the edit are the same";
+}
+
+// The sun moved by a timed edit: the Cornell box open to the south, lit through its front by the noon
+// sun; at 19:30 the sun is low in the west-northwest and its sky dimmer, so the frames after the edit
+// are darker, those before it unchanged.
+TEST(WalkCli, EditsMoveTheSun) {
+  const fs::path dir = test::temp_dir("walk-time");
+  std::ofstream(dir / "day.json") << R"({"include": [{"file": ")"
+                                  << test::shared_scene("cornell-box/CornellBox-Original.obj").string() << R"("}],
+    "cameras": [{"name": "front", "eye": [0, 1, 3.6], "target": [0, 1, 0], "fov": 45}],
+    "sun": {"latitude": 37.87, "longitude": -122.26, "date": "2026-06-21", "time": "12:00", "utc_offset": -7},
+    "environment": {"type": "sky", "resolution": 64}})";
+  std::ofstream(dir / "edits.json") << R"([{"frame": 2, "time": "19:30"}])";
+  const char* walk = "walk day.json --camera front --frames 0:4 --resolution 48x36 --vpl-paths 128";
+  RunResult w = run(std::string(walk) + " --edits edits.json -o %04d.exr", dir);
+  ASSERT_EQ(w.code, 0) << w.err;
+  RunResult plain = run(std::string(walk) + " -o p%04d.exr", dir);
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const double m1 = image_mean(read_image(dir / "0001.exr")), m3 = image_mean(read_image(dir / "0003.exr"));
+  EXPECT_EQ(image_mean(read_image(dir / "p0001.exr")), m1) << "frames before the edit are the same";
+  EXPECT_GT(m1, 0.0);
+  EXPECT_LT(m3, 0.7 * m1) << "the evening sun";
+  EXPECT_GT(image_mean(read_image(dir / "p0003.exr")), 0.8 * m1) << "without the edit the noon sun stays";
 }
 
 }  // namespace

@@ -17,6 +17,8 @@
 
 #include "render/frame_renderer.h"
 #include "render/renderer.h"
+#include "core/error.h"
+#include "scene/daylight.h"
 #include "scene/loaders.h"
 #include "support/scene_builder.h"
 
@@ -428,6 +430,59 @@ TEST(IgiSceneEdits, MaterialColourAndLightsWithStableFrames) {
   const double on = image_mean(fr.render_frame(pose));
   EXPECT_GE(fr.last_vpls().light_paths[L] + 1, paths[L]) << "light " << L << " back on";
   EXPECT_NEAR(on, image_mean(first), 0.05 * image_mean(first));
+}
+
+// The window room with a sun placed by date (the spring equinox at Berkeley) and its sky baked for it,
+// at clock time `hours`: the window faces east, so the morning sun shines in and the afternoon's does not.
+Scene daylit_room(double hours) {
+  Scene s = test::window_room(true, true, 0.5f);
+  Daylight d;
+  d.sun = 0;
+  d.place.year = 2026, d.place.month = 3, d.place.day = 20;
+  d.sky = 0;
+  d.sky_width = 64;
+  s.daylight = d;
+  EXPECT_EQ(set_time_of_day(s, hours), "");
+  return s;
+}
+
+// FrameRenderer::set_time_of_day: after it (and a reset) the frames are those of a renderer built on
+// the scene at the new time, bit for bit; a sun switched off stays off; a sun with a fixed direction
+// has no time of day (one line naming the scene).
+TEST(IgiSceneEdits, TimeOfDayMovesTheSunAndItsSky) {
+  Scene scene = daylit_room(9.5), at16 = daylit_room(16), off16 = daylit_room(16), at930 = daylit_room(9.5);
+  RenderOptions o = small_igi_options(48, 32);
+  o.camera = "in";
+  o.igi.vpl_paths = 64;
+  FrameRenderer fr(scene, o), ref(at16, o);
+  const CameraDesc& pose = camera(scene, o.camera);
+  const double morning = image_mean(fr.render_frame(pose));
+  fr.set_time_of_day(16);
+  fr.reset();
+  const Image& a = fr.render_frame(pose);
+  const Image& b = ref.render_frame(pose);
+  EXPECT_EQ(differing_pixels(a, b), 0u) << "the frame at 16:00 is not a fresh renderer's at 16:00";
+  EXPECT_LT(image_mean(a), 0.7 * morning) << "the morning sun through the east window should be gone";
+
+  // Switched off, moved, on again: the sun of the new time
+  FrameRenderer fo(off16, o);
+  fo.set_light_enabled(0, false);
+  fo.set_time_of_day(9.5);
+  EXPECT_FALSE(fo.light_enabled(0));
+  EXPECT_TRUE(is_black(std::get<DistantLight>(off16.lights[0]).irradiance));
+  fo.set_light_enabled(0, true);
+  EXPECT_EQ(std::get<DistantLight>(off16.lights[0]).direction, std::get<DistantLight>(at930.lights[0]).direction);
+  EXPECT_EQ(std::get<DistantLight>(off16.lights[0]).irradiance, std::get<DistantLight>(at930.lights[0]).irradiance);
+
+  Scene fixed = test::window_room(true, true, 0.5f);
+  FrameRenderer ff(fixed, o);
+  try {
+    ff.set_time_of_day(12);
+    ADD_FAILURE() << "a sun with a fixed direction got a time of day";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("test:window-room"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not placed by date"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "film/image.h"
+#include "scene/daylight.h"
 #include "scene/loaders.h"
 #include "scene/scene.h"
 #include "scene/sky.h"
@@ -20,8 +21,6 @@ namespace candela {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr double kPiD = 3.14159265358979323846;
 
 // A scene file of the Cornell box with the given top-level daylight keys, in a fresh directory.
 fs::path scene_file(const std::string& tag, const std::string& keys) {
@@ -127,6 +126,44 @@ TEST(JsonDaylight, PortalsAreReadAsGiven) {
   ASSERT_EQ(s.portals.size(), 2u);
   EXPECT_NEAR(length(s.portals[0].corners[2] - Vec3f(2, 2.1f, 0)), 0.0f, 1e-6f);
   EXPECT_NEAR(length(s.portals[1].corners[3] - Vec3f(3, 2, 1)), 0.0f, 1e-6f);
+}
+
+// The time of day moves the sun and its sky exactly as loading the scene at that time does, and leaves
+// a given irradiance as it is; scenes whose sun has a fixed direction have no time of day.
+TEST(JsonDaylight, TimeOfDayMovesTheSunAndTheSkyAsLoadingAtThatTime) {
+  auto keys = [](const char* time, const char* irradiance) {
+    return std::string(R"("sun": {"latitude": 37.87, "longitude": -122.26, "date": "2026-03-20", "time": ")") + time +
+           R"(", "utc_offset": -7)" + irradiance + R"(}, "environment": {"type": "sky", "resolution": 64, "ground_albedo": 0.3})";
+  };
+  auto sun = [](const Scene& sc) -> const DistantLight& { return std::get<DistantLight>(sc.lights[sc.daylight->sun]); };
+  for (const char* irradiance : {"", R"(, "irradiance": [5, 4, 3])"}) {
+    Scene moved = load_scene(scene_file("tod-10", keys("10:00", irradiance)).string());
+    const Scene at16 = load_scene(scene_file("tod-16", keys("16:15", irradiance)).string());
+    ASSERT_TRUE(moved.daylight.has_value());
+    ASSERT_LT(moved.daylight->sun, moved.lights.size());
+    ASSERT_TRUE(std::holds_alternative<DistantLight>(moved.lights[moved.daylight->sun]));
+    ASSERT_TRUE(at16.daylight.has_value());
+    EXPECT_EQ(moved.daylight->irradiance_from_sky, std::string(irradiance).empty());
+    const Vec3f before = sun(moved).direction;
+    ASSERT_EQ(set_time_of_day(moved, 16.25), "");
+    EXPECT_GT(length(sun(moved).direction - before), 0.5f) << "the sun did not move";
+    EXPECT_EQ(sun(moved).direction, sun(at16).direction);
+    EXPECT_EQ(sun(moved).irradiance, sun(at16).irradiance);
+    const Environment &a = moved.environments[0], &b = at16.environments[0];
+    ASSERT_EQ(a.texels.size(), b.texels.size());
+    size_t differ = 0;
+    for (size_t i = 0; i < a.texels.size(); ++i) differ += a.texels[i] == b.texels[i] ? 0 : 1;
+    EXPECT_EQ(differ, 0u) << "the sky is not the one baked at 16:15";
+    for (uint32_t i = 0; i < a.texels.size(); i += 97) EXPECT_EQ(a.distribution.pmf(i), b.distribution.pmf(i)) << i;
+  }
+  Scene fixed = load_scene(scene_file("tod-fixed", R"("sun": {"direction": [1, 2, 0]})").string());
+  EXPECT_FALSE(fixed.daylight.has_value());
+  EXPECT_NE(set_time_of_day(fixed, 12).find("not placed by date"), std::string::npos);
+  Scene dated = load_scene(scene_file("tod-bad", keys("12:00", "")).string());
+  EXPECT_NE(set_time_of_day(dated, 25).find("outside [0, 24]"), std::string::npos);
+  EXPECT_EQ(clock_text(16.25), "16:15");
+  EXPECT_EQ(parse_clock("16:15"), 16.25);
+  EXPECT_FALSE(parse_clock("16:75").has_value());
 }
 
 }  // namespace

@@ -42,7 +42,6 @@
 namespace candela {
 namespace {
 
-constexpr double kPiD = 3.14159265358979323846;
 
 // ", 1 distant, 1 environment" when the scene has lights at infinity, else "".
 std::string daylight_counts(const LightCounts& lc) {

@@ -3,6 +3,8 @@
 #include <unordered_map>
 
 #include "render/frame_renderer.h"
+#include "core/error.h"
+#include "scene/daylight.h"
 #include "scene/scene.h"
 
 namespace candela {
@@ -21,11 +23,15 @@ std::vector<uint32_t> SceneEdits::lights_off() const {
 }
 
 void apply_scene_edits(const SceneEdits& edits, FrameRenderer& fr) {
+  if (edits.time_of_day) fr.set_time_of_day(*edits.time_of_day);
   for (const auto& [l, on] : edits.lights) fr.set_light_enabled(l, on);
   for (const auto& [m, c] : edits.material_colors) fr.set_material_color(m, c);
 }
 
 void apply_scene_edits(const SceneEdits& edits, Scene& scene) {
+  if (edits.time_of_day)
+    if (const std::string problem = set_time_of_day(scene, *edits.time_of_day); !problem.empty())
+      throw_user_error("{}: {}", scene.source, problem);
   for (uint32_t l : edits.lights_off()) scene.lights[l] = switched_off(scene.lights[l]);
   for (const auto& [m, c] : edits.material_colors) scene.materials[m].base_color = c;
 }

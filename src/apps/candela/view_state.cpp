@@ -15,6 +15,7 @@
 #include "integrators/integrator.h"
 #include "lights/lightsamplers.h"
 #include "render/igi_settings.h"
+#include "scene/daylight.h"
 #include "scene/json_fields.h"
 
 namespace candela {
@@ -102,6 +103,7 @@ void save_view_state(const std::string& path, const ViewState& v) {
   j["max_depth"] = o.max_depth;
   j["exposure"] = v.exposure;
   j["igi"] = igi_json(o.igi);
+  if (v.edits.time_of_day) j["time_of_day"] = clock_text(*v.edits.time_of_day);
   j["lights_off"] = v.edits.lights_off();
   nlohmann::json mats = nlohmann::json::array();
   for (const auto& [m, c] : v.edits.material_colors) mats.push_back({{"material", m}, {"color", vec(c)}});
@@ -135,7 +137,7 @@ ViewState load_view_state(const std::string& path, const Scene* scene) {
   const JsonFields f(path);
   const nlohmann::json j = read_view_json(f);
   f.object(j, "", {"format", "scene", "scene_fingerprint", "pose", "resolution", "integrator", "light_sampler", "spp",
-                   "seed", "max_depth", "exposure", "igi", "lights_off", "material_colors"});
+                   "seed", "max_depth", "exposure", "igi", "time_of_day", "lights_off", "material_colors"});
   ViewState v;
   const std::string format = j.contains("format") && j["format"].is_string() ? j["format"].get<std::string>() : "";
   if (format != kFormat && format != kFormatWithoutScene)
@@ -172,7 +174,13 @@ ViewState load_view_state(const std::string& path, const Scene* scene) {
 
   o.igi = read_igi_settings(f, j);
 
-  // Edits, with colours a material can have
+  // Edits: the time of day (for a sun placed by date), lights off, colours a material can have
+  if (j.contains("time_of_day")) {
+    const std::string text = f.string(j["time_of_day"], "time_of_day");
+    v.edits.time_of_day = parse_clock(text);
+    if (!v.edits.time_of_day) f.fail("time_of_day", fmt::format("'{}' is not a time of day HH:MM", text));
+    if (scene && !scene->daylight) f.fail("time_of_day", "the scene's sun is not placed by date and time");
+  }
   // Indices read as 64-bit, so that one beyond 2^32 is named, not wrapped onto a light that exists
   const auto& off = f.array(f.required(j, "", "lights_off"), "lights_off");
   const size_t lights = scene ? scene->lights.size() : size_t(UINT32_MAX), materials = scene ? scene->materials.size() : size_t(UINT32_MAX);

@@ -27,6 +27,7 @@
 #include "core/parse.h"
 #include "film/image.h"
 #include "render/frame_renderer.h"
+#include "scene/daylight.h"
 #include "scene/json_fields.h"
 #include "scene/loaders.h"
 
@@ -44,7 +45,7 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
   walk->add_option("-o,--output", a.output, "Frame images: a pattern such as out/%04d.png (.png, .exr, .pfm)");
   walk->add_option("--csv", a.csv, "Per-frame CSV [frames.csv beside the frames]");
   walk->add_option("--video", a.video, "Also encode the frames as an .mp4 (Debian's ffmpeg)");
-  walk->add_option("--edits", a.edits, "JSON list of timed scene edits (lights on/off, material colours)");
+  walk->add_option("--edits", a.edits, "JSON list of timed scene edits (lights on/off, material colours, time of day)");
   add_resolution_option(*walk, a.resolution, "Frame size WIDTHxHEIGHT [scene setting, else 640x480]");
   add_seed_threads_depth_options(*walk, o);
   walk->add_option("--tile-size", o.tile_size, "Tile size in pixels (multiple of 4)")->capture_default_str();
@@ -99,8 +100,17 @@ std::vector<TimedSceneEdits> load_scene_edits(const std::string& path, const Sce
         material = uint32_t(k);
       }
       ed.edits.material_colors.emplace_back(*material, f.color(f.required(e, w, "color"), JsonFields::dot(w, "color"), 1.0f));
+    } else if (e.is_object() && e.contains("time")) {
+      f.object(e, w, {"frame", "time"});
+      ed.frame = f.integer<int>(f.required(e, w, "frame"), JsonFields::dot(w, "frame"), 0);
+      const std::string clock = f.string(e["time"], JsonFields::dot(w, "time"));
+      ed.edits.time_of_day = parse_clock(clock);
+      if (!ed.edits.time_of_day) f.fail(JsonFields::dot(w, "time"), fmt::format("'{}' is not a time of day HH:MM", clock));
+      if (!scene.daylight)
+        f.fail(JsonFields::dot(w, "time"), fmt::format("the sun of {} is not placed by date and time", scene.source));
     } else {
-      f.fail(w, "needs \"light\" (with \"frame\" and \"on\") or \"material\" (with \"frame\" and \"color\")");
+      f.fail(w, "needs \"light\" (with \"frame\" and \"on\"), \"material\" (with \"frame\" and \"color\") or "
+                "\"time\" (with \"frame\")");
     }
     edits.push_back(ed);
   }

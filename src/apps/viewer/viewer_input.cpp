@@ -10,6 +10,7 @@
 #include "imgui.h"
 #include "imgui_impl_sdl.h"
 #include "render/visibility.h"
+#include "scene/daylight.h"
 
 namespace candela::viewer {
 
@@ -75,6 +76,20 @@ Command switch_room_lights(Shared& sh) {
   };
 }
 
+// , and .: the sun half an hour earlier or later (a sun placed by date and time: its sky follows).
+Command shift_time_of_day(Shared& sh, double hours) {
+  return [&sh, hours](Session& s, const Request&) {
+    if (!s.scene.daylight) return set_message(sh, "no time of day: the scene's sun is not placed by date and time");
+    const double t = std::clamp(s.scene.daylight->place.local_hours + hours, 0.0, 24.0);
+    s.fr->set_time_of_day(t);
+    s.time_of_day = t;
+    s.path_dirty = true;
+    const Vec3f d = std::get<DistantLight>(s.scene.lights[s.scene.daylight->sun]).direction;
+    set_message(sh, fmt::format("sun at {} ({:.1f} degrees up)", clock_text(t),
+                                std::asin(std::clamp(double(d.y), -1.0, 1.0)) * 180 / kPiD));
+  };
+}
+
 // C: the material under film point (fx, fy) painted with color.
 Command paint_material(Shared& sh, float fx, float fy, const Vec3f& color) {
   return [&sh, fx, fy, color](Session& s, const Request& r) {
@@ -111,6 +126,7 @@ void handle_key(Ui& ui, SDL_Keycode k) {
   else if (k == SDLK_m) ui.mode = ui.mode == Mode::Igi ? Mode::Path : Mode::Igi;
   else if (k == SDLK_l) push(ui, switch_light(ui.sh, fx, fy));
   else if (k == SDLK_r) push(ui, switch_room_lights(ui.sh));
+  else if (k == SDLK_COMMA || k == SDLK_PERIOD) push(ui, shift_time_of_day(ui.sh, k == SDLK_PERIOD ? 0.5 : -0.5));
   else if (k == SDLK_c) push(ui, paint_material(ui.sh, fx, fy, Vec3f(ui.paint[0], ui.paint[1], ui.paint[2])));
   else if (k == SDLK_k || k == SDLK_F12) {
     const std::string dir = ui.a.screenshot_dir, scene = ui.a.scene;

@@ -197,6 +197,7 @@ void screenshot(Shared& sh, Session& s, const Request& r, const std::string& dir
   v.exposure = exposure;
   for (uint32_t l : s.lights_off) v.edits.lights.emplace_back(l, false);
   v.edits.material_colors = s.material_colors;
+  v.edits.time_of_day = s.time_of_day;
   Image img;
   if (r.mode == Mode::Igi) {
     v.options.integrator = IntegratorKind::Igi;

@@ -86,6 +86,7 @@ struct Session {
   std::vector<uint32_t> lights_off;
   std::vector<std::pair<uint32_t, Vec3f>> material_colors;
   std::vector<uint32_t> room_lights;  // the lights R switched off last
+  std::optional<double> time_of_day;  // the sun's clock time once , or . moved it
   // Path tracing mode
   std::optional<Film> film;
   uint32_t spp = 0;
