@@ -10,6 +10,9 @@
 //   motion  along the tour at 10 frames a second: RMSE of the shown frame against path-traced masters at
 //           six poses, without and with the temporal reuse, and the frames' mean against the masters'
 //   cluster light-BVH clusters against per-light counts where active lights outnumber the paths
+//   daylight soda with outer windows, their portals, the sun and the sky (10:00, 21 June), with its
+//           lamps and with every room's lamps off: frame rate, flicker, paths on the sun and sky, and
+//           one stable frame's mean against a path-traced master's
 // Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick] [--master-seconds S]
 // (masters are kept in the output folder and reused: delete them to recompute)
 // Scenes are generated into DIR (default bench-scenes/) when missing. Prints markdown tables.
@@ -541,6 +544,68 @@ void bench_cluster() {
   }
 }
 
+// soda with daylight (generate building --preset soda --daylight; `dark`: every room's lamps off).
+std::string daylight_scene_path(bool dark) {
+  fs::create_directories(g_scenes);
+  const fs::path json = fs::path(g_scenes) / (dark ? "soda-daylight-dark.json" : "soda-daylight.json");
+  if (!fs::exists(json)) {
+    BuildingParams p = building_preset("soda");
+    p.daylight.enabled = true;
+    if (dark) p.lights_off_share = 1;
+    write_building(generate_building(p, 1), json);
+  }
+  return json.string();
+}
+
+void bench_daylight() {
+  std::printf("\n### Daylight on soda (2 threads, default settings; tour: every 3rd frame)\n\n");
+  std::printf("| scene | view | resolution | frames | fps median | fps 5th pct | frame ms median / 95th pct | estimate share | "
+              "paths on sun + sky | flicker CoV | frame mean / master |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const bool dark : {false, true}) {
+    Scene scene = load_scene(daylight_scene_path(dark));
+    const CameraPath& tour = scene.find_camera_path("tour");
+    for (const std::string view : {"office", "corridor", "tour"}) {
+      const bool is_tour = view == "tour";
+      const int step = 3, tour_frames = int(tour.duration() * tour.fps) / step + 1;
+      const int frames = is_tour ? (g_quick ? 60 : tour_frames) : (g_quick ? 40 : 80);
+      const CameraDesc still = scene.cameras[scene.find_camera(is_tour ? "office" : view)];
+      FrameRenderer fr(scene, igi_options(640, 480));
+      std::vector<Image> kept;
+      std::vector<double> daylight_share;
+      Run r = run_frames(fr, frames, is_tour ? 0 : 20, [&](int f) {
+        if (!is_tour && f >= 20) kept.push_back(fr.frame_image());  // the frame before this one (still camera)
+        double all = 0, day = 0;
+        for (uint32_t l = 0; l < fr.last_vpls().light_paths.size(); ++l) {
+          all += fr.last_vpls().light_paths[l];
+          if (is_infinite_light(scene.lights[l])) day += fr.last_vpls().light_paths[l];
+        }
+        if (f > 0 && all > 0) daylight_share.push_back(day / all);
+        return is_tour ? tour.at(tour.start_time() + float(f * step) / tour.fps) : still;
+      });
+      std::vector<double> fps, share;
+      for (size_t i = 0; i < r.ms.size(); ++i) {
+        fps.push_back(1000 / r.ms[i]);
+        share.push_back(r.est_ms[i] / r.ms[i]);
+      }
+      std::string cov = "-", energy = "-";
+      if (!is_tour) {
+        cov = fmt::format("{:.2f}%", 100 * flicker(kept));
+        // One stable frame at 160x120 after the warm-up against a path-traced master of the view
+        RenderOptions o = igi_options(160, 120);
+        FrameRenderer small(scene, o);
+        const Image& frame = render_stable_frame(small, still);
+        const Image master = path_master(scene, view, 160, 120, g_master_seconds);
+        const ImageComparison d = compare_images(frame, master);
+        energy = fmt::format("{:.3f}", d.mean_a / d.mean_b);
+      }
+      std::printf("| soda%s | %s | 640x480 | %zu | %.2f | %.2f | %.0f / %.0f | %.1f%% | %.1f%% | %s | %s |\n",
+                  dark ? ", lamps off" : "", view.c_str(), r.ms.size(), median(fps), percentile(fps, 0.05), median(r.ms),
+                  percentile(r.ms, 0.95), 100 * median(share), 100 * median(daylight_share), cov.c_str(), energy.c_str());
+      std::fflush(stdout);
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -561,7 +626,7 @@ int main(int argc, char** argv) {
         p = q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,flickerdiag,estcache] [--quick] [--master-seconds S]\n");
+      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,daylight,flickerdiag,estcache] [--quick] [--master-seconds S]\n");
       return 2;
     }
   }
@@ -575,5 +640,6 @@ int main(int argc, char** argv) {
   if (want("cluster")) bench_cluster();
   if (want("figure6")) bench_figure6();
   if (want("motion")) bench_motion();
+  if (want("daylight")) bench_daylight();
   return 0;
 }

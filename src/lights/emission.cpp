@@ -29,7 +29,7 @@ float portal_crossing(const Portal& f, const Vec3f& o, const Vec3f& d) {
 }  // namespace
 
 float infinite_portal_share(const Scene& scene, uint32_t light) {
-  return std::holds_alternative<InfiniteLight>(scene.lights[light]) && portals_area(scene) > 0 ? 0.5f : 0.0f;
+  return is_infinite_light(scene.lights[light]) && portals_area(scene) > 0 ? 0.5f : 0.0f;
 }
 
 std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2) {
@@ -45,9 +45,17 @@ std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t 
     s.at_portal = true;
     s.portal = k;
     s.o = f.corners[0] + f.e1 * a + f.e2 * u1.y;
-    s.d = normalize(Frame(f.n).to_world(sample_cosine_hemisphere(u2)));
-    s.wi = -s.d;
-    s.Le = infinite_le(scene, light, s.wi);
+    if (std::holds_alternative<DistantLight>(scene.lights[light])) {
+      // The sun: its own direction (its cone), through the portal only from outside
+      auto dir = sample_infinite_direction(scene, light, u2);
+      if (!dir || !(dot(dir->wi, f.n) < 0)) return std::nullopt;
+      s.wi = dir->wi;
+      s.Le = dir->L;
+    } else {
+      s.wi = -normalize(Frame(f.n).to_world(sample_cosine_hemisphere(u2)));
+      s.Le = infinite_le(scene, light, s.wi);
+    }
+    s.d = -s.wi;
   } else {
     if (q > 0) u1.x = std::min((u1.x - q) / (1 - q), kOneMinusEpsilon);
     auto dir = sample_infinite_direction(scene, light, u2);
@@ -65,6 +73,8 @@ std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t 
 }
 
 float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi) {
+  // The sun's direction comes from its cone in both strategies
+  if (std::holds_alternative<DistantLight>(scene.lights[light])) return infinite_direction_pdf(scene, light, wi);
   const float q = infinite_portal_share(scene, light);
   float pdf = (1 - q) * infinite_direction_pdf(scene, light, wi);
   if (!(q > 0)) return pdf;
@@ -81,18 +91,22 @@ float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, con
 float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const Vec3f& d, float t_hit) {
   const float R = scene_sphere(scene).radius;
   const float disc = 1.0f / (kPi * R * R);
+  // Directions: the environment's through a portal are cosine-distributed about its normal (a density
+  // over the projected area of 1 / pi); the sun's come from its cone in both strategies (a delta sun:
+  // the delta's coefficient 1)
   const auto* sun = std::get_if<DistantLight>(&scene.lights[light]);
-  if (sun && sun->delta()) return disc;
+  const float dir_pdf = sun && sun->delta() ? 1.0f : infinite_direction_pdf(scene, light, -d);
   const float q = infinite_portal_share(scene, light);
-  float pdf = (1 - q) * infinite_direction_pdf(scene, light, -d) * disc;
+  const float pdf = (1 - q) * dir_pdf * disc;
   if (!(q > 0)) return pdf;
-  int crossings = 0;
+  float through = 0;  // per unit area of the portals, over the projected area
   for (const Portal& f : scene.portals) {
-    if (!(dot(d, f.n) > 0)) continue;  // inwards only
+    const float cos_in = dot(d, f.n);
+    if (!(cos_in > 0)) continue;  // inwards only
     const float t = portal_crossing(f, o, d);
-    if (t < kInfinity && t < t_hit) ++crossings;
+    if (t < kInfinity && t < t_hit) through += sun ? dir_pdf / cos_in : kInvPi;
   }
-  return pdf + q * float(crossings) / (kPi * portals_area(scene));
+  return pdf + q * through / portals_area(scene);
 }
 
 

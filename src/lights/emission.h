@@ -53,10 +53,11 @@ LightLePdf pdf_le(const Scene& scene, uint32_t light, const Vec3f& p_light, cons
 //
 // Two strategies, one sample: with probability 1 - q a direction wi from the light's own distribution
 // (sample_infinite_direction: the sun's cone, the environment's map), the ray starting on a disc of the
-// scene sphere's radius R beyond the sphere, facing -wi (pbrt-v4's way); with probability q (0.5 for an
-// environment in a scene with portals, else 0) a point uniformly by area on the portals, the ray
-// leaving it into the room, cosine-distributed about the portal's normal. Such a ray only carries light
-// when the portal sees the sky along -d: the caller traces that (it has the accelerator).
+// scene sphere's radius R beyond the sphere, facing -wi (pbrt-v4's way); with probability q (0.5 in a
+// scene with portals, else 0) a point uniformly by area on the portals, the ray leaving it into the
+// room: for an environment cosine-distributed about the portal's normal, for the sun along its own
+// direction (empty when the sun is behind that portal). Such a ray only carries light when the portal
+// sees the sky along -d: the caller traces that (it has the accelerator).
 struct InfiniteLeSample {
   bool at_portal = false;
   uint32_t portal = 0;  // the portal, when at_portal
@@ -68,18 +69,19 @@ float infinite_portal_share(const Scene& scene, uint32_t light);
 std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2);
 
 // The same samples seen from a shading point x as directions towards the light (IGI's generation-0
-// VPLs of lights at infinity): the solid-angle density at x of direction wi, (1 - q) times the light's
-// direction density plus q times, for each portal the ray x + t wi (t > 0) crosses outwards from its
-// inner side, t^2 / (A_total |cos|). A portal sample p reaches x as wi = (p - x) / |p - x| only from
-// the portal's inner side; the density counts exactly those. 0 for a delta sun (its samples are the one
-// direction, weight 1).
+// VPLs of lights at infinity): for an environment the solid-angle density at x of direction wi, (1 - q)
+// times its direction density plus q times, for each portal the ray x + t wi (t > 0) crosses outwards
+// from its inner side, t^2 / (A_total |cos|) (a portal sample p reaches x as wi = (p - x) / |p - x|
+// only from the portal's inner side; the density counts exactly those); for the sun its cone's density
+// (both strategies draw its direction from the cone; 0 for a delta sun, whose weight is 1).
 float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi);
 
 // The density of an emitted ray's line per unit area perpendicular to d and unit solid angle, which
-// both strategies share: (1 - q) pdf_dir(-d) / (pi R^2) + q n / (pi A_total), n the portals the line
-// o + t d crosses inwards at t < t_hit (t_hit: its first hit; the part before o counts too, since a
-// portal ray stands for the line from the sky). A delta sun: 1 / (pi R^2). Light paths weight their
-// first hit by Le / this (the ray's flux, unbiased for any mixture of the two).
+// both strategies share: (1 - q) pdf_dir(-d) / (pi R^2) + q / A_total times the sum, over the portals k
+// the line o + t d crosses inwards at t < t_hit (t_hit: its first hit; the part before o counts too,
+// since a portal ray stands for the line from the sky), of 1 / pi (an environment) or pdf_dir(-d) /
+// cos_k (the sun). A delta sun's pdf_dir is the delta's coefficient 1. Light paths weight their first
+// hit by Le / this (the ray's flux, unbiased for any mixture of the two).
 float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const Vec3f& d, float t_hit);
 
 // Radiance or intensity emitted by a light along unit direction w from a point with front normal

@@ -162,7 +162,7 @@ std::optional<LightLiSample> sample_environment(const Scene& scene, const Enviro
 float pdf_li_infinite(const Scene& scene, uint32_t light, const LightSampleContext& ctx, const Vec3f& wi) {
   const Light& l = scene.lights[light];
   if (const auto* d = std::get_if<DistantLight>(&l))
-    return !d->delta() && dot(wi, d->direction) >= d->cos_max ? uniform_cone_pdf(d->cos_max) : 0.0f;
+    return d->in_cone(wi) ? uniform_cone_pdf(d->cos_max) : 0.0f;
   if (const auto* e = std::get_if<InfiniteLight>(&l)) {
     const float map = environment_pdf(scene.environments[e->environment], wi);
     const float total = scene.portals.empty() ? 0.0f : portals_total(scene, ctx.p);
@@ -188,7 +188,7 @@ std::optional<LightLiSample> sample_infinite_direction(const Scene& scene, uint3
 float infinite_direction_pdf(const Scene& scene, uint32_t light, const Vec3f& wi) {
   const Light& l = scene.lights[light];
   if (const auto* d = std::get_if<DistantLight>(&l))
-    return !d->delta() && dot(wi, d->direction) >= d->cos_max ? uniform_cone_pdf(d->cos_max) : 0.0f;
+    return d->in_cone(wi) ? uniform_cone_pdf(d->cos_max) : 0.0f;
   if (const auto* e = std::get_if<InfiniteLight>(&l)) return environment_pdf(scene.environments[e->environment], wi);
   return 0.0f;
 }
@@ -196,7 +196,7 @@ float infinite_direction_pdf(const Scene& scene, uint32_t light, const Vec3f& wi
 Vec3f infinite_le(const Scene& scene, uint32_t light, const Vec3f& wi) {
   const Light& l = scene.lights[light];
   if (const auto* d = std::get_if<DistantLight>(&l))
-    return !d->delta() && dot(wi, d->direction) >= d->cos_max ? d->radiance() : Vec3f(0.0f);
+    return d->in_cone(wi) ? d->radiance() : Vec3f(0.0f);
   if (const auto* e = std::get_if<InfiniteLight>(&l))
     return environment_radiance(scene.environments[e->environment], wi) * e->scale;
   return Vec3f(0.0f);

@@ -94,6 +94,11 @@ struct DistantLight {
   Vec3f irradiance;          // W/m^2 per RGB unit on a plane facing the light
   float cos_max = 1.0f;      // cosine of the disc's angular radius
   bool delta() const { return cos_max >= 1.0f; }
+  // Unit direction wi inside the disc: by its sine (the cross product), which stays accurate for a cone
+  // of a quarter degree, where 1 - cos is a few hundred float steps and a dot product misjudges the rim.
+  bool in_cone(const Vec3f& wi) const {
+    return !delta() && dot(wi, direction) > 0 && length_squared(cross(wi, direction)) <= (1 - cos_max) * (1 + cos_max);
+  }
   // Radiance inside the cone: irradiance / (pi sin^2 theta_max) (a uniform disc of half-angle theta_max
   // gives E = L pi sin^2 theta_max at normal incidence).
   Vec3f radiance() const { return irradiance / (kPi * std::max(1e-30f, (1 - cos_max) * (1 + cos_max))); }

@@ -357,6 +357,7 @@ Flux emitted_flux(const Scene& scene, uint32_t light, const Portal& target, cons
     return a >= 0 && a <= 1 && b >= 0 && b <= 1 ? t : -kInfinity;
   };
   double sum = 0, sum2 = 0;
+  int zero = 0;
   for (int i = 0; i < kSamples; ++i) {
     const Vec2f u1{uniform_float(rng), uniform_float(rng)}, u2{uniform_float(rng), uniform_float(rng)};
     auto e = sample_infinite_le(scene, light, u1, u2);
@@ -367,10 +368,14 @@ Flux emitted_flux(const Scene& scene, uint32_t light, const Portal& target, cons
     if (!(t > 0)) continue;  // for a portal ray the gate is at t = 0: it must not be required ahead
     if (gate && !(crossing(*gate, e->o, e->d) > -1e30f && crossing(*gate, e->o, e->d) < t)) continue;
     const float pdf = infinite_ray_pdf(scene, light, e->o, e->d, t);
-    EXPECT_GT(pdf, 0.0f);
+    if (!(pdf > 0)) {  // a portal's edge or the sun's rim missed by rounding: the VPL paths drop these
+      ++zero;
+      continue;
+    }
     const double v = double(luminance(e->Le)) / double(pdf);
     sum += v, sum2 += v * v;
   }
+  EXPECT_LE(zero, kSamples / 100000) << "rays whose own density is 0";
   Flux f;
   f.mean = sum / kSamples;
   f.stderr_mean = std::sqrt(std::max(0.0, sum2 / kSamples - f.mean * f.mean) / kSamples);
@@ -412,6 +417,19 @@ TEST(DaylightEmission, PortalRaysCarryTheSameFluxAsRaysFromTheDisc) {
   const Portal floor = parallelogram({0, 0, 0}, {0, 0, 4}, {4, 0, 0});
   constexpr int kWith = 400000, kWithout = 3200000;
   const Flux a = emitted_flux(with, 0, floor, &window, 21, kWith), b = emitted_flux(without, 0, floor, &window, 22, kWithout);
+  // The sun's lines too (its disc of 0.53 degrees in front of the window; the portal rays take its
+  // direction from its cone)
+  const Scene sun_with = test::window_room(true, true, 0.5f), sun_without = test::window_room(false, true, 0.5f);
+  ASSERT_TRUE(std::holds_alternative<DistantLight>(sun_with.lights[0]));
+  const Flux c = emitted_flux(sun_with, 0, floor, &window, 23, kWith), e = emitted_flux(sun_without, 0, floor, &window, 24, kWithout);
+  EXPECT_GT(e.mean, 0.0);
+  EXPECT_NEAR(c.mean, e.mean, 5 * std::hypot(c.stderr_mean, e.stderr_mean)) << "sun: portal " << c.mean << " +- "
+                                                                             << c.stderr_mean << ", disc " << e.mean
+                                                                             << " +- " << e.stderr_mean;
+  EXPECT_LT(c.stderr_mean * std::sqrt(double(kWith)), 0.25 * e.stderr_mean * std::sqrt(double(kWithout)))
+      << "the portal should pay for the sun too (per sample)";
+  std::printf("the sun's flux through the window onto the floor: portal %.5g +- %.2g, disc %.5g +- %.2g\n", c.mean,
+              c.stderr_mean, e.mean, e.stderr_mean);
   EXPECT_GT(b.mean, 0.0);
   EXPECT_NEAR(a.mean, b.mean, 5 * std::hypot(a.stderr_mean, b.stderr_mean)) << "portal " << a.mean << " +- "
                                                                              << a.stderr_mean << ", disc " << b.mean

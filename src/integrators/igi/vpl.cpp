@@ -219,7 +219,7 @@ uint64_t trace_infinite_vpl_path(const Scene& scene, const Accel& accel, uint32_
   auto s = sample_infinite_le(scene, light, u_pos, u_dir);
   if (!s) return 0;
   v0.infinite = true;
-  v0.at_portal = s->at_portal;
+  v0.at_portal = s->at_portal && std::holds_alternative<InfiniteLight>(scene.lights[light]);  // the sun: a direction
   v0.portal = s->portal;
   v0.p = s->o;
   v0.wi = s->wi;
