@@ -1,7 +1,5 @@
 #include "render/frame_renderer.h"
 
-#include "scene/daylight.h"
-
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
@@ -16,6 +14,7 @@
 #include "integrators/estimate/estimate.h"
 #include "lights/lightsamplers.h"
 #include "render/wire.h"
+#include "scene/daylight.h"
 
 namespace candela {
 
@@ -161,92 +160,6 @@ std::vector<float> FrameRenderer::base_weights() const {
 }
 
 std::vector<double> FrameRenderer::vpl_distribution() const { return vpl_distribution(nullptr, nullptr); }
-
-std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active_out, std::vector<uint8_t>* whole_out) const {
-  const IgiSettings& s = options_.igi;
-  const size_t n = scene_.lights.size();
-  std::vector<double> p(n, 0.0);
-  if (s.vpl_pdf == VplPdf::Power) return enabled_power();  // the original system: lights in proportion to their power
-  // Tempered importance, mixed with a small floor of the base distribution (Wald et al. 2003, sec. 5.1:
-  // a light with 80% of the image must not take 16 of 20 VPLs). Only lights above the threshold are
-  // tempered: tempering the long tail of tiny probabilities (tens of thousands of lights behind walls)
-  // would hand it most of the budget. When the budget allows, every light above the threshold first
-  // gets one whole path (its ideal count is then at least one, so its weight is 1 / count, which does
-  // not move with the estimate's noise) and the rest is dealt out by the tempered PDF.
-  const std::vector<float> base = base_weights();
-  double base_total = 0, total = 0;
-  for (float b : base) base_total += double(b);
-  const auto P = pdf_.p();
-  // Lights enter at the threshold and leave below a quarter of it (hysteresis: a light near the
-  // threshold would otherwise flip between a whole path and the floor from frame to frame)
-  size_t active = 0;
-  std::vector<uint8_t> is_active(n, 0);
-  const bool fresh = fresh_.size() == n;
-  for (size_t i = 0; i < n; ++i) {
-    const bool was = i < active_.size() && active_[i];
-    if (enabled_[i] && (P[i] >= s.vpl_threshold || (was && P[i] >= 0.25 * s.vpl_threshold) ||
-                        (fresh && fresh_[i] >= s.vpl_whole))) {
-      total += p[i] = std::pow(P[i], s.vpl_temper);
-      is_active[i] = 1;
-      ++active;
-    }
-  }
-  // The lights that get a whole path: every active light when the budget allows; otherwise those with
-  // at least vpl_whole of the PDF (leaving below half of it), strongest first, while the paths they
-  // need beyond their share stay within half the budget. A light that matters then keeps at
-  // least one path, whose weight does not move with the estimate, instead of a chance of one that
-  // comes and goes with it; the others keep half their share or more. (With one path
-  // for each of them on top of its share, ellipse's grids, where hundreds of lights have 1%, left the
-  // rest a fraction of a path, each taken with a small chance and a large weight: frames 23% dark at
-  // the median, with blotches.)
-  const double budget = double(s.vpl_paths) * (1 - s.vpl_floor);
-  std::vector<uint8_t> is_whole(n, 0);
-  std::vector<double> imp(n, 0.0);
-  for (size_t i = 0; i < n; ++i) imp[i] = total > 0 ? p[i] / total : 0.0;
-  if (s.clusters == 0 && active > 0 && budget >= 1) {
-    std::vector<uint32_t> ids;
-    for (size_t i = 0; i < n; ++i) {
-      const bool was = i < whole_.size() && whole_[i];
-      if (is_active[i] && (double(active) <= budget || P[i] >= s.vpl_whole || (was && P[i] >= 0.5 * s.vpl_whole) ||
-                           (fresh && fresh_[i] >= s.vpl_whole)))
-        ids.push_back(uint32_t(i));
-    }
-    // Strongest first: by the fresh share while moving (the lights of the view it moves into before
-    // those of the view it left), else by the PDF; ties by light index
-    auto share = [&](uint32_t i) { return fresh ? fresh_[i] : P[i]; };
-    std::sort(ids.begin(), ids.end(), [&](uint32_t a, uint32_t b) { return share(a) != share(b) ? share(a) > share(b) : a < b; });
-    double extra = 0;
-    for (uint32_t i : ids) {
-      const double need = std::max(0.0, 1 - budget * imp[i]);
-      if (double(active) > budget && extra + need > 0.5 * budget) break;
-      extra += need;
-      is_whole[i] = 1;
-    }
-    // Counts x_i = max(1, c B imp_i) for the whole lights and c B imp_i for the others, with c such
-    // that they sum to the budget (the lights lifted to one path fixed, the rest scaled; a few rounds)
-    double c = 1;
-    for (int round = 0; round < 8; ++round) {
-      double lifted = 0, rest = 0;
-      for (size_t i = 0; i < n; ++i) {
-        if (imp[i] <= 0) continue;
-        if (is_whole[i] && c * budget * imp[i] < 1) lifted += 1;
-        else rest += imp[i];
-      }
-      const double next = rest > 0 ? std::max(0.0, budget - lifted) / (budget * rest) : 1.0;
-      if (std::abs(next - c) <= 1e-12 * c) break;
-      c = next;
-    }
-    for (size_t i = 0; i < n; ++i)
-      if (imp[i] > 0) imp[i] = is_whole[i] ? std::max(1.0, c * budget * imp[i]) / budget : c * imp[i];
-  }
-  for (size_t i = 0; i < n; ++i) {
-    const double flo = base_total > 0 ? double(base[i]) / base_total : 0.0;
-    p[i] = total > 0 ? (1 - s.vpl_floor) * imp[i] + s.vpl_floor * flo : flo;
-  }
-  if (active_out) *active_out = std::move(is_active);
-  if (whole_out) *whole_out = std::move(is_whole);
-  return p;
-}
 
 // What the steps of one frame share: whether the view is still, the refinement, the estimate's part
 struct FrameRenderer::FramePlan {

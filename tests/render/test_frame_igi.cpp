@@ -485,5 +485,28 @@ TEST(IgiSceneEdits, TimeOfDayMovesTheSunAndItsSky) {
   }
 }
 
+// The sun, seen at all, has a whole path in every frame: a weak sun in a room lit by a strong lamp has
+// a small share of the estimate, and a chance of one path (weight 1 / chance) would light the whole
+// frame's sun patch in some frames and not in others.
+TEST(IgiDaylight, TheSunSeenAtAllHasAPathInEveryFrame) {
+  Scene scene = test::window_room(true, true, 0.5f);
+  std::get<DistantLight>(scene.lights[0]).irradiance = Vec3f(0.05f);
+  scene.lights.emplace_back(PointLight{{2, 2.5f, 2}, Vec3f(40.0f)});
+  finalize_scene(scene, false);
+  RenderOptions o = small_igi_options(48, 32);
+  o.camera = "in";
+  FrameRenderer fr(scene, o);
+  const CameraDesc& pose = camera(scene, o.camera);
+  int seen = 0;
+  for (int f = 0; f < 12; ++f) {
+    fr.render_frame(pose);
+    if (!(fr.light_pdf()[0] > 0)) continue;
+    ++seen;
+    EXPECT_LT(fr.light_pdf()[0], 0.05) << "the sun should be a small share here";
+    EXPECT_GE(fr.last_vpls().light_paths[0], 1u) << "frame " << f << ": the sun (share " << fr.light_pdf()[0] << ") has no path";
+  }
+  EXPECT_GE(seen, 6) << "the estimate should see the sun";
+}
+
 }  // namespace
 }  // namespace candela
