@@ -10,6 +10,11 @@ namespace candela {
 
 namespace {
 
+// The share of a light at infinity's paths that start on the portals when the scene has any: most, since
+// in a building nearly every ray from the disc beyond the scene lands on the roof or an outer wall; the
+// disc keeps the rest, for openings that are not portals.
+constexpr float kPortalEmissionShare = 0.9f;
+
 float portals_area(const Scene& scene) {
   float a = 0;
   for (const Portal& f : scene.portals) a += f.area;
@@ -29,7 +34,7 @@ float portal_crossing(const Portal& f, const Vec3f& o, const Vec3f& d) {
 }  // namespace
 
 float infinite_portal_share(const Scene& scene, uint32_t light) {
-  return is_infinite_light(scene.lights[light]) && portals_area(scene) > 0 ? 0.5f : 0.0f;
+  return is_infinite_light(scene.lights[light]) && portals_area(scene) > 0 ? kPortalEmissionShare : 0.0f;
 }
 
 std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2) {

@@ -53,7 +53,7 @@ LightLePdf pdf_le(const Scene& scene, uint32_t light, const Vec3f& p_light, cons
 //
 // Two strategies, one sample: with probability 1 - q a direction wi from the light's own distribution
 // (sample_infinite_direction: the sun's cone, the environment's map), the ray starting on a disc of the
-// scene sphere's radius R beyond the sphere, facing -wi (pbrt-v4's way); with probability q (0.5 in a
+// scene sphere's radius R beyond the sphere, facing -wi (pbrt-v4's way); with probability q (0.9 in a
 // scene with portals, else 0) a point uniformly by area on the portals, the ray leaving it into the
 // room: for an environment cosine-distributed about the portal's normal, for the sun along its own
 // direction (empty when the sun is behind that portal). Such a ray only carries light when the portal
