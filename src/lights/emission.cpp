@@ -33,29 +33,53 @@ float portal_crossing(const Portal& f, const Vec3f& o, const Vec3f& d) {
 
 }  // namespace
 
+std::vector<float> portal_pmf_near(const Scene& scene, const Vec3f& eye) {
+  std::vector<float> pmf(scene.portals.size(), 0.0f);
+  double area = 0, near = 0;
+  std::vector<double> w(pmf.size(), 0.0);
+  for (size_t k = 0; k < pmf.size(); ++k) {
+    const Portal& f = scene.portals[k];
+    area += double(f.area);
+    const Vec3f d = eye - f.center;
+    const float cos_d = dot(f.n, d);
+    if (!(cos_d > 0)) continue;
+    const float d2 = std::max(length_squared(d), 0.25f * f.area);
+    near += w[k] = double(f.area * cos_d / (d2 * std::sqrt(d2)));
+  }
+  if (!(area > 0)) return {};
+  for (size_t k = 0; k < pmf.size(); ++k)
+    pmf[k] = float((near > 0 ? 0.5 : 1.0) * double(scene.portals[k].area) / area + (near > 0 ? 0.5 * w[k] / near : 0.0));
+  return pmf;
+}
+
 float infinite_portal_share(const Scene& scene, uint32_t light) {
   return is_infinite_light(scene.lights[light]) && portals_area(scene) > 0 ? kPortalEmissionShare : 0.0f;
 }
 
-std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2) {
+std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2,
+                                                   PortalPmf portal_pmf) {
   InfiniteLeSample s;
   const float q = infinite_portal_share(scene, light);
   if (q > 0 && u1.x < q) {
-    // A point on the portals by area, the ray into the room
-    float target = std::min(u1.x / q, kOneMinusEpsilon) * portals_area(scene);
+    // A portal (by portal_pmf, else by area), a point uniformly on it, the ray into the room
+    const bool by_area = portal_pmf.size() != scene.portals.size();
+    auto weight = [&](uint32_t k) { return by_area ? scene.portals[k].area : portal_pmf[k]; };
+    float target = std::min(u1.x / q, kOneMinusEpsilon) * (by_area ? portals_area(scene) : 1.0f);
     uint32_t k = 0;
-    while (k + 1 < scene.portals.size() && !(target < scene.portals[k].area)) target -= scene.portals[k++].area;
+    while (k + 1 < scene.portals.size() && !(target < weight(k))) target -= weight(k++);
     const Portal& f = scene.portals[k];
-    const float a = std::clamp(target / f.area, 0.0f, kOneMinusEpsilon);
+    if (!(weight(k) > 0)) return std::nullopt;
+    const float a = std::clamp(target / weight(k), 0.0f, kOneMinusEpsilon);
     s.at_portal = true;
     s.portal = k;
     s.o = f.corners[0] + f.e1 * a + f.e2 * u1.y;
     if (std::holds_alternative<DistantLight>(scene.lights[light])) {
-      // The sun: its own direction (its cone), through the portal only from outside
+      // The sun: its own direction (its cone), through the portal only from outside (else the ray
+      // carries nothing, but the direction stays the sample's: IGI's generation-0 VPL)
       auto dir = sample_infinite_direction(scene, light, u2);
-      if (!dir || !(dot(dir->wi, f.n) < 0)) return std::nullopt;
+      if (!dir) return std::nullopt;
       s.wi = dir->wi;
-      s.Le = dir->L;
+      s.Le = dot(dir->wi, f.n) < 0 ? dir->L : Vec3f(0.0f);
     } else {
       s.wi = -normalize(Frame(f.n).to_world(sample_cosine_hemisphere(u2)));
       s.Le = infinite_le(scene, light, s.wi);
@@ -73,27 +97,39 @@ std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t 
     s.d = -dir->wi;
     s.Le = dir->L;
   }
-  if (is_black(s.Le) || !is_finite(s.Le)) return std::nullopt;
+  if (!is_finite(s.Le)) return std::nullopt;
   return s;
 }
 
-float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi) {
+namespace {
+
+// The portal strategy's density of portal k per unit area: pmf_k / A_k, or 1 / A_total by area.
+float portal_area_density(const Scene& scene, PortalPmf portal_pmf, size_t k) {
+  if (portal_pmf.size() == scene.portals.size()) return portal_pmf[k] / scene.portals[k].area;
+  return 1.0f / portals_area(scene);
+}
+
+}  // namespace
+
+float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi, PortalPmf portal_pmf) {
   // The sun's direction comes from its cone in both strategies
   if (std::holds_alternative<DistantLight>(scene.lights[light])) return infinite_direction_pdf(scene, light, wi);
   const float q = infinite_portal_share(scene, light);
   float pdf = (1 - q) * infinite_direction_pdf(scene, light, wi);
   if (!(q > 0)) return pdf;
   float through = 0;
-  for (const Portal& f : scene.portals) {
+  for (size_t k = 0; k < scene.portals.size(); ++k) {
+    const Portal& f = scene.portals[k];
     const float cos_wi = dot(wi, f.n);
     if (!(cos_wi < 0) || !(dot(x - f.center, f.n) > 0)) continue;  // outwards from the inner side only
     const float t = portal_crossing(f, x, wi);
-    if (t > 0 && t < kInfinity) through += t * t / -cos_wi;
+    if (t > 0 && t < kInfinity) through += portal_area_density(scene, portal_pmf, k) * t * t / -cos_wi;
   }
-  return pdf + q * through / portals_area(scene);
+  return pdf + q * through;
 }
 
-float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const Vec3f& d, float t_hit) {
+float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const Vec3f& d, float t_hit,
+                       PortalPmf portal_pmf) {
   const float R = scene_sphere(scene).radius;
   const float disc = 1.0f / (kPi * R * R);
   // Directions: the environment's through a portal are cosine-distributed about its normal (a density
@@ -105,13 +141,14 @@ float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const
   const float pdf = (1 - q) * dir_pdf * disc;
   if (!(q > 0)) return pdf;
   float through = 0;  // per unit area of the portals, over the projected area
-  for (const Portal& f : scene.portals) {
+  for (size_t k = 0; k < scene.portals.size(); ++k) {
+    const Portal& f = scene.portals[k];
     const float cos_in = dot(d, f.n);
     if (!(cos_in > 0)) continue;  // inwards only
     const float t = portal_crossing(f, o, d);
-    if (t < kInfinity && t < t_hit) through += sun ? dir_pdf / cos_in : kInvPi;
+    if (t < kInfinity && t < t_hit) through += portal_area_density(scene, portal_pmf, k) * (sun ? dir_pdf / cos_in : kInvPi);
   }
-  return pdf + q * through / portals_area(scene);
+  return pdf + q * through;
 }
 
 

@@ -10,6 +10,8 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
+#include <vector>
 
 #include "core/math.h"
 #include "scene/scene.h"
@@ -56,8 +58,19 @@ LightLePdf pdf_le(const Scene& scene, uint32_t light, const Vec3f& p_light, cons
 // scene sphere's radius R beyond the sphere, facing -wi (pbrt-v4's way); with probability q (0.9 in a
 // scene with portals, else 0) a point uniformly by area on the portals, the ray leaving it into the
 // room: for an environment cosine-distributed about the portal's normal, for the sun along its own
-// direction (empty when the sun is behind that portal). Such a ray only carries light when the portal
-// sees the sky along -d: the caller traces that (it has the accelerator).
+// direction. Such a ray only carries light when the portal sees the sky along -d: the caller traces
+// that (it has the accelerator). Le may be black (the sun behind the chosen portal, a black texel): the
+// ray then carries nothing, but the sample's direction (or portal point) is still what IGI's
+// generation-0 VPL needs, whose weight assumes every sample gives one.
+// How the portal strategy chooses its portal: `portal_pmf[k]` per portal (summing to one), or by area
+// when empty. Any choice is unbiased (the densities below use the same one); IGI weights the portals
+// near the camera (portal_pmf_near).
+using PortalPmf = std::span<const float>;
+// Half by area, half by each portal's solid angle's estimate A cos / d^2 from `eye` (d^2 clamped below
+// by A / 4; 0 from the portal's outer side): the windows of the room the camera is in get most paths,
+// every window keeps some. Empty when the scene has no portals.
+std::vector<float> portal_pmf_near(const Scene& scene, const Vec3f& eye);
+
 struct InfiniteLeSample {
   bool at_portal = false;
   uint32_t portal = 0;  // the portal, when at_portal
@@ -66,23 +79,26 @@ struct InfiniteLeSample {
   Vec3f Le;             // radiance along d (delta sun: its irradiance, the delta's coefficient)
 };
 float infinite_portal_share(const Scene& scene, uint32_t light);
-std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2);
+std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2,
+                                                   PortalPmf portal_pmf = {});
 
 // The same samples seen from a shading point x as directions towards the light (IGI's generation-0
 // VPLs of lights at infinity): for an environment the solid-angle density at x of direction wi, (1 - q)
 // times its direction density plus q times, for each portal the ray x + t wi (t > 0) crosses outwards
-// from its inner side, t^2 / (A_total |cos|) (a portal sample p reaches x as wi = (p - x) / |p - x|
+// from its inner side, t^2 / (A_total |cos|) (with a portal_pmf: pmf_k t^2 / (A_k |cos|)) (a portal sample p reaches x as wi = (p - x) / |p - x|
 // only from the portal's inner side; the density counts exactly those); for the sun its cone's density
 // (both strategies draw its direction from the cone; 0 for a delta sun, whose weight is 1).
-float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi);
+float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi, PortalPmf portal_pmf = {});
 
 // The density of an emitted ray's line per unit area perpendicular to d and unit solid angle, which
-// both strategies share: (1 - q) pdf_dir(-d) / (pi R^2) + q / A_total times the sum, over the portals k
+// both strategies share: (1 - q) pdf_dir(-d) / (pi R^2) + q times the sum of pmf_k / A_k (1 / A_total by
+// area) times, over the portals k
 // the line o + t d crosses inwards at t < t_hit (t_hit: its first hit; the part before o counts too,
 // since a portal ray stands for the line from the sky), of 1 / pi (an environment) or pdf_dir(-d) /
 // cos_k (the sun). A delta sun's pdf_dir is the delta's coefficient 1. Light paths weight their first
 // hit by Le / this (the ray's flux, unbiased for any mixture of the two).
-float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const Vec3f& d, float t_hit);
+float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const Vec3f& d, float t_hit,
+                       PortalPmf portal_pmf = {});
 
 // Radiance or intensity emitted by a light along unit direction w from a point with front normal
 // n_light (area: its radiance on the front side, zero behind; spot: intensity times the smooth-step

@@ -12,6 +12,7 @@
 #include "core/fpmode.h"
 #include "core/sampling.h"
 #include "integrators/estimate/estimate.h"
+#include "lights/emission.h"
 #include "lights/lightsamplers.h"
 #include "render/wire.h"
 #include "scene/daylight.h"
@@ -170,6 +171,7 @@ struct FrameRenderer::FramePlan {
   bool estimating = false;   // estimation paths run in this frame's tiles
   bool use_cache = false;    // and pick their lights with the estimate's light cache
   bool filtered_in_tiles = false;  // distributed: the workers filtered their tiles and sent final pixels
+  Vec3f eye{0.0f};           // the pose's (the sun's and the sky's paths favour the portals near it)
 };
 
 const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
@@ -197,6 +199,7 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
 FrameRenderer::FramePlan FrameRenderer::plan_frame(const CameraDesc& pose) {
   const IgiSettings& s = options_.igi;
   FramePlan plan;
+  plan.eye = pose.eye;
   plan.still = have_last_ && same_pose(pose, last_pose_) && last_version_ == scene_version_;
   still_frames_ = plan.still ? still_frames_ + 1 : 0;
   plan.same_view = s.refine && plan.still && image_.width == options_.width && image_.height == options_.height;
@@ -228,6 +231,7 @@ void FrameRenderer::place_vpls(const FramePlan& plan) {
   vs.refinement = plan.vpl_seed_index;
   vs.counts = s.vpl_counts;
   vs.p_as_is = hold;
+  if (!scene_.portals.empty()) vs.portal_pmf = portal_pmf_near(scene_, plan.eye);
   // Hysteresis against the previous frame's counts, when its VPLs came from the same seeds
   const std::vector<uint32_t> previous = vpls_.cluster_paths;
   if (plan.vpl_seed_index == prev_refinement_ && previous.size() == clusters_.size()) vs.previous_counts = previous;

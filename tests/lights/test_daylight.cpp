@@ -346,7 +346,7 @@ struct Flux {
 // a, b in [0, 1]) after crossing the gate (another one, or none), by emission sampling: E[Le / ray pdf]
 // over the lines that cross both, with the first hit at the target (nothing else is in the way).
 Flux emitted_flux(const Scene& scene, uint32_t light, const Portal& target, const Portal* gate, uint64_t seed,
-                  int kSamples = 400000) {
+                  int kSamples = 400000, PortalPmf portal_pmf = {}) {
   std::mt19937_64 rng(seed);
   auto crossing = [](const Portal& f, const Vec3f& o, const Vec3f& d) {
     const float c = dot(d, f.n);
@@ -360,14 +360,15 @@ Flux emitted_flux(const Scene& scene, uint32_t light, const Portal& target, cons
   int zero = 0;
   for (int i = 0; i < kSamples; ++i) {
     const Vec2f u1{uniform_float(rng), uniform_float(rng)}, u2{uniform_float(rng), uniform_float(rng)};
-    auto e = sample_infinite_le(scene, light, u1, u2);
+    auto e = sample_infinite_le(scene, light, u1, u2, portal_pmf);
     if (!e) continue;
     EXPECT_NEAR(length(e->d), 1.0f, 1e-4f);
     EXPECT_EQ(e->wi, -e->d);
+    if (is_black(e->Le)) continue;  // a ray that carries nothing (the sun behind the chosen portal)
     const float t = crossing(target, e->o, e->d);
     if (!(t > 0)) continue;  // for a portal ray the gate is at t = 0: it must not be required ahead
     if (gate && !(crossing(*gate, e->o, e->d) > -1e30f && crossing(*gate, e->o, e->d) < t)) continue;
-    const float pdf = infinite_ray_pdf(scene, light, e->o, e->d, t);
+    const float pdf = infinite_ray_pdf(scene, light, e->o, e->d, t, portal_pmf);
     if (!(pdf > 0)) {  // a portal's edge or the sun's rim missed by rounding: the VPL paths drop these
       ++zero;
       continue;
@@ -417,6 +418,20 @@ TEST(DaylightEmission, PortalRaysCarryTheSameFluxAsRaysFromTheDisc) {
   const Portal floor = parallelogram({0, 0, 0}, {0, 0, 4}, {4, 0, 0});
   constexpr int kWith = 400000, kWithout = 3200000;
   const Flux a = emitted_flux(with, 0, floor, &window, 21, kWith), b = emitted_flux(without, 0, floor, &window, 22, kWithout);
+  // A second portal (on the wall opposite the window, with no opening: its rays never pass the gate)
+  // and the portals chosen 30 / 70 instead of by area, as IGI weights those near the camera
+  Scene two = test::window_room(true, false, 0.5f);
+  two.portals.push_back(parallelogram({0, 0.5f, 0.5f}, {0, 2, 0}, {0, 0, 3}));
+  ASSERT_GT(dot(two.portals[1].n, Vec3f(1, 0, 0)), 0.99f) << "the second portal should face into the room";
+  const std::vector<float> pmf{0.3f, 0.7f};
+  const Flux a2 = emitted_flux(two, 0, floor, &window, 25, kWith, pmf);
+  EXPECT_NEAR(a2.mean, b.mean, 5 * std::hypot(a2.stderr_mean, b.stderr_mean)) << "two portals, 30 / 70: " << a2.mean;
+  const std::vector<float> near = portal_pmf_near(two, {1, 1.5f, 2});
+  ASSERT_EQ(near.size(), 2u);
+  EXPECT_NEAR(near[0] + near[1], 1.0f, 1e-5f);
+  EXPECT_GT(near[1], near[0]) << "the portal nearer the eye (and larger) should be favoured";
+  std::printf("two portals chosen 30 / 70: %.5g +- %.2g\n", a2.mean, a2.stderr_mean);
+
   // The sun's lines too (its disc of 0.53 degrees in front of the window; the portal rays take its
   // direction from its cone)
   const Scene sun_with = test::window_room(true, true, 0.5f), sun_without = test::window_room(false, true, 0.5f);

@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "lights/emission.h"
 #include "render/frame_renderer.h"
 #include "render/renderer.h"
 #include "core/error.h"
@@ -275,11 +276,23 @@ TEST(IgiConvergesToPathTracer, DaylitRoomWithAndWithoutItsPortal) {
   struct Case {
     bool portal, sun, importance;
     const char* what;
+    bool second_portal = false;
   };
   for (const Case& c : {Case{true, false, false, "sky through the portal"}, Case{true, true, false, "sky and sun, portal"},
                         Case{false, true, false, "sky and sun, no portal"},
-                        Case{true, true, true, "sky and sun, portal, importance PDF, 3 x 3 interleave"}}) {
+                        Case{true, true, true, "sky and sun, portal, importance PDF, 3 x 3 interleave"},
+                        Case{true, true, false, "sky and sun, two portals chosen by their nearness", true}}) {
     Scene scene = test::window_room(c.portal, c.sun, 0.5f);
+    if (c.second_portal) {
+      // A portal out in the open facing away (its paths leave the scene): the frame loop then chooses
+      // portals by their nearness to the camera, not by area, and the densities must follow
+      Portal far{{{8, 1, 1}, {8, 2, 1}, {8, 2, 3}, {8, 1, 3}}};
+      portal_frame(far);
+      scene.portals.push_back(far);
+      scene.sphere = SceneSphere{};
+      scene.sphere = scene_sphere(scene);
+      ASSERT_GT(portal_pmf_near(scene, camera(scene, "in").eye)[0], 0.6f);
+    }
     RenderOptions o = unbiased_igi_options(W, H);
     o.camera = "in";
     if (c.importance) {

@@ -113,7 +113,7 @@ inline void trace_to_shade_point(const RenderContext& ctx, const IgiShadeSetting
 // over the density of the two strategies at that point (emission.h: infinite_le_pdf_at; a delta
 // sun's weight is 1), a shadow ray that must leave the scene.
 template <typename Flush>
-inline void add_infinite_vpl(const RenderContext& ctx, const Vpl& v, const IgiShadeSettings& s,
+inline void add_infinite_vpl(const RenderContext& ctx, const Vpl& v, PortalPmf portal_pmf, const IgiShadeSettings& s,
                              const std::vector<uint32_t>& list, std::vector<ShadePoint>& points, RayPacket<16>& packet,
                              Vec3f* contrib, uint32_t* owner, int& n, Flush& flush, RayCounters& counters) {
   const Scene& scene = ctx.scene;
@@ -136,7 +136,7 @@ inline void add_infinite_vpl(const RenderContext& ctx, const Vpl& v, const IgiSh
     if (delta) {
       L = sun->irradiance;
     } else {
-      const float pdf = infinite_le_pdf_at(scene, v.light, sp.p, wi);
+      const float pdf = infinite_le_pdf_at(scene, v.light, sp.p, wi, portal_pmf);
       if (!(pdf > 0)) continue;
       L = infinite_le(scene, v.light, wi) / pdf;
     }
@@ -183,7 +183,7 @@ inline void add_vpl_light(const RenderContext& ctx, const VplFrame& vpls, const 
     if (list.empty() || size_t(set) >= vpls.sets.size()) continue;
     for (const Vpl& v : vpls.sets[size_t(set)]) {
       if (v.infinite) {
-        add_infinite_vpl(ctx, v, s, list, points, packet, contrib, owner, n, flush, counters);
+        add_infinite_vpl(ctx, v, vpls.portal_pmf, s, list, points, packet, contrib, owner, n, flush, counters);
         continue;
       }
       const bool delta_light = v.on_light() && is_black(v.n);

@@ -165,7 +165,8 @@ Ray spawn(const Vec3f& p, const Vec3f& n, const Vec3f& d) {
 // non-specular hit leaves a VPL (`base` holds the path's fields). `beta` is the ray's throughput; for
 // a light at infinity (inf) it is set at the first hit, where the ray's density is known.
 uint64_t trace_bounces(const Scene& scene, const Accel& accel, Ray ray, Vec3f beta, const InfiniteLeSample* inf,
-                       uint32_t light, const Vpl& base, Sampler& rng, int max_depth, std::vector<Vpl>& out) {
+                       PortalPmf portal_pmf, uint32_t light, const Vpl& base, Sampler& rng, int max_depth,
+                       std::vector<Vpl>& out) {
   float beta_start = max_component(beta);
   uint64_t rays = 0;
   for (int g = 1; g < max_depth; ++g) {
@@ -173,7 +174,7 @@ uint64_t trace_bounces(const Scene& scene, const Accel& accel, Ray ray, Vec3f be
     Hit hit = accel.intersect(ray);
     if (!hit.valid()) break;
     if (g == 1 && inf) {
-      const float pdf = infinite_ray_pdf(scene, light, inf->o, inf->d, hit.t * length(ray.d));
+      const float pdf = infinite_ray_pdf(scene, light, inf->o, inf->d, hit.t * length(ray.d), portal_pmf);
       if (!(pdf > 0)) break;
       beta = inf->Le / pdf;
       beta_start = max_component(beta);
@@ -213,10 +214,10 @@ uint64_t trace_bounces(const Scene& scene, const Accel& accel, Ray ray, Vec3f be
 
 // A light path from a light at infinity: its generation-0 VPL (a direction, or a point on a portal),
 // then, when the ray from the disc or the portal enters the scene, its bounces.
-uint64_t trace_infinite_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, Vpl v0, Sampler& rng,
-                                 int max_depth, std::vector<Vpl>& out) {
+uint64_t trace_infinite_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, Vpl v0, PortalPmf portal_pmf,
+                                 Sampler& rng, int max_depth, std::vector<Vpl>& out) {
   const Vec2f u_pos = rng.get2d(), u_dir = rng.get2d();
-  auto s = sample_infinite_le(scene, light, u_pos, u_dir);
+  auto s = sample_infinite_le(scene, light, u_pos, u_dir, portal_pmf);
   if (!s) return 0;
   v0.infinite = true;
   v0.at_portal = s->at_portal && std::holds_alternative<InfiniteLight>(scene.lights[light]);  // the sun: a direction
@@ -224,8 +225,8 @@ uint64_t trace_infinite_vpl_path(const Scene& scene, const Accel& accel, uint32_
   v0.p = s->o;
   v0.wi = s->wi;
   v0.alpha = Vec3f(1.0f);
-  out.push_back(v0);
-  if (max_depth < 2) return 0;
+  out.push_back(v0);  // always: its weight counts every sample
+  if (max_depth < 2 || is_black(s->Le)) return 0;
   uint64_t rays = 0;
   Ray ray;
   ray.d = s->d;
@@ -241,19 +242,20 @@ uint64_t trace_infinite_vpl_path(const Scene& scene, const Accel& accel, uint32_
   } else {
     ray.o = s->o;
   }
-  return rays + trace_bounces(scene, accel, ray, Vec3f(0.0f), &*s, light, v0, rng, max_depth, out);
+  return rays + trace_bounces(scene, accel, ray, Vec3f(0.0f), &*s, portal_pmf, light, v0, rng, max_depth, out);
 }
 
 // One light path: the VPLs it leaves, appended to `out`; returns the rays traced.
 uint64_t trace_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, float weight, uint32_t cluster,
-                        uint32_t path, Sampler& rng, int max_depth, std::vector<Vpl>& out) {
+                        uint32_t path, PortalPmf portal_pmf, Sampler& rng, int max_depth, std::vector<Vpl>& out) {
   Vpl v0;
   v0.weight = weight;
   v0.light = light;
   v0.cluster = cluster;
   v0.path = path;
   v0.generation = 0;
-  if (is_infinite_light(scene.lights[light])) return trace_infinite_vpl_path(scene, accel, light, v0, rng, max_depth, out);
+  if (is_infinite_light(scene.lights[light]))
+    return trace_infinite_vpl_path(scene, accel, light, v0, portal_pmf, rng, max_depth, out);
   const Vec2f u_pos = rng.get2d(), u_dir = rng.get2d();
   auto les = sample_le(scene, light, u_pos, u_dir);
   if (!les) return 0;
@@ -264,7 +266,7 @@ uint64_t trace_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, 
   if (max_depth < 2) return 0;
   const float cos_light = les->delta_position ? 1.0f : absdot(les->n_light, les->d);
   const Vec3f beta = les->Le * (cos_light / (les->pdf_pos * les->pdf_dir));
-  return trace_bounces(scene, accel, spawn(les->o, les->n_light, les->d), beta, nullptr, light, v0, rng, max_depth, out);
+  return trace_bounces(scene, accel, spawn(les->o, les->n_light, les->d), beta, nullptr, {}, light, v0, rng, max_depth, out);
 }
 
 }  // namespace
@@ -280,6 +282,7 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
   frame.cluster_paths.assign(nc, 0);
   frame.light_paths.assign(scene.lights.size(), 0);
   frame.path_lights.resize(nc);
+  frame.portal_pmf = s.portal_pmf;
   if (s.max_depth < 1 || s.paths == 0) return frame;
 
   // 1. Counts per cluster, by error diffusion over all interleave sets together.
@@ -336,7 +339,7 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
     const double ideal = B * pc[c];
     const double cluster_weight = ideal >= 1 ? K / double(frame.cluster_paths[c]) : K / ideal;
     const float weight = float(cluster_weight / p_light);
-    rays[i] = trace_vpl_path(scene, accel, light, weight, c, k, rng, s.max_depth, per_path[i]);
+    rays[i] = trace_vpl_path(scene, accel, light, weight, c, k, s.portal_pmf, rng, s.max_depth, per_path[i]);
   });
 
   // 3. Into the interleave sets: path k of cluster c goes to set (h_c + k) mod K.

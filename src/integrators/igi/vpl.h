@@ -110,6 +110,7 @@ struct VplSettings {
   uint64_t seed = 0;
   uint32_t refinement = 0;  // 0: the stable VPLs; r > 0: fresh, independent ones (refinement frames)
   std::span<const uint32_t> previous_counts;  // per cluster, the last frame's (empty: none; dithered counts only)
+  std::vector<float> portal_pmf;  // how the sun's and the sky's paths choose their portal (emission.h; empty: by area)
   // Dithered counts: `p` is used as it is, not normalised (ideal counts B p_c), so that one light's
   // share does not move another's count through the normalisation. The weights follow the same p, so
   // the estimator stays unbiased whatever p sums to (about one: the paths then total about B).
@@ -124,6 +125,7 @@ struct VplFrame {
   std::vector<std::vector<uint32_t>> path_lights;
   size_t vpl_count = 0;
   uint64_t rays = 0;  // emission and bounce rays traced
+  std::vector<float> portal_pmf;  // VplSettings::portal_pmf: what the sky's generation-0 VPLs are weighted by
 };
 
 // Places the frame's VPLs: counts over `clusters` from the light distribution `p` (per light,
