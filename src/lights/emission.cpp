@@ -14,6 +14,10 @@ namespace {
 // in a building nearly every ray from the disc beyond the scene lands on the roof or an outer wall; the
 // disc keeps the rest, for openings that are not portals.
 constexpr float kPortalEmissionShare = 0.9f;
+// The share of the sky's generation-0 VPLs that are points on the portals (the rest are directions of
+// its map): an even mixture bounds a VPL's weight by twice what the map alone gives, next to a window
+// as anywhere (with 90% on the portals one frame of soda's office came out 32% bright).
+constexpr float kPortalVplShare = 0.5f;
 
 float portals_area(const Scene& scene) {
   float a = 0;
@@ -56,26 +60,57 @@ float infinite_portal_share(const Scene& scene, uint32_t light) {
   return is_infinite_light(scene.lights[light]) && portals_area(scene) > 0 ? kPortalEmissionShare : 0.0f;
 }
 
+namespace {
+
+// A point on a portal chosen by portal_pmf (else by area) with u.x, uniformly on it (u.x's remainder
+// and u.y); false when the chosen portal has no weight.
+bool portal_point(const Scene& scene, PortalPmf portal_pmf, Vec2f u, uint32_t& k, Vec3f& p) {
+  const bool by_area = portal_pmf.size() != scene.portals.size();
+  auto weight = [&](uint32_t i) { return by_area ? scene.portals[i].area : portal_pmf[i]; };
+  float target = u.x * (by_area ? portals_area(scene) : 1.0f);
+  k = 0;
+  while (k + 1 < scene.portals.size() && !(target < weight(k))) target -= weight(k++);
+  if (!(weight(k) > 0)) return false;
+  const Portal& f = scene.portals[k];
+  const float a = std::clamp(target / weight(k), 0.0f, kOneMinusEpsilon);
+  p = f.corners[0] + f.e1 * a + f.e2 * u.y;
+  return true;
+}
+
+float vpl_portal_share(const Scene& scene, uint32_t light) {
+  return std::holds_alternative<InfiniteLight>(scene.lights[light]) && portals_area(scene) > 0 ? kPortalVplShare : 0.0f;
+}
+
+}  // namespace
+
+std::optional<InfiniteVplSample> sample_infinite_vpl(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2,
+                                                     PortalPmf portal_pmf) {
+  InfiniteVplSample v;
+  const float q = vpl_portal_share(scene, light);
+  if (q > 0 && u1.x < q) {
+    v.at_portal = true;
+    if (!portal_point(scene, portal_pmf, {std::min(u1.x / q, kOneMinusEpsilon), u1.y}, v.portal, v.p)) return std::nullopt;
+    return v;
+  }
+  auto dir = sample_infinite_direction(scene, light, u2);
+  if (!dir) return std::nullopt;
+  v.wi = dir->wi;
+  return v;
+}
+
 std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2,
                                                    PortalPmf portal_pmf) {
   InfiniteLeSample s;
   const float q = infinite_portal_share(scene, light);
   if (q > 0 && u1.x < q) {
     // A portal (by portal_pmf, else by area), a point uniformly on it, the ray into the room
-    const bool by_area = portal_pmf.size() != scene.portals.size();
-    auto weight = [&](uint32_t k) { return by_area ? scene.portals[k].area : portal_pmf[k]; };
-    float target = std::min(u1.x / q, kOneMinusEpsilon) * (by_area ? portals_area(scene) : 1.0f);
     uint32_t k = 0;
-    while (k + 1 < scene.portals.size() && !(target < weight(k))) target -= weight(k++);
+    if (!portal_point(scene, portal_pmf, {std::min(u1.x / q, kOneMinusEpsilon), u1.y}, k, s.o)) return std::nullopt;
     const Portal& f = scene.portals[k];
-    if (!(weight(k) > 0)) return std::nullopt;
-    const float a = std::clamp(target / weight(k), 0.0f, kOneMinusEpsilon);
     s.at_portal = true;
     s.portal = k;
-    s.o = f.corners[0] + f.e1 * a + f.e2 * u1.y;
     if (std::holds_alternative<DistantLight>(scene.lights[light])) {
-      // The sun: its own direction (its cone), through the portal only from outside (else the ray
-      // carries nothing, but the direction stays the sample's: IGI's generation-0 VPL)
+      // The sun: its own direction (its cone), through the portal only from outside
       auto dir = sample_infinite_direction(scene, light, u2);
       if (!dir) return std::nullopt;
       s.wi = dir->wi;
@@ -114,7 +149,7 @@ float portal_area_density(const Scene& scene, PortalPmf portal_pmf, size_t k) {
 float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi, PortalPmf portal_pmf) {
   // The sun's direction comes from its cone in both strategies
   if (std::holds_alternative<DistantLight>(scene.lights[light])) return infinite_direction_pdf(scene, light, wi);
-  const float q = infinite_portal_share(scene, light);
+  const float q = vpl_portal_share(scene, light);
   float pdf = (1 - q) * infinite_direction_pdf(scene, light, wi);
   if (!(q > 0)) return pdf;
   float through = 0;

@@ -60,8 +60,7 @@ LightLePdf pdf_le(const Scene& scene, uint32_t light, const Vec3f& p_light, cons
 // room: for an environment cosine-distributed about the portal's normal, for the sun along its own
 // direction. Such a ray only carries light when the portal sees the sky along -d: the caller traces
 // that (it has the accelerator). Le may be black (the sun behind the chosen portal, a black texel): the
-// ray then carries nothing, but the sample's direction (or portal point) is still what IGI's
-// generation-0 VPL needs, whose weight assumes every sample gives one.
+// ray then carries nothing.
 // How the portal strategy chooses its portal: `portal_pmf[k]` per portal (summing to one), or by area
 // when empty. Any choice is unbiased (the densities below use the same one); IGI weights the portals
 // near the camera (portal_pmf_near).
@@ -82,8 +81,21 @@ float infinite_portal_share(const Scene& scene, uint32_t light);
 std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2,
                                                    PortalPmf portal_pmf = {});
 
-// The same samples seen from a shading point x as directions towards the light (IGI's generation-0
-// VPLs of lights at infinity): for an environment the solid-angle density at x of direction wi, (1 - q)
+// IGI's generation-0 VPL of a light at infinity, drawn apart from its path's ray: a direction towards
+// the light from its own distribution (the sun: always), or for an environment in a scene with portals,
+// with probability q = 0.5, a point on a portal (chosen as the rays choose theirs), through which
+// shading points on the portal's inner side see the sky. Empty when nothing was drawn (a black texel).
+struct InfiniteVplSample {
+  bool at_portal = false;
+  uint32_t portal = 0;
+  Vec3f p;   // at_portal: the point on the portal
+  Vec3f wi;  // else: the unit direction towards the light
+};
+std::optional<InfiniteVplSample> sample_infinite_vpl(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2,
+                                                     PortalPmf portal_pmf = {});
+
+// Those samples seen from a shading point x as directions towards the light: for an environment the
+// solid-angle density at x of direction wi, (1 - q)
 // times its direction density plus q times, for each portal the ray x + t wi (t > 0) crosses outwards
 // from its inner side, t^2 / (A_total |cos|) (with a portal_pmf: pmf_k t^2 / (A_k |cos|)) (a portal sample p reaches x as wi = (p - x) / |p - x|
 // only from the portal's inner side; the density counts exactly those); for the sun its cone's density

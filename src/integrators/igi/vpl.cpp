@@ -216,17 +216,19 @@ uint64_t trace_bounces(const Scene& scene, const Accel& accel, Ray ray, Vec3f be
 // then, when the ray from the disc or the portal enters the scene, its bounces.
 uint64_t trace_infinite_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, Vpl v0, PortalPmf portal_pmf,
                                  Sampler& rng, int max_depth, std::vector<Vpl>& out) {
-  const Vec2f u_pos = rng.get2d(), u_dir = rng.get2d();
+  // Generation 0 (the direct light) from its own sample, then the path from another
+  const Vec2f u_vpl = rng.get2d(), u_vpl_dir = rng.get2d(), u_pos = rng.get2d(), u_dir = rng.get2d();
+  if (auto g0 = sample_infinite_vpl(scene, light, u_vpl, u_vpl_dir, portal_pmf)) {
+    v0.infinite = true;
+    v0.at_portal = g0->at_portal;
+    v0.portal = g0->portal;
+    v0.p = g0->p;
+    v0.wi = g0->wi;
+    v0.alpha = Vec3f(1.0f);
+    out.push_back(v0);
+  }
   auto s = sample_infinite_le(scene, light, u_pos, u_dir, portal_pmf);
-  if (!s) return 0;
-  v0.infinite = true;
-  v0.at_portal = s->at_portal && std::holds_alternative<InfiniteLight>(scene.lights[light]);  // the sun: a direction
-  v0.portal = s->portal;
-  v0.p = s->o;
-  v0.wi = s->wi;
-  v0.alpha = Vec3f(1.0f);
-  out.push_back(v0);  // always: its weight counts every sample
-  if (max_depth < 2 || is_black(s->Le)) return 0;
+  if (!s || max_depth < 2 || is_black(s->Le)) return 0;
   uint64_t rays = 0;
   Ray ray;
   ray.d = s->d;
