@@ -3,12 +3,14 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "scene/import.h"
 
 namespace candela {
 
 void JsonFields::fail(const std::string& where, const std::string& what) const {
-  if (where.empty()) throw_user_error("{}: {}", file_, what);
-  throw_user_error("{}: {}: {}", file_, where, what);
+  // One line even when the message quotes the file's own strings (a light type "poi\nt")
+  if (where.empty()) throw_user_error("{}: {}", file_, importers::one_line(what));
+  throw_user_error("{}: {}: {}", file_, importers::one_line(where), importers::one_line(what));
 }
 
 std::string JsonFields::describe(const json& j) {
