@@ -138,10 +138,11 @@ std::optional<InfiniteLeSample> sample_infinite_le(const Scene& scene, uint32_t 
 
 namespace {
 
-// The portal strategy's density of portal k per unit area: pmf_k / A_k, or 1 / A_total by area.
-float portal_area_density(const Scene& scene, PortalPmf portal_pmf, size_t k) {
+// The portal strategy's density of portal k per unit area: pmf_k / A_k, or 1 / A_total by area
+// (`total`: portals_area, computed once by the caller).
+float portal_area_density(const Scene& scene, PortalPmf portal_pmf, size_t k, float total) {
   if (portal_pmf.size() == scene.portals.size()) return portal_pmf[k] / scene.portals[k].area;
-  return 1.0f / portals_area(scene);
+  return 1.0f / total;
 }
 
 }  // namespace
@@ -152,13 +153,14 @@ float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, con
   const float q = vpl_portal_share(scene, light);
   float pdf = (1 - q) * infinite_direction_pdf(scene, light, wi);
   if (!(q > 0)) return pdf;
+  const float total = portals_area(scene);
   float through = 0;
   for (size_t k = 0; k < scene.portals.size(); ++k) {
     const Portal& f = scene.portals[k];
     const float cos_wi = dot(wi, f.n);
     if (!(cos_wi < 0) || !(dot(x - f.center, f.n) > 0)) continue;  // outwards from the inner side only
     const float t = portal_crossing(f, x, wi);
-    if (t > 0 && t < kInfinity) through += portal_area_density(scene, portal_pmf, k) * t * t / -cos_wi;
+    if (t > 0 && t < kInfinity) through += portal_area_density(scene, portal_pmf, k, total) * t * t / -cos_wi;
   }
   return pdf + q * through;
 }
@@ -175,13 +177,14 @@ float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const
   const float q = infinite_portal_share(scene, light);
   const float pdf = (1 - q) * dir_pdf * disc;
   if (!(q > 0)) return pdf;
+  const float total = portals_area(scene);
   float through = 0;  // per unit area of the portals, over the projected area
   for (size_t k = 0; k < scene.portals.size(); ++k) {
     const Portal& f = scene.portals[k];
     const float cos_in = dot(d, f.n);
     if (!(cos_in > 0)) continue;  // inwards only
     const float t = portal_crossing(f, o, d);
-    if (t < kInfinity && t < t_hit) through += portal_area_density(scene, portal_pmf, k) * (sun ? dir_pdf / cos_in : kInvPi);
+    if (t < kInfinity && t < t_hit) through += portal_area_density(scene, portal_pmf, k, total) * (sun ? dir_pdf / cos_in : kInvPi);
   }
   return pdf + q * through;
 }

@@ -437,22 +437,19 @@ TEST(DaylightEmission, PortalRaysCarryTheSameFluxAsRaysFromTheDisc) {
   const Scene sun_with = test::window_room(true, true, 0.5f), sun_without = test::window_room(false, true, 0.5f);
   ASSERT_TRUE(std::holds_alternative<DistantLight>(sun_with.lights[0]));
   const Flux c = emitted_flux(sun_with, 0, floor, &window, 23, kWith), e = emitted_flux(sun_without, 0, floor, &window, 24, kWithout);
-  EXPECT_GT(e.mean, 0.0);
-  EXPECT_NEAR(c.mean, e.mean, 5 * std::hypot(c.stderr_mean, e.stderr_mean)) << "sun: portal " << c.mean << " +- "
-                                                                             << c.stderr_mean << ", disc " << e.mean
-                                                                             << " +- " << e.stderr_mean;
-  EXPECT_LT(c.stderr_mean * std::sqrt(double(kWith)), 0.25 * e.stderr_mean * std::sqrt(double(kWithout)))
-      << "the portal should pay for the sun too (per sample)";
-  std::printf("the sun's flux through the window onto the floor: portal %.5g +- %.2g, disc %.5g +- %.2g\n", c.mean,
-              c.stderr_mean, e.mean, e.stderr_mean);
-  EXPECT_GT(b.mean, 0.0);
-  EXPECT_NEAR(a.mean, b.mean, 5 * std::hypot(a.stderr_mean, b.stderr_mean)) << "portal " << a.mean << " +- "
-                                                                             << a.stderr_mean << ", disc " << b.mean
-                                                                             << " +- " << b.stderr_mean;
-  EXPECT_LT(a.stderr_mean * std::sqrt(double(kWith)), 0.25 * b.stderr_mean * std::sqrt(double(kWithout)))
-      << "the portal should pay (per sample)";
-  std::printf("flux through the window onto the floor: portal %.5g +- %.2g, disc %.5g +- %.2g\n", a.mean, a.stderr_mean,
-              b.mean, b.stderr_mean);
+  // Portal and disc agree within 5 standard errors, and the portal's per-sample noise is under a quarter
+  auto same_flux_less_noise = [&](const Flux& portal, const Flux& disc, const char* what) {
+    EXPECT_GT(disc.mean, 0.0) << what;
+    EXPECT_NEAR(portal.mean, disc.mean, 5 * std::hypot(portal.stderr_mean, disc.stderr_mean))
+        << what << ": portal " << portal.mean << " +- " << portal.stderr_mean << ", disc " << disc.mean << " +- "
+        << disc.stderr_mean;
+    EXPECT_LT(portal.stderr_mean * std::sqrt(double(kWith)), 0.25 * disc.stderr_mean * std::sqrt(double(kWithout)))
+        << what << ": the portal should pay (per sample)";
+    std::printf("%s's flux through the window onto the floor: portal %.5g +- %.2g, disc %.5g +- %.2g\n", what,
+                portal.mean, portal.stderr_mean, disc.mean, disc.stderr_mean);
+  };
+  same_flux_less_noise(c, e, "the sun");
+  same_flux_less_noise(a, b, "the sky");
 }
 
 }  // namespace
