@@ -49,9 +49,9 @@ LightLePdf pdf_le(const Scene& scene, uint32_t light, const Vec3f& p_light, cons
 
 // Lights at infinity (distant, environment) are not sampled by sample_le (empty for them; pdf_le and
 // light_le are zero) but by sample_infinite_le below, whose rays carry their density in ray space.
-// IGI's VPL paths use it; BDPT does not yet and refuses scenes with lights at infinity.
+// IGI's VPL paths and BDPT's light subpaths use it.
 
-// ---- Emission from lights at infinity (IGI's light paths) ----
+// ---- Emission from lights at infinity (IGI's light paths, BDPT's light subpaths) ----
 //
 // Two strategies, one sample: with probability 1 - q a direction wi from the light's own distribution
 // (sample_infinite_direction: the sun's cone, the environment's map), the ray starting on a disc of the

@@ -281,9 +281,6 @@ void RenderJob::check_options() {
   if (o_.light_sampler == LightSamplerKind::Cache && !o_.importance_in.empty())
     throw_user_error("--importance-in: the light sampler 'cache' learns its cells in its own pass and cannot use a saved "
                      "estimate (use --light-sampler importance-bvh)");
-  if (o_.integrator == IntegratorKind::Bdpt && !scene_.infinite_lights.empty())
-    throw_user_error("{}: --integrator bdpt: sun and environment lights work with the path tracer and IGI only so "
-                     "far (use --integrator path or igi)", scene_.source);
   if (!o_.resume.empty() && server_) resumed_ = read_checkpoint(o_.resume, o_.checkpoint_key, o_.width, o_.height);
 }
 

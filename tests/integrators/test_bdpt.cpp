@@ -14,6 +14,7 @@
 #include <xmmintrin.h>
 #include <pmmintrin.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -29,9 +30,12 @@
 #include "integrators/integrator.h"
 #include "lights/emission.h"
 #include "lights/lightsamplers.h"
+#include "lights/lights.h"
+#include "materials/bsdf.h"
 #include "scene/interaction.h"
 #include "scene/loaders.h"
 #include "support/chi2.h"
+#include "support/scene_builder.h"
 #include "two_rooms.h"
 
 namespace candela {
@@ -423,6 +427,8 @@ TEST(BDPTFurnaceDepth0, EmissionOnly) {
 // light subpaths start by pmf_emitter (unbiasedness only: any consistent weights sum to one, so an error
 // in how the two pmfs enter the weights would cost variance, not bias).
 struct OfficeCase {
+  const char* scene;  // "default" (the built-in office), or a window room under a sky ("sky"), a sky and a
+                      // sun ("sun"), the same without its window's portal ("sun-no-portal")
   const char* camera;
   const char* sampler;
   MISHeuristic heuristic;
@@ -431,9 +437,19 @@ struct OfficeCase {
 
 class BDPTOffice : public ::testing::TestWithParam<OfficeCase> {};
 
+const Scene& case_scene(const std::string& name) {
+  static const Scene office = builtin_scene("default");
+  static const Scene sky = test::window_room(true, false, 0.6f), sun = test::window_room(true, true, 0.6f),
+                     sun_no_portal = test::window_room(false, true, 0.6f);
+  if (name == "sky") return sky;
+  if (name == "sun") return sun;
+  if (name == "sun-no-portal") return sun_no_portal;
+  return office;
+}
+
 TEST_P(BDPTOffice, AgreesWithPathTracer) {
-  static const Scene scene = builtin_scene("default");
   const OfficeCase c = GetParam();
+  const Scene& scene = case_scene(c.scene);
   const int w = 64, h = 48, K = 16, rx = 4, ry = 3, max_depth = 5;
   const size_t N = size_t(w) * size_t(h);
   std::vector<double> d_sum(N, 0.0), d_sum2(N, 0.0);
@@ -506,14 +522,21 @@ TEST_P(BDPTOffice, AgreesWithPathTracer) {
 }
 
 INSTANTIATE_TEST_SUITE_P(BDPTCameras, BDPTOffice,
-                         ::testing::Values(OfficeCase{"doorway", "power", MISHeuristic::Power, 16},
-                                           OfficeCase{"office", "uniform", MISHeuristic::Balance, 16},
-                                           OfficeCase{"corridor", "power", MISHeuristic::Power, 16},
+                         ::testing::Values(OfficeCase{"default", "doorway", "power", MISHeuristic::Power, 16},
+                                           OfficeCase{"default", "office", "uniform", MISHeuristic::Balance, 16},
+                                           OfficeCase{"default", "corridor", "power", MISHeuristic::Power, 16},
                                            // context-dependent s = 1 pmf, emitters by power
-                                           OfficeCase{"doorway", "bvh", MISHeuristic::Power, 16}),
+                                           OfficeCase{"default", "doorway", "bvh", MISHeuristic::Power, 16},
+                                           // lights at infinity: vertices at infinity, emission through
+                                           // the portal or from the disc, the sun's cone
+                                           OfficeCase{"sky", "in", "power", MISHeuristic::Power, 16},
+                                           OfficeCase{"sun", "in", "bvh", MISHeuristic::Power, 16},
+                                           OfficeCase{"sun-no-portal", "in", "uniform", MISHeuristic::Balance, 16}),
                          [](const auto& param_info) {
                            const OfficeCase& c = param_info.param;
-                           return std::string(c.camera) + "_" + c.sampler +
+                           std::string scene = c.scene;
+                           std::replace(scene.begin(), scene.end(), '-', '_');
+                           return (scene == "default" ? "" : scene + "_") + std::string(c.camera) + "_" + c.sampler +
                                   (c.heuristic == MISHeuristic::Power ? "_power" : "_balance");
                          });
 
@@ -579,7 +602,9 @@ std::optional<FixedPath> random_fixed_path(const Rig& rig, int n, std::mt19937_6
   if (!ls || !(dot(ls->wi, x1.ng) > 0.05f)) return std::nullopt;
   if (rig.accel.occluded(segment_ray(x1.p, x1.ng, ls->p_light, ls->n_light))) return std::nullopt;
   SurfacePoint x0;
-  if (ls->delta) {
+  if (is_infinite_light(scene.lights[path.light])) {
+    x0.p = ls->wi;  // path_mis_weights reads the direction towards a light at infinity
+  } else if (ls->delta) {
     x0.p = ls->p_light;
   } else {
     // The light's own surface point there (its normals, material and light index)
@@ -599,14 +624,18 @@ std::optional<FixedPath> random_fixed_path(const Rig& rig, int n, std::mt19937_6
 // one, each in [0, 1]; s = 0 gets weight 0 on a point light. With both heuristics, and with a light
 // sampler whose s = 1 pmf depends on the shading point (bvh: pmf(ctx) differs from pmf_emitter, so
 // the light end's densities differ between s = 1 and s >= 2) and one whose pmf does not (power).
-// Deterministic (fixed seed), float tolerance 1e-4 on a sum of at most 7 terms.
+// The same in a window room lit by a sky and a disc sun through its window's portal (vertices at
+// infinity). Deterministic (fixed seed), float tolerance 1e-4 on a sum of at most 7 terms.
 TEST(BDPTMISWeights, StrategiesOfOneFixedPathSumToOne) {
-  static const Scene scene = test::two_rooms(true);
+  static const Scene two_rooms = test::two_rooms(true), window_room = test::window_room(true, true, 0.6f);
+  for (const Scene* scene_ptr : {&two_rooms, &window_room})
   for (const char* sampler : {"bvh", "power"})
     for (MISHeuristic heuristic : {MISHeuristic::Power, MISHeuristic::Balance}) {
-      SCOPED_TRACE(::testing::Message() << sampler << (heuristic == MISHeuristic::Power ? " power" : " balance")
-                                        << " heuristic");
-      Rig rig(scene, "inside", 64, 48, sampler, 8, 1);
+      const Scene& scene = *scene_ptr;
+      const bool daylight = scene_ptr == &window_room;
+      SCOPED_TRACE(::testing::Message() << scene.source << ", " << sampler
+                                        << (heuristic == MISHeuristic::Power ? " power" : " balance") << " heuristic");
+      Rig rig(scene, daylight ? "in" : "inside", 64, 48, sampler, 8, 1);
       BDPTSettings settings;
       settings.heuristic = heuristic;
       BDPTIntegrator bdpt(rig.ctx, settings);
@@ -618,7 +647,8 @@ TEST(BDPTMISWeights, StrategiesOfOneFixedPathSumToOne) {
         if (!path) continue;
         const std::vector<float> w = bdpt.path_mis_weights(path->light, path->points);
         ASSERT_EQ(w.size(), size_t(n));
-        const bool delta = !std::holds_alternative<AreaLight>(scene.lights[path->light]);
+        const bool infinite = is_infinite_light(scene.lights[path->light]);
+        const bool delta = !infinite && !std::holds_alternative<AreaLight>(scene.lights[path->light]);
         double sum = 0;
         float largest = 0;
         for (int s = 0; s < n; ++s) {
@@ -635,16 +665,69 @@ TEST(BDPTMISWeights, StrategiesOfOneFixedPathSumToOne) {
         EXPECT_NEAR(sum, 1.0, 1e-4) << "path of " << n << " vertices, light " << path->light << ", weights" << weights;
         if (HasFailure()) return;
         ++checked;
-        point_light_paths += delta;
+        point_light_paths += delta || infinite;
         for (size_t j = 1; j < path->points.size(); ++j)
           glossy_vertices += scene.materials[path->points[j].material].type == MaterialType::Glossy;
         spread += largest < 0.9f;  // no single strategy dominates: the sum is not trivially one term
       }
       EXPECT_EQ(checked, 400);
       EXPECT_GT(point_light_paths, 20);
-      EXPECT_GT(glossy_vertices, 20);
+      if (!daylight) {
+        EXPECT_GT(glossy_vertices, 20);
+      }
       EXPECT_GT(spread, 100);
     }
+}
+
+// For paths x_0 (at infinity: the sky or the disc sun) - x_1 - eye in the window room, the weights are
+// the power heuristic over densities computed here from the public pieces, not PathBuilder's:
+//   p_0 = the camera's area density of x_1 times the BSDF's density of the direction to the light;
+//   p_1 = the same camera density times the light sampler's pmf at x_1 times sample_li's density;
+//   p_2 = pmf_emitter times the line's density (disc and portal, lights/emission.h) times cos at x_1.
+// (A sum-to-one check cannot see a wrong density that every strategy shares; this one can: p_1 without
+// sample_li's density fails it.) Deterministic; tolerance 1e-4 + 1e-3 relative per weight.
+TEST(BDPTMISWeights, PathsFromLightsAtInfinityGetThePowerHeuristicOfTheirDensities) {
+  static const Scene scene = test::window_room(true, true, 0.6f);
+  for (const char* sampler : {"bvh", "power"}) {
+    SCOPED_TRACE(sampler);
+    Rig rig(scene, "in", 64, 48, sampler, 8, 1);
+    BDPTIntegrator bdpt(rig.ctx, BDPTSettings{MISHeuristic::Power});
+    const CameraImportance camera(rig.camera);
+    const std::vector<float> portal_pmf = portal_pmf_near(scene, camera.eye);
+    std::mt19937_64 rng(7);
+    std::map<uint32_t, int> checked;
+    for (int attempt = 0; attempt < 40000 && checked[0] + checked[1] < 300; ++attempt) {
+      auto path = random_fixed_path(rig, 3, rng);
+      if (!path) continue;
+      const SurfacePoint& x1 = path->points[1];
+      const Vec3f wi = normalize(path->points[0].p);
+      Vec3f we = camera.eye - x1.p;
+      const float d2 = length_squared(we);
+      we = normalize(we);
+      const double pc1 = double(camera.pdf_dir(-we)) * double(absdot(x1.ng, we)) / double(d2);
+      const BSDF bsdf(scene, x1);
+      const LightSampleContext ctx{x1.p, x1.ng};
+      const uint32_t light = path->light;
+      const double p[3] = {
+          pc1 * double(bsdf.pdf(we, wi)),
+          pc1 * double(rig.light_sampler.pmf(ctx, light)) * double(pdf_li_infinite(scene, light, ctx, wi)),
+          double(rig.light_sampler.pmf_emitter(light)) *
+              double(infinite_ray_pdf(scene, light, x1.p, -wi, 0.0f, portal_pmf)) * double(absdot(x1.ng, wi))};
+      const double sum2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+      const std::vector<float> w = bdpt.path_mis_weights(light, path->points);
+      ASSERT_EQ(w.size(), 3u);
+      for (int s = 0; s < 3; ++s) {
+        const double expected = p[s] * p[s] / sum2;
+        EXPECT_NEAR(double(w[size_t(s)]), expected, 1e-4 + 1e-3 * expected)
+            << "strategy s = " << s << " of a path from light " << light << " (densities " << p[0] << ", " << p[1]
+            << ", " << p[2] << ")";
+      }
+      if (HasFailure()) return;
+      ++checked[light];
+    }
+    EXPECT_GT(checked[0], 30) << "paths from the sun";
+    EXPECT_GT(checked[1], 100) << "paths from the sky";
+  }
 }
 
 }  // namespace

@@ -4,10 +4,12 @@
 // map (albedo / pi x its cosine-weighted integral over the upper hemisphere, exact per texel row), and
 // a partly roofed floor lit by a sky, a sun and a lamp whose mean may not depend on the light sampler
 // (the light cache included), and a room lit through its window, with and without the window's portal.
-// IGI frames under a sky and a sun give the analytic floor too; BDPT refuses such scenes with one line.
+// IGI frames under a sky and a sun give the analytic floor too, and so does BDPT (vertices at infinity,
+// light subpaths from the disc beyond the scene) under each light at infinity.
 //
 // False-positive rate: fixed seeds; each comparison is a two-sided z-test at 4.5 standard errors
-// (about 7e-6 each under the normal approximation; 20 comparisons in this file).
+// (about 7e-6 each under the normal approximation; 20 comparisons in this file); BDPT's 6 are t-tests
+// over 8 seeds' image means at 7.9 standard errors (two-sided 1e-4 each with 7 degrees of freedom).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -71,7 +73,24 @@ RenderOptions options(const char* sampler, int max_depth, uint64_t seed, int spp
   return o;
 }
 
+// The image (with BDPT's splats) against the analytic mean. BDPT's pixels are not independent (a light
+// subpath splats onto many), so its standard error comes from the image means of 8 seeds.
 void expect_mean(const Scene& scene, const RenderOptions& o, double expected, const std::string& what) {
+  if (o.integrator == IntegratorKind::Bdpt) {
+    double s = 0, s2 = 0;
+    const int K = 8;
+    for (int k = 0; k < K; ++k) {
+      RenderOptions ok = o;
+      ok.seed = o.seed + 100 * uint64_t(k);
+      const RenderResult r = render(scene, ok);
+      EXPECT_EQ(r.counters.nonfinite, 0u) << what;
+      const double m = luminance_mean(r.image()).mean;
+      s += m, s2 += m * m;
+    }
+    const double mean = s / K, se = std::sqrt(std::max(0.0, (s2 - K * mean * mean) / (K - 1)) / K);
+    EXPECT_NEAR(mean, expected, 7.9 * se + 1e-6 * expected) << what << ", bdpt (stderr " << se << ")";
+    return;
+  }
   const RenderResult r = render(scene, o);
   const Stats st = luminance_mean(r.film.image());
   EXPECT_EQ(r.counters.nonfinite, 0u) << what;
@@ -79,6 +98,12 @@ void expect_mean(const Scene& scene, const RenderOptions& o, double expected, co
 }
 
 const char* const kSamplers[] = {"uniform", "bvh", "cache"};
+
+RenderOptions bdpt_options(int max_depth, uint64_t seed) {
+  RenderOptions o = options("bvh", max_depth, seed);
+  o.integrator = IntegratorKind::Bdpt;
+  return o;
+}
 
 TEST(DaylightRender, FloorUnderAConstantSkyIsAlbedoTimesItsRadiance) {
   Environment env;
@@ -88,6 +113,7 @@ TEST(DaylightRender, FloorUnderAConstantSkyIsAlbedoTimesItsRadiance) {
   const double expected = double(kAlbedo * luminance(env.constant));
   for (const char* sampler : kSamplers)
     for (int depth : {1, 4}) expect_mean(scene, options(sampler, depth, 3), expected, fmt::format("{} depth {}", sampler, depth));
+  for (int depth : {1, 4}) expect_mean(scene, bdpt_options(depth, 3), expected, fmt::format("depth {}", depth));
 }
 
 TEST(DaylightRender, FloorUnderTheSunIsAlbedoOverPiTimesItsIrradiance) {
@@ -101,6 +127,7 @@ TEST(DaylightRender, FloorUnderTheSunIsAlbedoOverPiTimesItsIrradiance) {
     const double expected = double(kAlbedo) / kPiD * double(luminance(sun.irradiance)) * double(to_sun.y);
     for (const char* sampler : kSamplers)
       expect_mean(scene, options(sampler, 1, 4), expected, fmt::format("{}, disc {} degrees", sampler, disc_degrees));
+    expect_mean(scene, bdpt_options(1, 4), expected, fmt::format("disc {} degrees", disc_degrees));
   }
 }
 
@@ -124,6 +151,7 @@ TEST(DaylightRender, FloorUnderAMapIsAlbedoOverPiTimesItsIrradiance) {
   const Scene scene = open_floor({InfiniteLight{0}}, {env});
   for (const char* sampler : kSamplers)
     expect_mean(scene, options(sampler, 1, 5), double(kAlbedo) / kPiD * irradiance, sampler);
+  expect_mean(scene, bdpt_options(1, 5), double(kAlbedo) / kPiD * irradiance, "map");
 }
 
 // A floor half under a roof (a 4 x 4 m slab 1.5 m up), lit by a sky map, a sun and a lamp under the
@@ -245,15 +273,6 @@ TEST(DaylightRender, IgiFramesUnderTheSkyAndTheSunGiveTheAnalyticFloor) {
     // at most (the cone's mean cosine), under 0.07% here
     EXPECT_NEAR(st.mean, expected, 4.5 * st.stderr_mean + 1e-3 * expected) << "sun, cos_max " << cos_max;
   }
-}
-
-TEST(DaylightRender, BdptRefusesLightsAtInfinity) {
-  Environment env;
-  env.constant = Vec3f(1.0f);
-  Scene scene = open_floor({InfiniteLight{0}}, {env});
-  RenderOptions o = options("uniform", 3, 1);
-  o.integrator = IntegratorKind::Bdpt;
-  test::expect_user_error([&] { render(scene, o); }, {"test:open-floor", "--integrator bdpt", "path tracer and IGI"});
 }
 
 }  // namespace

@@ -11,7 +11,10 @@
 //   t = 1        a light subpath vertex connected to the eye, splatted onto the pixel it projects to;
 //   s, t >= 2    the two subpath ends joined by a visibility ray.
 // Light subpaths start at a light chosen with LightSampler::sample_emitter (pmf_emitter) and a ray from
-// sample_le. Both subpaths use Russian roulette on their BSDF throughput after the second vertex.
+// sample_le, or for a light at infinity (sun, environment) from sample_infinite_le: a line from a disc
+// beyond the scene or through a window portal (the portal chosen near the camera). Camera subpaths that
+// leave the scene end on a vertex at infinity, one strategy s = 0 per light at infinity; such vertices
+// carry a direction, with pbrt-v4's convention for their densities (see Vertex in bdpt.cpp). Both subpaths use Russian roulette on their BSDF throughput after the second vertex.
 //
 // Splats (t = 1) land on any pixel, from any tile and thread; they go to an owned SplatFilm of
 // fixed-point atomic sums, so images stay bit-identical for any thread count. The final image is
@@ -110,7 +113,8 @@ class BDPTIntegrator final : public Integrator {
   // For tests (tests/integrators/test_bdpt.cpp): the MIS weight the renderer's weight function gives
   // each strategy (s, n - s), s = 0 .. n - 1, when that strategy made the full path x_0 .. x_{n-1}.
   // points[0] is x_0 on light `light`: an area light's surface point, or for a point or spot light its
-  // position (only p is read); points[1 ..] are the surface vertices x_1 .. x_{n-2} (not specular), in
+  // position (only p is read), for a light at infinity the direction towards it (p, any length);
+  // points[1 ..] are the surface vertices x_1 .. x_{n-2} (not specular), in
   // order from the light; x_{n-1} is the camera's eye. For each s the subpaths get the densities
   // camera_subpath, light_subpath and the random walk would have given them had they sampled these
   // vertices (pdf_fwd from the predecessor, pdf_rev from the successor), and the connection vertex the
@@ -123,6 +127,7 @@ class BDPTIntegrator final : public Integrator {
   RenderContext ctx_;
   BDPTSettings bdpt_;
   CameraImportance camera_;
+  std::vector<float> portal_pmf_;  // emission through the portals, chosen near the camera (portal_pmf_near)
   mutable SplatFilm splats_;  // atomic sums: written by const render_tile from many threads
 };
 
