@@ -318,7 +318,7 @@ int run_info(const std::string& path, const std::string& camera) {
   for (const Environment& e : scene.environments)
     fmt::print("environment: {} ({}), mean radiance {:.3g}\n", e.name, e.is_constant() ? "constant" : fmt::format("{}x{}", e.width, e.height),
                double(luminance(environment_mean(e))));
-  if (!scene.portals.empty()) fmt::print("portals {} (windows to the environment; not used for sampling yet)\n", scene.portals.size());
+  if (!scene.portals.empty()) fmt::print("portals {} (windows the sun and the sky are sampled through)\n", scene.portals.size());
   fmt::print("bounds ({:.4g}, {:.4g}, {:.4g}) - ({:.4g}, {:.4g}, {:.4g})\n", b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z);
   std::fflush(stdout);
   std::printf("cameras %zu:", scene.cameras.size());
