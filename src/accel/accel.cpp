@@ -57,20 +57,6 @@ void fill_ray(const Ray& r, RTCRay& out) {
 
 }  // namespace
 
-Vec3f offset_ray_origin(const Vec3f& p, const Vec3f& n) {
-  constexpr float kOrigin = 1.0f / 32.0f;
-  constexpr float kFloatScale = 1.0f / 65536.0f;
-  constexpr float kIntScale = 256.0f;
-  Vec3f out;
-  for (int i = 0; i < 3; ++i) {
-    int32_t of = int32_t(kIntScale * n[i]);
-    int32_t bits = std::bit_cast<int32_t>(p[i]) + (p[i] < 0 ? -of : of);
-    float pi = std::bit_cast<float>(bits);
-    out[i] = std::abs(p[i]) < kOrigin ? p[i] + kFloatScale * n[i] : pi;
-  }
-  return out;
-}
-
 struct Accel::Impl {
   RTCScene scene = nullptr;
 };

@@ -7,6 +7,8 @@
 // rays for camera rays.
 #pragma once
 
+#include <bit>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 
@@ -41,7 +43,20 @@ struct RayPacket {
 
 // Offsets a ray origin off the surface at p with geometric normal n (pointing to the side the ray
 // leaves from), scaled to p's magnitude in float ulps (Wächter & Binder 2019, Ray Tracing Gems ch. 6).
-Vec3f offset_ray_origin(const Vec3f& p, const Vec3f& n);
+// Inline: every shadow ray takes two.
+inline Vec3f offset_ray_origin(const Vec3f& p, const Vec3f& n) {
+  constexpr float kOrigin = 1.0f / 32.0f;
+  constexpr float kFloatScale = 1.0f / 65536.0f;
+  constexpr float kIntScale = 256.0f;
+  Vec3f out;
+  for (int i = 0; i < 3; ++i) {
+    int32_t of = int32_t(kIntScale * n[i]);
+    int32_t bits = std::bit_cast<int32_t>(p[i]) + (p[i] < 0 ? -of : of);
+    float pi = std::bit_cast<float>(bits);
+    out[i] = std::abs(p[i]) < kOrigin ? p[i] + kFloatScale * n[i] : pi;
+  }
+  return out;
+}
 
 // Visibility ray for the open segment between points a and b, each offset along its geometric normal
 // towards the other (na or nb zero: a point with no surface, such as a point light or the eye, is not

@@ -38,7 +38,14 @@ struct ShadePoint {
   int depth;         // mirror bounces before it
   std::optional<BSDF> bsdf;
   Vec3f L;           // VPL light gathered
+  Vec3f o_front, o_back;  // shadow rays' origins, offset to either side (segment_ray's, computed once)
+
+  // Where a shadow ray in direction d starts (offset_ray_origin(p, face_forward(ng, d)), as segment_ray)
+  const Vec3f& origin_towards(const Vec3f& d) const { return dot(ng, d) < 0 ? o_back : o_front; }
 };
+
+// Either side's offset of a point with normal n (the point itself without a normal).
+Vec3f offset_side(const Vec3f& p, const Vec3f& n) { return is_black(n) ? p : offset_ray_origin(p, n); }
 
 bool in_estimate_subset(uint64_t seed, int x, int y, double fraction) {
   if (fraction >= 1) return true;
@@ -102,7 +109,8 @@ inline void trace_to_shade_point(const RenderContext& ctx, const IgiShadeSetting
     gb.albedo[idx] = T * bsdf.color();
     const int set = interleave_set(cs.x, cs.y, s.interleave, s.set_offset);
     by_set[size_t(set)].push_back(uint32_t(points.size()));
-    points.push_back(ShadePoint{idx, sp.p, sp.ng, sp.ns, wo, T, depth, bsdf, Vec3f(0.0f)});
+    points.push_back(ShadePoint{idx, sp.p, sp.ng, sp.ns, wo, T, depth, bsdf, Vec3f(0.0f), offset_side(sp.p, sp.ng),
+                                offset_side(sp.p, -sp.ng)});
     break;
   }
   gb.emission[idx] = is_finite(emission) ? emission : Vec3f(0.0f);
@@ -147,7 +155,7 @@ inline void add_infinite_vpl(const RenderContext& ctx, const Vpl& v, PortalPmf p
       continue;
     }
     Ray r;
-    r.o = offset_ray_origin(sp.p, face_forward(sp.ng, wi));
+    r.o = sp.origin_towards(wi);
     r.d = wi;
     packet.rays[n] = r;
     packet.active[n] = true;
@@ -187,6 +195,8 @@ inline void add_vpl_light(const RenderContext& ctx, const VplFrame& vpls, const 
         continue;
       }
       const bool delta_light = v.on_light() && is_black(v.n);
+      // The shadow rays' ends, offset to either side of the VPL once (segment_ray's ends)
+      const Vec3f end_front = offset_side(v.p, v.n), end_back = offset_side(v.p, -v.n);
       for (uint32_t pi : list) {
         const ShadePoint& sp = points[pi];
         if (sp.depth + int(v.generation) + 1 > s.max_depth) continue;
@@ -205,7 +215,12 @@ inline void add_vpl_light(const RenderContext& ctx, const VplFrame& vpls, const 
           ++counters.nonfinite;
           continue;
         }
-        packet.rays[n] = segment_ray(sp.p, sp.ng, v.p, v.n);
+        // segment_ray(sp.p, sp.ng, v.p, v.n) with both offsets precomputed: the same ray, bit for bit
+        Ray& r = packet.rays[n];
+        r.o = sp.origin_towards(d);
+        r.d = (dot(v.n, -d) < 0 ? end_back : end_front) - r.o;
+        r.tmin = 0.0f;
+        r.tmax = 1.0f - 1e-4f;
         packet.active[n] = true;
         contrib[n] = c;
         owner[n] = pi;
