@@ -147,7 +147,12 @@ float portal_area_density(const Scene& scene, PortalPmf portal_pmf, size_t k, fl
 
 }  // namespace
 
-float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi, PortalPmf portal_pmf) {
+namespace {
+
+// infinite_le_pdf_at over the portals `each` visits (ascending indices).
+template <typename ForEachPortal>
+float infinite_le_pdf_over(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi, PortalPmf portal_pmf,
+                           ForEachPortal each) {
   // The sun's direction comes from its cone in both strategies
   if (std::holds_alternative<DistantLight>(scene.lights[light])) return infinite_direction_pdf(scene, light, wi);
   const float q = vpl_portal_share(scene, light);
@@ -155,14 +160,62 @@ float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, con
   if (!(q > 0)) return pdf;
   const float total = portals_area(scene);
   float through = 0;
-  for (size_t k = 0; k < scene.portals.size(); ++k) {
+  each([&](size_t k) {
     const Portal& f = scene.portals[k];
     const float cos_wi = dot(wi, f.n);
-    if (!(cos_wi < 0) || !(dot(x - f.center, f.n) > 0)) continue;  // outwards from the inner side only
+    if (!(cos_wi < 0) || !(dot(x - f.center, f.n) > 0)) return;  // outwards from the inner side only
     const float t = portal_crossing(f, x, wi);
     if (t > 0 && t < kInfinity) through += portal_area_density(scene, portal_pmf, k, total) * t * t / -cos_wi;
-  }
+  });
   return pdf + q * through;
+}
+
+// Where the box's 8 corners project onto portal f's plane, along wi or from p, in the portal's (a, b)
+// coordinates: can the projection meet the rectangle [0, 1]^2 (with a margin)? True also when the
+// projection is not bounded (a corner's line parallel to the plane or going inwards).
+bool box_may_cross(const Portal& f, const Vec3f& lo, const Vec3f& hi, bool through_point, const Vec3f& p, const Vec3f& wi) {
+  constexpr float kMargin = 1e-3f;
+  const float inv1 = 1.0f / length_squared(f.e1), inv2 = 1.0f / length_squared(f.e2);
+  const float scale = 1 + std::max(length(hi - lo), length(f.center - lo));
+  float a_lo = kInfinity, a_hi = -kInfinity, b_lo = kInfinity, b_hi = -kInfinity, inner = -kInfinity;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3f x(c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z);
+    inner = std::max(inner, dot(x - f.center, f.n));
+    const Vec3f d = through_point ? p - x : wi;
+    const float den = dot(d, f.n);
+    if (!(den < -1e-6f * length(d))) return true;  // unbounded: keep the portal
+    const Vec3f h = x + d * (dot(f.corners[0] - x, f.n) / den) - f.corners[0];
+    const float a = dot(h, f.e1) * inv1, b = dot(h, f.e2) * inv2;
+    a_lo = std::min(a_lo, a), a_hi = std::max(a_hi, a), b_lo = std::min(b_lo, b), b_hi = std::max(b_hi, b);
+  }
+  if (inner < -kMargin * scale) return false;  // the whole box is on the portal's outer side
+  return a_hi >= -kMargin && a_lo <= 1 + kMargin && b_hi >= -kMargin && b_lo <= 1 + kMargin;
+}
+
+}  // namespace
+
+float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi, PortalPmf portal_pmf) {
+  return infinite_le_pdf_over(scene, light, x, wi, portal_pmf, [&](auto&& visit) {
+    for (size_t k = 0; k < scene.portals.size(); ++k) visit(k);
+  });
+}
+
+float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi, PortalPmf portal_pmf,
+                         std::span<const uint32_t> portals) {
+  return infinite_le_pdf_over(scene, light, x, wi, portal_pmf, [&](auto&& visit) {
+    for (const uint32_t k : portals) visit(size_t(k));
+  });
+}
+
+void portal_candidates(const Scene& scene, const Vec3f& lo, const Vec3f& hi, bool through_point, const Vec3f& p,
+                       const Vec3f& wi, std::vector<uint32_t>& out) {
+  out.clear();
+  for (size_t k = 0; k < scene.portals.size(); ++k) {
+    const Portal& f = scene.portals[k];
+    // A fixed direction crosses a portal outwards only against its normal (infinite_le_pdf_at's own test)
+    if (!through_point && !(dot(wi, f.n) < 0)) continue;
+    if (box_may_cross(f, lo, hi, through_point, p, wi)) out.push_back(uint32_t(k));
+  }
 }
 
 float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const Vec3f& d, float t_hit,

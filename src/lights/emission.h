@@ -101,6 +101,20 @@ std::optional<InfiniteVplSample> sample_infinite_vpl(const Scene& scene, uint32_
 // only from the portal's inner side; the density counts exactly those); for the sun its cone's density
 // (both strategies draw its direction from the cone; 0 for a delta sun, whose weight is 1).
 float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi, PortalPmf portal_pmf = {});
+// The same summed over the given portals only (ascending indices; over every portal it is the function
+// above, bit for bit). With the candidates of portal_candidates below for a box holding x it is the
+// same number as over all portals: the others cannot be crossed from x.
+float infinite_le_pdf_at(const Scene& scene, uint32_t light, const Vec3f& x, const Vec3f& wi, PortalPmf portal_pmf,
+                         std::span<const uint32_t> portals);
+
+// The portals that some point of the box [lo, hi] could cross outwards from its inner side (as
+// infinite_le_pdf_at counts crossings) along a fixed direction wi (through_point false: a map
+// direction) or along the line towards point p (through_point true: a portal point, wi then unused),
+// in ascending order, into `out`. A superset (the box's corners projected onto each portal's plane,
+// with a margin): for IGI's tiles, whose shading points share one list per VPL instead of looping over
+// every portal at every point.
+void portal_candidates(const Scene& scene, const Vec3f& lo, const Vec3f& hi, bool through_point, const Vec3f& p,
+                       const Vec3f& wi, std::vector<uint32_t>& out);
 
 // The density of an emitted ray's line per unit area perpendicular to d and unit solid angle, which
 // both strategies share: (1 - q) pdf_dir(-d) / (pi R^2) + q times the sum of pmf_k / A_k (1 / A_total by

@@ -10,11 +10,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <vector>
 
+#include "core/sampling.h"
 #include "lights/emission.h"
 #include "lights/lights.h"
 #include "lights/lightsamplers.h"
@@ -450,6 +452,73 @@ TEST(DaylightEmission, PortalRaysCarryTheSameFluxAsRaysFromTheDisc) {
   };
   same_flux_less_noise(c, e, "the sun");
   same_flux_less_noise(a, b, "the sky");
+}
+
+// IGI's tiles cull the portals once per VPL (portal_candidates over the box of a set's points): the
+// density over the candidates must be the density over every portal, bit for bit, for map directions
+// and for portal points, among 60 portals facing every way around a 12 m building; and the culling must
+// cull (fewer than half the portals on average) while enough of the lines cross a portal for the
+// comparison to mean something. Deterministic (fixed seed), exact.
+TEST(DaylightEmission, PortalCandidatesGiveTheSameDensityBitForBit) {
+  Scene s = floor_scene();
+  Environment env;
+  env.constant = Vec3f(1.0f);
+  s.environments.push_back(env);
+  s.lights.emplace_back(InfiniteLight{0});
+  std::mt19937_64 rng(2026);
+  auto u = [&] { return uniform_float(rng); };
+  for (int k = 0; k < 60; ++k) {
+    // A window on one of the building's four walls (x or z = 0 or 12), 0.5-2 m wide, either orientation
+    const int wall = k % 4;
+    const float along = 1 + 9 * u(), y = 0.5f + 2 * u(), w = 0.5f + 1.5f * u(), h = 0.5f + u();
+    auto at = [&](float a, float b) {
+      return wall == 0 ? Vec3f(0, b, a) : wall == 1 ? Vec3f(12, b, a) : wall == 2 ? Vec3f(a, b, 0) : Vec3f(a, b, 12);
+    };
+    Portal f{{at(along, y), at(along + w, y), at(along + w, y + h), at(along, y + h)}};
+    if (k % 3 == 0) std::swap(f.corners[1], f.corners[3]);  // the other normal
+    s.portals.push_back(f);
+  }
+  finalize_scene(s, false);
+  const uint32_t sky = uint32_t(s.lights.size() - 1);
+  const std::vector<float> pmf = portal_pmf_near(s, {6, 1.5f, 6});
+  std::vector<uint32_t> candidates;
+  size_t kept = 0, groups = 0, crossing = 0, compared = 0;
+  for (int g = 0; g < 400; ++g) {
+    // A box of shading points (a tile's set), 0.05 to 3 m, inside the building
+    const Vec3f size(0.05f + 3 * u(), 0.05f + 3 * u(), 0.05f + 3 * u());
+    const Vec3f lo(u() * (12 - size.x), u() * (3 - std::min(size.y, 2.9f)), u() * (12 - size.z));
+    const Vec3f hi = lo + size;
+    const bool through = g % 2 == 1;
+    Vec3f p(0.0f), wi(0.0f);
+    if (through) {  // a portal point
+      const Portal& f = s.portals[size_t(u() * float(s.portals.size())) % s.portals.size()];
+      p = f.corners[0] + f.e1 * u() + f.e2 * u();
+    } else {
+      wi = sample_uniform_sphere({u(), u()});
+    }
+    portal_candidates(s, lo, hi, through, p, wi, candidates);
+    kept += candidates.size();
+    ++groups;
+    EXPECT_TRUE(std::is_sorted(candidates.begin(), candidates.end()));
+    for (int i = 0; i < 20; ++i) {
+      const Vec3f x(lo.x + size.x * u(), lo.y + size.y * u(), lo.z + size.z * u());
+      const Vec3f w = through ? normalize(p - x) : wi;
+      const float all = infinite_le_pdf_at(s, sky, x, w, pmf);
+      const float culled = infinite_le_pdf_at(s, sky, x, w, pmf, candidates);
+      const float none = infinite_le_pdf_at(s, sky, x, w, pmf, std::span<const uint32_t>{});
+      crossing += all != none;
+      ++compared;
+      EXPECT_EQ(std::bit_cast<uint32_t>(all), std::bit_cast<uint32_t>(culled))
+          << "group " << g << (through ? " (portal point)" : " (map direction)") << ": " << all << " over every portal, "
+          << culled << " over " << candidates.size() << " candidates";
+      if (HasFailure()) return;
+    }
+  }
+  const double mean_kept = double(kept) / double(groups);
+  std::printf("portal candidates: %.1f of %zu on average; %zu of %zu lines cross a portal\n", mean_kept,
+              s.portals.size(), crossing, compared);
+  EXPECT_LT(mean_kept, 0.5 * double(s.portals.size())) << "the culling should cull";
+  EXPECT_GT(crossing, compared / 10) << "too few lines cross a portal for the comparison to mean much";
 }
 
 }  // namespace

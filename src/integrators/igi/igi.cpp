@@ -127,6 +127,15 @@ inline void add_infinite_vpl(const RenderContext& ctx, const Vpl& v, PortalPmf p
   const Scene& scene = ctx.scene;
   const auto* sun = std::get_if<DistantLight>(&scene.lights[v.light]);
   const bool delta = sun && sun->delta();
+  // An environment's weight sums over the portals each point's direction crosses: the portals this
+  // set's points can cross at all, found once (the same weights bit for bit, without the others)
+  thread_local std::vector<uint32_t> portals;
+  const bool culled = !sun && !scene.portals.empty();
+  if (culled) {
+    Vec3f lo(kInfinity), hi(-kInfinity);
+    for (uint32_t pi : list) lo = vmin(lo, points[pi].p), hi = vmax(hi, points[pi].p);
+    portal_candidates(scene, lo, hi, v.at_portal, v.p, v.wi, portals);
+  }
   for (uint32_t pi : list) {
     const ShadePoint& sp = points[pi];
     if (sp.depth + 1 > s.max_depth) continue;
@@ -144,7 +153,8 @@ inline void add_infinite_vpl(const RenderContext& ctx, const Vpl& v, PortalPmf p
     if (delta) {
       L = sun->irradiance;
     } else {
-      const float pdf = infinite_le_pdf_at(scene, v.light, sp.p, wi, portal_pmf);
+      const float pdf = culled ? infinite_le_pdf_at(scene, v.light, sp.p, wi, portal_pmf, portals)
+                               : infinite_le_pdf_at(scene, v.light, sp.p, wi, portal_pmf);
       if (!(pdf > 0)) continue;
       L = infinite_le(scene, v.light, wi) / pdf;
     }
