@@ -245,7 +245,7 @@ float infinite_ray_pdf(const Scene& scene, uint32_t light, const Vec3f& o, const
 
 Vec3f light_le(const Scene& scene, uint32_t light, const Vec3f& n_light, const Vec3f& w) {
   const Light& l = scene.lights[light];
-  if (is_infinite_light(l)) return Vec3f(0.0f);  // emission sampling of lights at infinity: not yet
+  if (is_infinite_light(l)) return Vec3f(0.0f);  // lights at infinity: sample_infinite_le and its densities
   if (const auto* pl = std::get_if<PointLight>(&l)) return pl->intensity;
   if (const auto* sl = std::get_if<SpotLight>(&l))
     return sl->intensity * smooth_step(sl->cos_outer, sl->cos_inner, dot(w, sl->direction));
@@ -255,7 +255,7 @@ Vec3f light_le(const Scene& scene, uint32_t light, const Vec3f& n_light, const V
 
 std::optional<LightLeSample> sample_le(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2) {
   const Light& l = scene.lights[light];
-  if (is_infinite_light(l)) return std::nullopt;  // not yet: BDPT and IGI refuse such scenes
+  if (is_infinite_light(l)) return std::nullopt;  // lights at infinity: sample_infinite_le
   LightLeSample s;
   if (const auto* pl = std::get_if<PointLight>(&l)) {
     s.o = pl->position;

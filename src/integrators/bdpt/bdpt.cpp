@@ -88,7 +88,7 @@ std::vector<float> BDPTIntegrator::path_mis_weights(uint32_t light, std::span<co
       v.type = VertexType::Light;
       v.infinite = true;
       v.dir = normalize(points[0].p);
-      v.p = points[1].p + v.dir;
+      v.p = (points.size() > 1 ? points[1].p : camera_.eye) + v.dir;
       v.light = light;
       const auto* sun = std::get_if<DistantLight>(&ctx_.scene.lights[light]);
       v.delta_light = sun && sun->delta();

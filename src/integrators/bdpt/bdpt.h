@@ -14,7 +14,7 @@
 // sample_le, or for a light at infinity (sun, environment) from sample_infinite_le: a line from a disc
 // beyond the scene or through a window portal (the portal chosen near the camera). Camera subpaths that
 // leave the scene end on a vertex at infinity, one strategy s = 0 per light at infinity; such vertices
-// carry a direction, with pbrt-v4's convention for their densities (see Vertex in bdpt.cpp). Both subpaths use Russian roulette on their BSDF throughput after the second vertex.
+// carry a direction, with pbrt-v4's convention for their densities (see Vertex in path_builder.h). Both subpaths use Russian roulette on their BSDF throughput after the second vertex.
 //
 // Splats (t = 1) land on any pixel, from any tile and thread; they go to an owned SplatFilm of
 // fixed-point atomic sums, so images stay bit-identical for any thread count. The final image is
@@ -93,7 +93,7 @@ class BDPTIntegrator final : public Integrator {
     ~Workspace();
     Workspace(const Workspace&) = delete;
     Workspace& operator=(const Workspace&) = delete;
-    struct Impl;  // defined in bdpt.cpp (the subpath vertices and MIS scratch)
+    struct Impl;  // defined in path_builder.h (the subpath vertices and MIS scratch)
 
    private:
     friend class BDPTIntegrator;

@@ -81,10 +81,14 @@ void PathBuilder::infinite_light_subpath(const SampledLight& chosen, Vec2f u_pos
   ++counters_.bounce_rays;
   const Hit hit = ctx_.accel.intersect(ray);
   if (!hit.valid()) return;
+  // The throughput takes the line's density from where it was sampled, so that its own portal always
+  // counts (as in IGI; from x_1 rounding at the portal's edge could miss it: a weight 1e4 too large);
+  // the MIS weights take it from x_1 for every strategy alike (pdf_light), so they still sum to one
   const Vec3f x1 = surface_point(scene_, hit.mesh, hit.triangle, hit.u, hit.v).p;
+  const float pdf_ray = infinite_ray_pdf(scene_, chosen.light, les->o, les->d, hit.t * length(ray.d), portal_pmf_);
   const float pdf_line = line_density(chosen.light, x1, les->d);
-  if (!(pdf_line > 0)) return;
-  random_walk(ray, &hit, les->Le / (chosen.pmf * pdf_line), pdf_line, max_vertices, TransportMode::Importance, path);
+  if (!(pdf_ray > 0) || !(pdf_line > 0)) return;
+  random_walk(ray, &hit, les->Le / (chosen.pmf * pdf_ray), pdf_line, max_vertices, TransportMode::Importance, path);
 }
 
 Vec3f PathBuilder::connect(int s, int t, Vertex& sampled, Vec2f& raster) {
