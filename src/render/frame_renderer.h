@@ -91,9 +91,6 @@ class FrameRenderer {
   // The distribution the next frame's VPLs are placed with (per light, sums to one), before the shares
   // held from the last frame (IgiSettings::vpl_hold) replace those that moved less than the hold.
   std::vector<double> vpl_distribution() const;
-  // The lights the last frame's VPL distribution counted active (above the threshold, with its
-  // hysteresis; at a still view none leaves): 1 per light, empty before the first frame.
-  std::span<const uint8_t> active_set() const { return active_; }
   const VplFrame& last_vpls() const { return vpls_; }
   const FrameEstimate& last_estimate() const { return estimate_; }
   const GBuffer& gbuffer() const { return gbuffer_; }

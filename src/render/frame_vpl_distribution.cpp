@@ -28,17 +28,13 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
   // The sun and the sky, seen at all, always count (and get a whole path below): one of their paths
   // lights every pixel its direction reaches, so a chance of one path that comes and goes is a
   // flicker of the whole frame (soda's corridor: one sun path was 16% of the image)
-  // At a still view (the PDF settling) nothing leaves: the settling moved the shares of lights far down
-  // a corridor together, and seven of them leaving one frame was a step of the whole corridor (4.8%
-  // flicker with the lamps off); lights still enter, and leave once the view moves
   size_t active = 0;
   std::vector<uint8_t> is_active(n, 0);
   const bool fresh = fresh_.size() == n;
-  const bool settling = s.still_average && still_frames_ > 0 && last_version_ == scene_version_;  // no edit since
   auto sky = [&](size_t i) { return P[i] > 0 && is_infinite_light(scene_.lights[i]); };
   for (size_t i = 0; i < n; ++i) {
     const bool was = i < active_.size() && active_[i];
-    if (enabled_[i] && (P[i] >= s.vpl_threshold || (was && (settling || P[i] >= 0.25 * s.vpl_threshold)) ||
+    if (enabled_[i] && (P[i] >= s.vpl_threshold || (was && P[i] >= 0.25 * s.vpl_threshold) ||
                         (fresh && fresh_[i] >= s.vpl_whole) || sky(i))) {
       total += p[i] = std::pow(P[i], s.vpl_temper);
       is_active[i] = 1;
@@ -61,7 +57,7 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
     std::vector<uint32_t> ids;
     for (size_t i = 0; i < n; ++i) {
       const bool was = i < whole_.size() && whole_[i];
-      if (is_active[i] && (double(active) <= budget || P[i] >= s.vpl_whole || (was && (settling || P[i] >= 0.5 * s.vpl_whole)) ||
+      if (is_active[i] && (double(active) <= budget || P[i] >= s.vpl_whole || (was && P[i] >= 0.5 * s.vpl_whole) ||
                            (fresh && fresh_[i] >= s.vpl_whole) || sky(i)))
         ids.push_back(uint32_t(i));
     }

@@ -363,13 +363,10 @@ TEST(FrameLoop, VplDistributionGivesEveryActiveLightOnePath) {
 // The threshold's hysteresis: a light enters at the threshold and leaves below a quarter of it. Two
 // renderers with the same PDF, one that had every light active (threshold 0) and one that had none
 // (threshold near 1), given the same threshold of twice a light's probability: only the first keeps
-// tempering that light; the other gives it the floor's share alone. (Without the fast attack, which
-// would let lights into the second one on their fresh share in its second frame, to stay while the
-// view stands still; the new threshold comes with set_options, an edit, after which they may leave.)
+// tempering that light; the other gives it the floor's share alone.
 TEST(FrameLoop, VplThresholdHasHysteresis) {
   RenderOptions all = small_options(48, 36);
   all.igi.estimate_fraction = 1;
-  all.igi.fast_attack = false;
   all.igi.vpl_threshold = 0;
   RenderOptions none = all;
   none.igi.vpl_threshold = 0.999;

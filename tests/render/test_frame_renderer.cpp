@@ -57,34 +57,6 @@ std::vector<uint32_t> lights_above(const FrameRenderer& fr, double share) {
 // 40 of them credited, 10 with 5% or more), so that a light has to earn its path. Without the fast attack the same lights
 // wait for the smoothing: the test checks that their ideal counts then stay below one, so that it can
 // tell the two apart.
-// At a still view the PDF settles, and no light leaves the active set (lights may still enter): with
-// the threshold's hysteresis alone, the small building's office, lobby and stairs at 160x120 dropped
-// lights in their first frames standing still (each drop a step in the image: seven corridor lights of the
-// lamps-off daylit soda left in one frame, 4.8% flicker). Moving on, they leave as before.
-TEST(FrameFlicker, AtAStillViewNoLightLeavesTheActiveSet) {
-  Scene scene = small_building();
-  int left_while_moving = 0;
-  for (const char* view : {"office", "lobby", "stairs"}) {
-    SCOPED_TRACE(view);
-    FrameRenderer fr(scene, frame_options(160, 120));
-    std::vector<uint8_t> last;
-    for (int f = 0; f < 24; ++f) {
-      fr.render_frame(camera(scene, view));
-      const std::span<const uint8_t> now = fr.active_set();
-      ASSERT_EQ(now.size(), scene.lights.size());
-      for (size_t i = 0; f >= 2 && i < now.size(); ++i) {
-        EXPECT_FALSE(last[i] && !now[i]) << "light " << i << " left at frame " << f;
-      }
-      last.assign(now.begin(), now.end());
-    }
-    // Walking on to the corridor, lights of this view that no longer matter leave
-    fr.render_frame(camera(scene, "corridor"));
-    fr.render_frame(camera(scene, "corridor"));
-    for (size_t i = 0; i < last.size(); ++i) left_while_moving += last[i] && !fr.active_set()[i];
-  }
-  EXPECT_GT(left_while_moving, 0) << "moving away, the lights that no longer matter should leave";
-}
-
 TEST(FrameLatency, ALightSwitchedOnOrARoomComingIntoViewHasVplsWithinTwoFrames) {
   for (bool attack : {true, false}) {
     SCOPED_TRACE(attack ? "fast attack" : "no fast attack");
