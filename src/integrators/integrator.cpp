@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "integrators/bdpt/bdpt.h"
 #include "integrators/path/path.h"
+#include "lights/emission.h"
 
 namespace candela {
 
@@ -38,6 +39,22 @@ std::unique_ptr<Integrator> create_integrator(IntegratorKind kind, const RenderC
       break;
   }
   throw_user_error("integrator 'igi' renders frames through the frame loop (render_igi), not tiles of samples");
+}
+
+std::optional<Ray> infinite_emission_ray(const Scene& scene, const Accel& accel, const InfiniteLeSample& s, uint64_t& rays) {
+  Ray ray;
+  ray.d = s.d;
+  ray.o = s.o;
+  if (s.at_portal) {
+    const Vec3f n = scene.portals[s.portal].n;
+    Ray out;
+    out.o = offset_ray_origin(s.o, -n);
+    out.d = s.wi;
+    ++rays;
+    if (accel.occluded(out)) return std::nullopt;
+    ray.o = offset_ray_origin(s.o, n);
+  }
+  return ray;
 }
 
 }  // namespace candela

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@ namespace candela {
 
 class PathGuide;
 class GuideCredit;
+struct InfiniteLeSample;
 
 // Counts of work done, merged across tiles (sums of integers: independent of thread count and order).
 struct RayCounters {
@@ -121,6 +123,12 @@ struct CameraSample {
 };
 template <typename Fn>
 void for_each_camera_ray(const RenderContext& ctx, const TileRect& tile, uint32_t sample_index, Fn&& fn);
+
+// The ray an emission sample of a light at infinity (lights/emission.h: sample_infinite_le) starts into
+// the scene (IGI's VPL paths, BDPT's light subpaths): from the disc as sampled; from a portal offset into
+// the room, and only when the portal sees the sky behind it along wi (one occlusion ray, added to
+// `rays`). Empty when it does not: the sample carries nothing.
+std::optional<Ray> infinite_emission_ray(const Scene& scene, const Accel& accel, const InfiniteLeSample& s, uint64_t& rays);
 
 }  // namespace candela
 

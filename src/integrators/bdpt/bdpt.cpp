@@ -90,8 +90,7 @@ std::vector<float> BDPTIntegrator::path_mis_weights(uint32_t light, std::span<co
       v.dir = normalize(points[0].p);
       v.p = (points.size() > 1 ? points[1].p : camera_.eye) + v.dir;
       v.light = light;
-      const auto* sun = std::get_if<DistantLight>(&ctx_.scene.lights[light]);
-      v.delta_light = sun && sun->delta();
+      v.delta_light = builder.is_delta_infinite(light);
       v.pdf_fwd = ctx_.light_sampler.pmf_emitter(light);
     } else if (j == 0) {
       const SurfacePoint& sp = points[0];

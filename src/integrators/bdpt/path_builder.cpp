@@ -53,20 +53,9 @@ void PathBuilder::infinite_light_subpath(const SampledLight& chosen, Vec2f u_pos
   std::vector<Vertex>& path = ws_.light;
   auto les = sample_infinite_le(scene_, chosen.light, u_pos, u_dir, portal_pmf_);
   if (!les || is_black(les->Le)) return;
-  Ray ray;
-  ray.d = les->d;
-  ray.tmin = 0;
-  ray.tmax = kInfinity;
-  ray.o = les->o;
-  if (les->at_portal) {
-    const Vec3f n = scene_.portals[les->portal].n;
-    Ray out;
-    out.o = offset_ray_origin(les->o, -n);
-    out.d = les->wi;
-    ++counters_.shadow_rays;
-    if (ctx_.accel.occluded(out)) return;
-    ray.o = offset_ray_origin(les->o, n);
-  }
+  const std::optional<Ray> emitted = infinite_emission_ray(scene_, ctx_.accel, *les, counters_.shadow_rays);
+  if (!emitted) return;
+  const Ray& ray = *emitted;
   Vertex v;
   v.type = VertexType::Light;
   v.infinite = true;

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/fpmode.h"
 #include "core/sampling.h"
+#include "integrators/integrator.h"
 #include "lights/emission.h"
 #include "lights/lightbvh.h"
 #include "lights/lightsamplers.h"
@@ -230,21 +231,9 @@ uint64_t trace_infinite_vpl_path(const Scene& scene, const Accel& accel, uint32_
   auto s = sample_infinite_le(scene, light, u_pos, u_dir, portal_pmf);
   if (!s || max_depth < 2 || is_black(s->Le)) return 0;
   uint64_t rays = 0;
-  Ray ray;
-  ray.d = s->d;
-  if (s->at_portal) {
-    // The portal's point carries light only where it sees the sky along wi
-    const Vec3f n = scene.portals[s->portal].n;
-    Ray out_ray;
-    out_ray.o = offset_ray_origin(s->o, -n);
-    out_ray.d = s->wi;
-    ++rays;
-    if (accel.occluded(out_ray)) return rays;
-    ray.o = offset_ray_origin(s->o, n);
-  } else {
-    ray.o = s->o;
-  }
-  return rays + trace_bounces(scene, accel, ray, Vec3f(0.0f), &*s, portal_pmf, light, v0, rng, max_depth, out);
+  const std::optional<Ray> ray = infinite_emission_ray(scene, accel, *s, rays);
+  if (!ray) return rays;
+  return rays + trace_bounces(scene, accel, *ray, Vec3f(0.0f), &*s, portal_pmf, light, v0, rng, max_depth, out);
 }
 
 // One light path: the VPLs it leaves, appended to `out`; returns the rays traced.
