@@ -137,7 +137,8 @@ float LightBounds::importance(const Vec3f& p, const Vec3f& n) const {
   return result > 0 ? std::min(result, std::numeric_limits<float>::max()) : 0.0f;
 }
 
-float LightBounds::importance_bound(const Vec3f& c, float r) const {
+float LightBounds::importance_bound(const Vec3f& c, float r, bool* ball_clamped) const {
+  if (ball_clamped) *ball_clamped = false;
   if (!(phi > 0)) return 0.0f;
   const Vec3f pc = centroid();
   const float dist = length(c - pc);
@@ -146,6 +147,7 @@ float LightBounds::importance_bound(const Vec3f& c, float r) const {
   const float near = std::max(dist - r, 0.0f);
   const float d2 = std::max({sqr(near), 0.5f * length(bounds.diagonal()), sqr(r / 2)});
   if (!(d2 > 0) || !std::isfinite(dist)) return 0.0f;
+  if (ball_clamped) *ball_clamped = sqr(r / 2) > std::max(sqr(near), 0.5f * length(bounds.diagonal()));
 
   // theta' bounded from below: theta_w at the centre, less the angle the ball subtends from the box
   // centre, less theta_o and the widest theta_b over the ball (seen from its nearest point)
@@ -523,7 +525,8 @@ std::vector<BVHLightSampler::CutNode> BVHLightSampler::cut(const Vec3f& c, float
   // A max-heap of nodes by weight: split the heaviest interior node while the cut has room
   auto lighter = [](const CutNode& a, const CutNode& b) { return a.weight != b.weight ? a.weight < b.weight : a.node > b.node; };
   std::vector<CutNode> heap, leaves;
-  if (const float w0 = nodes_[0].bounds.importance_bound(c, r); w0 > 0) heap.push_back({0, w0});
+  bool near = false;
+  if (const float w0 = nodes_[0].bounds.importance_bound(c, r, &near); w0 > 0) heap.push_back({0, w0, near});
   while (!heap.empty() && heap.size() + leaves.size() < max_nodes) {
     std::pop_heap(heap.begin(), heap.end(), lighter);
     const CutNode top = heap.back();
@@ -533,8 +536,8 @@ std::vector<BVHLightSampler::CutNode> BVHLightSampler::cut(const Vec3f& c, float
       continue;
     }
     for (const uint32_t child : {top.node + 1, nodes_[top.node].second_child()})
-      if (const float w = nodes_[child].bounds.importance_bound(c, r); w > 0) {
-        heap.push_back({child, w});
+      if (const float w = nodes_[child].bounds.importance_bound(c, r, &near); w > 0) {
+        heap.push_back({child, w, near});
         std::push_heap(heap.begin(), heap.end(), lighter);
       }
   }

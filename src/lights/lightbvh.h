@@ -91,8 +91,10 @@ struct LightBounds {
   // n: the distance is the ball's nearest (clamped below as importance clamps it, and by (r / 2)^2,
   // without which a light inside the ball would have no finite bound), the angles widened by the
   // directions the ball subtends, the receiver cosine 1. Zero only when no point of the ball can
-  // receive light from these bounds (importance is 0 there for every n).
-  float importance_bound(const Vec3f& c, float r) const;
+  // receive light from these bounds (importance is 0 there for every n). `ball_clamped`, when given, is
+  // set when the (r / 2)^2 term set the distance: only then can importance inside the ball exceed the
+  // bound (a light nearer to a point of the ball than r / 2).
+  float importance_bound(const Vec3f& c, float r, bool* ball_clamped = nullptr) const;
 };
 
 // Bounds of both (pbrt-v4 Union(LightBounds, LightBounds)): box union, cone_union of the normal cones,
@@ -167,10 +169,13 @@ class BVHLightSampler {
   // whose subtrees hold between them every light that can reach the region, each weighted by its
   // importance_bound over the ball. Built by splitting the node of the largest weight first (Walter et
   // al. 2005, lightcuts, with the bound as the error), so that lights near the region end up alone and
-  // far clusters stay whole. Subtrees whose bound is 0 are left out.
+  // far clusters stay whole. Subtrees whose bound is 0 are left out. `near`: the bound is the ball's
+  // clamp, not a bound (importance_bound's ball_clamped): the node's importance at a point of the ball can
+  // be larger.
   struct CutNode {
     uint32_t node;
     float weight;
+    bool near = false;
   };
   std::vector<CutNode> cut(const Vec3f& c, float r, uint32_t max_nodes) const;
   // Position in `cut_nodes` (ascending node indices of a cut) of the node whose subtree holds `light`,

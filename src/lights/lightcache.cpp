@@ -337,6 +337,7 @@ struct LightCacheSampler::Scratch {
 struct LightCacheSampler::Built {
   Cell c;
   std::vector<uint32_t> lights, cut_nodes;
+  std::vector<NearNode> near;
   AliasTable table, cut_table;
 };
 
@@ -366,8 +367,10 @@ LightCacheSampler::LightCacheSampler(const Scene& scene, const CellGrid& grid, c
   for (Built& b : built) {
     b.c.first = uint32_t(lights_.size());
     b.c.cut_first = uint32_t(cut_nodes_.size());
+    b.c.near_first = uint32_t(near_.size());
     lights_.insert(lights_.end(), b.lights.begin(), b.lights.end());
     cut_nodes_.insert(cut_nodes_.end(), b.cut_nodes.begin(), b.cut_nodes.end());
+    near_.insert(near_.end(), b.near.begin(), b.near.end());
     cells_.push_back(b.c);
     tables_.push_back(std::move(b.table));
     cut_tables_.push_back(std::move(b.cut_table));
@@ -429,15 +432,22 @@ void LightCacheSampler::add_table(Built& b, const LightMeans& acc, std::vector<f
 void LightCacheSampler::add_cut(Built& b, uint64_t key, uint32_t nodes, std::vector<float>& cut_w) const {
   // The cell's cut of the light BVH: the floor, by each subtree's bound over the cell's ball
   const float cell_radius = 0.5f * std::sqrt(3.0f) * grid_.size;
+  // (the near nodes apart: their weight is taken at the point)
   cut_w.clear();
+  double far = 0;
   if (cut_floor_)
     for (const BVHLightSampler::CutNode& n : bvh_->cut(grid_.center(key), cell_radius, std::max(1u, nodes))) {
+      if (n.near) b.near.push_back({uint32_t(b.cut_nodes.size()), n.weight});
       b.cut_nodes.push_back(n.node);
-      cut_w.push_back(n.weight);
+      cut_w.push_back(n.near ? 0.0f : n.weight);
+      if (!(n.near)) far += double(n.weight);
     }
   b.c.cut_count = uint32_t(b.cut_nodes.size());
+  b.c.near_count = uint32_t(b.near.size());
+  b.c.far_weight = float(std::min(far, double(std::numeric_limits<float>::max())));
   b.cut_table = AliasTable(cut_w);
-  if (b.cut_table.size() == 0) {
+  if (b.cut_table.size() == 0) b.c.far_weight = 0;
+  if (b.cut_table.size() == 0 && b.near.empty()) {
     b.cut_nodes.clear();
     b.c.cut_count = 0;
   }
@@ -522,9 +532,50 @@ float LightCacheSampler::cut_pmf(int64_t ci, const LightSampleContext& ctx, uint
   const std::span<const uint32_t> cut(cut_nodes_.data() + c.cut_first, c.cut_count);
   const int64_t k = bvh_->cut_position(cut, light);
   if (k < 0) return 0.0f;
+  // The node's share of the cut's weights at ctx: a far node's bound, a near node's weight there
+  double node = -1;
+  for (const NearNode& n : std::span<const NearNode>(near_.data() + c.near_first, c.near_count))
+    if (n.k == uint32_t(k)) node = near_weight(c, n, ctx);
+  const double all = cut_weight(c, ctx);
+  if (!(all > 0)) return 0.0f;
+  const double share = node >= 0 ? node / all : double(cut_tables_[size_t(ci)].pmf(uint32_t(k))) * (double(c.far_weight) / all);
   if (below < 0) below = bvh_->pmf_below(cut[size_t(k)], ctx, light);
-  const float q = cut_tables_[size_t(ci)].pmf(uint32_t(k)) * below;
+  const float q = float(share) * below;
   return p_inf > 0 ? (1 - p_inf) * q : q;
+}
+
+double LightCacheSampler::near_weight(const Cell& c, const NearNode& n, const LightSampleContext& ctx) const {
+  const float at = bvh_->nodes()[cut_nodes_[c.cut_first + n.k]].bounds.importance(ctx.p, ctx.n);
+  return std::min(double(at), 1e30);
+}
+
+double LightCacheSampler::cut_weight(const Cell& c, const LightSampleContext& ctx) const {
+  double all = double(c.far_weight);
+  for (const NearNode& n : std::span<const NearNode>(near_.data() + c.near_first, c.near_count)) all += near_weight(c, n, ctx);
+  return all;
+}
+
+std::optional<uint32_t> LightCacheSampler::sample_cut(int64_t ci, float v, const LightSampleContext& ctx, float& v_below) const {
+  const Cell& c = cells_[size_t(ci)];
+  const double all = cut_weight(c, ctx);
+  if (!(all > 0)) return std::nullopt;
+  double t = double(v) * all;
+  if (t < double(c.far_weight)) {
+    auto k = cut_tables_[size_t(ci)].sample(std::min(float(t / double(c.far_weight)), kOneMinusEpsilon), &v_below);
+    if (k) return k->index;
+    t = double(c.far_weight);
+  }
+  t -= double(c.far_weight);
+  const std::span<const NearNode> near(near_.data() + c.near_first, c.near_count);
+  for (size_t j = 0; j < near.size(); ++j) {
+    const double w = near_weight(c, near[j], ctx);
+    if (t < w || j + 1 == near.size()) {
+      v_below = std::clamp(float(t / w), 0.0f, kOneMinusEpsilon);
+      return near[j].k;
+    }
+    t -= w;
+  }
+  return std::nullopt;
 }
 
 float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below) const {
@@ -569,8 +620,7 @@ std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSample
         if (auto i = bvh_->sample_infinite(std::min(v / p_inf, kOneMinusEpsilon))) light = i->light;
       } else {
         if (p_inf > 0) v = std::min((v - p_inf) / (1 - p_inf), kOneMinusEpsilon);
-        if (auto k = cut_tables_[size_t(ci)].sample(v, &v_below))
-          b = bvh_->sample_below(cut_nodes_[c.cut_first + k->index], v_below, ctx);
+        if (auto k = sample_cut(ci, v, ctx, v_below)) b = bvh_->sample_below(cut_nodes_[c.cut_first + *k], v_below, ctx);
       }
       if (b) {
         light = b->light;
@@ -610,7 +660,8 @@ LightCacheStats LightCacheSampler::stats() const {
   s.cell_size = grid_.size;
   // An alias bin is 12 bytes; a cut node 4 more (its index)
   s.bytes = keys_.size() * (sizeof(uint64_t) + sizeof(uint32_t)) + cells_.size() * (sizeof(Cell) + 2 * sizeof(AliasTable)) +
-            lights_.size() * (sizeof(uint32_t) + 3 * sizeof(float)) + cut_nodes_.size() * (sizeof(uint32_t) + 3 * sizeof(float));
+            lights_.size() * (sizeof(uint32_t) + 3 * sizeof(float)) + cut_nodes_.size() * (sizeof(uint32_t) + 3 * sizeof(float)) +
+            near_.size() * sizeof(NearNode);
   return s;
 }
 

@@ -214,8 +214,18 @@ class LightCacheSampler {
   struct Cell {
     uint32_t first = 0, count = 0;          // into lights_
     uint32_t cut_first = 0, cut_count = 0;  // into cut_nodes_
+    uint32_t near_first = 0, near_count = 0;  // into near_
+    float far_weight = 0;                   // the cut's weights but the near nodes', summed (cut_tables_ over them)
     float floor = 1;                        // weight of the floor distribution in this cell
     bool raised = false;                    // the second moments or the unseen share raised the floor
+  };
+  // A cut node whose weight is the ball's clamp rather than a bound (a light nearer to the cell than half
+  // its radius): at a point its weight is the larger of that and its importance there, so that a light
+  // close to the point keeps the probability the tree gives it there (the floor's weights are at most
+  // the bound elsewhere, and importance falls as 1 / d^2 towards a light)
+  struct NearNode {
+    uint32_t k;    // position in the cell's cut
+    float weight;  // its bound over the cell's ball
   };
   struct Scratch;  // the build's buffers, reused from cell to cell (lightcache.cpp)
   struct Built;    // one cell as it is built, before the cells are concatenated (lightcache.cpp)
@@ -239,6 +249,11 @@ class LightCacheSampler {
   // The cut's part of the floor: q_cut(l | x); `below` is the tree's pmf below the cut node when the
   // caller has it (a descent returns it), else it is computed.
   float cut_pmf(int64_t cell, const LightSampleContext& ctx, uint32_t light, float below = -1) const;
+  // A near node's weight at ctx, and the cut's weights summed at ctx (far ones and near ones)
+  double near_weight(const Cell& c, const NearNode& n, const LightSampleContext& ctx) const;
+  double cut_weight(const Cell& c, const LightSampleContext& ctx) const;
+  // The floor's cut node for v in [0, 1) at ctx (its index in the cell's cut) and what v had left
+  std::optional<uint32_t> sample_cut(int64_t cell, float v, const LightSampleContext& ctx, float& v_below) const;
   float pmf_in(int64_t cell, const LightSampleContext& ctx, uint32_t light, float below = -1) const;
 
   CellGrid grid_;
@@ -248,7 +263,8 @@ class LightCacheSampler {
   std::vector<uint32_t> lights_;   // per entry, ascending within a cell
   std::vector<AliasTable> tables_; // per cell, over its entries
   std::vector<uint32_t> cut_nodes_;     // per cell, its cut's tree nodes, ascending
-  std::vector<AliasTable> cut_tables_;  // per cell, over its cut nodes (by their bounds over the cell)
+  std::vector<AliasTable> cut_tables_;  // per cell, over its cut nodes (by their bounds over the cell; near ones 0)
+  std::vector<NearNode> near_;          // per cell, its cut's near nodes, ascending by k
   std::vector<float> global_w_;
   AliasTable global_;
   std::shared_ptr<const BVHLightSampler> bvh_;

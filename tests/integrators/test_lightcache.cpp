@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "integrators/estimate/estimate.h"
@@ -323,46 +325,54 @@ TEST(LightCache, EachCellChoosesTheDistributionWithTheLeastSecondMoment) {
   }
 }
 
-// A delta light strong at points whose cell never learnt it (the fireflies of issue 19): a 10 m floor lit
-// by a ceiling panel, and a point light 0.4 m above the floor whose share of the view's estimate is tiny.
-// The floor's cell learnt only the panel (200 learning rays). Bound: at 2000 points of that cell, the
-// point light's one-sample estimate of its own irradiance, E_l(x) / pmf(l | x), is at most 25 times the
-// point's whole direct irradiance E(x) (the panel's integrated on a 64 x 64 grid): the ideal pmf,
-// E_l / E, gives 1; a floor weight of 0.1 over a floor that follows the light's share gives about 10.
-// The floor was the view's global table before, and gave about 10^5 here. And the image a path tracer
-// renders with this cache is the one uniform selection renders (per-pixel paired differences, z-test
-// at 4.5 sigma over the image and over 4 x 4 regions: false-positive rate about 1e-4 in all).
-TEST(LightCache, NoLightTheCellNeverLearntMakesAFirefly) {
+// Delta lights strong at points whose cell never learnt them (the fireflies of issue 19): a 10 m floor
+// lit by a ceiling panel, and point lights above the floor whose share of the view's estimate is tiny.
+// The floor's cell (1 m) learnt only the panel (200 learning rays). Bound: at 2000 points of that cell,
+// each lamp's one-sample estimate of its own irradiance, E_l(x) / pmf(l | x), is at most 25 times the
+// point's whole direct irradiance E(x) (the lamps' and the panel's, integrated on a 64 x 64 grid): the
+// ideal pmf, E_l / E, gives 1; a floor weight of 0.1 over a floor that follows the light's share gives
+// about 10. And the image a path tracer renders with this cache is the one uniform selection renders
+// (per-pixel paired differences, z-test at 4.5 sigma over the image and over 4 x 4 regions:
+// false-positive rate about 1e-4 in all).
+struct UnlearntLamps {
   Scene scene;
-  scene.source = "test:unlearnt-point-light";
-  const uint32_t floor_m = test::add_material(scene, Vec3f(0.0f), Vec3f(0.5f));
-  const uint32_t panel_m = test::add_material(scene, Vec3f(5.0f), Vec3f(0.5f));
-  test::add_quad(test::add_mesh(scene, floor_m), {0, 0, 0}, {0, 0, 10}, {10, 0, 0});  // faces +y
-  test::add_quad(test::add_mesh(scene, panel_m), {4, 3, 4}, {2, 0, 0}, {0, 0, 2});    // faces -y
-  const Vec3f lamp(3.2f, 0.4f, 3.2f);
-  scene.lights.emplace_back(PointLight{lamp, Vec3f(1.0f)});
-  scene.cameras.push_back(CameraDesc{"above", {3.2f, 2.5f, 1.0f}, {3.2f, 0.0f, 3.2f}, {0, 1, 0}, 50.0f});
-  finalize_scene(scene, false);
-  ASSERT_EQ(scene.lights.size(), 2u);
-  const uint32_t point = std::holds_alternative<PointLight>(scene.lights[0]) ? 0u : 1u, panel = 1u - point;
-
-  // The cell of the floor below the lamp learnt the panel only; the global table barely knows the lamp
+  std::vector<uint32_t> lamps;  // light indices of the lamps
+  uint32_t panel = 0;
+  std::vector<Vec3f> positions;
   const CellGrid grid{1.0f};
-  const Vec3f up(0, 1, 0);
-  const uint64_t cell = grid.key({3.5f, 0.0f, 3.5f}, up);
-  CellCredit credits;
-  for (int i = 0; i < 200; ++i) credits.add(cell, panel, 0.7, 0.9);
-  credits.finish();
-  std::vector<float> global(2, 1.0f), bvh_weights(2, 1.0f);
-  global[point] = 1e-4f;
-  LightCacheSettings cs;
-  cs.dilate = false;
-  const LightSampler ls("cache", LightCacheSampler(scene, grid, credits, global, bvh_weights, cs));
-  const LightCacheSampler& cache = *ls.cache();
-  ASSERT_GE(cache.cell_of({3.5f, 0.0f, 3.5f}, up), 0);
+  std::optional<LightSampler> ls;
+
+  explicit UnlearntLamps(const std::vector<Vec3f>& at) : positions(at) {
+    scene.source = "test:unlearnt-point-lights";
+    const uint32_t floor_m = test::add_material(scene, Vec3f(0.0f), Vec3f(0.5f));
+    const uint32_t panel_m = test::add_material(scene, Vec3f(5.0f), Vec3f(0.5f));
+    test::add_quad(test::add_mesh(scene, floor_m), {0, 0, 0}, {0, 0, 10}, {10, 0, 0});  // faces +y
+    test::add_quad(test::add_mesh(scene, panel_m), {4, 3, 4}, {2, 0, 0}, {0, 0, 2});    // faces -y
+    for (const Vec3f& p : at) scene.lights.emplace_back(PointLight{p, Vec3f(1.0f)});
+    scene.cameras.push_back(CameraDesc{"above", {3.5f, 2.5f, 1.0f}, {3.5f, 0.0f, 3.5f}, {0, 1, 0}, 50.0f});
+    finalize_scene(scene, false);
+    for (uint32_t l = 0; l < scene.lights.size(); ++l)
+      if (std::holds_alternative<PointLight>(scene.lights[l])) lamps.push_back(l);
+      else panel = l;
+    // Lamps in the order of `at` (finalize_scene may have moved the panel's light before them)
+    std::sort(lamps.begin(), lamps.end(), [&](uint32_t a, uint32_t b) {
+      return std::find(at.begin(), at.end(), std::get<PointLight>(scene.lights[a]).position) <
+             std::find(at.begin(), at.end(), std::get<PointLight>(scene.lights[b]).position);
+    });
+    // The cell of the floor below the lamps learnt the panel only; the global table barely knows them
+    CellCredit credits;
+    const uint64_t cell = grid.key({3.5f, 0.0f, 3.5f}, {0, 1, 0});
+    for (int i = 0; i < 200; ++i) credits.add(cell, panel, 0.7, 0.9);
+    credits.finish();
+    std::vector<float> global(scene.lights.size(), 1.0f), bvh_weights(scene.lights.size(), 1.0f);
+    for (uint32_t l : lamps) global[l] = 1e-4f;
+    LightCacheSettings cs;
+    cs.dilate = false;
+    ls.emplace("cache", LightCacheSampler(scene, grid, credits, global, bvh_weights, cs));
+  }
 
   // E(x) from the panel by quadrature (cosine at the floor and at the panel, inverse square)
-  auto panel_irradiance = [&](const Vec3f& x) {
+  static double panel_irradiance(const Vec3f& x) {
     double e = 0;
     const int n = 64;
     for (int i = 0; i < n; ++i)
@@ -373,54 +383,91 @@ TEST(LightCache, NoLightTheCellNeverLearntMakesAFirefly) {
         e += 5.0 * c * c / d2 * (4.0 / (n * n));
       }
     return e;
-  };
-  std::mt19937_64 rng(3);
-  double worst = 0;
-  for (int k = 0; k < 2000; ++k) {
-    const Vec3f x(3 + test::uniform_float(rng), 0, 3 + test::uniform_float(rng));
-    const LightSampleContext ctx{x, up};
-    ASSERT_GE(cache.cell_of(x, up), 0);
-    const Vec3f d = lamp - x;
-    const double e_point = double(d.y) / std::sqrt(double(length_squared(d))) / double(length_squared(d));
-    const double e_all = e_point + panel_irradiance(x);
-    const double pmf = double(ls.pmf(ctx, point));
-    ASSERT_GT(pmf, 0.0);
-    worst = std::max(worst, e_point / pmf / e_all);
   }
+
+  // The largest E_l(x) / pmf(l | x) / E(x) over the lamps at 2000 points of the cell [3, 4]^2
+  double worst_weight() const {
+    const Vec3f up(0, 1, 0);
+    std::mt19937_64 rng(3);
+    double worst = 0;
+    for (int k = 0; k < 2000; ++k) {
+      const Vec3f x(3 + test::uniform_float(rng), 0, 3 + test::uniform_float(rng));
+      const LightSampleContext ctx{x, up};
+      EXPECT_GE(ls->cache()->cell_of(x, up), 0);
+      std::vector<double> e(lamps.size());
+      double e_all = panel_irradiance(x);
+      for (size_t i = 0; i < lamps.size(); ++i) {
+        const Vec3f d = positions[i] - x;
+        e_all += e[i] = double(d.y) / std::sqrt(double(length_squared(d))) / double(length_squared(d));
+      }
+      for (size_t i = 0; i < lamps.size(); ++i) {
+        const double pmf = double(ls->pmf(ctx, lamps[i]));
+        EXPECT_GT(pmf, 0.0) << "lamp " << i;
+        if (pmf > 0) worst = std::max(worst, e[i] / pmf / e_all);
+      }
+    }
+    return worst;
+  }
+
+  // The path tracer with this cache against uniform selection, 64x48 of the floor
+  void expect_unbiased() const {
+    const Accel accel(scene);
+    const Camera camera(scene.cameras[0], 64, 48);
+    auto render_with = [&](const LightSampler& sampler, uint64_t seed) {
+      IntegratorSettings is;
+      is.seed = seed;
+      is.max_depth = 3;
+      is.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
+      const RenderContext ctx{scene, accel, camera, sampler, is};
+      const auto integrator = create_integrator(IntegratorKind::Path, ctx);
+      Film film(64, 48);
+      RayCounters counters(scene.lights.size());
+      for (const TileRect& t : make_tiles(64, 48, 16)) integrator->render_tile(t, 0, 512, film, counters);
+      return film.image();
+    };
+    const Image a = render_with(LightSampler("uniform", UniformLightSampler(uint32_t(scene.lights.size()))), 1),
+                b = render_with(*ls, 2);
+    Image diff = a;
+    for (size_t i = 0; i < diff.pixels.size(); ++i) diff.pixels[i] = a.pixels[i] - b.pixels[i];
+    double se = 0, se_a = 0;
+    const double mean_a = image_mean(a, &se_a), mean_diff = image_mean(diff, &se);
+    EXPECT_GT(mean_a, 0.05);
+    EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
+    for (int ry = 0; ry < 4; ++ry)
+      for (int rx = 0; rx < 4; ++rx) {
+        Image block(16, 12);
+        for (int y = 0; y < 12; ++y)
+          for (int x = 0; x < 16; ++x) block.at(x, y) = diff.at(rx * 16 + x, ry * 12 + y);
+        double bse = 0;
+        const double bm = image_mean(block, &bse);
+        EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
+      }
+  }
+};
+
+// One lamp 0.4 m above the floor. The floor was the view's global table before the cell's cut, and gave
+// about 10^5 here.
+TEST(LightCache, NoLightTheCellNeverLearntMakesAFirefly) {
+  const UnlearntLamps rig({{3.2f, 0.4f, 3.2f}});
+  ASSERT_EQ(rig.lamps.size(), 1u);
+  const double worst = rig.worst_weight();
   std::printf("[ LightCache ] worst one-sample estimate of the unlearnt lamp over the point's direct light: %.3g\n", worst);
   EXPECT_LE(worst, 25.0);
+  rig.expect_unbiased();
+}
 
-  // Unbiased: the path tracer with this cache against uniform selection, 64x48 of the floor
-  const Accel accel(scene);
-  const Camera camera(scene.cameras[0], 64, 48);
-  auto render_with = [&](const LightSampler& sampler, uint64_t seed) {
-    IntegratorSettings is;
-    is.seed = seed;
-    is.max_depth = 3;
-    is.packet_width = Accel::native_packet_width() >= 16 ? 16 : 8;
-    const RenderContext ctx{scene, accel, camera, sampler, is};
-    const auto integrator = create_integrator(IntegratorKind::Path, ctx);
-    Film film(64, 48);
-    RayCounters counters(scene.lights.size());
-    for (const TileRect& t : make_tiles(64, 48, 16)) integrator->render_tile(t, 0, 512, film, counters);
-    return film.image();
-  };
-  const Image a = render_with(LightSampler("uniform", UniformLightSampler(2)), 1), b = render_with(ls, 2);
-  Image diff = a;
-  for (size_t i = 0; i < diff.pixels.size(); ++i) diff.pixels[i] = a.pixels[i] - b.pixels[i];
-  double se = 0, se_a = 0;
-  const double mean_a = image_mean(a, &se_a), mean_diff = image_mean(diff, &se);
-  EXPECT_GT(mean_a, 0.05);
-  EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
-  for (int ry = 0; ry < 4; ++ry)
-    for (int rx = 0; rx < 4; ++rx) {
-      Image block(16, 12);
-      for (int y = 0; y < 12; ++y)
-        for (int x = 0; x < 16; ++x) block.at(x, y) = diff.at(rx * 16 + x, ry * 12 + y);
-      double bse = 0;
-      const double bm = image_mean(block, &bse);
-      EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
-    }
+// Four lamps 5 cm above the floor, inside one cell (oacmpdm2's bottom edge: lamps nearer the floor than
+// half the cell's radius). The cut bounds a light in the cell's ball by the ball's clamp, (r / 2)^2, the
+// same for all four, so under one lamp it had a quarter of the floor where the tree gives it almost all:
+// the weight was about 40 (the pixel's variance 77x the light BVH's in oacmpdm2). A near node's weight is
+// now the larger of the clamp and its importance at the point.
+TEST(LightCache, LampsNearerThanTheirCellKeepTheTreesProbability) {
+  const UnlearntLamps rig({{3.2f, 0.05f, 3.2f}, {3.8f, 0.05f, 3.2f}, {3.2f, 0.05f, 3.8f}, {3.8f, 0.05f, 3.8f}});
+  ASSERT_EQ(rig.lamps.size(), 4u);
+  const double worst = rig.worst_weight();
+  std::printf("[ LightCache ] worst one-sample estimate of a near lamp over the point's direct light: %.3g\n", worst);
+  EXPECT_LE(worst, 25.0);
+  rig.expect_unbiased();
 }
 
 // Temporal smoothing of the cells: a cell's first frames average, later ones smooth with alpha; a new
