@@ -533,10 +533,12 @@ float LightCacheSampler::cut_pmf(int64_t ci, const LightSampleContext& ctx, uint
   const int64_t k = bvh_->cut_position(cut, light);
   if (k < 0) return 0.0f;
   // The node's share of the cut's weights at ctx: a far node's bound, a near node's weight there
-  double node = -1;
-  for (const NearNode& n : std::span<const NearNode>(near_.data() + c.near_first, c.near_count))
-    if (n.k == uint32_t(k)) node = near_weight(c, n, ctx);
-  const double all = cut_weight(c, ctx);
+  double node = -1, all = double(c.far_weight);
+  for (const NearNode& n : std::span<const NearNode>(near_.data() + c.near_first, c.near_count)) {
+    const double w = near_weight(c, n, ctx);
+    all += w;
+    if (n.k == uint32_t(k)) node = w;
+  }
   if (!(all > 0)) return 0.0f;
   const double share = node >= 0 ? node / all : double(cut_tables_[size_t(ci)].pmf(uint32_t(k))) * (double(c.far_weight) / all);
   if (below < 0) below = bvh_->pmf_below(cut[size_t(k)], ctx, light);
