@@ -1,6 +1,7 @@
 #include "lights/lightcache.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -523,25 +524,39 @@ float LightCacheSampler::in_cell_pmf(const Cell& c, uint32_t light) const {
   return tables_[&c - cells_.data()].pmf(uint32_t(it - begin));
 }
 
-float LightCacheSampler::cut_pmf(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below) const {
+// The cut's weights at a point: their sum (the far nodes' bounds and the near nodes' importance there,
+// added in cut order) and the chosen node's (its position k, its near weight or -1 for a far node)
+struct LightCacheSampler::CutAt {
+  int64_t k = -1;
+  double node = -1, all = 0;
+};
+
+float LightCacheSampler::cut_pmf(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below,
+                                 const CutAt* given) const {
   if (!cut_floor_) return below >= 0 ? below : bvh_->pmf(ctx, light);  // the whole tree at the point
   // Lights at infinity take the share the whole tree gives them (pbrt-v4's), the cut the rest
   const float p_inf = bvh_->infinite_share();
   if (p_inf > 0 && bvh_->is_infinite(light)) return bvh_->pmf(ctx, light);
   const Cell& c = cells_[size_t(ci)];
   const std::span<const uint32_t> cut(cut_nodes_.data() + c.cut_first, c.cut_count);
-  const int64_t k = bvh_->cut_position(cut, light);
-  if (k < 0) return 0.0f;
   // The node's share of the cut's weights at ctx: a far node's bound, a near node's weight there
-  double node = -1, all = double(c.far_weight);
-  for (const NearNode& n : std::span<const NearNode>(near_.data() + c.near_first, c.near_count)) {
-    const double w = near_weight(c, n, ctx);
-    all += w;
-    if (n.k == uint32_t(k)) node = w;
+  CutAt at;
+  if (given) {
+    at = *given;
+  } else {
+    at.k = bvh_->cut_position(cut, light);
+    if (at.k < 0) return 0.0f;
+    at.all = double(c.far_weight);
+    for (const NearNode& n : std::span<const NearNode>(near_.data() + c.near_first, c.near_count)) {
+      const double w = near_weight(c, n, ctx);
+      at.all += w;
+      if (n.k == uint32_t(at.k)) at.node = w;
+    }
   }
-  if (!(all > 0)) return 0.0f;
-  const double share = node >= 0 ? node / all : double(cut_tables_[size_t(ci)].pmf(uint32_t(k))) * (double(c.far_weight) / all);
-  if (below < 0) below = bvh_->pmf_below(cut[size_t(k)], ctx, light);
+  if (!(at.all > 0)) return 0.0f;
+  const double share = at.node >= 0 ? at.node / at.all
+                                    : double(cut_tables_[size_t(ci)].pmf(uint32_t(at.k))) * (double(c.far_weight) / at.all);
+  if (below < 0) below = bvh_->pmf_below(cut[size_t(at.k)], ctx, light);
   const float q = float(share) * below;
   return p_inf > 0 ? (1 - p_inf) * q : q;
 }
@@ -551,28 +566,37 @@ double LightCacheSampler::near_weight(const Cell& c, const NearNode& n, const Li
   return std::min(double(at), 1e30);
 }
 
-double LightCacheSampler::cut_weight(const Cell& c, const LightSampleContext& ctx) const {
-  double all = double(c.far_weight);
-  for (const NearNode& n : std::span<const NearNode>(near_.data() + c.near_first, c.near_count)) all += near_weight(c, n, ctx);
-  return all;
-}
-
-std::optional<uint32_t> LightCacheSampler::sample_cut(int64_t ci, float v, const LightSampleContext& ctx, float& v_below) const {
+std::optional<uint32_t> LightCacheSampler::sample_cut(int64_t ci, float v, const LightSampleContext& ctx, float& v_below,
+                                                      CutAt& at) const {
   const Cell& c = cells_[size_t(ci)];
-  const double all = cut_weight(c, ctx);
-  if (!(all > 0)) return std::nullopt;
-  double t = double(v) * all;
+  const std::span<const NearNode> near(near_.data() + c.near_first, c.near_count);
+  // The near nodes' weights at ctx (kept for the choice when they fit, else computed again: the same values)
+  constexpr size_t kKept = 64;
+  std::array<double, kKept> kept;
+  at.all = double(c.far_weight);
+  for (size_t j = 0; j < near.size(); ++j) {
+    const double w = near_weight(c, near[j], ctx);
+    if (j < kKept) kept[j] = w;
+    at.all += w;
+  }
+  if (!(at.all > 0)) return std::nullopt;
+  double t = double(v) * at.all;
   if (t < double(c.far_weight)) {
     auto k = cut_tables_[size_t(ci)].sample(std::min(float(t / double(c.far_weight)), kOneMinusEpsilon), &v_below);
-    if (k) return k->index;
+    if (k) {
+      at.k = k->index;
+      at.node = -1;
+      return k->index;
+    }
     t = double(c.far_weight);
   }
   t -= double(c.far_weight);
-  const std::span<const NearNode> near(near_.data() + c.near_first, c.near_count);
   for (size_t j = 0; j < near.size(); ++j) {
-    const double w = near_weight(c, near[j], ctx);
+    const double w = j < kKept ? kept[j] : near_weight(c, near[j], ctx);
     if (t < w || j + 1 == near.size()) {
       v_below = std::clamp(float(t / w), 0.0f, kOneMinusEpsilon);
+      at.k = near[j].k;
+      at.node = w;
       return near[j].k;
     }
     t -= w;
@@ -580,10 +604,11 @@ std::optional<uint32_t> LightCacheSampler::sample_cut(int64_t ci, float v, const
   return std::nullopt;
 }
 
-float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below) const {
+float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below,
+                                const CutAt* at) const {
   const Cell& c = cells_[size_t(ci)];
   const float f = c.floor;
-  float floor_pmf = cut_pmf(ci, ctx, light, below);
+  float floor_pmf = cut_pmf(ci, ctx, light, below, at);
   if (floor_global_ > 0) floor_pmf = (1 - floor_global_) * floor_pmf + floor_global_ * global_.pmf(light);
   return (1 - f) * in_cell_pmf(c, light) + f * floor_pmf;
 }
@@ -603,6 +628,7 @@ std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSample
   const float f = c.floor;
   std::optional<uint32_t> light;
   float below = -1;  // the tree's pmf below the cut node, when the floor's cut chose
+  CutAt at;          // and the cut's weights at ctx
   if (u >= f) {
     if (auto t = tables_[size_t(ci)].sample(std::min((u - f) / (1 - f), kOneMinusEpsilon))) light = lights_[c.first + t->index];
   } else {
@@ -622,7 +648,7 @@ std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSample
         if (auto i = bvh_->sample_infinite(std::min(v / p_inf, kOneMinusEpsilon))) light = i->light;
       } else {
         if (p_inf > 0) v = std::min((v - p_inf) / (1 - p_inf), kOneMinusEpsilon);
-        if (auto k = sample_cut(ci, v, ctx, v_below)) b = bvh_->sample_below(cut_nodes_[c.cut_first + *k], v_below, ctx);
+        if (auto k = sample_cut(ci, v, ctx, v_below, at)) b = bvh_->sample_below(cut_nodes_[c.cut_first + *k], v_below, ctx);
       }
       if (b) {
         light = b->light;
@@ -633,7 +659,7 @@ std::optional<SampledLight> LightCacheSampler::sample(float u, const LightSample
   if (!light) return std::nullopt;
   // The pmf is pmf()'s own expression (and the descent's pmf pmf_below's, bit for bit), so the twins
   // agree bit for bit
-  const float pmf = pmf_in(ci, ctx, *light, below);
+  const float pmf = pmf_in(ci, ctx, *light, below, below >= 0 && at.k >= 0 ? &at : nullptr);
   if (!(pmf > 0)) return std::nullopt;
   return SampledLight{*light, pmf};
 }
@@ -655,6 +681,7 @@ LightCacheStats LightCacheSampler::stats() const {
   s.cells = cells_.size();
   s.entries = lights_.size();
   s.cut_nodes = cut_nodes_.size();
+  s.near_nodes = near_.size();
   for (const Cell& c : cells_) {
     s.raised_floor_cells += c.raised;
     s.floor_only_cells += c.floor >= 1;

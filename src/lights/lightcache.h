@@ -162,6 +162,7 @@ struct LightCacheStats {
   size_t cells = 0;
   size_t entries = 0;      // (cell, light) pairs kept
   size_t cut_nodes = 0;    // the cells' cut nodes, in all
+  size_t near_nodes = 0;   // of which near ones (weighed by their importance at the point)
   size_t raised_floor_cells = 0;  // cells whose floor the second moments or the unseen share raised above the rule's
   size_t floor_only_cells = 0;    // cells that use the floor alone (weight 1)
   size_t bytes = 0;        // the cells' memory (tables, cuts and hash), without the fallback BVH
@@ -248,13 +249,17 @@ class LightCacheSampler {
   float in_cell_pmf(const Cell& c, uint32_t light) const;
   // The cut's part of the floor: q_cut(l | x); `below` is the tree's pmf below the cut node when the
   // caller has it (a descent returns it), else it is computed.
-  float cut_pmf(int64_t cell, const LightSampleContext& ctx, uint32_t light, float below = -1) const;
-  // A near node's weight at ctx, and the cut's weights summed at ctx (far ones and near ones)
+  // `at`: the cut's weights at ctx when the caller has them (sample's choice of a cut node).
+  struct CutAt;
+  float cut_pmf(int64_t cell, const LightSampleContext& ctx, uint32_t light, float below = -1,
+                const CutAt* at = nullptr) const;
+  // A near node's weight at ctx
   double near_weight(const Cell& c, const NearNode& n, const LightSampleContext& ctx) const;
-  double cut_weight(const Cell& c, const LightSampleContext& ctx) const;
-  // The floor's cut node for v in [0, 1) at ctx (its index in the cell's cut) and what v had left
-  std::optional<uint32_t> sample_cut(int64_t cell, float v, const LightSampleContext& ctx, float& v_below) const;
-  float pmf_in(int64_t cell, const LightSampleContext& ctx, uint32_t light, float below = -1) const;
+  // The floor's cut node for v in [0, 1) at ctx: its index in the cell's cut, the cut's weights there
+  // (`at`) and what v had left
+  std::optional<uint32_t> sample_cut(int64_t cell, float v, const LightSampleContext& ctx, float& v_below, CutAt& at) const;
+  float pmf_in(int64_t cell, const LightSampleContext& ctx, uint32_t light, float below = -1,
+               const CutAt* at = nullptr) const;
 
   CellGrid grid_;
   std::vector<uint64_t> keys_;   // open addressing, power-of-two size; kNoCell = empty slot

@@ -650,6 +650,7 @@ void write_stats_json(const std::string& path, const Scene& scene, const RenderO
                   {"raised_floor_cells", r.cache.raised_floor_cells},
                   {"floor_only_cells", r.cache.floor_only_cells},
                   {"cut_nodes", r.cache.cut_nodes},
+                  {"near_nodes", r.cache.near_nodes},
                   {"entries", r.cache.entries},
                   {"bytes", r.cache.bytes},
                   {"bytes_per_cell", r.cache.cells > 0 ? double(r.cache.bytes) / double(r.cache.cells) : 0.0},

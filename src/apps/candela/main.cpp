@@ -195,9 +195,10 @@ void print_render_summary(const RenderArgs& a, const Scene& scene, const RenderR
                 r.cut_share > 0 ? fmt::format(", {:.2f}% of the estimate cut", 100 * r.cut_share).c_str() : "");
   if (r.light_sampler == name(LightSamplerKind::Cache))
     std::printf("\n  light cache: %zu cells of %.3g (%zu with a raised floor, %zu the floor alone), %zu entries, %.1f cut "
-                "nodes/cell, %.1f KB (%.0f bytes/cell), built in %.3f s",
+                "nodes/cell (%.1f near), %.1f KB (%.0f bytes/cell), built in %.3f s",
                 r.cache.cells, double(r.cache.cell_size), r.cache.raised_floor_cells, r.cache.floor_only_cells, r.cache.entries,
                 r.cache.cells ? double(r.cache.cut_nodes) / double(r.cache.cells) : 0.0,
+                r.cache.cells ? double(r.cache.near_nodes) / double(r.cache.cells) : 0.0,
                 double(r.cache.bytes) / 1e3, r.cache.cells ? double(r.cache.bytes) / double(r.cache.cells) : 0.0,
                 r.cache_build_seconds);
   if (o.guide.enabled && r.integrator == name(IntegratorKind::Path))
