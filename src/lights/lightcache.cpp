@@ -438,7 +438,7 @@ void LightCacheSampler::add_cut(Built& b, uint64_t key, uint32_t nodes, std::vec
   double far = 0;
   if (cut_floor_)
     for (const BVHLightSampler::CutNode& n : bvh_->cut(grid_.center(key), cell_radius, std::max(1u, nodes))) {
-      if (n.near) b.near.push_back({uint32_t(b.cut_nodes.size()), n.weight});
+      if (n.near) b.near.push_back({uint32_t(b.cut_nodes.size())});
       b.cut_nodes.push_back(n.node);
       cut_w.push_back(n.near ? 0.0f : n.weight);
       if (!(n.near)) far += double(n.weight);
@@ -591,17 +591,27 @@ std::optional<uint32_t> LightCacheSampler::sample_cut(int64_t ci, float v, const
     t = double(c.far_weight);
   }
   t -= double(c.far_weight);
+  // The near node t falls in; past the last (rounding in the sums), the last of positive weight
+  size_t last = near.size();
+  double last_w = 0;
   for (size_t j = 0; j < near.size(); ++j) {
     const double w = j < kKept ? kept[j] : near_weight(c, near[j], ctx);
-    if (t < w || j + 1 == near.size()) {
+    if (!(w > 0)) continue;
+    if (t < w) {
       v_below = std::clamp(float(t / w), 0.0f, kOneMinusEpsilon);
       at.k = near[j].k;
       at.node = w;
       return near[j].k;
     }
     t -= w;
+    last = j;
+    last_w = w;
   }
-  return std::nullopt;
+  if (last == near.size()) return std::nullopt;
+  v_below = kOneMinusEpsilon;
+  at.k = near[last].k;
+  at.node = last_w;
+  return near[last].k;
 }
 
 float LightCacheSampler::pmf_in(int64_t ci, const LightSampleContext& ctx, uint32_t light, float below,

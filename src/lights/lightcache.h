@@ -221,12 +221,11 @@ class LightCacheSampler {
     bool raised = false;                    // the second moments or the unseen share raised the floor
   };
   // A cut node whose weight is the ball's clamp rather than a bound (a light nearer to the cell than half
-  // its radius): at a point its weight is the larger of that and its importance there, so that a light
-  // close to the point keeps the probability the tree gives it there (the floor's weights are at most
-  // the bound elsewhere, and importance falls as 1 / d^2 towards a light)
+  // its radius): at a point its weight is its importance there (the tree's own measure), so that a light
+  // close to the point keeps the probability the tree gives it there, where the clamp held it at that of
+  // every other light near the cell
   struct NearNode {
-    uint32_t k;    // position in the cell's cut
-    float weight;  // its bound over the cell's ball
+    uint32_t k;  // position in the cell's cut
   };
   struct Scratch;  // the build's buffers, reused from cell to cell (lightcache.cpp)
   struct Built;    // one cell as it is built, before the cells are concatenated (lightcache.cpp)

@@ -460,10 +460,42 @@ TEST(LightCache, NoLightTheCellNeverLearntMakesAFirefly) {
 // half the cell's radius). The cut bounds a light in the cell's ball by the ball's clamp, (r / 2)^2, the
 // same for all four, so under one lamp it had a quarter of the floor where the tree gives it almost all:
 // the weight was about 40 (the pixel's variance 77x the light BVH's in oacmpdm2). A near node's weight is
-// now the larger of the clamp and its importance at the point.
+// now its importance at the point. The twins there: the pmf a sample returns is pmf()'s bit for bit (a
+// sweep of u), and 200k draws at three points pass chi-square (Sidak, 1% family-wise).
 TEST(LightCache, LampsNearerThanTheirCellKeepTheTreesProbability) {
   const UnlearntLamps rig({{3.2f, 0.05f, 3.2f}, {3.8f, 0.05f, 3.2f}, {3.2f, 0.05f, 3.8f}, {3.8f, 0.05f, 3.8f}});
   ASSERT_EQ(rig.lamps.size(), 4u);
+  ASSERT_GE(rig.ls->cache()->stats().near_nodes, 4u) << "the lamps must be the cell's near nodes";
+  const std::vector<LightSampleContext> points = {
+      {{3.2f, 0.0f, 3.21f}, {0, 1, 0}}, {{3.5f, 0.0f, 3.45f}, {0, 1, 0}}, {{3.95f, 0.0f, 3.05f}, {0, 1, 0}}};
+  const double alpha = test::sidak_alpha(0.01, int(points.size()));
+  for (const LightSampleContext& ctx : points) {
+    const size_t n = rig.scene.lights.size();
+    std::vector<double> expected(n), observed(n, 0.0);
+    double sum = 0;
+    for (uint32_t l = 0; l < n; ++l) sum += expected[l] = double(rig.ls->pmf(ctx, l));
+    ASSERT_NEAR(sum, 1.0, 1e-5);
+    for (int j = 0; j < 1024; ++j) {
+      if (auto s = rig.ls->sample((float(j) + 0.5f) / 1024.0f, ctx)) {
+        ASSERT_EQ(s->pmf, rig.ls->pmf(ctx, s->light));
+      }
+    }
+    const int draws = 200000;
+    std::mt19937_64 rng(91);
+    double none = 0;
+    for (int i = 0; i < draws; ++i) {
+      auto s = rig.ls->sample(test::uniform_float(rng), ctx);
+      if (!s) {
+        none += 1;
+        continue;
+      }
+      ASSERT_EQ(s->pmf, rig.ls->pmf(ctx, s->light));
+      observed[s->light] += 1;
+    }
+    for (double& e : expected) e *= draws;
+    const test::Chi2Result r = test::chi2_test(observed, expected, 1, int(n), alpha, none, (1.0 - sum) * draws);
+    EXPECT_TRUE(r.passed) << r.message;
+  }
   const double worst = rig.worst_weight();
   std::printf("[ LightCache ] worst one-sample estimate of a near lamp over the point's direct light: %.3g\n", worst);
   EXPECT_LE(worst, 25.0);
