@@ -248,8 +248,13 @@ class LightCacheSampler {
   float in_cell_pmf(const Cell& c, uint32_t light) const;
   // The cut's part of the floor: q_cut(l | x); `below` is the tree's pmf below the cut node when the
   // caller has it (a descent returns it), else it is computed.
-  // `at`: the cut's weights at ctx when the caller has them (sample's choice of a cut node).
-  struct CutAt;
+  // `at`: the cut's weights at ctx when the caller has them (sample's choice of a cut node): their sum
+  // (the far nodes' bounds and the near nodes' importance there, added in cut order) and the chosen
+  // node's (its position k, its near weight or -1 for a far node).
+  struct CutAt {
+    int64_t k = -1;
+    double node = -1, all = 0;
+  };
   float cut_pmf(int64_t cell, const LightSampleContext& ctx, uint32_t light, float below = -1,
                 const CutAt* at = nullptr) const;
   // A near node's weight at ctx
