@@ -43,12 +43,15 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
   }
   // The lights that get a whole path: every active light when the budget allows; otherwise those with
   // at least vpl_whole of the PDF (leaving below half of it), strongest first, while the paths they
-  // need beyond their share stay within half the budget. A light that matters then keeps at
+  // need beyond half their share stay within half the budget. A light that matters then keeps at
   // least one path, whose weight does not move with the estimate, instead of a chance of one that
-  // comes and goes with it; the others keep half their share or more. (With one path
-  // for each of them on top of its share, ellipse's grids, where hundreds of lights have 1%, left the
-  // rest a fraction of a path, each taken with a small chance and a large weight: frames 23% dark at
-  // the median, with blotches.)
+  // comes and goes with it; the others keep half their share or more (with every light scaled by
+  // c = 1/2, the lifted ones take sum max(1, B imp / 2) <= B / 2 + B imp_lifted / 2, so the scale c
+  // solved below is at least 1/2). (With one path for each of them on top of its share, ellipse's grids,
+  // where hundreds of lights have 1%, left the rest a fraction of a path, each taken with a small chance
+  // and a large weight: frames 23% dark at the median, with blotches. Counting the need beyond the full
+  // share instead of the half let ellipse's office lift 40 lights for 31 paths: c = 0, and its 16 other
+  // lights of about 1% each were left the floor alone, frames 15% dark, refinement not converging.)
   const double budget = double(s.vpl_paths) * (1 - s.vpl_floor);
   std::vector<uint8_t> is_whole(n, 0);
   std::vector<double> imp(n, 0.0);
@@ -67,7 +70,7 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
     std::sort(ids.begin(), ids.end(), [&](uint32_t a, uint32_t b) { return share(a) != share(b) ? share(a) > share(b) : a < b; });
     double extra = 0;
     for (uint32_t i : ids) {
-      const double need = std::max(0.0, 1 - budget * imp[i]);
+      const double need = std::max(0.0, 1 - 0.5 * budget * imp[i]);
       if (double(active) > budget && extra + need > 0.5 * budget) break;
       extra += need;
       is_whole[i] = 1;

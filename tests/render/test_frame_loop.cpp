@@ -360,6 +360,46 @@ TEST(FrameLoop, VplDistributionGivesEveryActiveLightOnePath) {
   }
 }
 
+// More lights that matter than paths (ellipse's office: 58 active lights, 40 of them with 1%, for 32
+// paths): the lights lifted to a whole path must leave every other active light at least half its
+// tempered share, and the expected paths must stay within the budget. (The rule once counted what a
+// lifted light needs beyond its full share, not beyond the half it guarantees the others: 40 whole
+// lights took all 32 paths and more, and 16 lights with 1% each were left the floor alone, a path in
+// 2000 frames, so frames were 15% dark at the median and refinement did not converge.)
+TEST(FrameLoop, WholePathsLeaveTheOtherActiveLightsHalfTheirShare) {
+  for (const uint32_t paths : {3u, 4u, 6u}) {
+    SCOPED_TRACE(paths);
+    RenderOptions o = small_options(48, 36);
+    o.igi.estimate_fraction = 1;
+    o.igi.vpl_paths = paths;
+    o.igi.vpl_threshold = 0;
+    o.igi.vpl_whole = 1e-4;  // every active light asks for a whole path
+    Settled s(o);
+    const std::vector<double> P(s.fr->light_pdf().begin(), s.fr->light_pdf().end());
+    size_t active = 0;
+    double norm = 0;
+    for (double p : P)
+      if (p > 0) ++active, norm += std::pow(p, o.igi.vpl_temper);
+    ASSERT_GT(double(active), 1.5 * paths) << "the test needs more active lights than paths";
+    const std::vector<double> d = s.fr->vpl_distribution(), flo = floor_distribution(s.scene, *s.fr);
+    const double f = o.igi.vpl_floor;
+    size_t whole = 0, rest = 0;
+    for (size_t i = 0; i < d.size(); ++i) {
+      if (!(P[i] > 0)) continue;
+      const double tempered = (1 - f) * std::pow(P[i], o.igi.vpl_temper) / norm;
+      if (double(paths) * (d[i] - f * flo[i]) >= 1 - 1e-9) {
+        ++whole;
+        continue;
+      }
+      ++rest;
+      EXPECT_GE(d[i] - f * flo[i], 0.5 * tempered * (1 - 1e-9)) << "light " << i << " lost more than half its share";
+    }
+    EXPECT_GT(whole, 0u) << "no light got a whole path";
+    EXPECT_GT(rest, 0u) << "every light got a whole path: nothing tested";
+    EXPECT_LE(std::accumulate(d.begin(), d.end(), 0.0), 1.0 + 1e-9) << "the lifted lights overdraw the budget";
+  }
+}
+
 // The threshold's hysteresis: a light enters at the threshold and leaves below a quarter of it. Two
 // renderers with the same PDF, one that had every light active (threshold 0) and one that had none
 // (threshold near 1), given the same threshold of twice a light's probability: only the first keeps
