@@ -42,7 +42,9 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
     }
   }
   // The lights that get a whole path: every active light when the budget allows; otherwise those with
-  // at least vpl_whole of the PDF (leaving below half of it), strongest first, while the paths they
+  // at least vpl_whole of the PDF and those that had one in the last frame (so that one more active
+  // light at the budget's edge does not take the whole paths of all the weaker ones at once: the
+  // lamps-off daylit soda corridor lost 7 in one frame, a 4.8% flicker), strongest first, while the paths they
   // need beyond half their share stay within half the budget. A light that matters then keeps at
   // least one path, whose weight does not move with the estimate, instead of a chance of one that
   // comes and goes with it; the others keep half their share or more (with every light scaled by
@@ -60,7 +62,7 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
     std::vector<uint32_t> ids;
     for (size_t i = 0; i < n; ++i) {
       const bool was = i < whole_.size() && whole_[i];
-      if (is_active[i] && (double(active) <= budget || P[i] >= s.vpl_whole || (was && P[i] >= 0.5 * s.vpl_whole) ||
+      if (is_active[i] && (double(active) <= budget || P[i] >= s.vpl_whole || was ||
                            (fresh && fresh_[i] >= s.vpl_whole) || sky(i)))
         ids.push_back(uint32_t(i));
     }

@@ -400,6 +400,45 @@ TEST(FrameLoop, WholePathsLeaveTheOtherActiveLightsHalfTheirShare) {
   }
 }
 
+// The regime at the budget's edge: while the active lights fit in the budget, every one has a whole
+// path; when one more becomes active, the lights that had a whole path stay candidates for one (the
+// strongest first, within the half-budget rule above), instead of only those with vpl_whole of the PDF.
+// (The lamps-off daylit soda corridor at a still view: a 32nd light entered at frame 46 for 31.4 paths,
+// 7 lights lost their whole path at once, and the frames flickered 4.8% over frames 20-79.)
+TEST(FrameLoop, WholePathsOutliveTheBudgetFillingUp) {
+  RenderOptions o = small_options(48, 36);
+  o.igi.estimate_fraction = 1;
+  o.igi.vpl_threshold = 0;
+  o.igi.vpl_whole = 0.3;  // by its share alone, at most three lights could have a whole path
+  Settled s(o);
+  auto active_lights = [&] {
+    return size_t(std::count_if(s.fr->light_pdf().begin(), s.fr->light_pdf().end(), [](double p) { return p > 0; }));
+  };
+  const size_t active = active_lights();
+  ASSERT_GE(active, 6u);
+  const double f = o.igi.vpl_floor;
+  auto whole = [&](uint32_t paths) {
+    const auto P = s.fr->light_pdf();
+    const std::vector<double> d = s.fr->vpl_distribution(), flo = floor_distribution(s.scene, *s.fr);
+    size_t n = 0;
+    for (size_t i = 0; i < d.size(); ++i) n += P[i] > 0 && double(paths) * (d[i] - f * flo[i]) >= 1 - 1e-9 ? 1 : 0;
+    return n;
+  };
+  // Paths for every active light (with threshold 0, every light switched on: those the PDF has not
+  // seen too): each light of the PDF has a whole path (and the last frame had them too)
+  const uint32_t fits = uint32_t(std::ceil(double(s.scene.lights.size()) / (1 - f)));
+  RenderOptions t = o;
+  t.igi.vpl_paths = fits;
+  s.fr->set_options(t);
+  s.fr->render_frame(camera(s.scene, "corridor"));
+  ASSERT_EQ(active_lights(), active) << "the frame changed which lights the PDF sees";
+  ASSERT_EQ(whole(fits), active);
+  // One path fewer: the active lights no longer fit, and all but a few keep their whole path
+  t.igi.vpl_paths = fits - 1;
+  s.fr->set_options(t);
+  EXPECT_GE(whole(fits - 1), active - 2) << "the lights that had whole paths lost them at the budget's edge";
+}
+
 // The threshold's hysteresis: a light enters at the threshold and leaves below a quarter of it. Two
 // renderers with the same PDF, one that had every light active (threshold 0) and one that had none
 // (threshold near 1), given the same threshold of twice a light's probability: only the first keeps
