@@ -204,6 +204,30 @@ TEST(LightCache, SamplerMatchesItsPmf) {
   }
 }
 
+// Two independent 64x48 renders of the same image (a: uniform selection), as paired per-pixel
+// differences: their means agree within 4.5 standard errors (two-sided, false-positive rate about
+// 7e-6) over the whole image and over each of its 4 x 4 regions; a's mean is above min_mean.
+void expect_same_mean(const Image& a, const Image& b, double min_mean) {
+  ASSERT_EQ(a.width, 64);
+  ASSERT_EQ(a.height, 48);
+  ASSERT_EQ(b.pixels.size(), a.pixels.size());
+  Image d = a;
+  for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = a.pixels[i] - b.pixels[i];
+  double se = 0, se_a = 0;
+  const double mean_a = image_mean(a, &se_a), mean_diff = image_mean(d, &se);
+  EXPECT_GT(mean_a, min_mean);
+  EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
+  for (int ry = 0; ry < 4; ++ry)
+    for (int rx = 0; rx < 4; ++rx) {
+      Image block(16, 12);
+      for (int y = 0; y < 12; ++y)
+        for (int x = 0; x < 16; ++x) block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
+      double bse = 0;
+      const double bm = image_mean(block, &bse);
+      EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
+    }
+}
+
 // The path tracer with the cache converges to the image uniform sampling gives (independent seeds,
 // paired per-pixel differences, two-sided z-test at 4.5 sigma: false-positive rate about 7e-6), over
 // the whole image and per 4x4 region (4.5 sigma each); so does the path tracer with progressive
@@ -217,23 +241,7 @@ TEST(LightCache, ImagesConvergeToTheUniformImage) {
     RenderOptions o = doorway_options("cache", v == "bdpt" ? 128 : 256, 2);
     o.integrator = v == "bdpt" ? IntegratorKind::Bdpt : IntegratorKind::Path;
     if (v == "path-refined") o.cache.refine_spp = 64;
-    const Image b = render(scene, o).image();
-    Image d = a;
-    for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = a.pixels[i] - b.pixels[i];
-    double se = 0, se_a = 0;
-    const double mean_diff = image_mean(d, &se);
-    const double mean_a = image_mean(a, &se_a);
-    EXPECT_GT(mean_a, 0.01);
-    EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
-    for (int ry = 0; ry < 4; ++ry)
-      for (int rx = 0; rx < 4; ++rx) {
-        Image block(16, 12);
-        for (int y = 0; y < 12; ++y)
-          for (int x = 0; x < 16; ++x) block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
-        double bse = 0;
-        const double bm = image_mean(block, &bse);
-        EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
-      }
+    expect_same_mean(a, render(scene, o).image(), 0.01);
   }
 }
 
@@ -425,23 +433,8 @@ struct UnlearntLamps {
       for (const TileRect& t : make_tiles(64, 48, 16)) integrator->render_tile(t, 0, 512, film, counters);
       return film.image();
     };
-    const Image a = render_with(LightSampler("uniform", UniformLightSampler(uint32_t(scene.lights.size()))), 1),
-                b = render_with(*ls, 2);
-    Image diff = a;
-    for (size_t i = 0; i < diff.pixels.size(); ++i) diff.pixels[i] = a.pixels[i] - b.pixels[i];
-    double se = 0, se_a = 0;
-    const double mean_a = image_mean(a, &se_a), mean_diff = image_mean(diff, &se);
-    EXPECT_GT(mean_a, 0.05);
-    EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
-    for (int ry = 0; ry < 4; ++ry)
-      for (int rx = 0; rx < 4; ++rx) {
-        Image block(16, 12);
-        for (int y = 0; y < 12; ++y)
-          for (int x = 0; x < 16; ++x) block.at(x, y) = diff.at(rx * 16 + x, ry * 12 + y);
-        double bse = 0;
-        const double bm = image_mean(block, &bse);
-        EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
-      }
+    expect_same_mean(render_with(LightSampler("uniform", UniformLightSampler(uint32_t(scene.lights.size()))), 1),
+                     render_with(*ls, 2), 0.05);
   }
 };
 
