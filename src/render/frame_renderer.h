@@ -132,7 +132,7 @@ class FrameRenderer {
   uint64_t frame_ = 0;
   LightPdf pdf_;
   std::vector<uint8_t> active_;  // lights the last VPL distribution tempered (hysteresis of the threshold)
-  std::vector<uint8_t> whole_;   // lights it gave a whole path first (hysteresis of vpl_whole)
+  std::vector<uint8_t> whole_;   // lights it gave a whole path first (they stay candidates for one)
   std::vector<double> held_p_;   // the shares the last VPL counts were dealt from (IgiSettings::vpl_hold)
   std::vector<double> fresh_;    // while moving: the last frame's own estimate shares (lights with enough hits)
   // Temporal reuse (IgiSettings::reuse): per pixel the radiance shown and how many frames it holds,

@@ -44,16 +44,17 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
   // The lights that get a whole path: every active light when the budget allows; otherwise those with
   // at least vpl_whole of the PDF and those that had one in the last frame (so that one more active
   // light at the budget's edge does not take the whole paths of all the weaker ones at once: the
-  // lamps-off daylit soda corridor lost 7 in one frame, a 4.8% flicker), strongest first, while the paths they
-  // need beyond half their share stay within half the budget. A light that matters then keeps at
-  // least one path, whose weight does not move with the estimate, instead of a chance of one that
-  // comes and goes with it; the others keep half their share or more (with every light scaled by
-  // c = 1/2, the lifted ones take sum max(1, B imp / 2) <= B / 2 + B imp_lifted / 2, so the scale c
-  // solved below is at least 1/2). (With one path for each of them on top of its share, ellipse's grids,
-  // where hundreds of lights have 1%, left the rest a fraction of a path, each taken with a small chance
-  // and a large weight: frames 23% dark at the median, with blotches. Counting the need beyond the full
-  // share instead of the half let ellipse's office lift 40 lights for 31 paths: c = 0, and its 16 other
-  // lights of about 1% each were left the floor alone, frames 15% dark, refinement not converging.)
+  // lamps-off daylit soda corridor lost 7 in one frame, a 4.8% flicker), strongest first, while the
+  // paths they need beyond half their share stay within half the budget. A light that matters then
+  // keeps at least one path, whose weight does not move with the estimate, instead of a chance of one
+  // that comes and goes with it; the others keep half their share or more (with every light scaled by
+  // c = 1/2, the lifted ones take sum max(1, B imp / 2) <= B / 2 + B imp_lifted / 2 and the others
+  // B (1 - imp_lifted) / 2, at most B in all, so the scale c solved below is at least 1/2).
+  // (With one path for each of them on top of its share, ellipse's grids, where hundreds of lights
+  // have 1%, left the rest a fraction of a path, each taken with a small chance and a large weight:
+  // frames 23% dark at the median, with blotches. Counting the need beyond the full share instead of
+  // the half let ellipse's office lift 40 lights for 31 paths: c = 0, and its 16 other lights of about
+  // 1% each were left the floor alone, frames 15% dark, refinement not converging.)
   const double budget = double(s.vpl_paths) * (1 - s.vpl_floor);
   std::vector<uint8_t> is_whole(n, 0);
   std::vector<double> imp(n, 0.0);
@@ -62,14 +63,18 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
     std::vector<uint32_t> ids;
     for (size_t i = 0; i < n; ++i) {
       const bool was = i < whole_.size() && whole_[i];
-      if (is_active[i] && (double(active) <= budget || P[i] >= s.vpl_whole || was ||
-                           (fresh && fresh_[i] >= s.vpl_whole) || sky(i)))
+      if (is_active[i] && imp[i] > 0 &&
+          (double(active) <= budget || P[i] >= s.vpl_whole || was || (fresh && fresh_[i] >= s.vpl_whole) || sky(i)))
         ids.push_back(uint32_t(i));
     }
     // Strongest first (the sun and the sky before all): by the fresh share while moving (the lights of
-    // the view it moves into before those of the view it left), else by the PDF; ties by light index
+    // the view it moves into before those of the view it left), else by the PDF; ties (lights with too
+    // few hits for a fresh share) by the PDF, then by light index
     auto share = [&](uint32_t i) { return sky(i) ? 2.0 : fresh ? fresh_[i] : P[i]; };
-    std::sort(ids.begin(), ids.end(), [&](uint32_t a, uint32_t b) { return share(a) != share(b) ? share(a) > share(b) : a < b; });
+    std::sort(ids.begin(), ids.end(), [&](uint32_t a, uint32_t b) {
+      if (share(a) != share(b)) return share(a) > share(b);
+      return P[a] != P[b] ? P[a] > P[b] : a < b;
+    });
     double extra = 0;
     for (uint32_t i : ids) {
       const double need = std::max(0.0, 1 - 0.5 * budget * imp[i]);
@@ -87,7 +92,9 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
         if (is_whole[i] && c * budget * imp[i] < 1) lifted += 1;
         else rest += imp[i];
       }
-      const double next = rest > 0 ? std::max(0.0, budget - lifted) / (budget * rest) : 1.0;
+      // (no rest: every light is lifted to one path and c scales nothing; keep it rather than jump to 1,
+      // which moved lights with B imp >= 1 into the rest and back, round after round)
+      const double next = rest > 0 ? std::max(0.0, budget - lifted) / (budget * rest) : c;
       if (std::abs(next - c) <= 1e-12 * c) break;
       c = next;
     }

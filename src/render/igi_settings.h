@@ -41,8 +41,8 @@ struct IgiSettings {
   double vpl_temper = 0.5;           // VPL distribution ~ P^temper, so small lights keep VPLs at low budgets
   double vpl_threshold = 1e-3;       // lights whose PDF is below this get VPLs from the floor only (no tempering of the tail)
   double vpl_floor = 0.02;           // VPL distribution: weight of the base distribution (half power, half uniform)
-  double vpl_whole = 0.01;           // lights with at least this share of the PDF get a whole path first (they leave
-                                     // below half of it), when there are more active lights than paths
+  double vpl_whole = 0.01;           // lights with at least this share of the PDF get a whole path first (and keep
+                                     // it while the budget's bound allows), when there are more active lights than paths
   double vpl_hold = 0.25;            // a light's VPL count is dealt from the share it had when its count was last
                                      // decided while its share stays within this fraction of it (0: every frame)
   bool fast_attack = true;           // while the view moves, a light whose fresh estimate is significantly above its

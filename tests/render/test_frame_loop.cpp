@@ -360,12 +360,13 @@ TEST(FrameLoop, VplDistributionGivesEveryActiveLightOnePath) {
   }
 }
 
-// More lights that matter than paths (ellipse's office: 58 active lights, 40 of them with 1%, for 32
-// paths): the lights lifted to a whole path must leave every other active light at least half its
-// tempered share, and the expected paths must stay within the budget. (The rule once counted what a
-// lifted light needs beyond its full share, not beyond the half it guarantees the others: 40 whole
-// lights took all 32 paths and more, and 16 lights with 1% each were left the floor alone, a path in
-// 2000 frames, so frames were 15% dark at the median and refinement did not converge.)
+// More lights that matter than paths (ellipse's office: 58 active lights for 32 paths, a budget of
+// 31.4 after the floor): the lights lifted to a whole path must leave every other active light at
+// least half its tempered share, and the expected paths must stay within the budget. (The rule once
+// counted what a lifted light needs beyond its full share, not beyond the half it guarantees the
+// others: 40 lights were lifted and took all 31.4 paths and more, and 16 lights with about 1% each
+// were left the floor alone, a path in 2000 frames, so frames were 15% dark at the median and
+// refinement did not converge.)
 TEST(FrameLoop, WholePathsLeaveTheOtherActiveLightsHalfTheirShare) {
   for (const uint32_t paths : {3u, 4u, 6u}) {
     SCOPED_TRACE(paths);
@@ -404,15 +405,17 @@ TEST(FrameLoop, WholePathsLeaveTheOtherActiveLightsHalfTheirShare) {
 // path; when one more becomes active, the lights that had a whole path stay candidates for one (the
 // strongest first, within the half-budget rule above), instead of only those with vpl_whole of the PDF.
 // (The lamps-off daylit soda corridor at a still view: a 32nd light entered at frame 46 for 31.4 paths,
-// 7 lights lost their whole path at once, and the frames flickered 4.8% over frames 20-79.)
+// 7 lights lost their whole path at once, and the frames flickered 4.8% over frames 20-79.) Here the
+// budget shrinks by one path instead, at a still view (the PDF orders the lights).
 TEST(FrameLoop, WholePathsOutliveTheBudgetFillingUp) {
   RenderOptions o = small_options(48, 36);
   o.igi.estimate_fraction = 1;
-  o.igi.vpl_threshold = 0;
-  o.igi.vpl_whole = 0.3;  // by its share alone, at most three lights could have a whole path
+  o.igi.vpl_threshold = 1e-9;  // every light the PDF has seen is active, and only those
+  o.igi.vpl_whole = 0.3;       // by their share alone, only the strongest lights could have a whole path
   Settled s(o);
   auto active_lights = [&] {
-    return size_t(std::count_if(s.fr->light_pdf().begin(), s.fr->light_pdf().end(), [](double p) { return p > 0; }));
+    return size_t(std::count_if(s.fr->light_pdf().begin(), s.fr->light_pdf().end(),
+                                [&](double p) { return p >= o.igi.vpl_threshold; }));
   };
   const size_t active = active_lights();
   ASSERT_GE(active, 6u);
@@ -424,16 +427,17 @@ TEST(FrameLoop, WholePathsOutliveTheBudgetFillingUp) {
     for (size_t i = 0; i < d.size(); ++i) n += P[i] > 0 && double(paths) * (d[i] - f * flo[i]) >= 1 - 1e-9 ? 1 : 0;
     return n;
   };
-  // Paths for every active light (with threshold 0, every light switched on: those the PDF has not
-  // seen too): each light of the PDF has a whole path (and the last frame had them too)
-  const uint32_t fits = uint32_t(std::ceil(double(s.scene.lights.size()) / (1 - f)));
+  // Paths for every active light: each has a whole path. Two frames: the first after the change of
+  // settings counts as a moved view, the second is still (the last frame had them all too)
+  const uint32_t fits = uint32_t(std::ceil(double(active) / (1 - f)));
   RenderOptions t = o;
   t.igi.vpl_paths = fits;
   s.fr->set_options(t);
-  s.fr->render_frame(camera(s.scene, "corridor"));
-  ASSERT_EQ(active_lights(), active) << "the frame changed which lights the PDF sees";
+  for (int k = 0; k < 2; ++k) s.fr->render_frame(camera(s.scene, "corridor"));
+  ASSERT_EQ(active_lights(), active) << "the frames changed which lights the PDF sees";
   ASSERT_EQ(whole(fits), active);
-  // One path fewer: the active lights no longer fit, and all but a few keep their whole path
+  // One path fewer: the active lights no longer fit, and all but the weakest one or two keep their
+  // whole path (as many as the half-budget bound allows here: 9 of 11; the rule before kept 4)
   t.igi.vpl_paths = fits - 1;
   s.fr->set_options(t);
   EXPECT_GE(whole(fits - 1), active - 2) << "the lights that had whole paths lost them at the budget's edge";
