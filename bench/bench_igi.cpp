@@ -13,7 +13,7 @@
 //   daylight soda with outer windows, their portals, the sun and the sky (10:00, 21 June), with its
 //           lamps and with every room's lamps off: frame rate, flicker, paths on the sun and sky, and
 //           one stable frame's mean against a path-traced master's
-// Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick] [--master-seconds S]
+// Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick] [--master-seconds S] [--walks W,...]
 // (masters are kept in the output folder and reused: delete them to recompute)
 // Scenes are generated into DIR (default bench-scenes/) when missing. Prints markdown tables.
 #include <fmt/format.h>
@@ -49,6 +49,7 @@ namespace {
 
 std::string g_scenes = "bench-scenes", g_out = "bench-out";
 bool g_quick = false;
+std::string g_walks;  // --walks: the walks bench_walks runs (comma-separated; empty: all three)
 double g_master_seconds = 60;
 
 std::string scene_path(const std::string& preset) {
@@ -372,6 +373,7 @@ void bench_walks() {
               "paths / frame | seen: lights, frames to first VPL median / 90th pct / max, never | matters: lights, frames "
               "median / 90th pct / max, never |\n|---|---|---|---|---|---|---|---|\n");
   for (const char* name : {"tour", "corridor-walk", "rooms"}) {
+    if (!g_walks.empty() && ("," + g_walks + ",").find("," + std::string(name) + ",") == std::string::npos) continue;
     const CameraPath& walk = scene.find_camera_path(name);
     const int all = int(walk.duration() * walk.fps) + 1;
     const int frames = g_quick ? std::min(all, 90) : all;
@@ -615,6 +617,7 @@ int main(int argc, char** argv) {
     if (a == "--scenes" && i + 1 < argc) g_scenes = argv[++i];
     else if (a == "--out" && i + 1 < argc) g_out = argv[++i];
     else if (a == "--quick") g_quick = true;
+    else if (a == "--walks" && i + 1 < argc) g_walks = argv[++i];
     else if (a == "--master-seconds" && i + 1 < argc) g_master_seconds = std::atof(argv[++i]);
     else if (a == "--only" && i + 1 < argc) {
       std::string list = argv[++i];
@@ -626,7 +629,7 @@ int main(int argc, char** argv) {
         p = q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,daylight,flickerdiag,estcache] [--quick] [--master-seconds S]\n");
+      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,daylight,flickerdiag,estcache] [--quick] [--master-seconds S] [--walks tour,corridor-walk,rooms]\n");
       return 2;
     }
   }

@@ -68,13 +68,12 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
         ids.push_back(uint32_t(i));
     }
     // Strongest first (the sun and the sky before all): by the fresh share while moving (the lights of
-    // the view it moves into before those of the view it left), else by the PDF; ties (lights with too
-    // few hits for a fresh share) by the PDF, then by light index
+    // the view it moves into before those of the view it left), else by the PDF; ties by light index.
+    // (Ties of the fresh share, lights with too few hits for one, broken by the PDF instead favoured
+    // the lights of the view left behind over those coming into view: on the rooms walk one light that
+    // came to matter waited 177 frames for its first VPL, against 10 at most with the index.)
     auto share = [&](uint32_t i) { return sky(i) ? 2.0 : fresh ? fresh_[i] : P[i]; };
-    std::sort(ids.begin(), ids.end(), [&](uint32_t a, uint32_t b) {
-      if (share(a) != share(b)) return share(a) > share(b);
-      return P[a] != P[b] ? P[a] > P[b] : a < b;
-    });
+    std::sort(ids.begin(), ids.end(), [&](uint32_t a, uint32_t b) { return share(a) != share(b) ? share(a) > share(b) : a < b; });
     double extra = 0;
     for (uint32_t i : ids) {
       const double need = std::max(0.0, 1 - 0.5 * budget * imp[i]);
