@@ -1,6 +1,9 @@
 // Helpers of the tests that render the built-in building (builtin:default): its sealed storage room,
-// small doorway renders, and image means with their standard error.
+// small doorway renders, image means with their standard error, and the paired-difference check of two
+// renders' means.
 #pragma once
+
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdint>
@@ -40,6 +43,33 @@ inline double image_mean(const Image& img, double* stderr_out) {
   const double m = s / n;
   *stderr_out = std::sqrt(std::max(0.0, (s2 / n - m * m)) / n);
   return m;
+}
+
+// Two independent 64x48 renders of the same image (a: the reference, e.g. uniform selection), as paired
+// per-pixel differences: their means agree within 4.5 standard errors (two-sided, false-positive rate
+// about 7e-6) over the whole image and over each of its 4 x 4 regions (16 x 12 pixels); a's mean is
+// above min_mean. Returns the standard error of the whole image's mean difference (for a power check).
+inline double expect_same_mean(const Image& a, const Image& b, double min_mean) {
+  EXPECT_EQ(a.width, 64);
+  EXPECT_EQ(a.height, 48);
+  EXPECT_EQ(b.pixels.size(), a.pixels.size());
+  if (a.width != 64 || a.height != 48 || b.pixels.size() != a.pixels.size()) return 0.0;
+  Image d = a;
+  for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = a.pixels[i] - b.pixels[i];
+  double se = 0, se_a = 0;
+  const double mean_a = image_mean(a, &se_a), mean_diff = image_mean(d, &se);
+  EXPECT_GT(mean_a, min_mean);
+  EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "reference mean " << mean_a;
+  for (int ry = 0; ry < 4; ++ry)
+    for (int rx = 0; rx < 4; ++rx) {
+      Image block(16, 12);
+      for (int y = 0; y < 12; ++y)
+        for (int x = 0; x < 16; ++x) block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
+      double bse = 0;
+      const double bm = image_mean(block, &bse);
+      EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
+    }
+  return se;
 }
 
 // A 64x48 render of the doorway camera on 2 threads.

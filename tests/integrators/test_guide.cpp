@@ -22,6 +22,7 @@
 namespace candela {
 namespace {
 
+using test::expect_same_mean;
 using test::image_mean;
 using test::uniform_float;
 
@@ -314,22 +315,8 @@ TEST(Guide, ImagesConvergeToTheUniformImage) {
     const RenderResult r = render(scene, options(sampler, 384, 2, true));
     EXPECT_GT(r.guide.cells, 50u) << "the guide should guide";
     EXPECT_EQ(r.counters.nonfinite, 0u);
-    const Image b = r.image();
-    Image d = a;
-    for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = a.pixels[i] - b.pixels[i];
-    double se = 0;
-    const double mean_diff = image_mean(d, &se);
-    EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
+    const double se = expect_same_mean(a, r.image(), 0.05);
     EXPECT_LT(4.5 * se, 0.03 * mean_a) << "the test has power";
-    for (int ry = 0; ry < 4; ++ry)
-      for (int rx = 0; rx < 4; ++rx) {
-        Image block(16, 12);
-        for (int y = 0; y < 12; ++y)
-          for (int x = 0; x < 16; ++x) block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
-        double bse = 0;
-        const double bm = image_mean(block, &bse);
-        EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
-      }
   }
 }
 

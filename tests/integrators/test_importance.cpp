@@ -21,6 +21,7 @@ namespace candela {
 namespace {
 
 using test::doorway_options;
+using test::expect_same_mean;
 using test::image_mean;
 using test::storage_lights;
 
@@ -170,25 +171,8 @@ TEST(Importance, ThresholdModeTurnsOffTheSealedRoom) {
 // does a per-region check over 4x4 blocks of the image (Bonferroni over the 16 regions at 4.5 sigma).
 TEST(Importance, UnbiasedModeConvergesToTheUniformImage) {
   static const Scene scene = builtin_scene("default");
-  Image a = render(scene, doorway_options("uniform", 256, 1)).film.image();
-  Image b = render(scene, doorway_options("importance", 256, 2)).film.image();
-  Image d = a;
-  for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = a.pixels[i] - b.pixels[i];
-  double se = 0;
-  double mean_diff = image_mean(d, &se);
-  double se_a = 0;
-  double mean_a = image_mean(a, &se_a);
-  EXPECT_GT(mean_a, 0.01);
-  EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
-  for (int ry = 0; ry < 4; ++ry)
-    for (int rx = 0; rx < 4; ++rx) {
-      Image block(16, 12);
-      for (int y = 0; y < 12; ++y)
-        for (int x = 0; x < 16; ++x) block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
-      double bse = 0;
-      double bm = image_mean(block, &bse);
-      EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
-    }
+  const Image a = render(scene, doorway_options("uniform", 256, 1)).film.image();
+  expect_same_mean(a, render(scene, doorway_options("importance", 256, 2)).film.image(), 0.01);
 }
 
 // Threshold mode turns off the lights whose estimated share of the image is below the threshold, and

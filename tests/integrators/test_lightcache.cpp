@@ -23,7 +23,7 @@ namespace candela {
 namespace {
 
 using test::doorway_options;
-using test::image_mean;
+using test::expect_same_mean;
 using test::storage_lights;
 
 // The estimation pass with the cache's sink on the built-in building, and the sampler built from it.
@@ -202,30 +202,6 @@ TEST(LightCache, SamplerMatchesItsPmf) {
     }
     EXPECT_GE(drawn, 48) << "entry " << i;
   }
-}
-
-// Two independent 64x48 renders of the same image (a: uniform selection), as paired per-pixel
-// differences: their means agree within 4.5 standard errors (two-sided, false-positive rate about
-// 7e-6) over the whole image and over each of its 4 x 4 regions; a's mean is above min_mean.
-void expect_same_mean(const Image& a, const Image& b, double min_mean) {
-  ASSERT_EQ(a.width, 64);
-  ASSERT_EQ(a.height, 48);
-  ASSERT_EQ(b.pixels.size(), a.pixels.size());
-  Image d = a;
-  for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = a.pixels[i] - b.pixels[i];
-  double se = 0, se_a = 0;
-  const double mean_a = image_mean(a, &se_a), mean_diff = image_mean(d, &se);
-  EXPECT_GT(mean_a, min_mean);
-  EXPECT_NEAR(mean_diff, 0.0, 4.5 * se) << "uniform mean " << mean_a;
-  for (int ry = 0; ry < 4; ++ry)
-    for (int rx = 0; rx < 4; ++rx) {
-      Image block(16, 12);
-      for (int y = 0; y < 12; ++y)
-        for (int x = 0; x < 16; ++x) block.at(x, y) = d.at(rx * 16 + x, ry * 12 + y);
-      double bse = 0;
-      const double bm = image_mean(block, &bse);
-      EXPECT_NEAR(bm, 0.0, 4.5 * bse + 1e-7) << "region " << rx << "," << ry;
-    }
 }
 
 // The path tracer with the cache converges to the image uniform sampling gives (independent seeds,
