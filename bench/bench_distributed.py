@@ -40,7 +40,10 @@ CONFIGS = [("1 process x 2 threads", [], 2), ("2 ranks x 1 thread", MPI + ["-n",
            ("3 ranks x 1 thread", MPI + ["-n", "3"], 1)]
 RENDER = ["render", scene, "--camera", "office", "--resolution", "320x240", "--spp", "32", "--no-progress",
           "-o", "r.exr", "--stats", "r.json"]
-WALK = ["walk", scene, "--camera-path", "tour", "--frames", "0:60", "--resolution", "320x240", "--csv", "w.csv"]
+# The walks without the temporal reuse (walk's default since issue 18), as measured before it: workers
+# send final pixels (8 bytes) rather than the G-buffer the reuse's reprojection needs at the server
+WALK = ["walk", scene, "--camera-path", "tour", "--frames", "0:60", "--resolution", "320x240", "--csv", "w.csv",
+        "--reuse", "0"]
 
 def med(v): return statistics.median(v)
 
@@ -117,7 +120,7 @@ else:
         for name, prefix, threads in (CONFIGS[0], CONFIGS[2]):
             for _ in range(args.size_runs):
                 out = run(prefix + [BIN, "walk", size_scene, "--camera-path", "tour", "--frames", frames, "--resolution", label,
-                                    "--csv", "s.csv", "--threads", str(threads)])
+                                    "--csv", "s.csv", "--threads", str(threads), "--reuse", "0"])
                 rows = open(os.path.join(OUT, "s.csv")).read().strip().split("\n")[1:]
                 sizes.setdefault(label, {}).setdefault(name, []).append(walk_record(out, rows[3:]))
     json.dump(sizes, open(sized, "w"))

@@ -14,6 +14,7 @@
 //           lamps and with every room's lamps off: frame rate, flicker, paths on the sun and sky, and
 //           one stable frame's mean against a path-traced master's
 // Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick] [--master-seconds S] [--walks W,...]
+//                  [--seeds N] (flicker: median and range over seeds 1..N)
 // (masters are kept in the output folder and reused: delete them to recompute)
 // Scenes are generated into DIR (default bench-scenes/) when missing. Prints markdown tables.
 #include <fmt/format.h>
@@ -51,6 +52,7 @@ std::string g_scenes = "bench-scenes", g_out = "bench-out";
 bool g_quick = false;
 std::string g_walks;  // --walks: the walks bench_walks runs (comma-separated; empty: all three)
 double g_master_seconds = 60;
+int g_seeds = 1;  // --seeds: flicker over seeds 1..N (1: the default seed)
 
 std::string scene_path(const std::string& preset) {
   fs::create_directories(g_scenes);
@@ -97,8 +99,15 @@ void bench_fps() {
   std::printf("| view | resolution | frames | fps median | fps 5th pct | frame ms median / 95th pct | estimate share | VPLs | rays/s |\n|---|---|---|---|---|---|---|---|---|\n");
   const CameraPath& tour = scene.find_camera_path("tour");
   for (auto [w, h] : {std::pair{640, 480}, std::pair{512, 384}}) {
-    for (const std::string view : {"office", "corridor", "tour"}) {
-      FrameRenderer fr(scene, igi_options(w, h));
+    // Each view with IgiSettings' defaults and, at 640x480, with the temporal reuse (walk's and view's
+    // default)
+    for (const std::string row : {"office", "corridor", "tour", "office, reuse", "corridor, reuse", "tour, reuse"}) {
+      const bool reuse = row.ends_with(", reuse");
+      if (reuse && w != 640) continue;
+      const std::string view = reuse ? row.substr(0, row.size() - 7) : row;
+      RenderOptions o = igi_options(w, h);
+      o.igi.reuse = reuse;
+      FrameRenderer fr(scene, o);
       const bool is_tour = view == "tour";
       // The tour at every third frame of its 30 fps (a walk at 10 fps: frame times do not depend on
       // the frames between)
@@ -116,7 +125,7 @@ void bench_fps() {
         vpls.push_back(double(r.stats[i].vpls));
         rays.push_back(double(r.stats[i].rays.total_rays() + r.stats[i].estimate_rays.total_rays()) / (r.ms[i] / 1000));
       }
-      std::printf("| %s | %dx%d | %zu | %.2f | %.2f | %.0f / %.0f | %.1f%% | %.0f | %.1fM |\n", view.c_str(), w, h, r.ms.size(),
+      std::printf("| %s | %dx%d | %zu | %.2f | %.2f | %.0f / %.0f | %.1f%% | %.0f | %.1fM |\n", row.c_str(), w, h, r.ms.size(),
                   median(fps), percentile(fps, 0.05), median(r.ms), percentile(r.ms, 0.95), 100 * median(share),
                   median(vpls), median(rays) / 1e6);
       std::fflush(stdout);
@@ -262,30 +271,40 @@ double flicker(const std::vector<Image>& frames) {
 }
 
 void bench_flicker() {
-  std::printf("\n### Flicker on a still camera (640x480, 60 frames after 20 of warm-up, refinement off)\n\n");
+  // With --seeds N every cell is the median (and range) over seeds 1..N: one count change of the
+  // estimate inside the 60 frames moves a seed's number by a few percent in the corridor
+  std::printf("\n### Flicker on a still camera (640x480, 60 frames after 20 of warm-up, refinement off%s)\n\n",
+              g_seeds > 1 ? fmt::format("; median (range) of seeds 1-{}", g_seeds).c_str() : "");
   std::printf("| scene | view | CoV stable VPLs | CoV re-randomised VPLs | ratio | CoV with reuse |\n|---|---|---|---|---|---|\n");
   struct Case {
     std::string preset, camera;
   };
+  auto cell = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() == 1 ? fmt::format("{:.2f}%", 100 * v[0])
+                         : fmt::format("{:.2f}% ({:.2f}-{:.2f}%)", 100 * median(v), 100 * v.front(), 100 * v.back());
+  };
   for (const Case& c : {Case{"soda", "office"}, Case{"soda", "corridor"}, Case{"erw10", "office"}, Case{"ellipse", "office"}}) {
     Scene scene = load_scene(scene_path(c.preset));
-    double cov[3];
-    for (int variant = 0; variant < 3; ++variant) {
-      RenderOptions o = igi_options(640, 480);
-      o.igi.reseed_vpls = variant == 1;
-      o.igi.reuse = variant == 2;
-      FrameRenderer fr(scene, o);
-      const CameraDesc pose = scene.cameras[scene.find_camera(c.camera)];
-      std::vector<Image> frames;
-      const int n = g_quick ? 20 : 60;
-      for (int f = 0; f < 20 + n; ++f) {
-        const Image& img = fr.render_frame(pose);
-        if (f >= 20) frames.push_back(img);
+    std::vector<double> cov[3];
+    for (int variant = 0; variant < 3; ++variant)
+      for (int seed = 1; seed <= g_seeds; ++seed) {
+        RenderOptions o = igi_options(640, 480);
+        if (g_seeds > 1) o.seed = uint64_t(seed);
+        o.igi.reseed_vpls = variant == 1;
+        o.igi.reuse = variant == 2;
+        FrameRenderer fr(scene, o);
+        const CameraDesc pose = scene.cameras[scene.find_camera(c.camera)];
+        std::vector<Image> frames;
+        const int n = g_quick ? 20 : 60;
+        for (int f = 0; f < 20 + n; ++f) {
+          const Image& img = fr.render_frame(pose);
+          if (f >= 20) frames.push_back(img);
+        }
+        cov[variant].push_back(flicker(frames));
       }
-      cov[variant] = flicker(frames);
-    }
-    std::printf("| %s | %s | %.2f%% | %.2f%% | %.1f | %.2f%% |\n", c.preset.c_str(), c.camera.c_str(), 100 * cov[0], 100 * cov[1],
-                cov[1] / cov[0], 100 * cov[2]);
+    std::printf("| %s | %s | %s | %s | %.1f | %s |\n", c.preset.c_str(), c.camera.c_str(), cell(cov[0]).c_str(),
+                cell(cov[1]).c_str(), median(cov[1]) / median(cov[0]), cell(cov[2]).c_str());
     std::fflush(stdout);
   }
 }
@@ -619,6 +638,7 @@ int main(int argc, char** argv) {
     else if (a == "--quick") g_quick = true;
     else if (a == "--walks" && i + 1 < argc) g_walks = argv[++i];
     else if (a == "--master-seconds" && i + 1 < argc) g_master_seconds = std::atof(argv[++i]);
+    else if (a == "--seeds" && i + 1 < argc) g_seeds = std::clamp(std::atoi(argv[++i]), 1, 64);
     else if (a == "--only" && i + 1 < argc) {
       std::string list = argv[++i];
       size_t p = 0;
@@ -629,7 +649,7 @@ int main(int argc, char** argv) {
         p = q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,daylight,flickerdiag,estcache] [--quick] [--master-seconds S] [--walks tour,corridor-walk,rooms]\n");
+      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,daylight,flickerdiag,estcache] [--quick] [--master-seconds S] [--walks tour,corridor-walk,rooms] [--seeds N]\n");
       return 2;
     }
   }

@@ -115,6 +115,8 @@ void FrameRenderer::reset() {
   history_.clear();
   still_frames_ = 0;
   vpls_ = VplFrame{};
+  ring_filled_ = 0;
+  ring_.clear();
   estimate_ = FrameEstimate{};
   cache_grid_ = CellGrid{};
   cache_cells_ = LearntCells{};
@@ -252,7 +254,6 @@ void FrameRenderer::place_vpls(const FramePlan& plan) {
     }
   stats_.vpls_kept = stats_.vpl_paths > 0 ? double(kept) / double(stats_.vpl_paths) : 0.0;
   prev_path_lights_ = vpls_.path_lights;
-  prev_refinement_ = plan.vpl_seed_index;
 }
 
 // 3. Tiles: shading, and the estimate from the same primary hits; returns the tiles' credits
@@ -297,10 +298,11 @@ std::vector<TileCredit> FrameRenderer::shade_tiles(const Camera& camera, FramePl
   ss.max_depth = o.max_depth;
   ss.sample_index = plan.refinement;
   if (s.reuse) {
-    // The history covers every interleave set and every position inside the pixel: rotate the sets
-    // and jitter the camera frame by frame (refinement frames jitter by their own index)
+    // The history covers every interleave set and N^2 positions inside the pixel: rotate the sets and
+    // jitter the camera frame by frame, the position with the set (so that at a still view a frame
+    // repeats the one N^2 frames before it); refinement frames jitter by their own index
     ss.set_offset = int(frame_ % uint64_t(s.interleave * s.interleave));
-    if (plan.refinement == 0) ss.sample_index = uint32_t(frame_ % 64) + 1;
+    if (plan.refinement == 0) ss.sample_index = uint32_t(ss.set_offset) + 1;
   }
   ss.estimate_fraction = plan.estimating ? est_fraction : 0.0;
   ss.estimate_seed = es.seed;
@@ -514,22 +516,43 @@ void FrameRenderer::reuse_history(const Camera& camera, const CameraDesc& pose, 
   // At a still view every pixel's history is its own earlier samples (other sets, other positions in
   // the pixel, other VPL sets when refining), each an estimate of the same image: it accumulates as it
   // is, without bound, like refinement (it converges to the refined image; with 8 frames at most, the
-  // rotating sets kept the corridor flickering at 5.9%). While the view moves it is the radiance the previous
-  // frame saw where this frame's point projects to, kept where depth, normal and material agree, at
-  // most reuse_frames frames of it, and clamped to what this frame's window of interleave sets says
-  // (TAA's neighbourhood clamp: VPLs that changed, lights that moved their share)
+  // rotating sets kept the corridor flickering at 5.9%). Without refinement it settles: the last N^2
+  // frames are kept, one per interleave set (each set has its own position in the pixel), and once all
+  // are there the image is their average, the image of the current VPLs without interleaving. A frame
+  // then repeats the one it replaces unless the VPLs changed, so the image stands still, and when the
+  // estimate moves a count or a weight the new VPLs fade in over N^2 frames (accumulating on instead,
+  // the frames kept converging: 1-3.5% on the flicker measure). While the view moves the history is the
+  // radiance the previous frame saw where this frame's point projects to, kept where depth, normal and
+  // material agree, at most reuse_frames frames of it, and clamped to what this frame's window of
+  // interleave sets says (TAA's neighbourhood clamp: VPLs that changed, lights that moved their share)
+  const size_t sets = size_t(s.interleave * s.interleave), phase = size_t(frame_ % sets);
+  const bool still_view = usable && still && !refining;
+  ring_filled_ = still_view ? ring_filled_ + 1 : 0;
+  if (still_view && ring_.size() != sets * npix) ring_.assign(sets * npix, Vec3f(0.0f));
+  const bool ring_full = still_view && ring_filled_ >= sets;
+  const float inv_sets = 1.0f / float(sets);
   const int cap = still || refining ? 255 : s.reuse_frames;
   const Camera prev(history_pose_, w, h);
-  std::atomic<size_t> reused{0};
+  std::atomic<size_t> reused{0}, same_pixels{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {
     enable_flush_to_zero();
-    size_t mine = 0;
+    size_t mine = 0, same = 0;
     for (int y = r.begin(); y < r.end(); ++y)
       for (int x = 0; x < w; ++x) {
         const size_t i = gbuffer_.index(x, y);
         Vec3f L = image_.at(x, y);  // this frame, filtered
         int n = 0;
-        if (usable && still) {
+        if (still_view) {
+          Vec3f& slot = ring_[phase * npix + i];
+          same += slot == L ? 1 : 0;
+          slot = L;
+        }
+        if (ring_full) {
+          Vec3f sum(0.0f);
+          for (size_t k = 0; k < sets; ++k) sum += ring_[k * npix + i];
+          L = sum * inv_sets;
+          n = std::min<int>(history_n_[i], cap - 1);
+        } else if (usable && still) {
           n = std::min<int>(history_n_[i], cap - 1);
           L = (L + float(n) * history_[i]) / float(n + 1);
         } else if (usable && gbuffer_.material[i] != kInvalidId) {
@@ -556,8 +579,10 @@ void FrameRenderer::reuse_history(const Camera& camera, const CameraDesc& pose, 
         image_.at(x, y) = L;
       }
     reused += mine;
+    same_pixels += same;
   });
   stats_.history_pixels = reused;
+  stats_.history_held = ring_filled_ > sets && same_pixels == npix;
   history_ = std::move(next);
   history_n_ = std::move(next_n);
   history_depth_ = gbuffer_.depth;
@@ -577,9 +602,10 @@ RenderResult render_igi(Scene& scene, const RenderOptions& options, const std::f
   result.light_sampler = std::string("vpl-") + name(options.igi.vpl_pdf);
   std::optional<tbb::global_control> limit;
   if (options.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
-  // The stable frame starts the refinement: the frames after it average fresh VPL sets
+  // The stable frame starts the refinement: the frames after it average fresh VPL sets (with --spp 1
+  // there are none, and the frame is walk's at that pose)
   RenderOptions o = options;
-  o.igi.refine = true;
+  o.igi.refine = options.igi.refine || options.spp != 1;
   FrameRenderer fr(scene, o);
   if (prepare) prepare(fr);
   result.accel_seconds = fr.accel_seconds();

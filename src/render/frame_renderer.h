@@ -49,6 +49,7 @@ struct FrameStats {
   double vpls_kept = 0;       // share of this frame's paths identical to the previous frame's (same light, same seed)
   size_t lights_lifted = 0;   // lights the fast attack lifted to their fresh share in this frame's PDF update
   size_t history_pixels = 0;  // temporal reuse: pixels that blended in their reprojected history
+  bool history_held = false;  // temporal reuse: a settled still view, every pixel as in the frame before
   size_t apron_pixels = 0;    // distributed: pixels shaded twice, as the apron a tile's own filter reads (their
                               // camera and shadow rays are in `rays`: a frame's camera rays are W x H + this)
   uint32_t accumulated = 1;   // frames in the refinement average shown (1: no refinement)
@@ -149,6 +150,10 @@ class FrameRenderer {
   int history_w_ = 0, history_h_ = 0;
   uint64_t still_frames_ = 0;    // frames in a row at the same pose and scene (the estimate averages)
   VplFrame vpls_;
+  // Temporal reuse at a still view (reuse_history): the last N^2 frames, one per interleave set, and how
+  // many frames in a row the view has been still
+  std::vector<Vec3f> ring_;
+  size_t ring_filled_ = 0;
   FrameEstimate estimate_;
   // The estimate's light cache (IgiSettings::estimate_cache): the grid fixed at the first frame, the
   // cells' smoothed means, and the sampler built from them for the next frame
@@ -179,15 +184,20 @@ template <typename Frames>
 const Image& render_stable_frame(Frames& fr, const CameraDesc& pose, const std::function<bool()>& next = {},
                                  const std::function<void()>& rendered = {}) {
   const RenderOptions given = fr.options();
-  RenderOptions warm = given;
-  warm.igi.refine = false;
-  fr.set_options(warm);
+  // The warm-up does not refine; without refinement the settings stay as they are throughout (a change
+  // would drop the temporal reuse's history, which walk keeps)
+  const bool refine = given.igi.refine;
+  if (refine) {
+    RenderOptions warm = given;
+    warm.igi.refine = false;
+    fr.set_options(warm);
+  }
   fr.reset();
   for (int i = 0; i < given.igi.warmup && (!next || next()); ++i) {
     fr.render_frame(pose);
     if (rendered) rendered();
   }
-  fr.set_options(given);
+  if (refine) fr.set_options(given);
   const Image& img = fr.render_frame(pose);
   if (rendered) rendered();
   return img;

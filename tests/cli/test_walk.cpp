@@ -51,7 +51,8 @@ TEST(WalkCli, SamePoseSameFrameAsRender) {
     ASSERT_EQ(w.code, 0) << w.err;
     for (int f = 0; f < 4; ++f) EXPECT_TRUE(fs::exists(dir / (c + "_000" + std::to_string(f) + ".exr"))) << f;
     EXPECT_FALSE(fs::exists(dir / (c + "_0004.exr")));
-    RunResult r = run("render builtin:default --integrator igi --igi-warmup 3 --spp 1 --camera " + c +
+    // walk's default is the temporal reuse, render's is not: --reuse 1 makes them the same settings
+    RunResult r = run("render builtin:default --integrator igi --igi-warmup 3 --spp 1 --reuse 1 --camera " + c +
                           " --resolution 64x48 -o " + c + "_r.exr",
                       dir);
     ASSERT_EQ(r.code, 0) << r.err;
@@ -69,7 +70,7 @@ TEST(WalkCli, SamePoseSameFrameAsRender) {
     size_t d0 = 0;
     for (size_t i = 0; i < a.pixels.size(); ++i) d0 += a.pixels[i] == f0.pixels[i] ? 0 : 1;
     EXPECT_GT(d0, a.pixels.size() / 4) << cam << ": frames 0 and 3 are alike, the comparison proves little";
-    RunResult r0 = run("render builtin:default --integrator igi --igi-warmup 0 --spp 1 --camera " + c +
+    RunResult r0 = run("render builtin:default --integrator igi --igi-warmup 0 --spp 1 --reuse 1 --camera " + c +
                            " --resolution 64x48 -o " + c + "_r0.exr",
                        dir);
     ASSERT_EQ(r0.code, 0) << r0.err;
@@ -104,6 +105,7 @@ TEST(WalkCli, CsvHasOneRowPerFrameWithTheFrameLoopsCounts) {
   o.width = 32;
   o.height = 24;
   o.igi.vpl_paths = 20;
+  o.igi.reuse = true;  // walk's default
   FrameRenderer fr(scene, o);
   const CameraDesc pose = scene.cameras[scene.find_camera("corridor")];
   double kept_after_first = 1;

@@ -103,11 +103,14 @@ TEST(Distributed, ImagesAreBitIdenticalToOneProcess) {
 }
 
 // IGI: a short walk (frames with the estimate, its light cache and the PDF carried from frame to frame)
-// and a single refined IGI frame, on 1, 2 and 3 ranks, equal to one process's frames
+// and a single refined IGI frame, on 1, 2 and 3 ranks, equal to one process's frames; the walk without
+// the temporal reuse (workers filter their tiles and send final pixels), then on 3 ranks with it
+// (walk's default: workers send G-buffer pixels, no apron)
 TEST(Distributed, WalkAndIgiFramesAreBitIdenticalToOneProcess) {
   const fs::path dir = test::temp_dir("dist-walk");
   ASSERT_EQ(test::run_candela("generate building --preset small -o b.json", dir).code, 0);
-  const std::string walk = "walk b.json --camera-path tour --frames 0:5 --resolution 64x48 --tile-size 16 --threads 1";
+  const std::string walk_reuse = "walk b.json --camera-path tour --frames 0:5 --resolution 64x48 --tile-size 16 --threads 1";
+  const std::string walk = walk_reuse + " --reuse 0";
   const std::string igi = "render b.json --camera office --integrator igi --resolution 64x48 --spp 2 --tile-size 16 --threads 1";
   fs::create_directories(dir / "one");
   RunResult r = test::run_candela(walk + " -o one/%02d.exr", dir);
@@ -173,6 +176,14 @@ TEST(Distributed, WalkAndIgiFramesAreBitIdenticalToOneProcess) {
     ASSERT_EQ(r.code, 0) << r.err;
     expect_identical(dir / igi_out, dir / "igi.exr");
   }
+  // With the reuse: the same frames as one process's, and no apron (the server filters)
+  fs::create_directories(dir / "one-reuse");
+  fs::create_directories(dir / "r3-reuse");
+  ASSERT_EQ(test::run_candela(walk_reuse + " -o one-reuse/%02d.exr", dir).code, 0);
+  r = mpirun(3, walk_reuse + " -o r3-reuse/%02d.exr", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"00.exr", "02.exr", "04.exr"}) expect_identical(dir / "r3-reuse" / f, dir / "one-reuse" / f);
+  for (const auto& row : table(dir / "r3-reuse" / "frames.csv")) EXPECT_EQ(row.at("apron_pixels"), "0");
   // A time limit is rank 0's: every rank stops at the same frame (mpirun's own timeout: 120 s)
   r = mpirun(3, "render b.json --camera office --integrator igi --resolution 64x48 --spp 0 --time 1 --threads 1 -o timed.exr", dir);
   EXPECT_EQ(r.code, 0) << r.err;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <vector>
 
@@ -152,26 +153,45 @@ TEST(FrameReuse, AStillCameraConvergesToTheRefinedImage) {
   }
 }
 
-// Without refinement too, a still camera's history averages without bound: the frames differ only by
-// the interleave sets and the positions in the pixel, which rotate, so the change from one frame to the
-// next falls as 1 / frames (from frame 8 to frame 64 by about 8; asserted: by more than 3). With the
-// history held to reuse_frames (8) it stays at the level of frame 8, and the still corridor flickered.
-TEST(FrameReuse, AStillCameraStopsFlickeringWithoutRefinement) {
-  Scene scene = small_building();
+// Without refinement a still camera settles: the frames differ only by the interleave set and the
+// position in the pixel, which rotate, and once the frames that placed the same VPLs cover a whole
+// rotation of the sets (9) the image is their average and stands still while the VPLs stay (the
+// frames are then bit-identical, and the stats say they are held). That image has no interleaving
+// noise: it is nearer the refined image (256 frames of fresh VPL sets) than the plain frame of the same
+// settings is, by more than 1.3x. Averaging on without the hold, frame 64 still differed from frame 63;
+// holding the current frame instead of the average, the image would be as far from the refined one as
+// the plain frame.
+TEST(FrameReuse, AStillCameraSettlesOnItsVplsWithoutInterleaving) {
+  Scene a_scene = small_building(), b_scene = small_building(), c_scene = small_building();
   RenderOptions o = frame_options(64, 48);
-  o.igi.reuse = true;
-  FrameRenderer fr(scene, o);
-  const CameraDesc& office = camera(scene, "office");
-  Image prev;
-  double at8 = 0, at64 = 0;
+  RenderOptions r = o, q = o;
+  r.igi.reuse = true;
+  q.igi.refine = true;
+  FrameRenderer plain(a_scene, o), reused(b_scene, r), refined(c_scene, q);
+  const CameraDesc& office = camera(a_scene, "office");
+  Image prev, x, y;
+  int held = 0, moved_while_held = 0;
+  bool was_held = false;
+  double at8 = 0;
   for (int f = 1; f <= 64; ++f) {
-    const Image& x = fr.render_frame(office);
+    x = reused.render_frame(office);
+    y = plain.render_frame(office);
     if (f == 8) at8 = rms_difference(x, prev);
-    if (f == 64) at64 = rms_difference(x, prev);
+    const bool is_held = reused.stats().history_held;
+    held += is_held ? 1 : 0;
+    moved_while_held += is_held && was_held && rms_difference(x, prev) > 0 ? 1 : 0;
+    was_held = is_held;
     prev = x;
   }
   EXPECT_GT(at8, 0.0) << "the frames do not rotate their sets: the test proves nothing";
-  EXPECT_LT(at64 * 3, at8) << "frame-to-frame change at frame 8 " << at8 << ", at frame 64 " << at64;
+  EXPECT_GE(held, 32) << "the still view did not settle";
+  EXPECT_EQ(moved_while_held, 0) << "held frames changed";
+  EXPECT_TRUE(reused.stats().history_held);
+  Image reference;
+  for (int f = 0; f < 256; ++f) reference = refined.render_frame(office);
+  const double e_reused = rms_difference(x, reference), e_plain = rms_difference(y, reference);
+  EXPECT_LT(e_reused * 1.3, e_plain) << "settled " << e_reused << ", plain frame " << e_plain;
+  std::printf("held %d of 64 frames; RMSE to the refined image: settled %.4f, plain %.4f\n", held, e_reused, e_plain);
 }
 
 // The history after an edit, a jump and a step: a light switched off (or any edit) drops all of it, so

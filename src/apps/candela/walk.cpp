@@ -56,6 +56,10 @@ CLI::App* add_walk_command(CLI::App& app, WalkArgs& a) {
   walk->add_option("--image-every", a.image_every, "-o writes every Nth frame only (the video and CSV get all)")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
+  // Walking, the temporal reuse is on unless --reuse 0: it lowers the error along soda's tour, and a
+  // still view settles (docs/BENCHMARKS.md, "Temporal reuse by default"). Under mpirun it has the
+  // workers send G-buffer pixels (docs/DISTRIBUTED.md); one process and many give the same frames.
+  o.igi.reuse = true;
   add_igi_options(*walk, o.igi, a.igi_bad_name);
   return walk;
 }

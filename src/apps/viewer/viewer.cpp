@@ -50,6 +50,9 @@ CLI::App* add_view_command(CLI::App& app, ViewArgs& a) {
   view->add_option("--seed", o.seed, "Random seed")->capture_default_str();
   view->add_option("--threads", o.threads, "Render threads (0: all cores)")->capture_default_str();
   view->add_option("--max-depth", o.max_depth, "Maximum path depth, as pbrt-v4's maxdepth")->capture_default_str();
+  // The temporal reuse is on unless --reuse 0: it lowers the error along soda's tour, and a still view
+  // settles (docs/BENCHMARKS.md, "Temporal reuse by default")
+  o.igi.reuse = true;
   add_igi_options(*view, o.igi, a.igi_bad_name);
   return view;
 }

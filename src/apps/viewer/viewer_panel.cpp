@@ -52,6 +52,7 @@ void draw_panel(Ui& ui) {
   }
   ImGui::Checkbox("discontinuity filter (F)", &o.igi.filter);
   ImGui::Checkbox("refine when still", &o.igi.refine);
+  ImGui::Checkbox("temporal reuse", &o.igi.reuse);
   int paths_n = int(o.igi.vpl_paths);
   if (ImGui::SliderInt("VPL paths", &paths_n, 1, 256)) o.igi.vpl_paths = uint32_t(paths_n);
   float alpha = float(o.igi.alpha);
