@@ -254,6 +254,7 @@ void FrameRenderer::place_vpls(const FramePlan& plan) {
     }
   stats_.vpls_kept = stats_.vpl_paths > 0 ? double(kept) / double(stats_.vpl_paths) : 0.0;
   prev_path_lights_ = vpls_.path_lights;
+  prev_refinement_ = plan.vpl_seed_index;
 }
 
 // 3. Tiles: shading, and the estimate from the same primary hits; returns the tiles' credits
