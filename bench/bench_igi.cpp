@@ -101,34 +101,35 @@ void bench_fps() {
   for (auto [w, h] : {std::pair{640, 480}, std::pair{512, 384}}) {
     // Each view with IgiSettings' defaults and, at 640x480, with the temporal reuse (walk's and view's
     // default)
-    for (const std::string row : {"office", "corridor", "tour", "office, reuse", "corridor, reuse", "tour, reuse"}) {
-      const bool reuse = row.ends_with(", reuse");
+    for (const bool reuse : {false, true}) {
       if (reuse && w != 640) continue;
-      const std::string view = reuse ? row.substr(0, row.size() - 7) : row;
-      RenderOptions o = igi_options(w, h);
-      o.igi.reuse = reuse;
-      FrameRenderer fr(scene, o);
-      const bool is_tour = view == "tour";
-      // The tour at every third frame of its 30 fps (a walk at 10 fps: frame times do not depend on
-      // the frames between)
-      const int step = 3;
-      const int tour_frames = int(tour.duration() * tour.fps) / step + 1;
-      const int frames = is_tour ? (g_quick ? 60 : tour_frames) : (g_quick ? 15 : 40);
-      CameraDesc still = scene.cameras[scene.find_camera(is_tour ? "office" : view)];
-      Run r = run_frames(fr, frames, is_tour ? 0 : 5, [&](int f) {
-        return is_tour ? tour.at(tour.start_time() + float(f * step) / tour.fps) : still;
-      });
-      std::vector<double> fps, share, vpls, rays;
-      for (size_t i = 0; i < r.ms.size(); ++i) {
-        fps.push_back(1000 / r.ms[i]);
-        share.push_back(r.est_ms[i] / r.ms[i]);
-        vpls.push_back(double(r.stats[i].vpls));
-        rays.push_back(double(r.stats[i].rays.total_rays() + r.stats[i].estimate_rays.total_rays()) / (r.ms[i] / 1000));
+      for (const std::string view : {"office", "corridor", "tour"}) {
+        const std::string row = reuse ? view + ", reuse" : view;
+        RenderOptions o = igi_options(w, h);
+        o.igi.reuse = reuse;
+        FrameRenderer fr(scene, o);
+        const bool is_tour = view == "tour";
+        // The tour at every third frame of its 30 fps (a walk at 10 fps: frame times do not depend on
+        // the frames between)
+        const int step = 3;
+        const int tour_frames = int(tour.duration() * tour.fps) / step + 1;
+        const int frames = is_tour ? (g_quick ? 60 : tour_frames) : (g_quick ? 15 : 40);
+        CameraDesc still = scene.cameras[scene.find_camera(is_tour ? "office" : view)];
+        Run r = run_frames(fr, frames, is_tour ? 0 : 5, [&](int f) {
+          return is_tour ? tour.at(tour.start_time() + float(f * step) / tour.fps) : still;
+        });
+        std::vector<double> fps, share, vpls, rays;
+        for (size_t i = 0; i < r.ms.size(); ++i) {
+          fps.push_back(1000 / r.ms[i]);
+          share.push_back(r.est_ms[i] / r.ms[i]);
+          vpls.push_back(double(r.stats[i].vpls));
+          rays.push_back(double(r.stats[i].rays.total_rays() + r.stats[i].estimate_rays.total_rays()) / (r.ms[i] / 1000));
+        }
+        std::printf("| %s | %dx%d | %zu | %.2f | %.2f | %.0f / %.0f | %.1f%% | %.0f | %.1fM |\n", row.c_str(), w, h, r.ms.size(),
+                    median(fps), percentile(fps, 0.05), median(r.ms), percentile(r.ms, 0.95), 100 * median(share),
+                    median(vpls), median(rays) / 1e6);
+        std::fflush(stdout);
       }
-      std::printf("| %s | %dx%d | %zu | %.2f | %.2f | %.0f / %.0f | %.1f%% | %.0f | %.1fM |\n", row.c_str(), w, h, r.ms.size(),
-                  median(fps), percentile(fps, 0.05), median(r.ms), percentile(r.ms, 0.95), 100 * median(share),
-                  median(vpls), median(rays) / 1e6);
-      std::fflush(stdout);
     }
     if (g_quick) break;
   }
