@@ -12,6 +12,7 @@
 #include "core/fpmode.h"
 #include "core/sampling.h"
 #include "integrators/estimate/estimate.h"
+#include "integrators/igi/vpl_accept.h"
 #include "lights/emission.h"
 #include "lights/lightsamplers.h"
 #include "render/wire.h"
@@ -23,6 +24,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// VPL acceptance (--vpl-accept): the view points each candidate VPL is measured at
+constexpr int kAcceptViewPoints = 256;
 
 bool same_pose(const CameraDesc& a, const CameraDesc& b) {
   return a.eye == b.eye && a.target == b.target && a.up == b.up && a.vfov_degrees == b.vfov_degrees;
@@ -183,8 +187,8 @@ const Image& FrameRenderer::render_frame(const CameraDesc& pose) {
   stats_.rays = RayCounters(0);
   stats_.estimate_rays = RayCounters(0);
   FramePlan plan = plan_frame(pose);
-  place_vpls(plan);                                    // 1-2
   const Camera camera(pose, options_.width, options_.height);
+  place_vpls(camera, plan);                            // 1-2
   std::vector<TileCredit> credits = shade_tiles(camera, plan);  // 3
   filter_frame(camera, pose, plan);                    // 4
   fold_estimate(plan, credits);                        // 5
@@ -212,7 +216,7 @@ FrameRenderer::FramePlan FrameRenderer::plan_frame(const CameraDesc& pose) {
 }
 
 // 1-2. VPLs from the PDF the previous frames left
-void FrameRenderer::place_vpls(const FramePlan& plan) {
+void FrameRenderer::place_vpls(const Camera& camera, const FramePlan& plan) {
   const RenderOptions& o = options_;
   const IgiSettings& s = o.igi;
   const auto t = Clock::now();
@@ -226,7 +230,8 @@ void FrameRenderer::place_vpls(const FramePlan& plan) {
       if (held_p_[i] > 0 && std::abs(p[i] - held_p_[i]) <= s.vpl_hold * held_p_[i]) p[i] = held_p_[i];
   held_p_ = hold ? p : std::vector<double>{};
   VplSettings vs;
-  vs.paths = s.vpl_paths;
+  const bool accept = s.vpl_accept > 1 && s.vpl_pdf == VplPdf::Importance;
+  vs.paths = s.vpl_paths * (accept ? s.vpl_accept : 1);
   vs.sets = s.interleave * s.interleave;
   vs.max_depth = o.max_depth;
   vs.seed = o.seed;
@@ -240,6 +245,22 @@ void FrameRenderer::place_vpls(const FramePlan& plan) {
   // Inside a cluster, lights are chosen by power (static), so that a path stays on its light and keeps
   // its weight while the PDF moves
   vpls_ = generate_vpls(scene_, *accel_, clusters_, p, vs, s.clusters > 0 ? enabled_power() : std::vector<double>{});
+  if (accept) {
+    // k times the paths, each with 1/k of the weight; the VPLs kept by what they add to the view, as
+    // many as the budget alone places in expectation (integrators/igi/vpl_accept.h)
+    const std::vector<ViewPoint> points = view_points(scene_, *accel_, camera, o.width, o.height, kAcceptViewPoints,
+                                                      hash_values(o.seed, plan.vpl_seed_index), o.max_depth);
+    AcceptSettings as;
+    as.paths_per_path = s.vpl_accept;
+    as.min_accept = s.vpl_accept_min;
+    as.clamp_distance = s.clamp_distance;
+    as.max_depth = o.max_depth;
+    as.seed = o.seed;
+    as.refinement = plan.vpl_seed_index;
+    const AcceptStats st = accept_vpls(scene_, *accel_, points, vpls_, as);
+    stats_.rays.shadow_rays += st.shadow_rays;
+    stats_.vpl_candidates = st.candidates;
+  }
   stats_.ms_vpls = ms_since(t);
   stats_.vpls = vpls_.vpl_count;
   for (uint32_t c : vpls_.cluster_paths) stats_.vpl_paths += c;

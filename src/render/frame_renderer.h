@@ -43,6 +43,7 @@ struct FrameStats {
   double ms_tiles = 0;        // the tiles' wall time: shading, estimation paths and (distributed) the filter
   double ms_cache = 0;        // the estimate's light cache: merging, smoothing and rebuilding the cells (in ms_estimate)
   size_t vpls = 0;            // VPLs in all sets
+  size_t vpl_candidates = 0;  // with vpl_accept: the VPLs traced before the view kept `vpls` of them
   size_t vpl_paths = 0;       // light paths traced
   size_t active_lights = 0;   // lights with at least one path this frame
   double pdf_change = 0;      // total-variation distance between the PDF before and after this frame's update
@@ -109,7 +110,7 @@ class FrameRenderer {
   // The steps of render_frame, in order (the header's list)
   struct FramePlan;
   FramePlan plan_frame(const CameraDesc& pose);
-  void place_vpls(const FramePlan& plan);
+  void place_vpls(const Camera& camera, const FramePlan& plan);
   std::vector<TileCredit> shade_tiles(const Camera& camera, FramePlan& plan);
   FilterSettings filter_settings() const;
   void filter_frame(const Camera& camera, const CameraDesc& pose, const FramePlan& plan);

@@ -51,6 +51,9 @@ struct IgiSettings {
                                      // as 1 / (1 / alpha + k)): the PDF, and so the VPLs, settle
   VplCounts vpl_counts = VplCounts::Dithered;  // per-light dithered rounding, or "diffusion" (error diffusion, as the paper)
   uint32_t clusters = 0;             // > 0: deal paths over this many clusters of the light BVH (0: per light)
+  uint32_t vpl_accept = 1;           // > 1: trace this many times the paths and keep the VPLs by what they add to
+                                     // the view (Georgiev & Slusallek 2010; integrators/igi/vpl_accept.h)
+  double vpl_accept_min = 0.5;       // with vpl_accept k: a VPL that no view point sees is kept with chance this / k
   bool refine = false;               // average fresh VPL sets while pose and scene stay unchanged
   bool reuse = false;                // temporal reuse: the previous frames' filtered irradiance reprojected through the
                                      // G-buffer and blended in, the interleave sets rotated and the pixels jittered
@@ -171,6 +174,11 @@ void visit_igi_fields(Settings& s, Visitor&& visit) {
                                kAnyValue});
   visit(s.clusters, IgiField{"clusters", true, "--vpl-clusters", F::Value,
                              "IGI: deal paths over this many light-BVH clusters (0: per light)", kAnyValue});
+  visit(s.vpl_accept, IgiField{"vpl_accept", false, "--vpl-accept", F::Value,
+                               "IGI: trace this many times the paths, keep VPLs by their contribution to the view (1: off)",
+                               between(1, 64)});
+  visit(s.vpl_accept_min, IgiField{"vpl_accept_min", false, "--vpl-accept-min", F::Value,
+                                   "IGI: with --vpl-accept K, a VPL no view point sees is kept with chance this / K", open_closed(0, 1)});
   visit(s.refine, IgiField{"", false, "--refine", F::On, "IGI: average fresh VPL sets while nothing changes", kAnyValue});
   visit(s.reuse, IgiField{"reuse", false, "--reuse", F::Value,
                           "IGI: temporal reuse (the previous frames' irradiance reprojected, interleave sets rotated, "
