@@ -105,7 +105,7 @@ TEST(Distributed, ImagesAreBitIdenticalToOneProcess) {
 // IGI: a short walk (frames with the estimate, its light cache and the PDF carried from frame to frame)
 // and a single refined IGI frame, on 1, 2 and 3 ranks, equal to one process's frames; the walk without
 // the temporal reuse (workers filter their tiles and send final pixels), then on 3 ranks with it
-// (walk's default: workers send G-buffer pixels, no apron)
+// (walk's default: workers send G-buffer pixels, no apron), and on 2 ranks with --vpl-accept
 TEST(Distributed, WalkAndIgiFramesAreBitIdenticalToOneProcess) {
   const fs::path dir = test::temp_dir("dist-walk");
   ASSERT_EQ(test::run_candela("generate building --preset small -o b.json", dir).code, 0);
@@ -184,6 +184,16 @@ TEST(Distributed, WalkAndIgiFramesAreBitIdenticalToOneProcess) {
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"00.exr", "02.exr", "04.exr"}) expect_identical(dir / "r3-reuse" / f, dir / "one-reuse" / f);
   for (const auto& row : table(dir / "r3-reuse" / "frames.csv")) EXPECT_EQ(row.at("apron_pixels"), "0");
+  // With --vpl-accept (VPLs kept by what they add to points of the view): every rank keeps the same
+  fs::create_directories(dir / "one-accept");
+  fs::create_directories(dir / "r2-accept");
+  const std::string walk_accept = walk + " --vpl-accept 4";
+  ASSERT_EQ(test::run_candela(walk_accept + " -o one-accept/%02d.exr", dir).code, 0);
+  r = mpirun(2, walk_accept + " -o r2-accept/%02d.exr", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"00.exr", "02.exr", "04.exr"}) expect_identical(dir / "r2-accept" / f, dir / "one-accept" / f);
+  EXPECT_EQ(counts(dir / "r2-accept" / "frames.csv"), counts(dir / "one-accept" / "frames.csv"));
+  EXPECT_NE(counts(dir / "one-accept" / "frames.csv"), one_counts) << "--vpl-accept changed nothing";
   // A time limit is rank 0's: every rank stops at the same frame (mpirun's own timeout: 120 s)
   r = mpirun(3, "render b.json --camera office --integrator igi --resolution 64x48 --spp 0 --time 1 --threads 1 -o timed.exr", dir);
   EXPECT_EQ(r.code, 0) << r.err;
