@@ -14,7 +14,7 @@
 //           lamps and with every room's lamps off: frame rate, flicker, paths on the sun and sky, and
 //           one stable frame's mean against a path-traced master's
 // Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick] [--master-seconds S] [--walks W,...]
-//                  [--seeds N] (flicker: median and range over seeds 1..N)
+//                  [--seeds N] (flicker: median and range over seeds 1..N) [--accept K] (IGI with --vpl-accept K)
 // (masters are kept in the output folder and reused: delete them to recompute)
 // Scenes are generated into DIR (default bench-scenes/) when missing. Prints markdown tables.
 #include <fmt/format.h>
@@ -53,6 +53,7 @@ bool g_quick = false;
 std::string g_walks;  // --walks: the walks bench_walks runs (comma-separated; empty: all three)
 double g_master_seconds = 60;
 int g_seeds = 1;  // --seeds: flicker over seeds 1..N (1: the default seed)
+uint32_t g_accept = 1;  // --accept K: every IGI run with --vpl-accept K (VPLs kept by the view)
 
 std::string scene_path(const std::string& preset) {
   fs::create_directories(g_scenes);
@@ -68,6 +69,7 @@ RenderOptions igi_options(int w, int h) {
   o.width = w;
   o.height = h;
   o.integrator = IntegratorKind::Igi;
+  o.igi.vpl_accept = g_accept;
   return o;
 }
 
@@ -640,6 +642,7 @@ int main(int argc, char** argv) {
     else if (a == "--walks" && i + 1 < argc) g_walks = argv[++i];
     else if (a == "--master-seconds" && i + 1 < argc) g_master_seconds = std::atof(argv[++i]);
     else if (a == "--seeds" && i + 1 < argc) g_seeds = std::clamp(std::atoi(argv[++i]), 1, 64);
+    else if (a == "--accept" && i + 1 < argc) g_accept = uint32_t(std::clamp(std::atoi(argv[++i]), 1, 64));
     else if (a == "--only" && i + 1 < argc) {
       std::string list = argv[++i];
       size_t p = 0;
@@ -650,7 +653,7 @@ int main(int argc, char** argv) {
         p = q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,daylight,flickerdiag,estcache] [--quick] [--master-seconds S] [--walks tour,corridor-walk,rooms] [--seeds N]\n");
+      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,daylight,flickerdiag,estcache] [--quick] [--master-seconds S] [--walks tour,corridor-walk,rooms] [--seeds N] [--accept K]\n");
       return 2;
     }
   }

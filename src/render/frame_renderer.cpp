@@ -127,6 +127,7 @@ void FrameRenderer::reset() {
   cache_sampler_.reset();
   prev_path_lights_.clear();
   prev_refinement_ = 0;
+  accept_threshold_ = 0;
   accum_count_ = 0;
   have_last_ = false;
   ++scene_version_;
@@ -257,7 +258,9 @@ void FrameRenderer::place_vpls(const Camera& camera, const FramePlan& plan) {
     as.max_depth = o.max_depth;
     as.seed = o.seed;
     as.refinement = plan.vpl_seed_index;
+    as.held_threshold = accept_threshold_;
     const AcceptStats st = accept_vpls(scene_, *accel_, points, vpls_, as);
+    accept_threshold_ = st.threshold;
     stats_.rays.shadow_rays += st.shadow_rays;
     stats_.vpl_candidates = st.candidates;
   }

@@ -163,6 +163,7 @@ class FrameRenderer {
   std::optional<LightSampler> cache_sampler_;
   std::vector<std::vector<uint32_t>> prev_path_lights_;
   uint32_t prev_refinement_ = 0;
+  double accept_threshold_ = 0;  // --vpl-accept: the last frame's phi* (vpl_accept.h), held while it fits
   GBuffer gbuffer_;
   Image image_, accum_, frame_image_;
   uint32_t accum_count_ = 0;

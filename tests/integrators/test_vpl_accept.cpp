@@ -8,6 +8,8 @@
 
 #include <bit>
 #include <cmath>
+#include <map>
+#include <tuple>
 #include <vector>
 
 #include "accel/accel.h"
@@ -151,6 +153,49 @@ TEST(VplAccept, SameInputsKeepTheSameVpls) {
     if (a.sets[s].size() != c.sets[s].size()) other_seed_differs = true;
   }
   EXPECT_TRUE(other_seed_differs);
+}
+
+// A held phi*: when a path's VPLs leave the candidates (a light lost a path), every other VPL keeps
+// its decision and its weight; solved afresh, the others' chances move and some flip
+TEST(VplAccept, AHeldThresholdLeavesTheOtherVplsAsTheyWere) {
+  const AcceptScene& su = accept_scene();
+  VplFrame first = su.candidates;
+  const AcceptStats st = accept_vpls(su.scene, su.accel, su.points, first, su.settings(4));
+  ASSERT_GT(st.threshold, 0.0);
+  // The candidates without the paths of the first seen light's first path
+  VplFrame fewer = su.candidates;
+  uint32_t cluster = 0, path = 0;
+  bool found = false;
+  for (const auto& set : su.candidates.sets)
+    for (const Vpl& v : set)
+      if (!found && view_contribution(su.scene, su.accel, su.points, v, 0.1f, 4, nullptr) > 0) {
+        cluster = v.cluster;
+        path = v.path;
+        found = true;
+      }
+  ASSERT_TRUE(found);
+  size_t removed = 0;
+  for (auto& set : fewer.sets) {
+    const size_t before = set.size();
+    std::erase_if(set, [&](const Vpl& v) { return v.cluster == cluster && v.path == path; });
+    removed += before - set.size();
+  }
+  fewer.vpl_count -= removed;
+  ASSERT_GT(removed, 0u);
+  auto decisions = [&](const VplFrame& f) {
+    std::map<std::tuple<uint32_t, uint32_t, uint32_t>, uint32_t> m;  // kept VPLs' weights' bits
+    for (const auto& set : f.sets)
+      for (const Vpl& v : set)
+        if (!(v.cluster == cluster && v.path == path)) m[{v.cluster, v.path, v.generation}] = std::bit_cast<uint32_t>(v.weight);
+    return m;
+  };
+  AcceptSettings held = su.settings(4), fresh = su.settings(4);
+  held.held_threshold = st.threshold;
+  VplFrame a = fewer, b = fewer;
+  EXPECT_EQ(accept_vpls(su.scene, su.accel, su.points, a, held).threshold, st.threshold);
+  EXPECT_EQ(decisions(a), decisions(first));
+  accept_vpls(su.scene, su.accel, su.points, b, fresh);
+  EXPECT_NE(decisions(b), decisions(first)) << "(the test needs a case where solving afresh moves the others)";
 }
 
 // In the frame loop: k times the paths traced, about the budget's VPLs kept, and the frame is a pure

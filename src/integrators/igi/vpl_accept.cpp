@@ -99,19 +99,25 @@ namespace {
 // The chances a_k = clamp(phi_k / phi*, a_min, 1) of VPLs that add phi_k to the view, phi* such that
 // they sum to `target` (bisection on its logarithm). The sum falls as phi* grows, from the number of
 // VPLs any view point sees (plus a_min for each of the others) to a_min times the count at top / a_min.
-std::vector<double> acceptance(const std::vector<double>& phi, double target, double amin) {
-  std::vector<double> a(phi.size(), 1.0);
+// A held phi* (> 0) is kept while its sum stays within `hold` of the target. Returns the phi* used.
+double acceptance(const std::vector<double>& phi, double target, double amin, double held, double hold,
+                  std::vector<double>& a) {
+  a.assign(phi.size(), 1.0);
   double top = 0;
   for (double x : phi) top = std::max(top, x);
   if (!(top > 0)) {
     for (double& x : a) x = std::clamp(target / double(phi.size()), amin, 1.0);  // none seen: all alike
-    return a;
+    return 0;
   }
   auto expected = [&](double t) {
     double e = 0;
     for (double x : phi) e += std::clamp(x / t, amin, 1.0);
     return e;
   };
+  if (held > 0 && std::abs(expected(held) - target) <= hold * target) {
+    for (size_t k = 0; k < phi.size(); ++k) a[k] = std::clamp(phi[k] / held, amin, 1.0);
+    return held;
+  }
   double lo = top, hi = top / amin;
   if (expected(hi) < target) {
     for (int it = 0; it < 40 && expected(lo) < target; ++it) lo *= 1e-3;
@@ -122,7 +128,7 @@ std::vector<double> acceptance(const std::vector<double>& phi, double target, do
     if (expected(lo) < target) hi = lo;  // (fewer seen than the target: all of them kept)
   }
   for (size_t k = 0; k < phi.size(); ++k) a[k] = std::clamp(phi[k] / hi, amin, 1.0);
-  return a;
+  return hi;
 }
 
 }  // namespace
@@ -146,9 +152,12 @@ AcceptStats accept_vpls(const Scene& scene, const Accel& accel, const std::vecto
     });
   for (uint64_t r : rays) st.shadow_rays += r;
   const double amin = std::clamp(s.min_accept, 1e-6, 1.0) / double(k_paths);  // (a_min / k: see AcceptSettings)
-  const std::vector<double> a =
-      points.empty() ? std::vector<double>(measured.size(), 1.0 / double(k_paths))
-                     : acceptance(phi, double(measured.size()) / double(k_paths), amin);
+  // phi* held while the kept count it gives stays within 10% of the target: one more light's paths then
+  // change no other VPL's chance (solving it afresh moved every chance a little, and at a still office
+  // a light that became active flipped VPLs all over the frame: 0.7% flicker against 0.0%)
+  std::vector<double> a(measured.size(), 1.0 / double(k_paths));
+  if (!points.empty())
+    st.threshold = acceptance(phi, double(measured.size()) / double(k_paths), amin, s.held_threshold, 0.1, a);
   // Keep or drop, in place: a VPL on its own number u < a. The sun's and the sky's first VPLs (a
   // direction, or a point on a portal) are not measured: path i's is kept when (i + j) mod k = 0, j
   // hashed from the cluster, each with chance 1/k (weight times k), exactly one of the k paths of a

@@ -47,11 +47,13 @@ struct AcceptSettings {
   int max_depth = 5;
   uint64_t seed = 0;
   uint32_t refinement = 0;
+  double held_threshold = 0;  // phi* of the last frame (0: none), kept while it keeps the count within 10%
 };
 
 struct AcceptStats {
   size_t candidates = 0, kept = 0;
   uint64_t shadow_rays = 0;
+  double threshold = 0;  // the phi* used (for held_threshold in the next frame)
 };
 
 // Each surface and light VPL (not those at infinity, always kept) of `frame` measured at `points`,
