@@ -5,14 +5,14 @@
 // a = clamp(phi / phi*, a_min / k, 1) and its weight divided by a. phi* is solved so that the kept VPLs
 // number, in expectation, what the budget alone would have placed: the shading cost stays, but the
 // VPLs are those the view sees. A path whose bounces all land in view, rare and bright when it is one
-// of 32 (a frame of soda's corridor 1.8x the master's mean), becomes one of 32 k, each kept with its
-// share of the weight.
+// of 32 (one path was 53% of a frame of soda's corridor, 2.1x the master's mean), becomes one of 32 k,
+// each kept with its share of the weight.
 //
 // Unbiased: phi* and every a are functions of the candidate VPLs alone, and each VPL is kept on its own
 // uniform number (hashed from its identity: seed, refinement, cluster, path, generation; not from its
 // position), so its expectation given the candidates is the candidate itself; a >= a_min / k > 0 for
-// VPLs no view point sees. Deterministic: the same pose, VPLs and settings keep the same VPLs (a still view
-// stands still; every rank keeps the same).
+// VPLs no view point sees. Deterministic: the same pose, VPLs and settings keep the same VPLs (a still
+// view stands still; every rank keeps the same).
 #pragma once
 
 #include <cstdint>
