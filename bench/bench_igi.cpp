@@ -416,7 +416,10 @@ void bench_walks() {
       }
       paths.push_back(double(fr.stats().vpl_paths));
       const std::vector<uint8_t> seen = unoccluded_lights(scene, fr.accel(), pose.eye, 4);
-      const auto& light_paths = fr.last_vpls().light_paths;
+      // Per light, its VPLs in the frame (with --accept: those kept, not the paths traced)
+      std::vector<uint32_t> light_paths(L, 0);
+      for (const auto& set : fr.last_vpls().sets)
+        for (const Vpl& v : set) ++light_paths[v.light];
       const auto P = fr.light_pdf();
       const FrameEstimate& est = fr.last_estimate();
       const double total = double(est.total());
