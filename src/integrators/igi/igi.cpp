@@ -90,14 +90,7 @@ inline void trace_to_shade_point(const RenderContext& ctx, const IgiShadeSetting
     BSDF bsdf(scene, sp);
     if (bsdf.is_specular()) {
       // Mirrors: follow the reflected ray
-      auto bs = bsdf.sample(wo, Vec2f(0.5f, 0.5f));
-      if (!bs) break;
-      T *= bs->f * (absdot(bs->wi, sp.ns) / bs->pdf);
-      if (is_black(T)) break;
-      ray.o = offset_ray_origin(sp.p, face_forward(sp.ng, bs->wi));
-      ray.d = bs->wi;
-      ray.tmin = 0;
-      ray.tmax = kInfinity;
+      if (!follow_mirror(bsdf, sp, wo, T, ray)) break;
       ++counters.bounce_rays;
       hit = ctx.accel.intersect(ray);
       continue;

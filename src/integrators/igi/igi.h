@@ -11,13 +11,30 @@
 #include <cstdint>
 #include <vector>
 
+#include "accel/accel.h"
 #include "film/film.h"
 #include "film/image.h"
 #include "integrators/igi/vpl.h"
 #include "integrators/integrator.h"
 #include "lights/frame_estimate.h"
+#include "materials/bsdf.h"
+#include "scene/interaction.h"
 
 namespace candela {
+
+// A camera ray's mirror bounce (igi.cpp's shading points, vpl_accept.cpp's view points): the reflected
+// ray from sp into `ray` and its throughput into T; false where the chain ends (no reflection, or black).
+inline bool follow_mirror(const BSDF& bsdf, const SurfacePoint& sp, const Vec3f& wo, Vec3f& T, Ray& ray) {
+  auto bs = bsdf.sample(wo, Vec2f(0.5f, 0.5f));
+  if (!bs) return false;
+  T *= bs->f * (absdot(bs->wi, sp.ns) / bs->pdf);
+  if (is_black(T)) return false;
+  ray.o = offset_ray_origin(sp.p, face_forward(sp.ng, bs->wi));
+  ray.d = bs->wi;
+  ray.tmin = 0;
+  ray.tmax = kInfinity;
+  return true;
+}
 
 // The per-pixel channels the filter and the final composition read (row-major): the full frame, or a
 // window of it at (x0, y0) (a distributed tile and the apron its filter reads). Pixels are addressed

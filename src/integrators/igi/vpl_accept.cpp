@@ -8,6 +8,7 @@
 #include "accel/accel.h"
 #include "core/fpmode.h"
 #include "core/sampling.h"
+#include "integrators/igi/igi.h"
 #include "scene/interaction.h"
 
 namespace candela {
@@ -33,14 +34,7 @@ std::vector<ViewPoint> view_points(const Scene& scene, const Accel& accel, const
         const Vec3f wo = normalize(-ray.d);
         BSDF bsdf(scene, sp);
         if (bsdf.is_specular()) {
-          auto bs = bsdf.sample(wo, Vec2f(0.5f, 0.5f));
-          if (!bs) break;
-          T *= bs->f * (absdot(bs->wi, sp.ns) / bs->pdf);
-          if (is_black(T)) break;
-          ray.o = offset_ray_origin(sp.p, face_forward(sp.ng, bs->wi));
-          ray.d = bs->wi;
-          ray.tmin = 0;
-          ray.tmax = kInfinity;
+          if (!follow_mirror(bsdf, sp, wo, T, ray)) break;
           continue;
         }
         out.push_back(ViewPoint{sp.p, sp.ng, sp.ns, wo, T, depth, bsdf});
