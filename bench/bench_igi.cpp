@@ -15,6 +15,7 @@
 //           one stable frame's mean against a path-traced master's
 // Usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,...] [--quick] [--master-seconds S] [--walks W,...]
 //                  [--seeds N] (flicker: median and range over seeds 1..N) [--accept K] (IGI with --vpl-accept K)
+//                  [--direct D] (IGI with --vpl-direct D)
 // (masters are kept in the output folder and reused: delete them to recompute)
 // Scenes are generated into DIR (default bench-scenes/) when missing. Prints markdown tables.
 #include <fmt/format.h>
@@ -54,6 +55,7 @@ std::string g_walks;  // --walks: the walks bench_walks runs (comma-separated; e
 double g_master_seconds = 60;
 int g_seeds = 1;  // --seeds: flicker over seeds 1..N (1: the default seed)
 uint32_t g_accept = 1;  // --accept K: every IGI run with --vpl-accept K (VPLs kept by the view)
+int g_direct = -1;      // --direct D: every IGI run with --vpl-direct D (-1: the default)
 
 std::string scene_path(const std::string& preset) {
   fs::create_directories(g_scenes);
@@ -70,6 +72,7 @@ RenderOptions igi_options(int w, int h) {
   o.height = h;
   o.integrator = IntegratorKind::Igi;
   o.igi.vpl_accept = g_accept;
+  if (g_direct >= 0) o.igi.vpl_direct = uint32_t(g_direct);
   return o;
 }
 
@@ -646,6 +649,7 @@ int main(int argc, char** argv) {
     else if (a == "--master-seconds" && i + 1 < argc) g_master_seconds = std::atof(argv[++i]);
     else if (a == "--seeds" && i + 1 < argc) g_seeds = std::clamp(std::atoi(argv[++i]), 1, 64);
     else if (a == "--accept" && i + 1 < argc) g_accept = uint32_t(std::clamp(std::atoi(argv[++i]), 1, 64));
+    else if (a == "--direct" && i + 1 < argc) g_direct = std::clamp(std::atoi(argv[++i]), 0, 1 << 20);
     else if (a == "--only" && i + 1 < argc) {
       std::string list = argv[++i];
       size_t p = 0;
@@ -656,7 +660,7 @@ int main(int argc, char** argv) {
         p = q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,daylight,flickerdiag,estcache] [--quick] [--master-seconds S] [--walks tour,corridor-walk,rooms] [--seeds N] [--accept K]\n");
+      std::fprintf(stderr, "usage: bench_igi [--scenes DIR] [--out DIR] [--only fps,figure6,flicker,walks,motion,cluster,daylight,flickerdiag,estcache] [--quick] [--master-seconds S] [--walks tour,corridor-walk,rooms] [--seeds N] [--accept K] [--direct D]\n");
       return 2;
     }
   }

@@ -112,9 +112,7 @@ void FrameRenderer::set_options(const RenderOptions& options) {
 void FrameRenderer::reset() {
   frame_ = 0;
   pdf_ = LightPdf(base_weights());
-  active_.clear();
-  whole_.clear();
-  held_p_.clear();
+  path_deal_ = direct_deal_ = VplDeal();
   fresh_.clear();
   history_.clear();
   still_frames_ = 0;
@@ -167,7 +165,15 @@ std::vector<float> FrameRenderer::base_weights() const {
   return base_light_weights(scene_light_powers(scene_), enabled_);
 }
 
-std::vector<double> FrameRenderer::vpl_distribution() const { return vpl_distribution(nullptr, nullptr); }
+std::vector<double> FrameRenderer::vpl_distribution() const {
+  return vpl_distribution(double(options_.igi.vpl_paths), path_deal_, nullptr);
+}
+
+std::vector<double> FrameRenderer::direct_distribution() const {
+  const IgiSettings& s = options_.igi;
+  if (s.vpl_direct == 0 || s.vpl_pdf != VplPdf::Importance) return {};
+  return vpl_distribution(double(s.vpl_direct), direct_deal_, nullptr);
+}
 
 // What the steps of one frame share: whether the view is still, the refinement, the estimate's part
 struct FrameRenderer::FramePlan {
@@ -221,15 +227,12 @@ void FrameRenderer::place_vpls(const Camera& camera, const FramePlan& plan) {
   const RenderOptions& o = options_;
   const IgiSettings& s = o.igi;
   const auto t = Clock::now();
-  std::vector<double> p = vpl_distribution(&active_, &whole_);
-  // Hold each light's share while it stays within vpl_hold of the share its count was dealt from: the
-  // estimate's noise then moves no count at all (the counts are dealt from p as it is, unnormalised,
-  // so one light's share does not move another's; the weights follow the same p, unbiased)
-  const bool hold = s.vpl_counts != VplCounts::ErrorDiffusion && s.vpl_hold > 0 && s.vpl_pdf == VplPdf::Importance;
-  if (hold && held_p_.size() == p.size())
-    for (size_t i = 0; i < p.size(); ++i)
-      if (held_p_[i] > 0 && std::abs(p[i] - held_p_[i]) <= s.vpl_hold * held_p_[i]) p[i] = held_p_[i];
-  held_p_ = hold ? p : std::vector<double>{};
+  const std::vector<double> p = hold_shares(vpl_distribution(double(s.vpl_paths), path_deal_, &path_deal_), path_deal_);
+  // The direct budget's light VPLs (importance only: the power IGI is the 2002 system's)
+  const bool direct = s.vpl_direct > 0 && s.vpl_pdf == VplPdf::Importance;
+  const std::vector<double> pd =
+      direct ? hold_shares(vpl_distribution(double(s.vpl_direct), direct_deal_, &direct_deal_), direct_deal_)
+             : std::vector<double>{};
   VplSettings vs;
   const bool accept = s.vpl_accept > 1 && s.vpl_pdf == VplPdf::Importance;
   vs.paths = s.vpl_paths * (accept ? s.vpl_accept : 1);
@@ -238,11 +241,18 @@ void FrameRenderer::place_vpls(const Camera& camera, const FramePlan& plan) {
   vs.seed = o.seed;
   vs.refinement = plan.vpl_seed_index;
   vs.counts = s.vpl_counts;
-  vs.p_as_is = hold;
+  vs.p_as_is = !path_deal_.held.empty();
+  if (direct) {
+    vs.direct = s.vpl_direct;
+    vs.direct_p = pd;
+  }
   if (!scene_.portals.empty()) vs.portal_pmf = portal_pmf_near(scene_, plan.eye);
   // Hysteresis against the previous frame's counts, when its VPLs came from the same seeds
   const std::vector<uint32_t> previous = vpls_.cluster_paths;
+  const std::vector<uint32_t> previous_direct = vpls_.cluster_direct;
   if (plan.vpl_seed_index == prev_refinement_ && previous.size() == clusters_.size()) vs.previous_counts = previous;
+  if (plan.vpl_seed_index == prev_refinement_ && previous_direct.size() == clusters_.size())
+    vs.direct_previous_counts = previous_direct;
   // Inside a cluster, lights are chosen by power (static), so that a path stays on its light and keeps
   // its weight while the PDF moves
   vpls_ = generate_vpls(scene_, *accel_, clusters_, p, vs, s.clusters > 0 ? enabled_power() : std::vector<double>{});
@@ -267,7 +277,9 @@ void FrameRenderer::place_vpls(const Camera& camera, const FramePlan& plan) {
   stats_.ms_vpls = ms_since(t);
   stats_.vpls = vpls_.vpl_count;
   for (uint32_t c : vpls_.cluster_paths) stats_.vpl_paths += c;
-  for (uint32_t c : vpls_.light_paths) stats_.active_lights += c > 0 ? 1 : 0;
+  for (size_t l = 0; l < vpls_.light_paths.size(); ++l)
+    stats_.active_lights += vpls_.light_paths[l] > 0 || (!vpls_.light_direct.empty() && vpls_.light_direct[l] > 0) ? 1 : 0;
+  for (uint32_t c : vpls_.cluster_direct) stats_.vpls_direct += c;
   stats_.rays.bounce_rays += vpls_.rays;
   // The paths kept from the last frame (same light, same seed)
   size_t kept = 0;

@@ -43,9 +43,11 @@ struct FrameStats {
   double ms_tiles = 0;        // the tiles' wall time: shading, estimation paths and (distributed) the filter
   double ms_cache = 0;        // the estimate's light cache: merging, smoothing and rebuilding the cells (in ms_estimate)
   size_t vpls = 0;            // VPLs in all sets
-  size_t vpl_candidates = 0;  // with vpl_accept: the VPLs traced before the view kept `vpls` of them
+  size_t vpls_direct = 0;     // the direct budget's light VPLs (IgiSettings::vpl_direct; in `vpls`)
+  size_t vpl_candidates = 0;  // with vpl_accept: the paths' VPLs traced before the view kept `vpls -
+                              // vpls_direct` of them
   size_t vpl_paths = 0;       // light paths traced
-  size_t active_lights = 0;   // lights with at least one path this frame
+  size_t active_lights = 0;   // lights with at least one path or light VPL this frame
   double pdf_change = 0;      // total-variation distance between the PDF before and after this frame's update
   double vpls_kept = 0;       // share of this frame's paths identical to the previous frame's (same light, same seed)
   size_t lights_lifted = 0;   // lights the fast attack lifted to their fresh share in this frame's PDF update
@@ -93,6 +95,8 @@ class FrameRenderer {
   // The distribution the next frame's VPLs are placed with (per light, sums to one), before the shares
   // held from the last frame (IgiSettings::vpl_hold) replace those that moved less than the hold.
   std::vector<double> vpl_distribution() const;
+  // And of the direct budget's light VPLs (empty when it is off: IgiSettings::vpl_direct)
+  std::vector<double> direct_distribution() const;
   const VplFrame& last_vpls() const { return vpls_; }
   const FrameEstimate& last_estimate() const { return estimate_; }
   const GBuffer& gbuffer() const { return gbuffer_; }
@@ -105,8 +109,18 @@ class FrameRenderer {
  private:
   std::vector<float> base_weights() const;    // half power, half uniform over the enabled lights
   std::vector<double> enabled_power() const;  // light_power of the enabled lights, 0 for the others
-  // The next frame's VPL distribution; the active and whole-path sets it used (hysteresis state)
-  std::vector<double> vpl_distribution(std::vector<uint8_t>* active_out, std::vector<uint8_t>* whole_out) const;
+  // What one VPL distribution left for the next frame's (hysteresis): the lights it tempered (active),
+  // those it gave a whole path first (they stay candidates for one), and the shares its counts were
+  // dealt from (IgiSettings::vpl_hold). The paths have one, the direct budget's light VPLs another.
+  struct VplDeal {
+    std::vector<uint8_t> active, whole;
+    std::vector<double> held;
+  };
+  // The next frame's VPL distribution for a budget of `paths`, from the last frame's deal; the active
+  // and whole sets it used into `deal_out` (when given)
+  std::vector<double> vpl_distribution(double paths, const VplDeal& last, VplDeal* deal_out) const;
+  // p held where it stays within vpl_hold of the shares `deal` holds; deal.held follows
+  std::vector<double> hold_shares(std::vector<double> p, VplDeal& deal) const;
   // The steps of render_frame, in order (the header's list)
   struct FramePlan;
   FramePlan plan_frame(const CameraDesc& pose);
@@ -133,9 +147,7 @@ class FrameRenderer {
   // Frame state
   uint64_t frame_ = 0;
   LightPdf pdf_;
-  std::vector<uint8_t> active_;  // lights the last VPL distribution tempered (hysteresis of the threshold)
-  std::vector<uint8_t> whole_;   // lights it gave a whole path first (they stay candidates for one)
-  std::vector<double> held_p_;   // the shares the last VPL counts were dealt from (IgiSettings::vpl_hold)
+  VplDeal path_deal_, direct_deal_;  // the last frame's VPL distributions: the paths', the direct budget's
   std::vector<double> fresh_;    // while moving: the last frame's own estimate shares (lights with enough hits)
   // Temporal reuse (IgiSettings::reuse): per pixel the radiance shown and how many frames it holds,
   // the G-buffer and pose it was seen with, and the scene version and size it is valid for

@@ -8,7 +8,7 @@
 
 namespace candela {
 
-std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active_out, std::vector<uint8_t>* whole_out) const {
+std::vector<double> FrameRenderer::vpl_distribution(double paths, const VplDeal& last, VplDeal* deal_out) const {
   const IgiSettings& s = options_.igi;
   const size_t n = scene_.lights.size();
   std::vector<double> p(n, 0.0);
@@ -33,7 +33,7 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
   const bool fresh = fresh_.size() == n;
   auto sky = [&](size_t i) { return P[i] > 0 && is_infinite_light(scene_.lights[i]); };
   for (size_t i = 0; i < n; ++i) {
-    const bool was = i < active_.size() && active_[i];
+    const bool was = i < last.active.size() && last.active[i];
     if (enabled_[i] && (P[i] >= s.vpl_threshold || (was && P[i] >= 0.25 * s.vpl_threshold) ||
                         (fresh && fresh_[i] >= s.vpl_whole) || sky(i))) {
       total += p[i] = std::pow(P[i], s.vpl_temper);
@@ -55,14 +55,14 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
   // frames 23% dark at the median, with blotches. Counting the need beyond the full share instead of
   // the half let ellipse's office lift 40 lights for 31 paths: c = 0, and its 16 other lights of about
   // 1% each were left the floor alone, frames 15% dark, refinement not converging.)
-  const double budget = double(s.vpl_paths) * (1 - s.vpl_floor);
+  const double budget = paths * (1 - s.vpl_floor);
   std::vector<uint8_t> is_whole(n, 0);
   std::vector<double> imp(n, 0.0);
   for (size_t i = 0; i < n; ++i) imp[i] = total > 0 ? p[i] / total : 0.0;
   if (s.clusters == 0 && active > 0 && budget >= 1) {
     std::vector<uint32_t> ids;
     for (size_t i = 0; i < n; ++i) {
-      const bool was = i < whole_.size() && whole_[i];
+      const bool was = i < last.whole.size() && last.whole[i];
       if (is_active[i] && imp[i] > 0 &&
           (double(active) <= budget || P[i] >= s.vpl_whole || was || (fresh && fresh_[i] >= s.vpl_whole) || sky(i)))
         ids.push_back(uint32_t(i));
@@ -104,8 +104,23 @@ std::vector<double> FrameRenderer::vpl_distribution(std::vector<uint8_t>* active
     const double flo = base_total > 0 ? double(base[i]) / base_total : 0.0;
     p[i] = total > 0 ? (1 - s.vpl_floor) * imp[i] + s.vpl_floor * flo : flo;
   }
-  if (active_out) *active_out = std::move(is_active);
-  if (whole_out) *whole_out = std::move(is_whole);
+  if (deal_out) {
+    deal_out->active = std::move(is_active);
+    deal_out->whole = std::move(is_whole);
+  }
+  return p;
+}
+
+// Hold each light's share while it stays within vpl_hold of the share its count was dealt from: the
+// estimate's noise then moves no count at all (the counts are dealt from p as it is, unnormalised, so
+// one light's share does not move another's; the weights follow the same p, unbiased)
+std::vector<double> FrameRenderer::hold_shares(std::vector<double> p, VplDeal& deal) const {
+  const IgiSettings& s = options_.igi;
+  const bool hold = s.vpl_counts != VplCounts::ErrorDiffusion && s.vpl_hold > 0 && s.vpl_pdf == VplPdf::Importance;
+  if (hold && deal.held.size() == p.size())
+    for (size_t i = 0; i < p.size(); ++i)
+      if (deal.held[i] > 0 && std::abs(p[i] - deal.held[i]) <= s.vpl_hold * deal.held[i]) p[i] = deal.held[i];
+  deal.held = hold ? p : std::vector<double>{};
   return p;
 }
 

@@ -29,6 +29,7 @@ struct EnumNames<VplPdf> {
 // docs/BENCHMARKS.md.
 struct IgiSettings {
   uint32_t vpl_paths = 32;           // light paths per frame over all interleave sets (each leaves ~3 VPLs)
+  uint32_t vpl_direct = 48;          // light VPLs per frame dealt on their own (direct light; 0: each path's first VPL)
   VplPdf vpl_pdf = VplPdf::Importance;  // which lights start paths: "importance" (2003) or "power" (the 2002 system)
   int interleave = 3;                // N x N VPL sets: 1, 3 or 5
   bool filter = true;                // discontinuity filter over each N x N block
@@ -132,6 +133,9 @@ void visit_igi_fields(Settings& s, Visitor&& visit) {
   using F = IgiFlag;
   visit(s.vpl_paths, IgiField{"vpl_paths", true, "--vpl-paths", F::Value,
                               "IGI: light paths per frame (each leaves a VPL per diffuse hit)", between(1, 1 << 20)});
+  visit(s.vpl_direct, IgiField{"vpl_direct", false, "--vpl-direct", F::Value,
+                                "IGI: light VPLs per frame dealt apart from the paths, direct light (0: the paths' own)",
+                                between(0, 1 << 20)});
   visit(s.vpl_pdf, IgiField{"vpl_pdf", true, "--vpl-pdf", F::Value,
                             "IGI: which lights start paths: importance (2003) or power (2002)", kAnyValue});
   visit(s.interleave, IgiField{"interleave", true, "--interleave", F::Value, "IGI: N x N interleaved VPL sets (1, 3 or 5)",

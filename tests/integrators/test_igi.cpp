@@ -558,8 +558,9 @@ TEST(IgiLatency, FrameVplsComeFromThePreviousFramesEstimate) {
   size_t stale_would_differ = 0;
   for (int k = 0; k < 6; ++k) {
     const std::vector<double> before(fr.light_pdf().begin(), fr.light_pdf().end());
-    const std::vector<double> dist = fr.vpl_distribution();
+    const std::vector<double> dist = fr.vpl_distribution(), direct = fr.direct_distribution();
     EXPECT_EQ(fr.vpl_distribution(), dist) << "asking for the distribution must not change it";
+    ASSERT_EQ(direct.size(), L) << "the direct budget is on by default";
     EXPECT_TRUE(std::equal(before.begin(), before.end(), fr.light_pdf().begin()));
     if (k >= 1) {
       EXPECT_NE(before, prev_before) << "frame " << k - 1 << " did not update the PDF";
@@ -567,9 +568,12 @@ TEST(IgiLatency, FrameVplsComeFromThePreviousFramesEstimate) {
     EXPECT_NEAR(std::accumulate(dist.begin(), dist.end(), 0.0), 1.0, 1e-9);
 
     // The counts' hysteresis: the previous frame's counts (the same seeds) go in
-    const std::vector<uint32_t> previous = fr.last_vpls().cluster_paths;
+    const std::vector<uint32_t> previous = fr.last_vpls().cluster_paths, previous_direct = fr.last_vpls().cluster_direct;
     VplSettings vk = vs;
     if (k >= 1) vk.previous_counts = previous;
+    if (k >= 1) vk.direct_previous_counts = previous_direct;
+    vk.direct = o.igi.vpl_direct;
+    vk.direct_p = direct;
 
     fr.render_frame(pose);
 
@@ -577,6 +581,7 @@ TEST(IgiLatency, FrameVplsComeFromThePreviousFramesEstimate) {
     const VplFrame& got = fr.last_vpls();
     EXPECT_EQ(got.cluster_paths, expected.cluster_paths) << "frame " << k;
     EXPECT_EQ(got.light_paths, expected.light_paths) << "frame " << k;
+    EXPECT_EQ(got.light_direct, expected.light_direct) << "frame " << k;
     ASSERT_EQ(got.sets.size(), expected.sets.size());
     for (size_t s = 0; s < got.sets.size(); ++s) {
       ASSERT_EQ(got.sets[s].size(), expected.sets[s].size()) << "frame " << k << " set " << s;
@@ -820,7 +825,7 @@ TEST(IgiClusters, PathsStayInsideTheirClusters) {
       for (const auto& set : v.sets)
         for (const Vpl& vpl : set) {
           EXPECT_EQ(cluster_of[vpl.light], vpl.cluster);
-          EXPECT_LT(vpl.path, v.cluster_paths[vpl.cluster]);
+          EXPECT_LT(vpl.path, (vpl.direct ? v.cluster_direct : v.cluster_paths)[vpl.cluster]);
         }
     }
   }

@@ -211,7 +211,8 @@ TEST(VplAccept, FrameLoopTracesMoreAndKeepsTheBudget) {
   o.igi.vpl_paths = kPaths;
   FrameRenderer plain(scene, o);
   for (int i = 0; i < 3; ++i) plain.render_frame(scene.cameras[0]);
-  const size_t plain_vpls = plain.stats().vpls;
+  const size_t plain_vpls = plain.stats().vpls - plain.stats().vpls_direct;  // the paths' (the light VPLs are not measured)
+  EXPECT_GT(plain.stats().vpls_direct, 0u);
   o.igi.vpl_accept = kTimes;
   FrameRenderer a(scene, o), b(scene, o);
   for (int i = 0; i < 3; ++i) {
@@ -223,9 +224,11 @@ TEST(VplAccept, FrameLoopTracesMoreAndKeepsTheBudget) {
     EXPECT_EQ(differ, 0u) << "frame " << i;
   }
   const FrameStats& st = a.stats();
-  EXPECT_GT(st.vpl_candidates, 4 * st.vpls);
-  EXPECT_GT(double(st.vpls), 0.5 * double(plain_vpls));
-  EXPECT_LT(double(st.vpls), 2.0 * double(plain_vpls));
+  const size_t kept = st.vpls - st.vpls_direct;
+  EXPECT_EQ(st.vpls_direct, plain.stats().vpls_direct) << "the direct budget's light VPLs are kept as they are";
+  EXPECT_GT(st.vpl_candidates, 4 * kept);
+  EXPECT_GT(double(kept), 0.5 * double(plain_vpls));
+  EXPECT_LT(double(kept), 2.0 * double(plain_vpls));
 }
 
 }  // namespace

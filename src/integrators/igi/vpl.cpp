@@ -213,21 +213,37 @@ uint64_t trace_bounces(const Scene& scene, const Accel& accel, Ray ray, Vec3f be
   return rays;
 }
 
-// A light path from a light at infinity: its generation-0 VPL (a direction, or a point on a portal),
-// then, when the ray from the disc or the portal enters the scene, its bounces.
+// A light's generation-0 VPL from u1, u2 into v (a direction or a portal point for a light at
+// infinity, a point on the light otherwise); false when the light gives none there.
+bool light_vpl(const Scene& scene, uint32_t light, Vec2f u1, Vec2f u2, PortalPmf portal_pmf, Vpl& v) {
+  if (is_infinite_light(scene.lights[light])) {
+    auto g0 = sample_infinite_vpl(scene, light, u1, u2, portal_pmf);
+    if (!g0) return false;
+    v.infinite = true;
+    v.at_portal = g0->at_portal;
+    v.portal = g0->portal;
+    v.p = g0->p;
+    v.wi = g0->wi;
+    v.alpha = Vec3f(1.0f);
+    return true;
+  }
+  auto les = sample_le(scene, light, u1, u2);
+  if (!les) return false;
+  v.p = les->o;
+  v.n = les->n_light;
+  v.alpha = Vec3f(1.0f / les->pdf_pos);
+  return true;
+}
+
+// A light path from a light at infinity: its generation-0 VPL (a direction, or a point on a portal;
+// left out when `emit_light` is false), then, when the ray from the disc or the portal enters the
+// scene, its bounces.
 uint64_t trace_infinite_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, Vpl v0, PortalPmf portal_pmf,
-                                 Sampler& rng, int max_depth, std::vector<Vpl>& out) {
+                                 Sampler& rng, int max_depth, bool emit_light, std::vector<Vpl>& out) {
   // Generation 0 (the direct light) from its own sample, then the path from another
   const Vec2f u_vpl = rng.get2d(), u_vpl_dir = rng.get2d(), u_pos = rng.get2d(), u_dir = rng.get2d();
-  if (auto g0 = sample_infinite_vpl(scene, light, u_vpl, u_vpl_dir, portal_pmf)) {
-    v0.infinite = true;
-    v0.at_portal = g0->at_portal;
-    v0.portal = g0->portal;
-    v0.p = g0->p;
-    v0.wi = g0->wi;
-    v0.alpha = Vec3f(1.0f);
-    out.push_back(v0);
-  }
+  Vpl g0 = v0;
+  if (emit_light && light_vpl(scene, light, u_vpl, u_vpl_dir, portal_pmf, g0)) out.push_back(g0);
   auto s = sample_infinite_le(scene, light, u_pos, u_dir, portal_pmf);
   if (!s || max_depth < 2 || is_black(s->Le)) return 0;
   uint64_t rays = 0;
@@ -236,9 +252,11 @@ uint64_t trace_infinite_vpl_path(const Scene& scene, const Accel& accel, uint32_
   return rays + trace_bounces(scene, accel, *ray, Vec3f(0.0f), &*s, portal_pmf, light, v0, rng, max_depth, out);
 }
 
-// One light path: the VPLs it leaves, appended to `out`; returns the rays traced.
+// One light path: the VPLs it leaves (its light's own one only when `emit_light`), appended to `out`;
+// returns the rays traced.
 uint64_t trace_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, float weight, uint32_t cluster,
-                        uint32_t path, PortalPmf portal_pmf, Sampler& rng, int max_depth, std::vector<Vpl>& out) {
+                        uint32_t path, PortalPmf portal_pmf, Sampler& rng, int max_depth, bool emit_light,
+                        std::vector<Vpl>& out) {
   Vpl v0;
   v0.weight = weight;
   v0.light = light;
@@ -246,18 +264,35 @@ uint64_t trace_vpl_path(const Scene& scene, const Accel& accel, uint32_t light, 
   v0.path = path;
   v0.generation = 0;
   if (is_infinite_light(scene.lights[light]))
-    return trace_infinite_vpl_path(scene, accel, light, v0, portal_pmf, rng, max_depth, out);
+    return trace_infinite_vpl_path(scene, accel, light, v0, portal_pmf, rng, max_depth, emit_light, out);
   const Vec2f u_pos = rng.get2d(), u_dir = rng.get2d();
   auto les = sample_le(scene, light, u_pos, u_dir);
   if (!les) return 0;
   v0.p = les->o;
   v0.n = les->n_light;
   v0.alpha = Vec3f(1.0f / les->pdf_pos);
-  out.push_back(v0);
+  if (emit_light) out.push_back(v0);
   if (max_depth < 2) return 0;
   const float cos_light = les->delta_position ? 1.0f : absdot(les->n_light, les->d);
   const Vec3f beta = les->Le * (cos_light / (les->pdf_pos * les->pdf_dir));
   return trace_bounces(scene, accel, spawn(les->o, les->n_light, les->d), beta, nullptr, {}, light, v0, rng, max_depth, out);
+}
+
+// The light inside cluster `members` (of more than one), drawn from u in proportion to wt among the
+// lights with wt > 0, and its probability there (0: none has any).
+template <class Weight>
+std::pair<uint32_t, double> pick_in_cluster(std::span<const uint32_t> members, float u, const Weight& wt) {
+  uint32_t light = members[0];
+  double sum = 0;
+  for (uint32_t l : members) sum += wt(l);
+  double target = double(u) * sum, acc = 0;
+  for (uint32_t l : members) {
+    if (!(wt(l) > 0)) continue;
+    light = l;
+    acc += wt(l);
+    if (acc > target) break;
+  }
+  return {light, sum > 0 ? wt(light) / sum : 0.0};
 }
 
 }  // namespace
@@ -267,6 +302,8 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
   CANDELA_CHECK(p.size() == scene.lights.size());
   CANDELA_CHECK(within.empty() || within.size() == p.size());
   CANDELA_CHECK(s.sets >= 1);
+  const bool direct = s.direct > 0;
+  CANDELA_CHECK(!direct || s.direct_p.size() == p.size());
   VplFrame frame;
   const size_t nc = clusters.size();
   frame.sets.resize(size_t(s.sets));
@@ -274,71 +311,93 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
   frame.light_paths.assign(scene.lights.size(), 0);
   frame.path_lights.resize(nc);
   frame.portal_pmf = s.portal_pmf;
-  if (s.max_depth < 1 || s.paths == 0) return frame;
+  if (direct) {
+    frame.cluster_direct.assign(nc, 0);
+    frame.light_direct.assign(scene.lights.size(), 0);
+  }
+  if (s.max_depth < 1) return frame;
 
-  // 1. Counts per cluster, by error diffusion over all interleave sets together.
-  double total = 0;
-  for (double v : p) total += v > 0 ? v : 0.0;
-  if (!(total > 0)) return frame;
-  if (s.p_as_is && s.counts == VplCounts::Dithered) total = 1;
-  std::vector<double> pc(nc, 0.0);
-  for (size_t c = 0; c < nc; ++c)
-    for (uint32_t l : clusters.cluster(c)) pc[c] += p[l] > 0 ? p[l] / total : 0.0;
-  const double u0 = double(hash_values(s.seed, 0xc0a7ull, s.refinement) >> 11) * 0x1p-53;
-  frame.cluster_paths = s.counts == VplCounts::ErrorDiffusion ? error_diffused_counts(pc, s.paths, u0)
-                                                              : dithered_counts(pc, s.paths, hash_values(s.seed, s.refinement),
-                                                                                s.previous_counts, s.p_as_is);
-
-  // 2. The paths, each from its own seed.
-  struct PathKey {
-    uint32_t cluster, index;
+  // 1. Counts per cluster over all interleave sets together (pc: the clusters' shares)
+  auto deal = [&](std::span<const double> w, uint32_t budget, std::span<const uint32_t> previous, uint64_t salt,
+                  std::vector<double>& pc) {
+    pc.assign(nc, 0.0);
+    double total = 0;
+    for (double v : w) total += v > 0 ? v : 0.0;
+    if (!(total > 0) || budget == 0) return std::vector<uint32_t>(nc, 0);
+    if (s.p_as_is && s.counts == VplCounts::Dithered) total = 1;
+    for (size_t c = 0; c < nc; ++c)
+      for (uint32_t l : clusters.cluster(c)) pc[c] += w[l] > 0 ? w[l] / total : 0.0;
+    const double u0 = double(hash_values(s.seed, 0xc0a7ull ^ salt, s.refinement) >> 11) * 0x1p-53;
+    return s.counts == VplCounts::ErrorDiffusion
+               ? error_diffused_counts(pc, budget, u0)
+               : dithered_counts(pc, budget, hash_values(s.seed, s.refinement) ^ salt, previous, s.p_as_is);
   };
-  std::vector<PathKey> keys;
-  keys.reserve(s.paths);
+  std::vector<double> pc, pd;
+  frame.cluster_paths = deal(p, s.paths, s.previous_counts, 0, pc);
+  if (direct) frame.cluster_direct = deal(s.direct_p, s.direct, s.direct_previous_counts, 0xd1ec7ull, pd);
+
+  // 2. The paths, then the direct budget's light VPLs, each from its own seed.
+  struct Key {
+    uint32_t cluster, index;
+    bool direct;
+  };
+  std::vector<Key> keys;
   for (size_t c = 0; c < nc; ++c)
-    for (uint32_t k = 0; k < frame.cluster_paths[c]; ++k) keys.push_back({uint32_t(c), k});
-  std::vector<std::vector<Vpl>> per_path(keys.size());
+    for (uint32_t k = 0; k < frame.cluster_paths[c]; ++k) keys.push_back({uint32_t(c), k, false});
+  if (direct)
+    for (size_t c = 0; c < nc; ++c)
+      for (uint32_t k = 0; k < frame.cluster_direct[c]; ++k) keys.push_back({uint32_t(c), k, true});
+  std::vector<std::vector<Vpl>> per_key(keys.size());
   std::vector<uint32_t> start_light(keys.size(), 0);
   std::vector<uint64_t> rays(keys.size(), 0);
-  const double B = double(s.paths), K = double(s.sets);
+  const double K = double(s.sets);
   tbb::parallel_for(size_t(0), keys.size(), [&](size_t i) {
     enable_flush_to_zero();
-    const uint32_t c = keys[i].cluster, k = keys[i].index;
-    Sampler rng(hash_values(s.seed, 0x1671ull, c, k, s.refinement), 0, 0, 0);
-    // The light inside the cluster, in proportion to `within` (or p), among the lights with p > 0
-    const auto members = clusters.cluster(c);
+    const Key key = keys[i];
+    const uint32_t c = key.cluster, k = key.index;
+    const std::span<const double> w = key.direct ? s.direct_p : p;
+    Sampler rng(key.direct ? hash_values(s.seed, 0xd1ecull, c, k, s.refinement) : hash_values(s.seed, 0x1671ull, c, k, s.refinement),
+                0, 0, 0);
+    // The light inside the cluster, in proportion to `within` (or the share), among the lights with a share
     const float u_light = rng.get1d();
-    auto wt = [&](uint32_t l) { return p[l] > 0 ? (within.empty() ? p[l] : std::max(within[l], 0.0)) : 0.0; };
-    uint32_t light = members[0];
-    double p_light = 1.0;  // P(light | cluster)
-    if (members.size() > 1) {
-      double sum = 0;
-      for (uint32_t l : members) sum += wt(l);
-      double target = double(u_light) * sum, acc = 0;
-      for (uint32_t l : members) {
-        if (!(wt(l) > 0)) continue;
-        light = l;
-        acc += wt(l);
-        if (acc > target) break;
-      }
-      p_light = sum > 0 ? wt(light) / sum : 0.0;
-    } else if (!(p[light] > 0)) {
-      p_light = 0;
-    }
+    const auto members = clusters.cluster(c);
+    const auto [light, p_light] =
+        members.size() == 1 ? std::pair<uint32_t, double>{members[0], w[members[0]] > 0 ? 1.0 : 0.0}
+                            : pick_in_cluster(members, u_light, [&](uint32_t l) {
+                                return w[l] > 0 ? (within.empty() ? w[l] : std::max(within[l], 0.0)) : 0.0;
+                              });
     start_light[i] = light;
     if (!(p_light > 0)) return;
-    const double ideal = B * pc[c];
-    const double cluster_weight = ideal >= 1 ? K / double(frame.cluster_paths[c]) : K / ideal;
-    const float weight = float(cluster_weight / p_light);
-    rays[i] = trace_vpl_path(scene, accel, light, weight, c, k, s.portal_pmf, rng, s.max_depth, per_path[i]);
+    const double B = double(key.direct ? s.direct : s.paths), ideal = B * (key.direct ? pd : pc)[c];
+    const uint32_t n = (key.direct ? frame.cluster_direct : frame.cluster_paths)[c];
+    const float weight = float((ideal >= 1 ? K / double(n) : K / ideal) / p_light);
+    if (!key.direct) {
+      rays[i] = trace_vpl_path(scene, accel, light, weight, c, k, s.portal_pmf, rng, s.max_depth, !direct, per_key[i]);
+      return;
+    }
+    Vpl v;
+    v.weight = weight;
+    v.light = light;
+    v.cluster = c;
+    v.path = k;
+    v.direct = true;
+    const Vec2f u1 = rng.get2d(), u2 = rng.get2d();
+    if (light_vpl(scene, light, u1, u2, s.portal_pmf, v)) per_key[i].push_back(v);
   });
 
-  // 3. Into the interleave sets: path k of cluster c goes to set (h_c + k) mod K.
+  // 3. Into the interleave sets: path k of cluster c goes to set (h_c + k) mod K, its light VPL k to
+  // (h'_c + k) mod K.
   for (size_t i = 0; i < keys.size(); ++i) {
-    const uint32_t c = keys[i].cluster, k = keys[i].index;
-    const size_t set = size_t((hash_values(s.seed, 0x5e75ull, c, s.refinement) + k) % uint64_t(s.sets));
-    for (Vpl& v : per_path[i]) frame.sets[set].push_back(std::move(v));
-    frame.vpl_count += per_path[i].size();
+    const Key key = keys[i];
+    const uint32_t c = key.cluster, k = key.index;
+    const uint64_t h = hash_values(s.seed, key.direct ? 0x5e76ull : 0x5e75ull, c, s.refinement);
+    const size_t set = size_t((h + k) % uint64_t(s.sets));
+    for (Vpl& v : per_key[i]) frame.sets[set].push_back(std::move(v));
+    frame.vpl_count += per_key[i].size();
+    if (key.direct) {
+      ++frame.light_direct[start_light[i]];
+      continue;
+    }
     frame.rays += rays[i] + 1;
     ++frame.light_paths[start_light[i]];
     frame.path_lights[c].push_back(start_light[i]);

@@ -45,6 +45,7 @@ struct Vpl {
   uint32_t cluster = 0;   // the cluster and the index of its path in that cluster
   uint32_t path = 0;
   uint8_t generation = 0;  // 0: on the light; g: after g bounces
+  bool direct = false;     // a light VPL of the direct budget (VplSettings::direct): `path` is its index there
   // Generation 0 of a light at infinity (sun, sky): a direction towards it (wi), or a point p on portal
   // `portal` (at_portal) through which it is seen; shaded by igi.cpp with infinite_le_pdf_at.
   bool infinite = false, at_portal = false;
@@ -115,12 +116,24 @@ struct VplSettings {
   // share does not move another's count through the normalisation. The weights follow the same p, so
   // the estimator stays unbiased whatever p sums to (about one: the paths then total about B).
   bool p_as_is = false;
+  // The direct budget (0: off, each path's first VPL carries its light's direct illumination). With
+  // `direct` > 0 the light VPLs are dealt on their own: `direct` of them over the clusters by
+  // `direct_p` (per light, as p; counted as the paths are, with direct_previous_counts), each only a
+  // point on its light (no ray), and the paths leave VPLs from their first bounce on. Light VPLs are
+  // cheap to place but cost a shadow ray per pixel of their set like any other, so a budget above the
+  // paths' gives every light that matters its direct light in every frame (soda's corridor: 60 active
+  // lights for 32 paths, the far lamps a chance of 0.1-0.3 of a path each, the far end black).
+  uint32_t direct = 0;
+  std::span<const double> direct_p;
+  std::span<const uint32_t> direct_previous_counts;
 };
 
 struct VplFrame {
   std::vector<std::vector<Vpl>> sets;    // per interleave set, in (cluster, path, generation) order
   std::vector<uint32_t> cluster_paths;   // per cluster: paths this frame
   std::vector<uint32_t> light_paths;     // per light: paths started on it this frame
+  std::vector<uint32_t> cluster_direct;  // with a direct budget: per cluster, its light VPLs this frame
+  std::vector<uint32_t> light_direct;    // and per light (empty without)
   // Per cluster and path: the light it started on (for the share of paths kept from frame to frame).
   std::vector<std::vector<uint32_t>> path_lights;
   size_t vpl_count = 0;

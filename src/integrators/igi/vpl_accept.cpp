@@ -130,13 +130,16 @@ double acceptance(const std::vector<double>& phi, double target, double amin, do
 AcceptStats accept_vpls(const Scene& scene, const Accel& accel, const std::vector<ViewPoint>& points, VplFrame& frame,
                         const AcceptSettings& s) {
   AcceptStats st;
+  // (the direct budget's light VPLs, VplSettings::direct, were not multiplied by k: kept as they are)
   st.candidates = frame.vpl_count;
+  for (const auto& list : frame.sets)
+    for (const Vpl& v : list) st.candidates -= v.direct ? 1 : 0;
   const uint32_t k_paths = std::max(1u, s.paths_per_path);
   // The VPLs on lights and surfaces, measured at the view's points (one task per VPL: the sums are deterministic)
   std::vector<const Vpl*> measured;
   for (const auto& list : frame.sets)
     for (const Vpl& v : list)
-      if (!v.infinite) measured.push_back(&v);
+      if (!v.infinite && !v.direct) measured.push_back(&v);
   std::vector<double> phi(measured.size(), 0.0);
   std::vector<uint64_t> rays(measured.size(), 0);
   if (!points.empty())
@@ -162,8 +165,10 @@ AcceptStats accept_vpls(const Scene& scene, const Accel& accel, const std::vecto
     size_t w = 0;
     for (size_t i = 0; i < list.size(); ++i) {
       Vpl& v = list[i];
-      bool keep;
-      if (v.infinite) {
+      bool keep = true;  // (the direct budget's)
+      if (v.direct) {
+        // kept
+      } else if (v.infinite) {
         const uint64_t j = hash_values(s.seed, 0xacc0ull, s.refinement, v.cluster) % k_paths;
         keep = (uint64_t(v.path) + j) % k_paths == 0;
         if (keep) v.weight *= float(k_paths);

@@ -56,8 +56,9 @@ struct AcceptStats {
   double threshold = 0;  // the phi* used (for held_threshold in the next frame)
 };
 
-// Each surface and light VPL (not those at infinity, always kept) of `frame` measured at `points`,
-// kept or dropped as above; frame.vpl_count follows.
+// Each surface and light VPL of `frame` measured at `points`, kept or dropped as above; those of lights
+// at infinity are thinned 1 in k by path, and the direct budget's light VPLs (Vpl::direct), which were
+// not traced k times, kept as they are. frame.vpl_count follows.
 AcceptStats accept_vpls(const Scene& scene, const Accel& accel, const std::vector<ViewPoint>& points, VplFrame& frame,
                         const AcceptSettings& s);
 
