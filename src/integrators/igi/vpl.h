@@ -13,8 +13,9 @@
 //
 // Each path starts on a light (its first VPL carries the light's direct illumination, so point, spot
 // and area lights are all handled by VPLs; for the sun and the sky it is a direction towards them, or
-// a point on a window portal, lightss/emission.h's sample_infinite_le), then bounces with BSDF sampling and Russian roulette; every
-// non-specular hit leaves a VPL. Weights keep the estimator unbiased (docs/IGI.md): a path of light l
+// a point on a window portal, lights/emission.h's sample_infinite_le), then bounces with BSDF sampling and Russian roulette; every
+// non-specular hit leaves a VPL. With a direct budget (VplSettings::direct) the light VPLs are dealt
+// apart, by their own counts, and the paths leave VPLs from their first bounce on. Weights keep the estimator unbiased (docs/IGI.md): a path of light l
 // in cluster c counts K / (n_c P(l | c)) when the cluster's ideal count B P_c is at least one (n_c is
 // then never zero), and K / (B P_c P(l | c)) = K / (B p_l) otherwise.
 #pragma once
@@ -129,7 +130,8 @@ struct VplSettings {
 };
 
 struct VplFrame {
-  std::vector<std::vector<Vpl>> sets;    // per interleave set, in (cluster, path, generation) order
+  std::vector<std::vector<Vpl>> sets;    // per interleave set, in (cluster, path, generation) order, the
+                                         // direct budget's light VPLs after the paths
   std::vector<uint32_t> cluster_paths;   // per cluster: paths this frame
   std::vector<uint32_t> light_paths;     // per light: paths started on it this frame
   std::vector<uint32_t> cluster_direct;  // with a direct budget: per cluster, its light VPLs this frame
