@@ -235,7 +235,8 @@ void FrameRenderer::place_vpls(const Camera& camera, const FramePlan& plan) {
              : std::vector<double>{};
   VplSettings vs;
   const bool accept = s.vpl_accept > 1 && s.vpl_pdf == VplPdf::Importance;
-  vs.paths = s.vpl_paths * (accept ? s.vpl_accept : 1);
+  vs.paths = s.vpl_paths;
+  vs.copies = accept ? s.vpl_accept : 1;  // the candidates: each dealt path traced k times
   vs.sets = s.interleave * s.interleave;
   vs.max_depth = o.max_depth;
   vs.seed = o.seed;

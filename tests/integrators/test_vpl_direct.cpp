@@ -1,7 +1,9 @@
-// The direct budget's light VPLs (VplSettings::direct, --vpl-direct): dealt apart from the paths, each
-// a point on its light, while the paths leave VPLs from their first bounce on. Unbiased weights, the
-// paths unchanged but for their light VPLs, and in the frame loop every light that matters lit in
-// every frame (without the budget, lights below one path are lit only in some).
+// How the frame's VPLs are dealt (integrators/igi/vpl.h). The direct budget's light VPLs
+// (VplSettings::direct, --vpl-direct): dealt apart from the paths, each a point on its light, while the
+// paths leave VPLs from their first bounce on. Unbiased weights, the paths unchanged but for their
+// light VPLs, and in the frame loop every light that matters lit in every frame (without the budget,
+// lights below one path are lit only in some). The copies (VplSettings::copies, --vpl-accept's
+// candidates): unbiased, and the counts of one copy.
 //
 // Statistical tests use fixed seeds and state their false-positive rate (normal approximation).
 #include <gtest/gtest.h>
@@ -41,10 +43,11 @@ VplSettings direct_settings(std::span<const double> p, uint32_t direct) {
 
 // For every light, the expected total weight of its light VPLs is K (the sets): each weighs
 // K / (n P(l | c)) when its cluster's ideal count D P_c is at least one, K / (D P_c P(l | c)) below.
-// Over 4096 refinement seeds, 10 light VPLs over builtin:default's lights (most below one), per light
-// |mean - K| < 5 standard errors (false-positive rate 5.7e-7 per light; about 3e-5 for the 2 x 15
-// lights). No path leaves a light VPL of its own.
-TEST(VplDirect, LightVplWeightsAreUnbiased) {
+// Over 4096 refinement seeds, 10 light VPLs (or paths) over builtin:default's lights (most below
+// one), per light |mean - K| < 5 standard errors (false-positive rate 5.7e-7 per light; about 6e-5
+// for the 4 x 15 lights). With the direct budget no path leaves a light VPL of its own; with copies,
+// each dealt path is traced `copies` times with 1/copies of its weight.
+void expect_light_weights_unbiased(uint32_t direct, uint32_t copies) {
   const Scene scene = load_scene("builtin:default");
   const Accel accel(scene);
   const std::vector<double> p = powers_of(scene);
@@ -52,7 +55,9 @@ TEST(VplDirect, LightVplWeightsAreUnbiased) {
   ASSERT_GE(L, 10u);
   for (bool clustered : {false, true}) {
     const LightClusters clusters = clustered ? bvh_cut_clusters(scene, 4) : per_light_clusters(L);
-    VplSettings vs = direct_settings(p, 10);
+    VplSettings vs = direct_settings(p, direct);
+    if (direct == 0) vs.paths = 10;
+    vs.copies = copies;
     constexpr int R = 4096;
     std::vector<double> s(L, 0.0), s2(L, 0.0);
     size_t light_vpls = 0;
@@ -62,18 +67,56 @@ TEST(VplDirect, LightVplWeightsAreUnbiased) {
       std::vector<double> w(L, 0.0);
       for (const auto& set : f.sets)
         for (const Vpl& v : set) {
-          ASSERT_EQ(v.direct, v.on_light()) << "a path left a light VPL, or a direct one is not on its light";
-          if (v.direct) w[v.light] += double(v.weight), ++light_vpls;
+          if (direct > 0) {
+            ASSERT_EQ(v.direct, v.on_light()) << "a path left a light VPL, or a direct one is not on its light";
+          }
+          if (v.on_light()) w[v.light] += double(v.weight), ++light_vpls;
         }
       for (size_t l = 0; l < L; ++l) s[l] += w[l], s2[l] += w[l] * w[l];
     }
-    EXPECT_GT(light_vpls, size_t(R) * 8);  // about 10 a frame
+    EXPECT_GT(light_vpls, size_t(R) * 8 * (direct > 0 ? 1 : copies));  // about 10 (times the copies) a frame
     const double K = vs.sets;
     for (size_t l = 0; l < L; ++l) {
       const double mean = s[l] / R, var = std::max(0.0, (s2[l] - R * mean * mean) / (R - 1)), se = std::sqrt(var / R);
-      EXPECT_NEAR(mean, K, 5 * se + 1e-9 * K) << (clustered ? "4 clusters" : "per light") << ": light " << l;
+      EXPECT_NEAR(mean, K, 5 * se + 1e-9 * K)
+          << (clustered ? "4 clusters" : "per light") << ", direct " << direct << ", copies " << copies << ": light " << l;
     }
   }
+}
+
+TEST(VplDirect, LightVplWeightsAreUnbiased) { expect_light_weights_unbiased(10, 1); }
+
+TEST(VplCopies, PathWeightsAreUnbiased) { expect_light_weights_unbiased(0, 4); }
+
+// Copies (--vpl-accept's candidates) deal the counts of one copy, hysteresis included: over a run of
+// frames whose shares wander, each cluster's traced paths are always the copies times its count with
+// one copy, and the same lights start them.
+TEST(VplCopies, CountsMoveAsWithOneCopy) {
+  const Scene scene = load_scene("builtin:default");
+  const Accel accel(scene);
+  const std::vector<double> p0 = powers_of(scene);
+  const LightClusters clusters = per_light_clusters(scene.lights.size());
+  std::vector<uint32_t> prev1, prev4;
+  size_t moved = 0;
+  for (int f = 0; f < 24; ++f) {
+    std::vector<double> p = p0;
+    for (size_t l = 0; l < p.size(); ++l) p[l] *= 1 + 0.3 * std::sin(0.7 * f + double(l));
+    VplSettings one = direct_settings(p, 0), four = one;
+    one.paths = four.paths = 12;
+    four.copies = 4;
+    one.previous_counts = prev1;
+    four.previous_counts = prev4;
+    const VplFrame a = generate_vpls(scene, accel, clusters, p, one), b = generate_vpls(scene, accel, clusters, p, four);
+    ASSERT_EQ(a.cluster_paths.size(), b.cluster_paths.size());
+    for (size_t c = 0; c < a.cluster_paths.size(); ++c) {
+      EXPECT_EQ(b.cluster_paths[c], 4 * a.cluster_paths[c]) << "frame " << f << " cluster " << c;
+      EXPECT_EQ(b.light_paths[c], 4 * a.light_paths[c]) << "frame " << f << " light " << c;
+    }
+    if (!prev1.empty() && prev1 != a.cluster_paths) ++moved;
+    prev1 = a.cluster_paths;
+    prev4 = b.cluster_paths;
+  }
+  EXPECT_GT(moved, 5u) << "the counts never moved: the test cannot tell";
 }
 
 // With the budget, each path leaves exactly the VPLs it left without it, bit for bit and in the same

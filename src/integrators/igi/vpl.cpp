@@ -333,7 +333,11 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
                : dithered_counts(pc, budget, hash_values(s.seed, s.refinement) ^ salt, previous, s.p_as_is);
   };
   std::vector<double> pc, pd;
-  frame.cluster_paths = deal(p, s.paths, s.previous_counts, 0, pc);
+  const uint32_t copies = std::max(1u, s.copies);
+  std::vector<uint32_t> previous(s.previous_counts.begin(), s.previous_counts.end());
+  for (uint32_t& n : previous) n /= copies;
+  frame.cluster_paths = deal(p, s.paths, previous, 0, pc);
+  for (uint32_t& n : frame.cluster_paths) n *= copies;
   if (direct) frame.cluster_direct = deal(s.direct_p, s.direct, s.direct_previous_counts, 0xd1ec7ull, pd);
 
   // 2. The paths, then the direct budget's light VPLs, each from its own seed.
@@ -368,9 +372,11 @@ VplFrame generate_vpls(const Scene& scene, const Accel& accel, const LightCluste
                               });
     start_light[i] = light;
     if (!(p_light > 0)) return;
+    // (n / m: the paths traced over their copies, the count dealt)
     const double B = double(key.direct ? s.direct : s.paths), ideal = B * (key.direct ? pd : pc)[c];
+    const double m = key.direct ? 1.0 : double(copies);
     const uint32_t n = (key.direct ? frame.cluster_direct : frame.cluster_paths)[c];
-    const float weight = float((ideal >= 1 ? K / double(n) : K / ideal) / p_light);
+    const float weight = float((ideal >= 1 ? K / double(n) : K / (ideal * m)) / p_light);
     if (!key.direct) {
       rays[i] = trace_vpl_path(scene, accel, light, weight, c, k, s.portal_pmf, rng, s.max_depth, !direct, per_key[i]);
       return;

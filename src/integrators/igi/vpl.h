@@ -126,6 +126,10 @@ struct VplSettings {
   // lights for 32 paths, the far lamps a chance of 0.1-0.3 of a path each, the far end black).
   uint32_t direct = 0;
   std::span<const double> direct_p;
+  // Each path the counts deal is traced as this many paths of 1/copies its weight (--vpl-accept's
+  // candidates): the counts, and so the lights' paths from frame to frame, move as with one copy.
+  // previous_counts and VplFrame::cluster_paths count the traced paths (copies times the dealt).
+  uint32_t copies = 1;
   std::span<const uint32_t> direct_previous_counts;
 };
 
